@@ -1,0 +1,229 @@
+"""Scenario files (``"format": "quadruped-gui/scenario@1"``): read, validate, write.
+
+A scenario is everything the user designs: the robot, the timing, the start and goal
+poses and the gait grid.  Every problem in a file is reported as one ``InputError``
+whose message names the key (``model.inertia.xy: expected a number``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .gait import GaitGrid, Timing
+from .srbd import Model, euler_zyx_to_quat
+
+SCENARIO_FORMAT = "quadruped-gui/scenario@1"
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A body pose: CoM ``position`` (3,) world m, ``euler_zyx_deg`` (z, y, x) degrees."""
+
+    position: tuple = (1.0, 1.0, 0.42)
+    euler_zyx_deg: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        object.__setattr__(self, "position", _floats("position", self.position, 3))
+        object.__setattr__(self, "euler_zyx_deg", _floats("euler_zyx_deg", self.euler_zyx_deg, 3))
+
+    @property
+    def quat(self) -> np.ndarray:
+        return euler_zyx_to_quat(self.euler_zyx_deg)
+
+    def to_dict(self) -> dict:
+        return {"position": list(self.position), "euler_zyx_deg": list(self.euler_zyx_deg)}
+
+
+@dataclass
+class Scenario:
+    """A designed motion; ``grid`` is the 4 × slots contact grid of ``timing``."""
+
+    name: str
+    model: Model
+    timing: Timing
+    initial: Pose
+    final: Pose
+    grid: GaitGrid
+    extra: dict = field(default_factory=dict)  # optional keys kept as they were
+
+    def to_dict(self) -> dict:
+        d = {"format": SCENARIO_FORMAT, "name": self.name, "model": model_to_dict(self.model),
+             "timing": self.timing.to_dict(), "initial": self.initial.to_dict(),
+             "final": self.final.to_dict(), "gait": self.grid.to_strings()}
+        for k, v in self.extra.items():
+            d.setdefault(k, v)
+        return d
+
+
+def _floats(key: str, value, n: int) -> tuple:
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise InputError(f"{key}: expected a list of {n} numbers, got {value!r}")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            raise InputError(f"{key}: expected {n} finite numbers, got {value!r}")
+        out.append(float(v))
+    return tuple(out)
+
+
+def _num(key: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+        raise InputError(f"{key}: expected a number, got {value!r}")
+    return float(value)
+
+
+def _obj(key: str, value) -> dict:
+    if not isinstance(value, dict):
+        raise InputError(f"{key}: expected an object, got {type(value).__name__}")
+    return value
+
+
+def _need(d: dict, key: str, path: str):
+    if key not in d:
+        raise InputError(f"{path}{key}: missing")
+    return d[key]
+
+
+def model_to_dict(model: Model) -> dict:
+    i = model.inertia
+    d = {"mass": model.mass, "gravity": model.gravity,
+         "inertia": {"xx": i[0][0], "yy": i[1][1], "zz": i[2][2],
+                     "xy": i[0][1], "xz": i[0][2], "yz": i[1][2]},
+         "body_size": list(model.body_size),
+         "feet": {"lf_xy": list(model.lf_xy), "leg_height": model.leg_height,
+                  "lf_to_lh": model.lf_to_lh, "lf_to_rf": model.lf_to_rf},
+         "friction": model.friction}
+    if model.force_limit_factor != Model().force_limit_factor:
+        d["force_limit_factor"] = model.force_limit_factor
+    return d
+
+
+def model_from_dict(d) -> Model:
+    """Model of a scenario's ``model`` object; missing keys take the defaults."""
+    d = _obj("model", d)
+    kw = {}
+    if "mass" in d:
+        kw["mass"] = _num("model.mass", d["mass"])
+    if "gravity" in d:
+        kw["gravity"] = _num("model.gravity", d["gravity"])
+    if "inertia" in d:
+        inert = _obj("model.inertia", d["inertia"])
+        e = {k: _num(f"model.inertia.{k}", _need(inert, k, "model.inertia."))
+             for k in ("xx", "yy", "zz", "xy", "xz", "yz")}
+        kw["inertia"] = ((e["xx"], e["xy"], e["xz"]), (e["xy"], e["yy"], e["yz"]),
+                         (e["xz"], e["yz"], e["zz"]))
+    if "body_size" in d:
+        kw["body_size"] = _floats("model.body_size", d["body_size"], 3)
+    if "feet" in d:
+        feet = _obj("model.feet", d["feet"])
+        if "lf_xy" in feet:
+            kw["lf_xy"] = _floats("model.feet.lf_xy", feet["lf_xy"], 2)
+        for k in ("leg_height", "lf_to_lh", "lf_to_rf"):
+            if k in feet:
+                kw[k] = _num(f"model.feet.{k}", feet[k])
+    if "friction" in d:
+        kw["friction"] = _num("model.friction", d["friction"])
+    if "force_limit_factor" in d:
+        kw["force_limit_factor"] = _num("model.force_limit_factor", d["force_limit_factor"])
+    try:
+        return Model(**kw)
+    except InputError as e:
+        raise InputError(f"model: {e}") from None
+
+
+def _pose(d, key: str) -> Pose:
+    d = _obj(key, d)
+    pos = _floats(f"{key}.position", _need(d, "position", f"{key}."), 3)
+    eul = _floats(f"{key}.euler_zyx_deg", d.get("euler_zyx_deg", [0.0, 0.0, 0.0]), 3)
+    return Pose(pos, eul)
+
+
+def scenario_from_dict(d) -> Scenario:
+    """Validate a parsed scenario file; raises ``InputError`` naming the key at fault."""
+    d = _obj("scenario", d)
+    fmt = d.get("format")
+    if fmt != SCENARIO_FORMAT:
+        raise InputError(f"format: expected {SCENARIO_FORMAT!r}, got {fmt!r}")
+    name = d.get("name", "untitled")
+    if not isinstance(name, str):
+        raise InputError(f"name: expected a string, got {name!r}")
+    model = model_from_dict(d["model"]) if "model" in d else Model()
+    t = _obj("timing", _need(d, "timing", ""))
+    try:
+        timing = Timing(*(_num(f"timing.{k}", _need(t, k, "timing."))
+                          for k in ("total_time", "cycle_period", "gait_period", "dt")))
+    except InputError as e:
+        msg = str(e)
+        raise InputError(msg if msg.startswith("timing.") else f"timing: {msg}") from None
+    initial = _pose(_need(d, "initial", ""), "initial")
+    final = _pose(_need(d, "final", ""), "final")
+    if "gait" in d:
+        grid = GaitGrid.from_strings(timing, d["gait"])
+    elif "presets" in d:
+        presets = d["presets"]
+        if not isinstance(presets, list):
+            raise InputError(f"presets: expected a list of move types, got {presets!r}")
+        grid = GaitGrid.from_presets(timing, presets)
+    else:
+        raise InputError("gait: missing (give \"gait\" rows or \"presets\", one per cycle)")
+    for key, pose in (("initial", initial), ("final", final)):
+        if pose.position[2] <= 0.0:
+            raise InputError(f"{key}.position: the CoM must be above the ground (z > 0), "
+                             f"got z = {pose.position[2]:g}")
+    known = {"format", "name", "model", "timing", "initial", "final", "gait", "presets"}
+    extra = {k: v for k, v in d.items() if k not in known}
+    return Scenario(name, model, timing, initial, final, grid, extra)
+
+
+def load_json(path: str | os.PathLike, what: str = "file") -> dict:
+    """Read a JSON file; unreadable or malformed files raise ``InputError``."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such {what}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: cannot read ({e})") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise InputError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+
+
+def load_scenario(path: str | os.PathLike) -> Scenario:
+    d = load_json(path, "scenario file")
+    try:
+        return scenario_from_dict(d)
+    except InputError as e:
+        raise InputError(f"{path}: {e}") from None
+
+
+def write_json_atomic(path: str | os.PathLike, data: dict) -> None:
+    """Write JSON so that the file is either the old one or the complete new one."""
+    path = Path(path)
+    text = json.dumps(data, indent=1, allow_nan=False)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.write("\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def save_scenario(path: str | os.PathLike, scenario: Scenario) -> None:
+    write_json_atomic(path, scenario.to_dict())
