@@ -1,0 +1,122 @@
+"""Command line: ``quadruped-gui [solve|check] …``; with no arguments it opens the GUI.
+
+Exit codes: 0 success (solve: optimal or acceptable; check: every constraint within
+tolerance), 1 not converged / infeasible / cancelled / violated, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+import time
+
+from .errors import InputError
+
+EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's usage errors are bad input too
+        self.print_usage(sys.stderr)
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="quadruped-gui", description="Design, optimise and replay quadruped motions.")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    s = sub.add_parser("solve", help="solve a scenario file")
+    s.add_argument("scenario", help="scenario file (quadruped-gui/scenario@1)")
+    s.add_argument("--out", help="write the result file here")
+    s.add_argument("--hessian", choices=("exact", "limited-memory"), default="exact")
+    s.add_argument("--max-iter", type=int, default=None, help="IPOPT iteration limit (default 500)")
+    s.add_argument("--objective", choices=("regularised", "zero"), default="regularised",
+                   help="regularised (default) or the seed's zero objective")
+    s.add_argument("--quiet", action="store_true", help="print only the summary line")
+    c = sub.add_parser("check", help="re-evaluate a result file's constraints and fidelity")
+    c.add_argument("result", help="result file (quadruped-gui/result@1)")
+    c.add_argument("--tol", type=float, default=None, help="largest allowed violation (default 1e-6)")
+    g = sub.add_parser("gui", help="open the application window (the default)")
+    g.add_argument("scenario", nargs="?", help="scenario file to open")
+    return p
+
+
+def _solve(args) -> int:
+    from .scenario import load_scenario
+    from .trajopt import SolveOptions, solve
+    from .results import save_result
+
+    scenario = load_scenario(args.scenario)
+    kw = {"hessian": args.hessian, "objective": args.objective}
+    if args.max_iter is not None:
+        if args.max_iter < 0:
+            raise InputError(f"--max-iter: must be ≥ 0, got {args.max_iter}")
+        kw["max_iter"] = args.max_iter
+    options = SolveOptions(**kw)
+    t = scenario.timing
+    print(f"{scenario.name}: {t.n_knots} knots, dt {t.dt:g} s, {t.n_cycles} cycles × "
+          f"{t.slots_per_cycle} slots; hessian {options.hessian}", flush=True)
+    stop = threading.Event()
+    t0 = time.perf_counter()
+
+    def progress(k, inf_pr, inf_du):
+        if not args.quiet:
+            print(f"  iter {k:4d}  primal inf {inf_pr:9.2e}  dual inf {inf_du:9.2e}  "
+                  f"{time.perf_counter() - t0:7.2f} s", flush=True)
+
+    try:
+        result = solve(scenario, options, progress=progress, should_stop=stop.is_set)
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        print("cancelled", file=sys.stderr)
+        return EXIT_FAIL
+    if args.out:
+        save_result(args.out, scenario, result, options)
+    worst = max(result.violations, key=result.violations.get)
+    print(f"{scenario.name}: {result.status} (IPOPT {result.ipopt_status}: {result.ipopt_message}) "
+          f"in {result.iterations} iterations, {result.solve_seconds:.2f} s; largest violation "
+          f"{result.violations[worst]:.1e} ({worst})" + (f"; wrote {args.out}" if args.out else ""))
+    if not result.converged:
+        print(result.message, file=sys.stderr)
+    return EXIT_OK if result.converged else EXIT_FAIL
+
+
+def _check(args) -> int:
+    from .check import DEFAULT_TOL, check_result
+    from .results import load_result
+
+    d = load_result(args.result)
+    tol = DEFAULT_TOL if args.tol is None else args.tol
+    if not tol > 0:
+        raise InputError(f"--tol: must be positive, got {tol}")
+    report = check_result(d, tol=tol)
+    print(f"{d.get('name', '?')}: status {d.get('status')}, {len(d['arrays']['t'])} knots")
+    for line in report.lines():
+        print(line)
+    if report.passed:
+        print(f"PASS: every constraint within {tol:g}")
+        return EXIT_OK
+    print(f"FAIL: violated: {', '.join(report.violated)}")
+    return EXIT_FAIL
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or (argv[0] not in ("solve", "check", "gui", "-h", "--help")):
+        from .app import main as app_main
+        return app_main(argv)
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "solve":
+            return _solve(args)
+        if args.command == "check":
+            return _check(args)
+        from .app import main as app_main
+        return app_main([args.scenario] if args.scenario else [])
+    except InputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,106 @@
+"""Result files (``"format": "quadruped-gui/result@1"``): a solved motion with its context.
+
+Arrays are stored as nested lists: ``x`` (K × 25: p, v, q scalar-first, ω body frame,
+p_LF, p_LH, p_RF, p_RH), ``u`` ((K−1) × 12: f_LF, f_LH, f_RF, f_RH world frame, N),
+``contact`` (K × 4 booleans), ``t`` (K,) s.  ``model`` holds the resolved robot, with
+the foot boxes in the body frame relative to the CoM, so that ``check`` needs nothing
+but this file.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from .errors import InputError
+from .scenario import Scenario, load_json, scenario_from_dict, write_json_atomic
+from .srbd import NU, NX, N_LEGS, Model
+
+RESULT_FORMAT = "quadruped-gui/result@1"
+
+
+def resolved_model(model: Model) -> dict:
+    return {"mass": model.mass, "gravity": model.gravity, "inertia": model.inertia_matrix.tolist(),
+            "friction": model.friction, "force_limit": model.force_limit,
+            "nominal_feet": model.nominal_feet.tolist(), "foot_lower": model.foot_lower.tolist(),
+            "foot_upper": model.foot_upper.tolist()}
+
+
+def result_to_dict(scenario: Scenario, result, options=None) -> dict:
+    """The result file of a solve (``result`` a ``trajopt.SolveResult``)."""
+    d = {"format": RESULT_FORMAT, "name": scenario.name, "status": result.status,
+         "ipopt_status": result.ipopt_status, "ipopt_message": result.ipopt_message,
+         "message": result.message, "iterations": result.iterations,
+         "solve_seconds": round(float(result.solve_seconds), 4), "objective": result.objective,
+         "scenario": scenario.to_dict(), "model": resolved_model(scenario.model),
+         "initial": scenario.initial.to_dict(), "final": scenario.final.to_dict(),
+         "dt": scenario.timing.dt, "quaternion_step": "exp",
+         "t": np.round(result.t, 12).tolist(), "x": result.x.tolist(), "u": result.u.tolist(),
+         "contact": result.contact.astype(bool).tolist(),
+         "violations": {k: float(v) for k, v in result.violations.items()},
+         "problem": {"variables": result.n_variables, "constraints": result.n_constraints,
+                     "jacobian_nonzeros": result.jac_nnz, "hessian_nonzeros": result.hess_nnz}}
+    if options is not None:
+        d["options"] = {"hessian": options.hessian, "max_iter": options.max_iter,
+                        "objective": options.objective}
+    return d
+
+
+def save_result(path: str | os.PathLike, scenario: Scenario, result, options=None) -> None:
+    write_json_atomic(path, result_to_dict(scenario, result, options))
+
+
+def _array(d: dict, key: str, shape: tuple, dtype=float) -> np.ndarray:
+    if key not in d:
+        raise InputError(f"{key}: missing")
+    try:
+        arr = np.asarray(d[key], dtype=dtype)
+    except (TypeError, ValueError):
+        raise InputError(f"{key}: expected an array of numbers") from None
+    if arr.shape != shape:
+        raise InputError(f"{key}: expected shape {shape}, got {arr.shape}")
+    if arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
+        raise InputError(f"{key}: contains non-finite numbers")
+    return arr
+
+
+def validate_result(d) -> dict:
+    """Check a parsed result file's structure; returns a dict with numpy arrays added
+    under ``arrays`` (t, x, u, contact) and the scenario under ``scenario_obj``."""
+    if not isinstance(d, dict):
+        raise InputError("result: expected a JSON object")
+    if d.get("format") != RESULT_FORMAT:
+        raise InputError(f"format: expected {RESULT_FORMAT!r}, got {d.get('format')!r}")
+    if "t" not in d or not isinstance(d["t"], list) or len(d["t"]) < 2:
+        raise InputError("t: expected a list of at least 2 knot times")
+    k = len(d["t"])
+    arrays = {"t": _array(d, "t", (k,)), "x": _array(d, "x", (k, NX)), "u": _array(d, "u", (k - 1, NU)),
+              "contact": _array(d, "contact", (k, N_LEGS), dtype=bool)}
+    m = d.get("model")
+    if not isinstance(m, dict):
+        raise InputError("model: missing")
+    for key, shape in (("inertia", (3, 3)), ("nominal_feet", (4, 3)), ("foot_lower", (4, 3)),
+                       ("foot_upper", (4, 3))):
+        arrays["model." + key] = _array(m, key, shape)
+    for key in ("mass", "gravity", "friction", "force_limit"):
+        if not isinstance(m.get(key), (int, float)) or isinstance(m.get(key), bool):
+            raise InputError(f"model.{key}: expected a number")
+    if not isinstance(d.get("dt"), (int, float)) or d["dt"] <= 0:
+        raise InputError("dt: expected a positive number")
+    try:
+        scn = scenario_from_dict(d.get("scenario"))
+    except InputError as e:
+        raise InputError(f"scenario: {e}") from None
+    out = dict(d)
+    out["arrays"] = arrays
+    out["scenario_obj"] = scn
+    return out
+
+
+def load_result(path: str | os.PathLike) -> dict:
+    d = load_json(path, "result file")
+    try:
+        return validate_result(d)
+    except InputError as e:
+        raise InputError(f"{path}: {e}") from None
