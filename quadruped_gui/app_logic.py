@@ -1,0 +1,332 @@
+"""Display-free logic of the window: app state, field parsing, outcome messages, replay.
+
+Nothing here imports tkinter, so it is tested without a screen.
+
+App state (decides which buttons are enabled)::
+
+    IDLE ──START──▶ SOLVING ──Cancel──▶ CANCELLING
+      ▲               │ done/error          │ done/error
+      └── DONE ◀──────┴─────────────────────┘
+
+``DONE`` is ``IDLE`` after at least one solve ended (its outcome message is shown).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .srbd import P, Q, FEET, slerp
+
+SPEEDS = {"very slow": 0.1, "slow": 0.5, "normal": 1.0, "fast": 2.0, "very fast": 5.0}
+
+
+class AppState(enum.Enum):
+    IDLE = "idle"
+    SOLVING = "solving"
+    CANCELLING = "cancelling"
+    DONE = "done"
+
+
+@dataclass(frozen=True)
+class Controls:
+    """Which actions are enabled."""
+
+    start: bool
+    cancel: bool
+    show: bool
+    save_result: bool
+
+
+def controls_for(state: AppState, has_trajectory: bool) -> Controls:
+    """Enabled actions in ``state``; replay and saving need a trajectory, and work while
+    a new solve runs (the shown trajectory is the previous one)."""
+    busy = state in (AppState.SOLVING, AppState.CANCELLING)
+    return Controls(start=not busy, cancel=state is AppState.SOLVING,
+                    show=has_trajectory, save_result=has_trajectory)
+
+
+class SolveSession:
+    """The solve part of the app state: follows START, Cancel and the worker's messages
+    (``("iter", k, inf_pr, inf_du)``, ``("done", result_dict)``, ``("error", text)``)."""
+
+    def __init__(self, clock=time.monotonic):
+        self.state = AppState.IDLE
+        self.clock = clock
+        self.started_at = 0.0
+        self.iteration = 0
+        self.inf_pr = math.nan
+        self.inf_du = math.nan
+        self.history: list[tuple[int, float, float, float]] = []  # (k, inf_pr, inf_du, elapsed s)
+        self.outcome = ""
+        self.result: dict | None = None  # the last accepted (converged) result
+
+    def start(self) -> None:
+        if self.state in (AppState.SOLVING, AppState.CANCELLING):
+            raise RuntimeError("a solve is already running")
+        self.state = AppState.SOLVING
+        self.started_at = self.clock()
+        self.iteration = 0
+        self.inf_pr = self.inf_du = math.nan
+        self.history = []
+        self.outcome = ""
+
+    def cancel(self) -> bool:
+        """Ask to stop; True when a stop request must be sent to the worker."""
+        if self.state is AppState.SOLVING:
+            self.state = AppState.CANCELLING
+            return True
+        return False
+
+    @property
+    def elapsed(self) -> float:
+        return self.clock() - self.started_at
+
+    def progress_text(self) -> str:
+        if self.state is AppState.SOLVING or self.state is AppState.CANCELLING:
+            head = "cancelling…" if self.state is AppState.CANCELLING else "solving…"
+            if self.iteration == 0 and math.isnan(self.inf_pr):
+                return f"{head} setting up the problem · {self.elapsed:.1f} s"
+            return (f"{head} iteration {self.iteration} · primal infeasibility {self.inf_pr:.2e} · "
+                    f"dual {self.inf_du:.2e} · {self.elapsed:.1f} s")
+        return ""
+
+    def handle(self, message: tuple) -> str | None:
+        """Apply one worker message; returns "accepted" when a new trajectory came,
+        "rejected" when the solve ended without one, else None."""
+        kind = message[0]
+        if kind == "iter":
+            _, k, inf_pr, inf_du = message
+            self.iteration, self.inf_pr, self.inf_du = int(k), float(inf_pr), float(inf_du)
+            self.history.append((self.iteration, self.inf_pr, self.inf_du, self.elapsed))
+            return None
+        if self.state not in (AppState.SOLVING, AppState.CANCELLING):
+            return None  # a stale message of a solve already ended
+        if kind == "done":
+            result = message[1]
+            self.state = AppState.DONE
+            self.outcome = outcome_text(result)
+            if result_converged(result):
+                self.result = result
+                return "accepted"
+            if self.result is not None:
+                self.outcome += " The previous trajectory is kept."
+            return "rejected"
+        if kind == "error":
+            self.state = AppState.DONE
+            self.outcome = f"The solve failed: {message[1]}"
+            if self.result is not None:
+                self.outcome += " The previous trajectory is kept."
+            return "rejected"
+        raise ValueError(f"unknown worker message {kind!r}")
+
+
+CONVERGED = ("optimal", "acceptable")
+
+
+def result_converged(result: dict) -> bool:
+    return result.get("status") in CONVERGED
+
+
+def _worst_violation(result: dict) -> tuple[str, float] | None:
+    viol = result.get("violations") or result.get("max_violation") or {}
+    if not isinstance(viol, dict) or not viol:
+        return None
+    items = [(k, float(v)) for k, v in viol.items() if isinstance(v, (int, float))]
+    if not items:
+        return None
+    return max(items, key=lambda kv: kv[1])
+
+
+def outcome_text(result: dict) -> str:
+    """One plain-words sentence (or two) on how a solve ended: the solver's own
+    ``message`` when the result has one, else one made from its status."""
+    msg = result.get("message")
+    if isinstance(msg, str) and msg.strip():
+        return msg.strip()
+    return status_text(result)
+
+
+def status_text(result: dict) -> str:
+    """The sentence of ``outcome_text`` made from status, iterations and violations."""
+    status = result.get("status", "failed")
+    n = result.get("iterations", 0)
+    secs = result.get("solve_seconds")
+    took = f" in {secs:.1f} s" if isinstance(secs, (int, float)) else ""
+    its = f"{n} iteration{'s' if n != 1 else ''}"
+    worst = _worst_violation(result)
+    worst_text = f" The most violated constraint group is {worst[0]} ({worst[1]:.2g})." if worst else ""
+    if status == "optimal":
+        return f"Converged: a feasible motion was found after {its}{took}."
+    if status == "acceptable":
+        return (f"Converged to the acceptable tolerance after {its}{took} "
+                f"(slightly looser than optimal).{worst_text}")
+    if status == "max_iter":
+        return f"Not converged after {its}{took} (the iteration limit).{worst_text}"
+    if status == "infeasible":
+        return f"Infeasible: the solver found no motion that meets every constraint.{worst_text}"
+    if status == "cancelled":
+        return f"Cancelled after {its}{took}."
+    msg = result.get("message") or "unknown reason"
+    return f"The solve failed: {msg}.{worst_text}"
+
+
+# --------------------------------------------------------------------------------------
+# Field parsing.
+
+
+def parse_number(label: str, text: str, *, lo: float | None = None, hi: float | None = None,
+                 positive: bool = False) -> float:
+    """A finite float from an entry's text, else ``InputError`` saying why."""
+    s = str(text).strip().replace(",", ".") if text is not None else ""
+    if not s:
+        raise InputError(f"{label}: enter a number")
+    try:
+        x = float(s)
+    except ValueError:
+        raise InputError(f"{label}: {text!r} is not a number") from None
+    if not math.isfinite(x):
+        raise InputError(f"{label}: must be finite")
+    if positive and x <= 0.0:
+        raise InputError(f"{label}: must be positive, got {x:g}")
+    if lo is not None and x < lo:
+        raise InputError(f"{label}: must be at least {lo:g}, got {x:g}")
+    if hi is not None and x > hi:
+        raise InputError(f"{label}: must be at most {hi:g}, got {x:g}")
+    return x
+
+
+def fmt(x: float) -> str:
+    """Short text of a float for an entry (round-trips to 10 significant digits)."""
+    return f"{float(x):.10g}"
+
+
+# --------------------------------------------------------------------------------------
+# Trajectories and replay.
+
+
+class Trajectory:
+    """A solved motion to replay: knot times ``t`` (K,) s, states ``x`` (K, 25), contacts
+    ``contact`` (K, 4) bool, from a result dict (``"quadruped-gui/result@1"``)."""
+
+    def __init__(self, t, x, contact, result: dict | None = None):
+        self.t = np.asarray(t, dtype=float)
+        self.x = np.asarray(x, dtype=float)
+        self.contact = np.asarray(contact, dtype=bool)
+        self.result = result
+        if self.t.ndim != 1 or self.x.shape != (len(self.t), 25) or self.contact.shape != (len(self.t), 4):
+            raise InputError(f"result: expected t (K,), x (K, 25) and contact (K, 4); got "
+                             f"{self.t.shape}, {self.x.shape}, {self.contact.shape}")
+        if len(self.t) < 2:
+            raise InputError("result: a trajectory needs at least two knots")
+
+    @classmethod
+    def from_result(cls, result: dict) -> "Trajectory":
+        try:
+            return cls(result["t"], result["x"], result["contact"], result)
+        except KeyError as e:
+            raise InputError(f"result: missing {e.args[0]!r}") from None
+        except (TypeError, ValueError) as e:
+            raise InputError(f"result: malformed trajectory ({e})") from None
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+    def sample(self, time_s: float):
+        """State at ``time_s`` (clamped): position (3,), quat (4,), feet (4, 3) world, and
+        contacts (4,) of the knot interval it falls in. Positions and feet are
+        interpolated linearly, the orientation by slerp."""
+        t = self.t
+        time_s = min(max(float(time_s), t[0]), t[-1])
+        k = int(np.searchsorted(t, time_s, side="right") - 1)
+        k = min(max(k, 0), len(t) - 2)
+        a = (time_s - t[k]) / (t[k + 1] - t[k])
+        x0, x1 = self.x[k], self.x[k + 1]
+        pos = (1 - a) * x0[P] + a * x1[P]
+        q0, q1 = x0[Q], x1[Q]
+        quat = slerp(q0 / np.linalg.norm(q0), q1 / np.linalg.norm(q1), np.array([a]))[0]
+        feet = ((1 - a) * x0[FEET] + a * x1[FEET]).reshape(4, 3)
+        contact = self.contact[k + 1] if a >= 1.0 - 1e-9 else self.contact[k]
+        return pos, quat, feet, contact
+
+    def com_path(self) -> np.ndarray:
+        return self.x[:, P].copy()
+
+
+class ReplayClock:
+    """Wall-clock replay time: motion time = start + speed · (wall − wall0), paused or
+    playing, clamped to ``[0, duration]``."""
+
+    def __init__(self, duration: float, speed: float = 1.0, clock=time.perf_counter):
+        self.duration = float(duration)
+        self.speed = float(speed)
+        self.clock = clock
+        self._t0 = 0.0       # motion time at _wall0
+        self._wall0 = clock()
+        self.playing = False
+
+    def time(self) -> float:
+        if not self.playing:
+            return self._t0
+        return min(self.duration, self._t0 + self.speed * (self.clock() - self._wall0))
+
+    @property
+    def finished(self) -> bool:
+        return self.time() >= self.duration - 1e-12
+
+    def play(self, from_time: float | None = None) -> None:
+        t = self.time() if from_time is None else from_time
+        if from_time is None and t >= self.duration - 1e-12:
+            t = 0.0  # replay from the start
+        self._t0 = min(max(float(t), 0.0), self.duration)
+        self._wall0 = self.clock()
+        self.playing = True
+
+    def pause(self) -> None:
+        self._t0 = self.time()
+        self.playing = False
+
+    def seek(self, t: float) -> None:
+        self._t0 = min(max(float(t), 0.0), self.duration)
+        self._wall0 = self.clock()
+
+    def set_speed(self, speed: float) -> None:
+        self._t0 = self.time()
+        self._wall0 = self.clock()
+        self.speed = float(speed)
+
+
+# --------------------------------------------------------------------------------------
+# Timing choices.
+
+
+def _nearest(values: list[float], current: float) -> float:
+    return min(values, key=lambda v: (abs(math.log(v / current)), -v))
+
+
+def cascade_timing(total: float, cycle: float, gait: float, dt: float):
+    """The timing nearest to the requested one that divides evenly, and the values to
+    offer: returns ``(Timing, {"cycle": [...], "gait": [...], "dt": [...]})``.
+
+    The total time is kept; each later choice keeps its value when it still divides the
+    one before it, else takes the nearest value that does.
+    """
+    from .gait import Timing, offered_cycle_periods, offered_dts, offered_gait_periods
+
+    cycles = offered_cycle_periods(total)
+    if not cycles:
+        raise InputError(f"total time: no cycle period divides {total:g} s")
+    cycle = cycle if cycle in cycles else _nearest(cycles, cycle)
+    gaits = offered_gait_periods(cycle)
+    gait = gait if gait in gaits else _nearest(gaits, gait)
+    dts = offered_dts(gait)
+    if not dts:
+        raise InputError(f"gait period: no time step divides {gait:g} s")
+    dt = dt if dt in dts else _nearest(dts, dt)
+    return Timing(total, cycle, gait, dt), {"cycle": cycles, "gait": gaits, "dt": dts}

@@ -1,0 +1,245 @@
+"""Solving off the Tk thread: a worker thread or a child process, speaking one protocol.
+
+Messages (plain tuples, put on a queue, drained by the window's ``after()`` loop)::
+
+    ("iter", k, inf_pr, inf_du)   one IPOPT iteration (from its intermediate callback)
+    ("done", result_dict)          the solve ended; the "quadruped-gui/result@1" dict
+    ("error", message)             it could not run (bad input, solver crash)
+
+``ProcessSolver`` (the default) runs ``trajopt.solve`` in a child process started
+with the ``spawn`` method: cyipopt calls IPOPT while holding Python's GIL, so a thread
+would stall the Tk loop for the length of each factorisation (``benchmarks/bench_gui.py``
+measures both). The child is started once and kept for the next solves, so only the
+first START pays for importing the solver; Cancel sets a shared ``Event`` that the
+solve's ``should_stop`` reads at every iteration; ``close()`` stops the child and, if
+it does not end within its timeout, terminates it.
+
+This module never imports tkinter (the child imports it by name).
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import multiprocessing as mp
+import queue
+import threading
+from typing import Callable
+
+from .errors import InputError
+
+log = logging.getLogger(__name__)
+
+DEFAULT_SOLVER = "quadruped_gui.trajopt:solve"
+
+
+def _load(solver: str) -> Callable:
+    module_name, _, name = solver.partition(":")
+    return getattr(importlib.import_module(module_name), name or "solve")
+
+
+def _options(solver: str, options: dict | None):
+    """The solver's options object (``SolveOptions(**options)`` of its module) or None."""
+    if not options:
+        return None
+    module = importlib.import_module(solver.partition(":")[0])
+    cls = getattr(module, "SolveOptions", None)
+    return cls(**options) if cls is not None else options
+
+
+def run_job(scenario_dict: dict, options: dict | None, emit: Callable[[tuple], None],
+            should_stop: Callable[[], bool], solver: str = DEFAULT_SOLVER) -> None:
+    """Solve one scenario, emitting the protocol's messages; never raises.
+
+    ``solver`` names ``module:function`` with trajopt.solve's signature; a function
+    that returns a dict has it sent as the result as it is (for tests).
+    """
+    try:
+        from .scenario import scenario_from_dict
+
+        scenario = scenario_from_dict(scenario_dict)
+        solve = _load(solver)
+        opts = _options(solver, options)
+
+        def progress(k, inf_pr, inf_du):
+            emit(("iter", int(k), float(inf_pr), float(inf_du)))
+
+        kwargs = {"progress": progress, "should_stop": should_stop}
+        if opts is not None:
+            kwargs["options"] = opts
+        result = solve(scenario, **kwargs)
+        if not isinstance(result, dict):
+            from .results import result_to_dict
+
+            result = result_to_dict(scenario, result, opts) if opts is not None else \
+                result_to_dict(scenario, result)
+        emit(("done", result))
+    except InputError as e:
+        emit(("error", str(e)))
+    except Exception as e:  # reported to the user, logged with its traceback
+        log.exception("solve failed")
+        emit(("error", f"{type(e).__name__}: {e}"))
+
+
+class ThreadSolver:
+    """Runs ``run_job`` in a daemon thread of this process."""
+
+    kind = "thread"
+
+    def __init__(self, solver: str = DEFAULT_SOLVER):
+        self.solver = solver
+        self._queue: queue.Queue = queue.Queue()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def warm_up(self) -> None:
+        pass
+
+    @property
+    def busy(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def start(self, scenario_dict: dict, options: dict | None = None) -> None:
+        if self.busy:
+            raise RuntimeError("a solve is already running")
+        self._stop = threading.Event()
+        self._queue = queue.Queue()
+        stop = self._stop
+        self._thread = threading.Thread(
+            target=run_job, args=(scenario_dict, options, self._queue.put, stop.is_set, self.solver),
+            name="quadruped-gui-solve", daemon=True)
+        self._thread.start()
+
+    def poll(self) -> list[tuple]:
+        out = []
+        while True:
+            try:
+                out.append(self._queue.get_nowait())
+            except queue.Empty:
+                return out
+
+    def cancel(self) -> None:
+        self._stop.set()
+
+    def close(self, timeout: float = 2.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+
+def _serve(jobs, out, stop, solver: str) -> None:
+    """Child process: import the solver at once, then run jobs until ``None`` arrives."""
+    try:
+        _load(solver)
+    except Exception:  # reported when a job runs
+        pass
+    while True:
+        job = jobs.get()
+        if job is None:
+            break
+        job_id, scenario_dict, options = job
+        run_job(scenario_dict, options, lambda m, j=job_id: out.put((j, m)), stop.is_set, solver)
+
+
+class ProcessSolver:
+    """Runs ``run_job`` in a long-lived child process (``spawn``)."""
+
+    kind = "process"
+
+    def __init__(self, solver: str = DEFAULT_SOLVER):
+        self.solver = solver
+        self._ctx = mp.get_context("spawn")
+        self._proc = None
+        self._jobs = self._out = self._stop = None
+        self._job = 0
+        self._busy = False
+
+    def warm_up(self) -> None:
+        """Start the child now (it imports the solver while the user edits)."""
+        self._ensure()
+
+    def _ensure(self) -> None:
+        if self._proc is not None and self._proc.is_alive():
+            return
+        self._jobs, self._out, self._stop = self._ctx.Queue(), self._ctx.Queue(), self._ctx.Event()
+        self._proc = self._ctx.Process(target=_serve, args=(self._jobs, self._out, self._stop, self.solver),
+                                       name="quadruped-gui-solver", daemon=True)
+        self._proc.start()
+        log.info("solver process %s started", self._proc.pid)
+
+    @property
+    def busy(self) -> bool:
+        return self._busy
+
+    @property
+    def pid(self) -> int | None:
+        return self._proc.pid if self._proc is not None else None
+
+    def start(self, scenario_dict: dict, options: dict | None = None) -> None:
+        if self._busy:
+            raise RuntimeError("a solve is already running")
+        self._ensure()
+        self._stop.clear()
+        self._job += 1
+        self._jobs.put((self._job, scenario_dict, options))
+        self._busy = True
+
+    def poll(self) -> list[tuple]:
+        out = []
+        if self._out is None:
+            return out
+        while True:
+            try:
+                job, msg = self._out.get_nowait()
+            except queue.Empty:
+                break
+            except (EOFError, OSError):
+                break
+            if job != self._job:
+                continue
+            if msg[0] in ("done", "error"):
+                self._busy = False
+            out.append(msg)
+        if self._busy and not self._proc.is_alive():
+            self._busy = False
+            out.append(("error", f"the solver process ended unexpectedly (exit code {self._proc.exitcode})"))
+        return out
+
+    def cancel(self) -> None:
+        if self._stop is not None:
+            self._stop.set()
+
+    def close(self, timeout: float = 1.0) -> None:
+        """Stop the child: cancel, ask it to end, terminate it if it does not in time."""
+        proc = self._proc
+        if proc is None:
+            return
+        self._proc = None
+        self._busy = False
+        try:
+            self._stop.set()
+            self._jobs.put(None)
+            proc.join(timeout)
+            if proc.is_alive():
+                log.info("solver process %s did not stop in %.1f s; terminating it", proc.pid, timeout)
+                proc.terminate()
+                proc.join(2.0)
+            if proc.is_alive():
+                proc.kill()
+                proc.join(1.0)
+        finally:
+            for q in (self._jobs, self._out):
+                try:
+                    q.close()
+                    q.cancel_join_thread()
+                except Exception:
+                    pass
+
+
+def make_solver(kind: str = "process", solver: str = DEFAULT_SOLVER):
+    """A ``ProcessSolver`` ("process") or ``ThreadSolver`` ("thread")."""
+    if kind == "thread":
+        return ThreadSolver(solver)
+    if kind == "process":
+        return ProcessSolver(solver)
+    raise ValueError(f"unknown worker kind {kind!r}")
