@@ -501,47 +501,60 @@ class UnitQuaternion(Group):
 
 
 class Regulariser:
-    """``J = w_f dt Σ|f_k/mg|² + w_df Σ|(f_{k+1} − f_k)/mg|² + w_ω dt Σ|ω_k|²``.
+    """Quadratic regulariser of smoothness and effort, forces scaled by m g::
 
-    With all weights zero this is the seed's pure feasibility problem.
+        J = w_f dt Σ_k |f_k/mg|² + w_df Σ_k |(f_{k+1} − f_k)/mg|²
+            + w_ω dt Σ_k |ω_k|² + w_dω Σ_k |ω_{k+1} − ω_k|²
+
+    With all weights zero this is the seed's pure feasibility problem.  The Hessian is
+    constant (diagonal plus the couplings of consecutive knots).
     """
 
-    def __init__(self, lay: Layout, model: Model, dt: float, w_force: float, w_rate: float, w_omega: float):
-        self.lay = lay
-        self.sf = 1.0 / model.weight ** 2
-        self.cf = w_force * dt * self.sf
-        self.cr = w_rate * self.sf
-        self.cw = w_omega * dt
-        self.active = any(c > 0 for c in (self.cf, self.cr, self.cw))
+    def __init__(self, lay: Layout, model: Model, dt: float, w_force: float, w_rate: float,
+                 w_omega: float, w_omega_rate: float):
         K = lay.K
-        nu = NU * (K - 1)
-        ui = lay.u(0) + np.arange(nu)
+        sf = 1.0 / model.weight ** 2
+        ui = lay.u(0) + np.arange(NU * (K - 1))
         wi = (lay.x(np.arange(K))[:, None] + W0 + np.arange(3)).ravel()
-        rows, cols, vals = [ui, wi], [ui, wi], [np.full(nu, 2 * self.cf), np.full(wi.size, 2 * self.cw)]
-        if K > 2:
-            a, b = ui[:-NU], ui[NU:]  # f_k and f_{k+1}
-            rows += [a, b, b]
-            cols += [a, b, a]
-            vals += [np.full(a.size, 2 * self.cr), np.full(a.size, 2 * self.cr), np.full(a.size, -2 * self.cr)]
+        # (indices (N, d) per knot, weight of Σ|v|², weight of Σ|v_{k+1} − v_k|²)
+        self.terms = [(ui.reshape(K - 1, NU), w_force * dt * sf, w_rate * sf),
+                      (wi.reshape(K, 3), w_omega * dt, w_omega_rate)]
+        self.active = any(c > 0 for _, a, b in self.terms for c in (a, b))
+        rows, cols, vals = [], [], []
+        for idx, ca, cb in self.terms:
+            rows.append(idx.ravel())
+            cols.append(idx.ravel())
+            vals.append(np.full(idx.size, 2.0 * ca))
+            if len(idx) > 1:
+                a, b = idx[:-1].ravel(), idx[1:].ravel()
+                rows += [a, b, b]
+                cols += [a, b, a]
+                vals += [np.full(a.size, 2.0 * cb), np.full(a.size, 2.0 * cb), np.full(a.size, -2.0 * cb)]
         self.h_rows = np.concatenate(rows)
         self.h_cols = np.concatenate(cols)
         self.h_vals = np.concatenate(vals)
 
-    def value(self, xs, us) -> float:
+    def value(self, z) -> float:
         if not self.active:
             return 0.0
-        df = np.diff(us, axis=0)
-        return float(self.cf * np.sum(us * us) + self.cr * np.sum(df * df) + self.cw * np.sum(xs[:, 10:13] ** 2))
+        total = 0.0
+        for idx, ca, cb in self.terms:
+            v = z[idx]
+            d = np.diff(v, axis=0)
+            total += ca * np.sum(v * v) + cb * np.sum(d * d)
+        return float(total)
 
-    def gradient(self, xs, us) -> np.ndarray:
-        gx = np.zeros_like(xs)
-        gx[:, 10:13] = 2.0 * self.cw * xs[:, 10:13]
-        gu = 2.0 * self.cf * us
-        if len(us) > 1:
-            df = np.diff(us, axis=0)
-            gu[1:] += 2.0 * self.cr * df
-            gu[:-1] -= 2.0 * self.cr * df
-        return np.concatenate([gx.ravel(), gu.ravel()])
+    def gradient(self, z) -> np.ndarray:
+        g = np.zeros_like(z)
+        for idx, ca, cb in self.terms:
+            v = z[idx]
+            gv = 2.0 * ca * v
+            if len(v) > 1:
+                d = np.diff(v, axis=0)
+                gv[1:] += 2.0 * cb * d
+                gv[:-1] -= 2.0 * cb * d
+            g[idx] += gv
+        return g
 
 
 # --------------------------------------------------------------------------------------
@@ -555,9 +568,10 @@ class SolveOptions:
     hessian: str = "exact"  # or "limited-memory"
     max_iter: int = 500
     objective: str = "regularised"
-    w_force: float = 1e-3
-    w_rate: float = 1e-2
-    w_omega: float = 1e-3
+    w_force: float = 0.1
+    w_rate: float = 0.1
+    w_omega: float = 0.1
+    w_omega_rate: float = 0.1
     unit_quaternion_constraint: bool = False
     tol: float = 1e-6
     constr_viol_tol: float = 1e-8
@@ -641,7 +655,8 @@ class QuadrupedNLP:
         self.m = int(self.offsets[-1])
         cl, cu = zip(*(g.bounds() for g in self.groups))
         self.cl, self.cu = np.concatenate(cl), np.concatenate(cu)
-        w = (0.0, 0.0, 0.0) if options.objective == "zero" else (options.w_force, options.w_rate, options.w_omega)
+        w = (0.0,) * 4 if options.objective == "zero" else (
+            options.w_force, options.w_rate, options.w_omega, options.w_omega_rate)
         self.reg = Regulariser(lay, model, dt, *w)
         # Declared structures.
         jr, jc = [], []
@@ -722,10 +737,10 @@ class QuadrupedNLP:
 
     # cyipopt callbacks ---------------------------------------------------------------
     def objective(self, z):
-        return self.reg.value(*self.lay.split(z))
+        return self.reg.value(z)
 
     def gradient(self, z):
-        return self.reg.gradient(*self.lay.split(z))
+        return self.reg.gradient(z)
 
     def constraints(self, z):
         xs, us = self.lay.split(z)

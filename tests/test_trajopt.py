@@ -1,0 +1,211 @@
+import json
+import threading
+
+import numpy as np
+import pytest
+from scipy import sparse
+
+from builders import make_scenario
+from quadruped_gui import srbd
+from quadruped_gui.check import check_result
+from quadruped_gui.errors import InputError
+from quadruped_gui.results import result_to_dict, validate_result
+from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, exp_step, exp_step_hessian, solve
+
+
+@pytest.mark.parametrize("scale", [0.0, 1e-9, 1e-4, 0.05, 0.3, 1.0, 3.0, 30.0])
+def test_exp_step_derivatives(scale):
+    rng = np.random.default_rng(7)
+    dt = 0.1
+    w = scale * rng.standard_normal((3, 3)) if scale else np.zeros((3, 3))
+    e, jac = exp_step(w, dt)
+    np.testing.assert_allclose(np.linalg.norm(e, axis=1), 1.0, atol=1e-14)
+    np.testing.assert_allclose(e, srbd.quat_exp(0.5 * dt * w), atol=1e-14)
+    wts = rng.standard_normal((3, 4))
+    hess = exp_step_hessian(w, dt, wts)
+    eps = 1e-6
+    for j in range(3):
+        d = np.zeros(3)
+        d[j] = eps
+        ep, jp = exp_step(w + d, dt)
+        em, jm = exp_step(w - d, dt)
+        np.testing.assert_allclose(jac[:, :, j], (ep - em) / (2 * eps), atol=1e-9)
+        fd = np.einsum("ki,kil->kl", wts, (jp - jm) / (2 * eps))
+        np.testing.assert_allclose(hess[:, j, :], fd, atol=1e-8)
+
+
+def dense_jacobian(nlp, z):
+    return sparse.coo_matrix((nlp.jacobian(z), nlp.jacobianstructure()), shape=(nlp.m, nlp.n)).toarray()
+
+
+@pytest.mark.parametrize("seed, unit_q, objective", [(0, False, "regularised"), (1, True, "regularised"),
+                                                     (2, False, "zero")])
+def test_whole_problem_jacobian_and_hessian_match_finite_differences(seed, unit_q, objective):
+    scn = make_scenario(total_time=0.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot"],
+                        goal=(1.2, 1.1, 0.45), goal_euler=(30.0, 5.0, -5.0))
+    nlp = QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=unit_q, objective=objective))
+    rng = np.random.default_rng(seed)
+    z = nlp.initial_guess() + 0.2 * rng.standard_normal(nlp.n)
+    z[nlp.lay.n_x:] *= 50.0  # forces of realistic size
+    lam = rng.standard_normal(nlp.m)
+    sigma = 0.7
+    eps = 1e-6
+    jac = dense_jacobian(nlp, z)
+    h = sparse.coo_matrix((nlp.hessian(z, lam, sigma), nlp.hessianstructure()), shape=(nlp.n, nlp.n)).toarray()
+    rows, cols = nlp.hessianstructure()
+    assert (rows >= cols).all()  # lower triangle only
+    h = h + np.tril(h, -1).T
+    jfd = np.zeros_like(jac)
+    hfd = np.zeros_like(h)
+    gfd = np.zeros(nlp.n)
+
+    def grad_lagrangian(z):
+        return sigma * nlp.gradient(z) + dense_jacobian(nlp, z).T @ lam
+
+    for j in range(nlp.n):
+        d = np.zeros(nlp.n)
+        d[j] = eps
+        jfd[:, j] = (nlp.constraints(z + d) - nlp.constraints(z - d)) / (2 * eps)
+        hfd[:, j] = (grad_lagrangian(z + d) - grad_lagrangian(z - d)) / (2 * eps)
+        gfd[j] = (nlp.objective(z + d) - nlp.objective(z - d)) / (2 * eps)
+    np.testing.assert_allclose(nlp.gradient(z), gfd, atol=1e-6 * max(1.0, np.abs(gfd).max()))
+    # the dense comparison covers the entries outside the declared structures too
+    np.testing.assert_allclose(jac, jfd, atol=1e-6 * max(1.0, np.abs(jfd).max()))
+    np.testing.assert_allclose(h, hfd, atol=1e-6 * max(1.0, np.abs(hfd).max()))
+    mask = np.zeros_like(jac, dtype=bool)
+    mask[nlp.jac.rows, nlp.jac.cols] = True
+    assert np.abs(jfd[~mask]).max(initial=0.0) < 1e-7
+
+
+def test_structure_is_fixed_and_declared():
+    scn = make_scenario()
+    nlp = QuadrupedNLP(scn)
+    r1, c1 = nlp.jacobianstructure()
+    z = nlp.initial_guess()
+    z[:] = 0.0  # values that vanish do not change the structure
+    assert len(nlp.jacobian(z)) == len(r1) == nlp.jac.nnz
+    assert len(nlp.hessian(z, np.zeros(nlp.m), 1.0)) == nlp.hess.nnz
+    r2, c2 = nlp.jacobianstructure()
+    assert (r1 == r2).all() and (c1 == c2).all()
+    assert nlp.n == 37 * scn.timing.n_knots - 12
+
+
+def test_bounds_fix_start_goal_and_contacts():
+    scn = make_scenario(goal_euler=(200.0, 0, 0))
+    nlp = QuadrupedNLP(scn)
+    K = nlp.K
+    xl = nlp.lb[:25 * K].reshape(K, 25)
+    xu = nlp.ub[:25 * K].reshape(K, 25)
+    np.testing.assert_array_equal(xl[0], xu[0])
+    np.testing.assert_array_equal(xl[-1, 0:6], xu[-1, 0:6])
+    assert (xl[-1, 10:13] < -1e19).all()  # final ω free
+    assert nlp.q_goal @ nlp.q_start >= 0.0  # goal sign nearest the start
+    feet_z = xu[:, 13:].reshape(K, 4, 3)[:, :, 2]
+    assert ((feet_z == 0.0) == nlp.contact).all() or (feet_z[nlp.contact] == 0).all()
+    ul = nlp.lb[25 * K:].reshape(K - 1, 4, 3)
+    uu = nlp.ub[25 * K:].reshape(K - 1, 4, 3)
+    swing = ~nlp.contact[:-1]
+    assert (uu[swing] == 0).all() and (ul[swing] == 0).all()
+    assert (ul[~swing][:, 2] == 0).all()
+    assert np.isclose(uu.max(), scn.model.force_limit)
+
+
+def checked(scn, result):
+    d = validate_result(json.loads(json.dumps(result_to_dict(scn, result))))
+    return check_result(d)
+
+
+@pytest.mark.slow
+def test_small_solve_is_optimal_and_passes_check():
+    scn = make_scenario(total_time=1.0, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot", "trot"],
+                        goal=(1.3, 1.1, 0.42), goal_euler=(20.0, 0.0, 0.0))
+    seen = []
+    r = solve(scn, progress=lambda k, p, d: seen.append((k, p, d)))
+    assert r.status == "optimal" and r.converged
+    assert r.iterations == seen[-1][0] and len(seen) >= r.iterations
+    assert r.max_violation <= 1e-6
+    rep = checked(scn, r)
+    assert rep.passed, rep.lines()
+    np.testing.assert_allclose(r.x[-1, 0:3], [1.3, 1.1, 0.42], atol=1e-8)
+    assert srbd.quat_angle(r.x[-1, 6:10], scn.final.quat) < 1e-6
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["turn_in_place", "light_robot_low_gravity", "pronk", "bound",
+                                  "tilted_goal", "limited_memory", "zero_objective", "unit_q_constraint"])
+def test_varied_scenarios_converge(case):
+    opts = SolveOptions()
+    if case == "turn_in_place":
+        scn = make_scenario(total_time=2.0, cycle_period=1.0, gait_period=0.25, presets=["trot", "trot"],
+                            goal=(1.0, 1.0, 0.42), goal_euler=(90.0, 0, 0))
+    elif case == "light_robot_low_gravity":
+        model = {"mass": 12.0, "gravity": 3.71, "body_size": [0.6, 0.3, 0.1],
+                 "inertia": {"xx": 0.1, "yy": 0.37, "zz": 0.45, "xy": 0, "xz": 0, "yz": 0},
+                 "feet": {"lf_xy": [0.2, 0.1], "leg_height": 0.25, "lf_to_lh": 0.4, "lf_to_rf": 0.2}}
+        scn = make_scenario(total_time=2.0, cycle_period=1.0, gait_period=0.25, presets=["walk", "walk"],
+                            start=(1, 1, 0.3), goal=(1.4, 1.2, 0.3), goal_euler=(-30, 0, 0), model=model)
+    elif case == "pronk":
+        scn = make_scenario(total_time=2.0, cycle_period=1.0, gait_period=0.25, presets=["jump", "jump"],
+                            goal=(1.8, 1.0, 0.42))
+    elif case == "bound":
+        scn = make_scenario(total_time=2.0, cycle_period=1.0, gait_period=0.25, presets=["run", "run"],
+                            goal=(2.5, 1.0, 0.42))
+    elif case == "tilted_goal":
+        scn = make_scenario(total_time=2.0, cycle_period=1.0, gait_period=0.25, presets=["trot", "trot"],
+                            goal=(1.2, 1.0, 0.40), goal_euler=(10.0, 8.0, -6.0))
+    else:
+        scn = make_scenario(total_time=2.0, cycle_period=1.0, gait_period=0.25, presets=["trot", "trot"],
+                            goal=(1.5, 1.3, 0.42), goal_euler=(30.0, 0, 0))
+        opts = {"limited_memory": SolveOptions(hessian="limited-memory", objective="zero"),
+                "zero_objective": SolveOptions(objective="zero"),
+                "unit_q_constraint": SolveOptions(unit_quaternion_constraint=True)}[case]
+    r = solve(scn, opts)
+    assert r.converged, r.message
+    rep = checked(scn, r)
+    assert rep.passed, rep.lines()
+
+
+@pytest.mark.slow
+def test_cancel_stops_the_solve():
+    scn = make_scenario(total_time=4.0, cycle_period=1.0, gait_period=0.25, dt=0.01, presets=["trot"] * 4,
+                        goal=(2.0, 1.5, 0.42), goal_euler=(60.0, 0, 0))
+    stop = threading.Event()
+    iters = []
+
+    def progress(k, p, d):
+        iters.append(k)
+        if k == 3:
+            stop.set()
+    r = solve(scn, progress=progress, should_stop=stop.is_set)
+    assert r.status == "cancelled" and not r.converged
+    assert max(iters) == 3 and "Cancelled after 3 iterations" in r.message
+
+
+@pytest.mark.slow
+def test_feet_cannot_move_in_all_contact():
+    # With every foot in contact throughout, no foot may slide, but the goal stance differs.
+    scn = make_scenario(total_time=1.0, cycle_period=0.5, gait_period=0.5, presets=["all C", "all C"],
+                        goal=(1.1, 1.0, 0.40), goal_euler=(10.0, 0, 0))
+    r = solve(scn)
+    assert r.status == "infeasible"
+    assert "no slip" in r.message
+
+
+@pytest.mark.slow
+def test_infeasible_gait_is_reported_with_the_violated_group():
+    # All feet in the air for a whole second, yet the robot must end where it started, at rest.
+    scn = make_scenario(total_time=1.0, cycle_period=0.5, gait_period=0.25, presets=["all S", "all S"],
+                        goal=(1.0, 1.0, 0.42))
+    r = solve(scn, SolveOptions(max_iter=200))
+    assert not r.converged
+    assert r.status in ("infeasible", "max_iter", "failed")
+    worst = max(r.violations, key=r.violations.get)
+    assert r.violations[worst] > 1e-3
+    assert worst.replace("_", " ") in r.message
+
+
+def test_solve_options_validation():
+    with pytest.raises(InputError, match="hessian"):
+        SolveOptions(hessian="bfgs")
+    with pytest.raises(InputError, match="max iterations"):
+        SolveOptions(max_iter=-1)
