@@ -1,0 +1,160 @@
+"""Solver benchmark: prints markdown tables (copy them into BENCHMARKS.md).
+
+    python benchmarks/bench_solver.py            # everything (about 10 minutes on 2 cores)
+    python benchmarks/bench_solver.py --quick    # 1 repeat, no 20 s trot
+
+Tables: (1) every file in examples/ under three settings — the default (exact Hessian,
+regularised objective), limited-memory with the same objective, and the report's
+setting (limited-memory, zero objective, 100 iterations) — with status, iterations and
+the median wall time of the repeats; (2) zero vs regularised objective by RK4 fidelity
+(``check``); (3) cost per Jacobian / Hessian evaluation against K; (4) the 20 s,
+dt = 0.01 trot: time, iterations, peak memory (in a child process).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from quadruped_gui.check import check_result  # noqa: E402
+from quadruped_gui.results import result_to_dict, validate_result  # noqa: E402
+from quadruped_gui.scenario import load_scenario, scenario_from_dict  # noqa: E402
+from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
+
+SETTINGS = {
+    "exact (default)": SolveOptions(),
+    "limited-memory": SolveOptions(hessian="limited-memory"),
+    "report: LM, zero obj, 100 it": SolveOptions(hessian="limited-memory", objective="zero", max_iter=100),
+}
+
+
+def trot(total_time: float, dt: float) -> dict:
+    n = int(round(total_time))
+    return {"format": "quadruped-gui/scenario@1", "name": f"trot_{total_time:g}s_dt{dt:g}",
+            "timing": {"total_time": total_time, "cycle_period": 1.0, "gait_period": 0.5, "dt": dt},
+            "initial": {"position": [1, 1, 0.42], "euler_zyx_deg": [0, 0, 0]},
+            "final": {"position": [1 + 0.1 * total_time, 1, 0.42], "euler_zyx_deg": [0, 0, 0]},
+            "presets": ["trot"] * n}
+
+
+def fidelity(scn, result):
+    rep = check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, result)))))
+    return rep
+
+
+def table_examples(repeats: int):
+    print("### Examples\n")
+    print("| scenario | K | variables | constraints | jac nnz | hess nnz | setting | status | iterations "
+          "| median s | check |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for path in sorted((ROOT / "examples").glob("*.json")):
+        scn = load_scenario(path)
+        for name, opts in SETTINGS.items():
+            times, r = [], None
+            for _ in range(repeats):
+                r = solve(scn, opts)
+                times.append(r.solve_seconds)
+            rep = fidelity(scn, r)
+            print(f"| {scn.name} | {scn.timing.n_knots} | {r.n_variables} | {r.n_constraints} | {r.jac_nnz} | "
+                  f"{r.hess_nnz} | {name} | {r.status} | {r.iterations} | {statistics.median(times):.2f} | "
+                  f"{'pass' if rep.passed else 'FAIL: ' + ', '.join(rep.violated)} |", flush=True)
+    print()
+
+
+def table_objective():
+    print("### Objective: zero (seed) vs regularised (default), RK4 fidelity of the plan\n")
+    print("| scenario | objective | iterations | s | largest rotation defect per step (°) | median (°) "
+          "| largest position defect (cm) |")
+    print("|---|---|---|---|---|---|---|")
+    for path in sorted((ROOT / "examples").glob("*.json")):
+        scn = load_scenario(path)
+        for obj in ("zero", "regularised"):
+            r = solve(scn, SolveOptions(objective=obj))
+            rep = fidelity(scn, r)
+            print(f"| {scn.name} | {obj} | {r.iterations} | {r.solve_seconds:.2f} | {rep.rot_defect_deg.max():.1f} | "
+                  f"{np.median(rep.rot_defect_deg):.2f} | {100 * rep.pos_defect.max():.1f} |", flush=True)
+    print()
+
+
+def table_eval_cost():
+    print("### Cost per evaluation (median of 20, ms) against K\n")
+    print("| K | variables | jac nnz | hess nnz | constraints ms | jacobian ms | hessian ms | jacobian µs/knot "
+          "| hessian µs/knot |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for total, dt in ((1.0, 0.01), (5.0, 0.01), (20.0, 0.01)):
+        scn = scenario_from_dict(trot(total, dt))
+        nlp = QuadrupedNLP(scn)
+        z = nlp.initial_guess()
+        lam = np.random.default_rng(0).standard_normal(nlp.m)
+
+        def med(fn):
+            ts = []
+            for _ in range(20):
+                t = time.perf_counter()
+                fn()
+                ts.append(time.perf_counter() - t)
+            return 1000 * statistics.median(ts)
+        c = med(lambda: nlp.constraints(z))
+        j = med(lambda: nlp.jacobian(z))
+        h = med(lambda: nlp.hessian(z, lam, 1.0))
+        print(f"| {nlp.K} | {nlp.n} | {nlp.jac.nnz} | {nlp.hess.nnz} | {c:.2f} | {j:.2f} | {h:.2f} | "
+              f"{1000 * j / nlp.K:.1f} | {1000 * h / nlp.K:.1f} |", flush=True)
+    print()
+
+
+_CHILD = r"""
+import json, resource, sys, time
+sys.path.insert(0, sys.argv[1])
+from quadruped_gui.scenario import scenario_from_dict
+from quadruped_gui.trajopt import SolveOptions, solve
+scn = scenario_from_dict(json.loads(sys.argv[2]))
+r = solve(scn, SolveOptions(hessian=sys.argv[3]))
+print(json.dumps({"status": r.status, "iterations": r.iterations, "seconds": r.solve_seconds,
+                  "n": r.n_variables, "m": r.n_constraints, "viol": r.max_violation,
+                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def table_long():
+    print("### Scale: 20 s trot at dt = 0.01 (K = 2001), one solve each in a fresh process\n")
+    print("| hessian | variables | constraints | status | iterations | wall s | largest violation | peak memory MB |")
+    print("|---|---|---|---|---|---|---|---|")
+    for hess in ("exact", "limited-memory"):
+        p = subprocess.run([sys.executable, "-c", _CHILD, str(ROOT), json.dumps(trot(20.0, 0.01)), hess],
+                           capture_output=True, text=True)
+        if p.returncode != 0:
+            print(f"| {hess} | failed: {p.stderr.strip().splitlines()[-1]} |")
+            continue
+        d = json.loads(p.stdout.strip().splitlines()[-1])
+        print(f"| {hess} | {d['n']} | {d['m']} | {d['status']} | {d['iterations']} | {d['seconds']:.1f} | "
+              f"{d['viol']:.1e} | {d['peak_mb']:.0f} |", flush=True)
+    print()
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--only", choices=("examples", "objective", "cost", "long"))
+    args = ap.parse_args()
+    parts = {"examples": lambda: table_examples(1 if args.quick else 3), "objective": table_objective,
+             "cost": table_eval_cost, "long": table_long}
+    for name, fn in parts.items():
+        if args.only and name != args.only:
+            continue
+        if args.quick and name == "long":
+            continue
+        fn()
+
+
+if __name__ == "__main__":
+    main()
