@@ -197,7 +197,7 @@ class App:
         self._update_controls()
         self._update_preview()
         self._fit_ranges()
-        root.after(400, self._warm_up)
+        self._warm_job = root.after(400, self._warm_up)
 
     # ---------------------------------------------------------------------------------
     # Layout.
@@ -801,6 +801,7 @@ class App:
     # Solving.
 
     def _warm_up(self) -> None:
+        self._warm_job = None
         if not self._closing:
             try:
                 self.worker.warm_up()
@@ -1006,7 +1007,7 @@ class App:
         if self._closing:
             return
         self._closing = True
-        for job in (self._poll_job, self._frame_job):
+        for job in (self._poll_job, self._frame_job, self._warm_job):
             if job is not None:
                 try:
                     self.root.after_cancel(job)

@@ -452,6 +452,7 @@ class Canvas3D:
         self.robots: list[RobotPose] = []
         self.path: np.ndarray | None = None
         self.view: View | None = None  # fitted at the first draw
+        self._auto_view = True  # refit on resize until the user moves the view
         self._items: dict[tuple, int] = {}
         self._coords: dict[int, tuple] = {}
         self._styles: dict[int, dict] = {}
@@ -495,10 +496,13 @@ class Canvas3D:
     def reset_view(self) -> None:
         w, h = self._canvas_size()
         self.view = fitted_view(self.ranges, w, h)
+        self._auto_view = True
+        self._size = (w, h)
         self.request_redraw()
 
     def set_view(self, view: View) -> None:
         self.view = view
+        self._auto_view = False
         self.request_redraw()
 
     def request_redraw(self) -> None:
@@ -528,8 +532,9 @@ class Canvas3D:
         """Paint the scene now; returns the seconds it took (projection + Tk calls)."""
         t0 = time.perf_counter()
         w, h = self._canvas_size()
-        if self.view is None:
+        if self.view is None or (self._auto_view and (w, h) != self._size):
             self.view = fitted_view(self.ranges, w, h)
+            self._size = (w, h)
         if self._static is None:
             self._static = static_scene(self.ranges, self.show_axes)
         spts, sprims = self._static

@@ -11,8 +11,11 @@ with the ``spawn`` method: cyipopt calls IPOPT while holding Python's GIL, so a 
 would stall the Tk loop for the length of each factorisation (``benchmarks/bench_gui.py``
 measures both). The child is started once and kept for the next solves, so only the
 first START pays for importing the solver; Cancel sets a shared ``Event`` that the
-solve's ``should_stop`` reads at every iteration; ``close()`` stops the child and, if
-it does not end within its timeout, terminates it.
+solve's ``should_stop`` reads at every iteration. An IPOPT iteration of a long horizon
+can take seconds (one sparse factorisation after another), so when the child has not
+answered a cancel within ``cancel_grace`` seconds it is terminated, a "cancelled"
+result is reported, and a fresh child is started for the next solve. ``close()``
+stops the child and, if it does not end within its timeout, terminates it.
 
 This module never imports tkinter (the child imports it by name).
 """
@@ -24,6 +27,7 @@ import logging
 import multiprocessing as mp
 import queue
 import threading
+import time
 from typing import Callable
 
 from .errors import InputError
@@ -146,13 +150,16 @@ class ProcessSolver:
 
     kind = "process"
 
-    def __init__(self, solver: str = DEFAULT_SOLVER):
+    def __init__(self, solver: str = DEFAULT_SOLVER, cancel_grace: float = 0.4):
         self.solver = solver
+        self.cancel_grace = cancel_grace
         self._ctx = mp.get_context("spawn")
         self._proc = None
         self._jobs = self._out = self._stop = None
         self._job = 0
         self._busy = False
+        self._cancel_deadline: float | None = None
+        self._iterations = 0
 
     def warm_up(self) -> None:
         """Start the child now (it imports the solver while the user edits)."""
@@ -183,6 +190,8 @@ class ProcessSolver:
         self._job += 1
         self._jobs.put((self._job, scenario_dict, options))
         self._busy = True
+        self._cancel_deadline = None
+        self._iterations = 0
 
     def poll(self) -> list[tuple]:
         out = []
@@ -197,17 +206,36 @@ class ProcessSolver:
                 break
             if job != self._job:
                 continue
+            if msg[0] == "iter":
+                self._iterations = msg[1]
             if msg[0] in ("done", "error"):
                 self._busy = False
+                self._cancel_deadline = None
             out.append(msg)
-        if self._busy and not self._proc.is_alive():
+        if self._busy and self._cancel_deadline is not None and time.monotonic() > self._cancel_deadline:
+            out.append(("done", self._stop_child()))
+        elif self._busy and not self._proc.is_alive():
             self._busy = False
             out.append(("error", f"the solver process ended unexpectedly (exit code {self._proc.exitcode})"))
         return out
 
+    def _stop_child(self) -> dict:
+        """Terminate a child that did not stop in time; the report of the cancelled solve."""
+        n = self._iterations
+        log.info("solver process %s did not stop within %.1f s of Cancel; terminating it",
+                 self.pid, self.cancel_grace)
+        self.close(timeout=0.0)
+        self._ensure()  # a fresh child for the next solve
+        return {"status": "cancelled", "iterations": n,
+                "message": f"Cancelled after {n} iteration{'s' if n != 1 else ''} "
+                           "(the solver process was stopped mid-iteration)."}
+
     def cancel(self) -> None:
+        """Ask the solve to stop; a child that does not within ``cancel_grace`` s is ended."""
         if self._stop is not None:
             self._stop.set()
+        if self._busy and self._cancel_deadline is None:
+            self._cancel_deadline = time.monotonic() + self.cancel_grace
 
     def close(self, timeout: float = 1.0) -> None:
         """Stop the child: cancel, ask it to end, terminate it if it does not in time."""
@@ -216,10 +244,12 @@ class ProcessSolver:
             return
         self._proc = None
         self._busy = False
+        self._cancel_deadline = None
         try:
             self._stop.set()
             self._jobs.put(None)
-            proc.join(timeout)
+            if timeout > 0:
+                proc.join(timeout)
             if proc.is_alive():
                 log.info("solver process %s did not stop in %.1f s; terminating it", proc.pid, timeout)
                 proc.terminate()
@@ -234,6 +264,7 @@ class ProcessSolver:
                     q.cancel_join_thread()
                 except Exception:
                     pass
+            self._jobs = self._out = self._stop = None
 
 
 def make_solver(kind: str = "process", solver: str = DEFAULT_SOLVER):
