@@ -16,7 +16,7 @@ from __future__ import annotations
 import enum
 import math
 import time
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -33,8 +33,7 @@ class AppState(enum.Enum):
     DONE = "done"
 
 
-@dataclass(frozen=True)
-class Controls:
+class Controls(NamedTuple):
     """Which actions are enabled."""
 
     start: bool

@@ -199,12 +199,11 @@ def fitted_view(ranges: Sequence[float], width: float, height: float,
     diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
     view = View(azimuth=azimuth, elevation=elevation, zoom=1.0, pan=(0.0, 0.0),
                 target=target, distance=2.5 * diag)
+    # With no pan and a zero-size viewport, screen positions scale linearly with zoom.
     uv, _ = project(view.matrix(0.0, 0.0), pts)
-    half = np.nanmax(np.abs(uv), axis=0)
-    half = np.maximum(half, 1e-9)
-    zoom = margin * min(width / 2.0 / half[0], height / 2.0 / half[1])
-    # Centre the box's projection.
-    view = replace(view, zoom=zoom)
+    span = np.maximum(np.nanmax(uv, axis=0) - np.nanmin(uv, axis=0), 1e-9)
+    zoom = margin * min(width / span[0], height / span[1])
+    view = replace(view, zoom=float(zoom))
     uv, _ = project(view.matrix(0.0, 0.0), pts)
     mid = (np.nanmin(uv, axis=0) + np.nanmax(uv, axis=0)) / 2.0
     return replace(view, pan=(-float(mid[0]), -float(mid[1])))

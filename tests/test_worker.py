@@ -1,0 +1,127 @@
+"""The solve worker's protocol, with a fake solver (the real one is exercised by the GUI
+tests marked slow)."""
+
+import time
+
+import pytest
+
+from quadruped_gui.app import default_scenario
+from quadruped_gui.worker import ProcessSolver, ThreadSolver, make_solver, run_job
+
+SCN = None
+
+
+def scenario_dict():
+    return default_scenario().to_dict()
+
+
+def fake_solve(scenario, progress=None, should_stop=None, options=None):
+    """Three iterations, then a converged result; stops early when asked."""
+    for k in range(3):
+        if should_stop and should_stop():
+            return {"status": "cancelled", "iterations": k, "message": "", "name": scenario.name}
+        progress(k, 10.0 ** -k, 1.0)
+        time.sleep(0.01)
+    return {"status": "optimal", "iterations": 3, "message": "", "name": scenario.name}
+
+
+def stubborn_solve(scenario, progress=None, should_stop=None, options=None):
+    """Never looks at should_stop (like one very long IPOPT iteration)."""
+    progress(0, 1.0, 1.0)
+    time.sleep(60)
+    return {"status": "optimal"}
+
+
+def broken_solve(scenario, progress=None, should_stop=None, options=None):
+    raise RuntimeError("boom")
+
+
+def collect(worker, timeout=30.0):
+    out = []
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        out += worker.poll()
+        if out and out[-1][0] in ("done", "error"):
+            return out
+        time.sleep(0.01)
+    raise AssertionError(f"no end message in {timeout} s: {out}")
+
+
+def test_run_job_messages():
+    msgs = []
+    run_job(scenario_dict(), None, msgs.append, lambda: False, solver="test_worker:fake_solve")
+    assert [m[0] for m in msgs] == ["iter", "iter", "iter", "done"]
+    assert msgs[1] == ("iter", 1, 0.1, 1.0) and msgs[-1][1]["status"] == "optimal"
+
+
+def test_run_job_reports_bad_input_and_crashes_as_errors():
+    msgs = []
+    bad = scenario_dict()
+    bad["timing"]["dt"] = 0.033
+    run_job(bad, None, msgs.append, lambda: False, solver="test_worker:fake_solve")
+    assert msgs[-1][0] == "error" and "dt" in msgs[-1][1]
+    msgs.clear()
+    run_job(scenario_dict(), None, msgs.append, lambda: False, solver="test_worker:broken_solve")
+    assert msgs == [("error", "RuntimeError: boom")]
+
+
+def test_thread_solver():
+    w = ThreadSolver("test_worker:fake_solve")
+    w.start(scenario_dict())
+    msgs = collect(w)
+    assert msgs[-1][0] == "done" and not w.busy
+    w.close()
+
+
+def test_make_solver():
+    assert isinstance(make_solver("thread"), ThreadSolver)
+    assert isinstance(make_solver("process"), ProcessSolver)
+    with pytest.raises(ValueError):
+        make_solver("fibre")
+
+
+def test_process_solver_runs_jobs_and_is_reused():
+    w = ProcessSolver("test_worker:fake_solve")
+    try:
+        w.start(scenario_dict())
+        assert w.busy
+        msgs = collect(w)
+        assert [m[0] for m in msgs] == ["iter"] * 3 + ["done"]
+        pid = w.pid
+        w.start(scenario_dict())
+        assert collect(w)[-1][1]["status"] == "optimal" and w.pid == pid
+    finally:
+        w.close()
+    assert w.pid is None
+
+
+def test_process_solver_cancel_terminates_a_child_that_does_not_stop():
+    w = ProcessSolver("test_worker:stubborn_solve", cancel_grace=0.3)
+    try:
+        w.start(scenario_dict())
+        end = time.monotonic() + 30
+        seen = []
+        while not seen and time.monotonic() < end:
+            seen = [m for m in w.poll() if m[0] == "iter"]
+            time.sleep(0.01)
+        assert seen
+        old = w._proc
+        t0 = time.monotonic()
+        w.cancel()
+        msgs = collect(w, timeout=5)
+        assert time.monotonic() - t0 < 1.0
+        assert msgs[-1][0] == "done" and msgs[-1][1]["status"] == "cancelled"
+        assert not old.is_alive() and not w.busy
+        assert w._proc is not None and w._proc.is_alive()  # a fresh child for the next solve
+    finally:
+        w.close()
+
+
+def test_process_solver_close_during_a_solve_ends_the_child():
+    w = ProcessSolver("test_worker:stubborn_solve")
+    w.start(scenario_dict())
+    proc = w._proc
+    time.sleep(0.2)
+    t0 = time.monotonic()
+    w.close(timeout=0.5)
+    assert not proc.is_alive() and time.monotonic() - t0 < 4.0
