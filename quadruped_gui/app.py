@@ -276,7 +276,7 @@ class App:
         self.range_error = tk.StringVar()
         ttk.Label(left, textvariable=self.range_error, foreground=ERROR_COLOUR).pack(fill="x")
 
-        self.canvas3d = Canvas3D(left, self.model)
+        self.canvas3d = Canvas3D(left, self.model, width=640, height=600)
         self.canvas3d.frame.pack(fill="both", expand=True)
         self.canvas3d.ranges = (5.0, 5.0, 5.0)
         self.range_vars[2].set("5")
@@ -401,14 +401,16 @@ class App:
         self.cancel_button.grid(row=0, column=1, padx=(0, 4))
         self.show_button2 = ttk.Button(solve, text="show", command=self.show)
         self.show_button2.grid(row=0, column=2, padx=(0, 12))
-        ttk.Label(solve, text="Hessian").grid(row=0, column=3)
+        opts = ttk.Frame(solve)
+        opts.grid(row=1, column=0, columnspan=4, sticky="w", pady=(4, 0))
+        ttk.Label(opts, text="Hessian").grid(row=0, column=0)
         self.hessian_var = tk.StringVar(value="exact")
-        ttk.Combobox(solve, values=("exact", "limited-memory"), textvariable=self.hessian_var,
-                     width=13, state="readonly").grid(row=0, column=4, padx=(2, 8))
-        ttk.Label(solve, text="max iterations").grid(row=0, column=5)
-        self.max_iter = Field(solve, "max_iter", self._commit_max_iter, width=6)
-        self.max_iter.entry.grid(row=0, column=6, padx=(2, 0))
-        self.max_iter.error.grid(row=1, column=3, columnspan=4, sticky="w")
+        ttk.Combobox(opts, values=("exact", "limited-memory"), textvariable=self.hessian_var,
+                     width=13, state="readonly").grid(row=0, column=1, padx=(2, 8))
+        ttk.Label(opts, text="max iterations").grid(row=0, column=2)
+        self.max_iter = Field(opts, "max_iter", self._commit_max_iter, width=6)
+        self.max_iter.entry.grid(row=0, column=3, padx=(2, 6))
+        self.max_iter.error.grid(row=0, column=4, sticky="w")
         self.max_iter.set("500")
         self.fields["max_iter"] = self.max_iter
         self.progress_var = tk.StringVar(value="")
@@ -420,6 +422,7 @@ class App:
         self.outcome_var = tk.StringVar(value="")
         self.outcome_label = ttk.Label(tab, textvariable=self.outcome_var, wraplength=560, justify="left")
         self.outcome_label.grid(row=5, column=0, sticky="w", pady=(4, 0))
+        self.root.after_idle(self._draw_progress)
 
     # ---------------------------------------------------------------------------------
     # Fields ↔ scenario.
@@ -875,9 +878,11 @@ class App:
         c = self.progress_plot
         h = self.session.history
         c.delete("all")
-        if len(h) < 1:
-            return
         w, ht = int(c["width"]), int(c["height"])
+        if len(h) < 1:
+            c.create_text(w / 2, ht / 2, text="primal infeasibility per iteration (while solving)",
+                          fill="#90a4ae", font=("TkDefaultFont", 8))
+            return
         its = np.array([r[0] for r in h], float)
         pr = np.log10(np.maximum([r[1] for r in h], 1e-16))
         lo, hi = min(pr.min(), -8.0), max(pr.max(), 0.0)
@@ -960,7 +965,10 @@ class App:
             self.replay_stats["wall_end"] = time.perf_counter()
             self.pause_button.configure(text="resume")
             return
-        self._frame_job = self.root.after(FRAME_MS, self._frame)
+        # Land the last frame on the motion's end rather than up to a frame late.
+        left_ms = (self.replay.duration - self.replay.time()) / max(self.replay.speed, 1e-9) * 1000.0
+        delay = int(max(1, min(FRAME_MS, left_ms)))
+        self._frame_job = self.root.after(delay, self._frame)
 
     def _draw_replay_frame(self, t: float) -> None:
         pos, quat, feet, contact = self.trajectory.sample(t)
@@ -1047,7 +1055,9 @@ def main(argv: list[str] | None = None) -> int:
     except tk.TclError as e:
         print(f"quadruped-gui: cannot open a window ({e})", file=sys.stderr)
         return 2
-    root.geometry("1560x960")
+    w = min(1560, root.winfo_screenwidth() - 40)
+    h = min(960, root.winfo_screenheight() - 80)
+    root.geometry(f"{w}x{h}")
     App(root, scenario, path, worker_kind=args.worker)
     root.mainloop()
     return 0

@@ -240,6 +240,11 @@ class GaitGridEditor:
         spc = self.timing.slots_per_cycle
         total_w = LABEL_WIDTH + n * w + 2
         c.configure(scrollregion=(0, 0, total_w, HEADER_HEIGHT + 4 * CELL_HEIGHT + 2))
+        if total_w > max(c.winfo_width(), 100) + 1:
+            self.xscroll.grid()
+        else:
+            self.xscroll.grid_remove()
+            c.xview_moveto(0.0)
         for leg, name in enumerate(LEGS):
             c.create_text(4, HEADER_HEIGHT + (leg + 0.5) * CELL_HEIGHT, text=name, anchor="w",
                           font=("TkDefaultFont", 9, "bold"))

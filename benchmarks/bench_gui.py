@@ -1,0 +1,320 @@
+"""GUI benchmark: Tk latency during the long solve, cancel latency, frame drawing, replay
+timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts itself.
+
+    python benchmarks/bench_gui.py                 # everything (about 3 minutes)
+    python benchmarks/bench_gui.py --no-long       # skip the 20 s trot solves
+    python benchmarks/bench_gui.py --thread 20     # also measure a worker *thread* for 20 s
+    python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
+
+Targets (issue "desktop application"): Tk latency p99 < 50 ms while the 20 s, dt 0.01
+trot solves; Cancel within 1 s; a frame in < 5 ms (median); replay ≥ 30 fps and within
+2 % of real time at 1×; the window up within 1.5 s of the command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def long_trot():
+    from quadruped_gui.gait import GaitGrid, Timing
+    from quadruped_gui.scenario import Pose, Scenario
+    from quadruped_gui.srbd import Model
+
+    timing = Timing(20.0, 1.0, 0.5, 0.01)
+    grid = GaitGrid.from_presets(timing, ["trot"] * 20)
+    return Scenario("trot 20 s", Model(), timing, Pose((1, 1, 0.42)), Pose((3, 1, 0.42)), grid)
+
+
+def percentile(values, q) -> float:
+    return float(np.percentile(np.asarray(values) * 1000.0, q)) if values else float("nan")
+
+
+class Probe:
+    """Schedules ``after(10)`` callbacks back to back and records how late each runs."""
+
+    def __init__(self, root, period_ms: int = 10):
+        self.root, self.period = root, period_ms
+        self.late: list[float] = []
+        self.on = False
+
+    def start(self):
+        self.on = True
+        self._arm()
+
+    def _arm(self):
+        due = time.perf_counter() + self.period / 1000.0
+
+        def fire():
+            self.late.append(max(0.0, time.perf_counter() - due))
+            if self.on:
+                self._arm()
+
+        self.root.after(self.period, fire)
+
+    def stop(self):
+        self.on = False
+
+
+def run_until(root, cond, timeout: float) -> bool:
+    """Run the real Tk main loop until ``cond()`` holds (checked every 20 ms)."""
+    result = {"ok": False}
+    end = time.monotonic() + timeout
+
+    def check():
+        if cond():
+            result["ok"] = True
+            root.quit()
+        elif time.monotonic() > end:
+            root.quit()
+        else:
+            root.after(20, check)
+
+    root.after(20, check)
+    root.mainloop()
+    return result["ok"]
+
+
+def measure_startup(runs: int = 3) -> list[float]:
+    """Seconds from the command to a visible window, ``python -m quadruped_gui``."""
+    if shutil.which("xdotool") is None:
+        return []
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        proc = subprocess.Popen([sys.executable, "-m", "quadruped_gui"], cwd=ROOT,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "quadruped-gui"],
+                           timeout=20, check=True, stdout=subprocess.DEVNULL)
+            times.append(time.perf_counter() - t0)
+        finally:
+            proc.terminate()
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+    return times
+
+
+def solve_in_app(app, scenario, timeout=300.0):
+    app.load(scenario, None)
+    assert app.start_solve(), app.outcome_var.get()
+    from quadruped_gui.app_logic import AppState
+    ok = run_until(app.root, lambda: app.state is AppState.DONE, timeout)
+    return ok
+
+
+def long_solve_latency(app, thread_window: float | None = None):
+    """Latency during the long trot; with ``thread_window`` stop (cancel) after that many s."""
+    from quadruped_gui.app_logic import AppState
+
+    probe = Probe(app.root)
+    app.load(long_trot(), None)
+    t0 = time.perf_counter()
+    assert app.start_solve()
+    probe.start()
+    if thread_window:
+        run_until(app.root, lambda: time.perf_counter() - t0 > thread_window, thread_window + 5)
+        probe.stop()
+        tc = time.perf_counter()
+        app.cancel_solve()
+        run_until(app.root, lambda: app.state is AppState.DONE, 120)
+        return probe.late, time.perf_counter() - t0, app.outcome_var.get(), time.perf_counter() - tc
+    run_until(app.root, lambda: app.state is AppState.DONE, 600)
+    probe.stop()
+    return probe.late, time.perf_counter() - t0, app.outcome_var.get(), None
+
+
+def cancel_latency(app, after_iterations: int = 3) -> tuple[float, str]:
+    from quadruped_gui.app_logic import AppState
+
+    app.load(long_trot(), None)
+    assert app.start_solve()
+    run_until(app.root, lambda: app.session.iteration >= after_iterations, 300)
+    t0 = time.perf_counter()
+    app.cancel_solve()
+    run_until(app.root, lambda: app.state is AppState.DONE, 60)
+    return time.perf_counter() - t0, app.outcome_var.get()
+
+
+def frame_times(app, n: int = 300) -> list[float]:
+    traj = app.trajectory
+    out = []
+    for t in np.linspace(0.0, traj.duration, n):
+        t0 = time.perf_counter()
+        app._draw_replay_frame(float(t))
+        app.root.update_idletasks()  # Tk repaints the canvas here
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def replay_timing(app, speed: str = "normal"):
+    app.speed_var.set(speed)
+    app._speed_changed()
+    app.show()
+    run_until(app.root, lambda: not app.replay.playing, 120)
+    st = app.replay_stats
+    wall = st["wall_end"] - st["wall_start"]
+    expected = app.trajectory.duration / st["speed"]
+    return st["frames"] / wall, (wall - expected) / expected, wall, expected
+
+
+def screenshots(out: Path) -> None:
+    """idle.png (new window), grid.png (a painted grid), replay.png (mid-replay)."""
+    import tkinter as tk
+
+    from quadruped_gui.app import App
+    from quadruped_gui.app_logic import AppState
+    from quadruped_gui.xdisplay import screenshot
+
+    out.mkdir(parents=True, exist_ok=True)
+    w, h = 1560, 940
+
+    def shot(name):
+        root.update()
+        time.sleep(0.3)
+        root.update()
+        path = out / name
+        screenshot(str(path))
+        bottom = root.winfo_rooty() + root.winfo_height()  # the menu bar sits above rooty
+        subprocess.run(["convert", str(path), "-crop", f"{root.winfo_width()}x{bottom}+0+0", "+repage",
+                        str(path)], check=True)
+        print("wrote", path)
+
+    root = tk.Tk()
+    root.geometry(f"{w}x{h}+0+0")
+    app = App(root, worker_kind="process")
+    run_until(root, lambda: False, 1.0)
+    shot("idle.png")
+
+    app.open_path(str(ROOT / "examples" / "trot_run.json"))
+    ed = app.grid_editor
+    root.update()
+    # Paint by a right-button drag: swing over LF's first cycle, then contact back on two cells.
+    c = ed.canvas
+    ed.toggle_paint_mode()  # paint swing
+    x0, y0 = ed.cell_centre(0, 1)
+    x1, y1 = ed.cell_centre(3, 1)
+    c.event_generate("<ButtonPress-3>", x=int(x0), y=int(y0))
+    c.event_generate("<Motion>", x=int(x1), y=int(y1), state=0x400)
+    c.event_generate("<ButtonRelease-3>", x=int(x1), y=int(y1), state=0x400)
+    ed.toggle_paint_mode()  # paint contact
+    x0, y0 = ed.cell_centre(1, 1)
+    c.event_generate("<ButtonPress-3>", x=int(x0), y=int(y0))
+    c.event_generate("<ButtonRelease-3>", x=int(x0), y=int(y0), state=0x400)
+    app.fields["final.ez"].var.set("-60")  # a typed value: the goal preview turns at once
+    shot("grid.png")
+    app.fields["final.ez"].commit()
+    app.open_path(str(ROOT / "examples" / "trot_run.json"))
+    app.start_solve()
+    run_until(root, lambda: app.state is AppState.DONE, 120)
+    app._slider_moved(str(app.trajectory.duration * 0.42))
+    app.canvas3d.set_view(app.canvas3d.view.zoomed(3, at=app.canvas3d.screen_of(app.trajectory.sample(1.3)[0]),
+                                                   size=app.canvas3d._canvas_size()))
+    app._slider_moved(str(app.trajectory.duration * 0.42))
+    shot("replay.png")
+    app.close()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--no-long", action="store_true", help="skip the 20 s trot (latency, cancel)")
+    ap.add_argument("--thread", type=float, default=0.0, metavar="S",
+                    help="also measure a worker thread for S seconds of the long solve")
+    ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
+    args = ap.parse_args(argv)
+
+    from quadruped_gui.xdisplay import VirtualDisplay, display_usable
+
+    vd = None
+    if not display_usable()[0]:
+        vd = VirtualDisplay(1600, 1000)
+        vd.start()
+    try:
+        if args.screenshots:
+            screenshots(Path(args.screenshots))
+            return 0
+        import tkinter as tk
+
+        from quadruped_gui.app import App
+        from quadruped_gui.scenario import load_scenario
+
+        rows = []
+        st = measure_startup()
+        if st:
+            rows.append(("start-up to visible window (median of 3)", f"{statistics.median(st):.2f} s",
+                         "< 1.5 s"))
+
+        root = tk.Tk()
+        root.geometry("1560x960+0+0")
+        app = App(root, worker_kind="process")
+        root.update()
+        run_until(root, lambda: False, 1.5)  # let the solver child start
+        jump = load_scenario(ROOT / "examples" / "walk.json")
+        t0 = time.perf_counter()
+        solve_in_app(app, jump)
+        rows.append(("small solve through the GUI (walk example)", f"{time.perf_counter() - t0:.2f} s",
+                     app.outcome_var.get()[:40]))
+        ft = frame_times(app)
+        rows.append(("frame draw (robot + axes + terrain), median", f"{percentile(ft, 50):.2f} ms", "< 5 ms"))
+        rows.append(("frame draw, p95", f"{percentile(ft, 95):.2f} ms", ""))
+        fps, err, wall, expected = replay_timing(app, "normal")
+        rows.append(("replay at 1×: frames per second", f"{fps:.0f} fps", "≥ 30 fps"))
+        rows.append((f"replay at 1×: real-time error ({expected:.1f} s motion)",
+                     f"{100 * err:+.2f} % ({wall:.3f} s)", "within 2 %"))
+        fps5, err5, wall5, exp5 = replay_timing(app, "very fast")
+        rows.append(("replay at 5×: fps / real-time error", f"{fps5:.0f} fps / {100 * err5:+.2f} %", ""))
+
+        if not args.no_long:
+            late, secs, outcome, _ = long_solve_latency(app)
+            rows.append(("long solve (20 s trot, dt 0.01, K = 2001), process worker",
+                         f"{secs:.1f} s", outcome[:48]))
+            rows.append(("  Tk latency p50 / p99 / max during it",
+                         f"{percentile(late, 50):.1f} / {percentile(late, 99):.1f} / "
+                         f"{percentile(late, 100):.1f} ms", "p99 < 50 ms"))
+            rows.append(("  latency samples", f"{len(late)}", ""))
+            c, outcome = cancel_latency(app)
+            rows.append(("Cancel → idle (long solve, after 3 iterations)", f"{c * 1000:.0f} ms",
+                         f"< 1 s; {outcome[:38]}"))
+        app.close()
+
+        if args.thread and not args.no_long:
+            root = tk.Tk()
+            root.geometry("1560x960+0+0")
+            app = App(root, worker_kind="thread")
+            root.update()
+            late, secs, outcome, cancel = long_solve_latency(app, args.thread)
+            rows.append((f"thread worker, first {args.thread:g} s of the long solve: Tk latency p50 / p99 / max",
+                         f"{percentile(late, 50):.1f} / {percentile(late, 99):.1f} / "
+                         f"{percentile(late, 100):.1f} ms", "(why a process)"))
+            rows.append(("thread worker: Cancel → idle", f"{cancel * 1000:.0f} ms", ""))
+            app.close()
+
+        w = max(len(r[0]) for r in rows)
+        print(f"{'measure':<{w}}  {'value':<26}  target / note")
+        print("-" * (w + 50))
+        for name, value, note in rows:
+            print(f"{name:<{w}}  {value:<26}  {note}")
+        print(f"\nmachine: {os.cpu_count()} cores, Python {sys.version.split()[0]}, "
+              f"display {os.environ.get('DISPLAY')}{' (Xvfb started here)' if vd else ''}")
+    finally:
+        if vd is not None:
+            vd.stop()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
