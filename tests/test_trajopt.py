@@ -209,3 +209,17 @@ def test_solve_options_validation():
         SolveOptions(hessian="bfgs")
     with pytest.raises(InputError, match="max iterations"):
         SolveOptions(max_iter=-1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["jump", "walk", "run", "trot_run", "pace"])
+def test_report_examples_solve_to_optimal_and_pass_check(name):
+    from builders import EXAMPLES
+    from quadruped_gui.scenario import load_scenario
+
+    scn = load_scenario(EXAMPLES / f"{name}.json")
+    r = solve(scn)
+    assert r.status == "optimal", r.message
+    rep = checked(scn, r)
+    assert rep.passed, rep.lines()
+    assert max(r.violations.values()) <= 1e-6
