@@ -398,7 +398,7 @@ def test_failed_solve_keeps_previous_trajectory(app):
 # Solving (the real solver) -------------------------------------------------------------
 
 @pytest.mark.slow
-def test_start_small_solve_then_replay(process_app):
+def test_start_small_solve_then_replay(process_app, tmp_path):
     app = process_app
     assert app.open_path(str(Path(EXAMPLES[0]).parent / "jump.json"))
     assert app.start_solve()
@@ -411,8 +411,16 @@ def test_start_small_solve_then_replay(process_app):
     assert pump(app.root, until=lambda: app.state is AppState.DONE, timeout=90)
     assert app.trajectory is not None, app.outcome_var.get()
     assert app.outcome_var.get().startswith("Converged"), app.outcome_var.get()
-    assert app.session.history and "iteration" not in app.progress_var.get() or True
+    assert app.session.history and app.session.history[-1][0] >= 1
     assert app.trajectory.result["scenario"]["final"]["position"][0] == 3.0  # as solved
+    # Save the result and open it again for replay.
+    out = tmp_path / "jump.result.json"
+    assert app.save_result(str(out))
+    saved = json.loads(out.read_text())
+    assert saved["format"] == "quadruped-gui/result@1" and saved["status"] == "optimal"
+    first = app.trajectory
+    assert app.open_result(str(out)), app.errors
+    assert app.trajectory is not first and np.allclose(app.trajectory.x, first.x)
     app.speed_var.set("very fast")
     app._speed_changed()
     app.show()
@@ -444,3 +452,18 @@ def test_cancel_long_solve_and_close_during_solve(process_app):
     assert proc is not None and proc.is_alive()
     app.close()
     assert not proc.is_alive()
+
+
+def test_show_model_lists_the_model(app):
+    app.show_model()
+    pump(app.root)
+    text = app.model_window.winfo_children()[0].get("1.0", "end")
+    assert "mass 30.4214 kg" in text and "LF" in text and "box x" in text
+    app.model_window.destroy()
+
+
+def test_open_result_rejects_a_bad_file(app, tmp_path):
+    bad = tmp_path / "bad.result.json"
+    bad.write_text("{\"format\": \"quadruped-gui/result@1\"}")
+    assert not app.open_result(str(bad))
+    assert app.errors and app.trajectory is None
