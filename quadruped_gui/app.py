@@ -1058,7 +1058,13 @@ def main(argv: list[str] | None = None) -> int:
     w = min(1560, root.winfo_screenwidth() - 40)
     h = min(960, root.winfo_screenheight() - 80)
     root.geometry(f"{w}x{h}")
-    App(root, scenario, path, worker_kind=args.worker)
+    app = App(root, scenario, path, worker_kind=args.worker)
+    try:  # a polite kill closes like the window's close button (without asking)
+        import signal
+
+        signal.signal(signal.SIGTERM, lambda *_: root.after(0, app.close))
+    except (ValueError, OSError):  # not the main thread, or no signals here
+        pass
     root.mainloop()
     return 0
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 import importlib
 import logging
 import multiprocessing as mp
+import os
 import queue
 import threading
 import time
@@ -131,8 +132,22 @@ class ThreadSolver:
             self._thread.join(timeout)
 
 
+def _exit_with_parent() -> None:
+    """Child process: end at once when the window's process is gone (killed, crashed)."""
+    parent = mp.parent_process()
+    if parent is None:
+        return
+
+    def watch():
+        parent.join()
+        os._exit(0)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
 def _serve(jobs, out, stop, solver: str) -> None:
     """Child process: import the solver at once, then run jobs until ``None`` arrives."""
+    _exit_with_parent()
     try:
         _load(solver)
     except Exception:  # reported when a job runs
