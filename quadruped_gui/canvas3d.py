@@ -545,7 +545,11 @@ class Canvas3D:
             uv, depth = project(self.view.matrix(w, h), pts)
         else:
             uv, depth = np.zeros((0, 2)), np.zeros(0)
-        order = paint_order(prims, depth, bool(self.view.eye()[2] > 0.0))
+        above = bool(self.view.eye()[2] > 0.0)
+        if not above:  # seen from below, the terrain (drawn last) lets the robot show through
+            prims = [replace(p, style={**p.style, "stipple": "gray25"}) if p.kind == "polygon" else p
+                     for p in prims]
+        order = paint_order(prims, depth, above)
         self._sync(prims, uv, depth, order)
         hover = [(uv[pr.idx[0]], pts[pr.idx[0]], pr.label) for pr in prims if pr.label]
         self._hover_pts = hover
@@ -607,6 +611,8 @@ class Canvas3D:
             coords = tuple(float(a) for a in pts.ravel())
         if pr.kind == "text":
             style["text"] = pr.text
+        if pr.kind == "polygon":
+            style.setdefault("stipple", "")
         return tuple(round(a, 1) for a in coords), style
 
     def _create(self, kind: str, coords: tuple, style: dict) -> int:
