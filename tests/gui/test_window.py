@@ -467,3 +467,13 @@ def test_open_result_rejects_a_bad_file(app, tmp_path):
     bad.write_text("{\"format\": \"quadruped-gui/result@1\"}")
     assert not app.open_result(str(bad))
     assert app.errors and app.trajectory is None
+
+
+def test_canvas_stacks_items_far_to_near(app):
+    cv = app.canvas3d
+    for dx, dy in ((123, 17), (-300, -40), (40, 90)):
+        cv.set_view(cv.view.rotated(dx, dy))
+        cv.draw()
+        drawn = set(cv._order)
+        stack = [i for i in cv.canvas.find_all() if i in drawn]
+        assert stack == cv._order
