@@ -132,47 +132,16 @@ def result_converged(result: dict) -> bool:
     return result.get("status") in CONVERGED
 
 
-def _worst_violation(result: dict) -> tuple[str, float] | None:
-    viol = result.get("violations") or result.get("max_violation") or {}
-    if not isinstance(viol, dict) or not viol:
-        return None
-    items = [(k, float(v)) for k, v in viol.items() if isinstance(v, (int, float))]
-    if not items:
-        return None
-    return max(items, key=lambda kv: kv[1])
-
-
 def outcome_text(result: dict) -> str:
     """One plain-words sentence (or two) on how a solve ended: the solver's own
-    ``message`` when the result has one, else one made from its status."""
+    ``message`` when the result has one, else the solver's sentence for its status."""
     msg = result.get("message")
     if isinstance(msg, str) and msg.strip():
         return msg.strip()
-    return status_text(result)
-
-
-def status_text(result: dict) -> str:
-    """The sentence of ``outcome_text`` made from status, iterations and violations."""
-    status = result.get("status", "failed")
-    n = result.get("iterations", 0)
-    secs = result.get("solve_seconds")
-    took = f" in {secs:.1f} s" if isinstance(secs, (int, float)) else ""
-    its = f"{n} iteration{'s' if n != 1 else ''}"
-    worst = _worst_violation(result)
-    worst_text = f" The most violated constraint group is {worst[0]} ({worst[1]:.2g})." if worst else ""
-    if status == "optimal":
-        return f"Converged: a feasible motion was found after {its}{took}."
-    if status == "acceptable":
-        return (f"Converged to the acceptable tolerance after {its}{took} "
-                f"(slightly looser than optimal).{worst_text}")
-    if status == "max_iter":
-        return f"Not converged after {its}{took} (the iteration limit).{worst_text}"
-    if status == "infeasible":
-        return f"Infeasible: the solver found no motion that meets every constraint.{worst_text}"
-    if status == "cancelled":
-        return f"Cancelled after {its}{took}."
-    msg = result.get("message") or "unknown reason"
-    return f"The solve failed: {msg}.{worst_text}"
+    from .trajopt import summary_message  # numpy only; cyipopt is imported by solve()
+    return summary_message(result.get("status", "failed"), int(result.get("iterations", 0) or 0),
+                           result.get("solve_seconds"), result.get("violations") or {},
+                           result.get("ipopt_message", ""))
 
 
 # --------------------------------------------------------------------------------------

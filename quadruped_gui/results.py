@@ -14,7 +14,7 @@ import os
 import numpy as np
 
 from .errors import InputError
-from .scenario import Scenario, load_json, scenario_from_dict, write_json_atomic
+from .scenario import Scenario, load_validated, scenario_from_dict, write_json_atomic
 from .srbd import NU, NX, N_LEGS, Model
 
 RESULT_FORMAT = "quadruped-gui/result@1"
@@ -99,8 +99,4 @@ def validate_result(d) -> dict:
 
 
 def load_result(path: str | os.PathLike) -> dict:
-    d = load_json(path, "result file")
-    try:
-        return validate_result(d)
-    except InputError as e:
-        raise InputError(f"{path}: {e}") from None
+    return load_validated(path, "result file", validate_result)

@@ -197,12 +197,17 @@ def load_json(path: str | os.PathLike, what: str = "file") -> dict:
         raise InputError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
 
 
-def load_scenario(path: str | os.PathLike) -> Scenario:
-    d = load_json(path, "scenario file")
+def load_validated(path: str | os.PathLike, what: str, validate):
+    """``validate(parsed JSON)`` of a file; any problem becomes an ``InputError`` naming the file."""
+    d = load_json(path, what)
     try:
-        return scenario_from_dict(d)
+        return validate(d)
     except InputError as e:
         raise InputError(f"{path}: {e}") from None
+
+
+def load_scenario(path: str | os.PathLike) -> Scenario:
+    return load_validated(path, "scenario file", scenario_from_dict)
 
 
 def write_json_atomic(path: str | os.PathLike, data: dict) -> None:

@@ -787,13 +787,17 @@ class QuadrupedNLP:
         return out
 
 
-def _summary(status: str, iterations: int, seconds: float, violations: dict, ipopt_msg: str) -> str:
+def summary_message(status: str, iterations: int, seconds: float | None, violations: dict,
+                    ipopt_msg: str = "") -> str:
+    """The plain-words sentence on how a solve ended (shown by the CLI and the GUI)."""
+    violations = {k: float(v) for k, v in (violations or {}).items() if isinstance(v, (int, float))}
+    took = f" ({seconds:.2f} s)" if isinstance(seconds, (int, float)) else ""
     worst = max(violations, key=violations.get) if violations else None
     worst_txt = f"{worst.replace('_', ' ')} {violations[worst]:.2g}" if worst else "none"
     if status == "optimal":
-        return f"Converged: a feasible motion in {iterations} iterations ({seconds:.2f} s)."
+        return f"Converged: a feasible motion in {iterations} iterations{took}."
     if status == "acceptable":
-        return (f"Converged to IPOPT's acceptable level in {iterations} iterations ({seconds:.2f} s); "
+        return (f"Converged to IPOPT's acceptable level in {iterations} iterations{took}; "
                 f"largest violation {worst_txt}.")
     if status == "max_iter":
         return f"Not converged after {iterations} iterations; largest violation: {worst_txt}."
@@ -802,7 +806,7 @@ def _summary(status: str, iterations: int, seconds: float, violations: dict, ipo
                 f"most violated: {worst_txt}. Check the gait, the timing and the goal.")
     if status == "cancelled":
         return f"Cancelled after {iterations} iterations."
-    return f"IPOPT failed after {iterations} iterations: {ipopt_msg} (largest violation: {worst_txt})."
+    return f"IPOPT failed after {iterations} iterations: {ipopt_msg or 'unknown reason'} (largest violation: {worst_txt})."
 
 
 def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: Callable | None = None,
@@ -832,7 +836,7 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     xs, us = nlp.lay.split(z)
     log.info("solve %s: %s (%d), %d iterations, %.2f s", scenario.name, status, code, nlp.iterations, seconds)
     return SolveResult(status=status, ipopt_status=code, ipopt_message=ipopt_msg,
-                       message=_summary(status, nlp.iterations, seconds, viol, ipopt_msg),
+                       message=summary_message(status, nlp.iterations, seconds, viol, ipopt_msg),
                        iterations=nlp.iterations, solve_seconds=seconds, t=scenario.timing.times,
                        x=xs.copy(), u=us.copy(), contact=nlp.contact.copy(), violations=viol,
                        objective=float(info["obj_val"]), n_variables=nlp.n, n_constraints=nlp.m,

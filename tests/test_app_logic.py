@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from quadruped_gui.app_logic import (SPEEDS, AppState, ReplayClock, SolveSession, Trajectory,
-                                     cascade_timing, controls_for, outcome_text, parse_number,
-                                     status_text)
+                                     cascade_timing, controls_for, outcome_text, parse_number)
 from quadruped_gui.errors import InputError
 from quadruped_gui.gait import whole_ratio
 from quadruped_gui.srbd import euler_zyx_to_quat, quat_angle
@@ -61,7 +60,7 @@ def test_session_failure_keeps_previous_result():
     assert s.handle(("done", {"status": "max_iter", "iterations": 500, "message": "",
                               "violations": {"dynamics": 1e-3, "no_slip": 4e-2}})) == "rejected"
     assert s.result is first
-    assert "Not converged after 500 iterations" in s.outcome and "no_slip" in s.outcome
+    assert "Not converged after 500 iterations" in s.outcome and "no slip" in s.outcome
     assert "previous trajectory is kept" in s.outcome
     s.start()
     assert s.handle(("error", "model: mass: must be positive")) == "rejected"
@@ -89,11 +88,11 @@ def test_unknown_message_is_an_error():
 
 @pytest.mark.parametrize("status,words", [
     ("optimal", "Converged"), ("acceptable", "acceptable"), ("max_iter", "Not converged after 7"),
-    ("infeasible", "Infeasible"), ("cancelled", "Cancelled after 7"), ("failed", "failed"),
+    ("infeasible", "No feasible motion"), ("cancelled", "Cancelled after 7"), ("failed", "failed"),
 ])
 def test_status_texts(status, words):
     r = {"status": status, "iterations": 7, "violations": {"friction": 0.2, "dynamics": 0.01}}
-    text = status_text(r)
+    text = outcome_text(r)
     assert words in text
     if status in ("max_iter", "infeasible"):
         assert "friction" in text

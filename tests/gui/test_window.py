@@ -34,15 +34,20 @@ def pump(root, seconds: float = 0.05, until=None, timeout: float = 30.0) -> bool
     return until is None
 
 
-@pytest.fixture
-def app():
+def _make_app(worker_kind):
     root = tk.Tk()
     root.geometry("1500x950+0+0")
-    a = App(root, worker_kind="thread")
+    a = App(root, worker_kind=worker_kind)
     a.ask_yes_no_cancel = lambda title, text: False
     a.show_error = lambda title, text: a.errors.append((title, text))
     a.errors = []
     pump(root, 0.1)
+    return root, a
+
+
+@pytest.fixture
+def app():
+    root, a = _make_app("thread")
     yield a
     if not a._closing:
         root.update_idletasks()
@@ -51,15 +56,10 @@ def app():
 
 @pytest.fixture
 def process_app():
-    root = tk.Tk()
-    root.geometry("1500x950+0+0")
-    a = App(root, worker_kind="process")
-    a.ask_yes_no_cancel = lambda title, text: False
-    a.show_error = lambda title, text: a.errors.append((title, text))
-    a.errors = []
-    pump(root, 0.1)
+    root, a = _make_app("process")
     yield a
     if not a._closing:
+        root.update_idletasks()
         a.close()
 
 
