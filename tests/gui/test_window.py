@@ -390,7 +390,7 @@ def test_failed_solve_keeps_previous_trajectory(app):
     app._poll()
     assert app.state is AppState.DONE
     assert app.trajectory is traj
-    assert "Infeasible" in app.outcome_var.get() and "dynamics" in app.outcome_var.get()
+    assert "No feasible motion" in app.outcome_var.get() and "dynamics" in app.outcome_var.get()
     assert "previous trajectory is kept" in app.outcome_var.get()
     assert enabled(app.start_button) and not enabled(app.cancel_button)
 
