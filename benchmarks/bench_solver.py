@@ -7,7 +7,7 @@ Tables: (1) every file in examples/ under three settings — the default (exact 
 regularised objective), limited-memory with the same objective, and the report's
 setting (limited-memory, zero objective, 100 iterations) — with status, iterations and
 the median wall time of the repeats; (2) zero vs regularised objective by RK4 fidelity
-(``check``); (3) cost per Jacobian / Hessian evaluation against K; (4) the 20 s,
+(``check``); (3) other robots and motions; (4) cost per Jacobian / Hessian evaluation against K; (5) the 20 s,
 dt = 0.01 trot: time, iterations, peak memory (in a child process).
 """
 
@@ -86,6 +86,53 @@ def table_objective():
     print()
 
 
+def _scn(name, tf, tc, tg, dt, presets, start, goal, start_euler=(0, 0, 0), goal_euler=(0, 0, 0), model=None):
+    d = {"format": "quadruped-gui/scenario@1", "name": name,
+         "timing": {"total_time": tf, "cycle_period": tc, "gait_period": tg, "dt": dt},
+         "initial": {"position": list(start), "euler_zyx_deg": list(start_euler)},
+         "final": {"position": list(goal), "euler_zyx_deg": list(goal_euler)}, "presets": presets}
+    if model:
+        d["model"] = model
+    return scenario_from_dict(d)
+
+
+SMALL_ROBOT = {"mass": 12.0, "body_size": [0.6, 0.3, 0.1],
+               "inertia": {"xx": 0.1, "yy": 0.37, "zz": 0.45, "xy": 0, "xz": 0, "yz": 0},
+               "feet": {"lf_xy": [0.2, 0.1], "leg_height": 0.25, "lf_to_lh": 0.4, "lf_to_rf": 0.2}}
+VARIETY = [
+    lambda: _scn("12 kg robot, trot, turn 60°", 3, 1, 0.25, 0.05, ["trot"] * 3, (1, 1, 0.3), (1.8, 1.4, 0.3),
+                 goal_euler=(60, 0, 0), model=SMALL_ROBOT),
+    lambda: _scn("Mars gravity 3.71, walk", 3, 1.5, 0.1, 0.05, ["walk"] * 2, (1, 1, 0.42), (1.6, 1, 0.42),
+                 model={"gravity": 3.71}),
+    lambda: _scn("Moon gravity 1.62, pronk", 2, 1, 0.25, 0.05, ["jump"] * 2, (1, 1, 0.42), (2, 1, 0.42),
+                 model={"gravity": 1.62}),
+    lambda: _scn("turn in place 180°, trot", 3, 1, 0.25, 0.05, ["trot"] * 3, (1, 1, 0.42), (1, 1, 0.42),
+                 goal_euler=(180, 0, 0)),
+    lambda: _scn("bound 2 m", 2, 1, 0.25, 0.05, ["run"] * 2, (1, 1, 0.42), (3, 1, 0.42)),
+    lambda: _scn("pronk 1 m", 2, 1, 0.25, 0.05, ["jump"] * 2, (1, 1, 0.42), (2, 1, 0.42)),
+    lambda: _scn("tilted goal (10°, 8°, -6°)", 2, 1, 0.25, 0.05, ["trot"] * 2, (1, 1, 0.42), (1.2, 1, 0.40),
+                 goal_euler=(10, 8, -6)),
+    lambda: _scn("10 s walk, turn 90°", 10, 2, 0.25, 0.05, ["walk"] * 5, (1, 1, 0.42), (3, 3, 0.42),
+                 goal_euler=(90, 0, 0)),
+    lambda: _scn("8 s trot at dt 0.02", 8, 1, 0.5, 0.02, ["trot"] * 8, (1, 1, 0.42), (3, 2, 0.42),
+                 goal_euler=(-45, 0, 0)),
+]
+
+
+def table_variety():
+    print("### Other scenarios (default settings)\n")
+    print("| scenario | K | variables | status | iterations | s | check | largest rotation defect (°) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for make in VARIETY:
+        scn = make()
+        r = solve(scn)
+        rep = fidelity(scn, r)
+        print(f"| {scn.name} | {scn.timing.n_knots} | {r.n_variables} | {r.status} | {r.iterations} | "
+              f"{r.solve_seconds:.2f} | {'pass' if rep.passed else 'FAIL: ' + ', '.join(rep.violated)} | "
+              f"{rep.rot_defect_deg.max():.1f} |", flush=True)
+    print()
+
+
 def table_eval_cost():
     print("### Cost per evaluation (median of 20, ms) against K\n")
     print("| K | variables | jac nnz | hess nnz | constraints ms | jacobian ms | hessian ms | jacobian µs/knot "
@@ -144,10 +191,10 @@ def table_long():
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--only", choices=("examples", "objective", "cost", "long"))
+    ap.add_argument("--only", choices=("examples", "objective", "variety", "cost", "long"))
     args = ap.parse_args()
     parts = {"examples": lambda: table_examples(1 if args.quick else 3), "objective": table_objective,
-             "cost": table_eval_cost, "long": table_long}
+             "variety": table_variety, "cost": table_eval_cost, "long": table_long}
     for name, fn in parts.items():
         if args.only and name != args.only:
             continue

@@ -505,23 +505,26 @@ class Regulariser:
 
         J = w_f dt Σ_k |f_k/mg|² + w_df Σ_k |(f_{k+1} − f_k)/mg|²
             + w_ω dt Σ_k |ω_k|² + w_dω Σ_k |ω_{k+1} − ω_k|²
+            + w_q dt Σ_k |q_k − q̄_k|²        (q̄: the slerp from start to goal)
 
     With all weights zero this is the seed's pure feasibility problem.  The Hessian is
     constant (diagonal plus the couplings of consecutive knots).
     """
 
     def __init__(self, lay: Layout, model: Model, dt: float, w_force: float, w_rate: float,
-                 w_omega: float, w_omega_rate: float):
+                 w_omega: float, w_omega_rate: float, w_posture: float = 0.0, q_ref: np.ndarray | None = None):
         K = lay.K
         sf = 1.0 / model.weight ** 2
         ui = lay.u(0) + np.arange(NU * (K - 1))
         wi = (lay.x(np.arange(K))[:, None] + W0 + np.arange(3)).ravel()
-        # (indices (N, d) per knot, weight of Σ|v|², weight of Σ|v_{k+1} − v_k|²)
-        self.terms = [(ui.reshape(K - 1, NU), w_force * dt * sf, w_rate * sf),
-                      (wi.reshape(K, 3), w_omega * dt, w_omega_rate)]
-        self.active = any(c > 0 for _, a, b in self.terms for c in (a, b))
+        qi = lay.x(np.arange(K))[:, None] + Q0 + np.arange(4)
+        # (indices (N, d) per knot, reference (N, d) or 0, weight of Σ|v − ref|², weight of Σ|v_{k+1} − v_k|²)
+        self.terms = [(ui.reshape(K - 1, NU), 0.0, w_force * dt * sf, w_rate * sf),
+                      (wi.reshape(K, 3), 0.0, w_omega * dt, w_omega_rate),
+                      (qi, 0.0 if q_ref is None else q_ref, w_posture * dt, 0.0)]
+        self.active = any(c > 0 for _, _, a, b in self.terms for c in (a, b))
         rows, cols, vals = [], [], []
-        for idx, ca, cb in self.terms:
+        for idx, _, ca, cb in self.terms:
             rows.append(idx.ravel())
             cols.append(idx.ravel())
             vals.append(np.full(idx.size, 2.0 * ca))
@@ -538,17 +541,18 @@ class Regulariser:
         if not self.active:
             return 0.0
         total = 0.0
-        for idx, ca, cb in self.terms:
+        for idx, ref, ca, cb in self.terms:
             v = z[idx]
             d = np.diff(v, axis=0)
-            total += ca * np.sum(v * v) + cb * np.sum(d * d)
+            e = v - ref
+            total += ca * np.sum(e * e) + cb * np.sum(d * d)
         return float(total)
 
     def gradient(self, z) -> np.ndarray:
         g = np.zeros_like(z)
-        for idx, ca, cb in self.terms:
+        for idx, ref, ca, cb in self.terms:
             v = z[idx]
-            gv = 2.0 * ca * v
+            gv = 2.0 * ca * (v - ref)
             if len(v) > 1:
                 d = np.diff(v, axis=0)
                 gv[1:] += 2.0 * cb * d
@@ -563,7 +567,13 @@ class Regulariser:
 
 @dataclass(frozen=True)
 class SolveOptions:
-    """Solver settings.  ``objective``: "regularised" (default) or "zero" (the seed's)."""
+    """Solver settings.  ``objective``: "regularised" (default) or "zero" (the seed's).
+
+    The regulariser's weights (see ``Regulariser``) were chosen by the benchmark
+    (BENCHMARKS.md): they keep each step of the plan close to an accurate integration
+    of its own forces and the body near the start→goal slerp, at little cost in
+    iterations.
+    """
 
     hessian: str = "exact"  # or "limited-memory"
     max_iter: int = 500
@@ -572,6 +582,7 @@ class SolveOptions:
     w_rate: float = 0.1
     w_omega: float = 0.1
     w_omega_rate: float = 0.1
+    w_posture: float = 10.0
     unit_quaternion_constraint: bool = False
     tol: float = 1e-6
     constr_viol_tol: float = 1e-8
@@ -655,9 +666,10 @@ class QuadrupedNLP:
         self.m = int(self.offsets[-1])
         cl, cu = zip(*(g.bounds() for g in self.groups))
         self.cl, self.cu = np.concatenate(cl), np.concatenate(cu)
-        w = (0.0,) * 4 if options.objective == "zero" else (
-            options.w_force, options.w_rate, options.w_omega, options.w_omega_rate)
-        self.reg = Regulariser(lay, model, dt, *w)
+        w = (0.0,) * 5 if options.objective == "zero" else (
+            options.w_force, options.w_rate, options.w_omega, options.w_omega_rate, options.w_posture)
+        self.q_ref = srbd.slerp(self.q_start, self.q_goal, np.linspace(0.0, 1.0, K))
+        self.reg = Regulariser(lay, model, dt, *w, q_ref=self.q_ref)
         # Declared structures.
         jr, jc = [], []
         for off, g in zip(self.offsets, self.groups):
