@@ -639,10 +639,21 @@ class SolveResult:
 # The NLP.
 
 
+def check_gait(scenario: Scenario) -> None:
+    """Refuse, before any solve, gaits that can have no solution (``InputError``)."""
+    cells = scenario.grid.cells
+    if not cells.any():
+        raise InputError("gait: no foot is ever in contact; paint contacts on the grid or apply a move type")
+    if not cells[:, -1].any():
+        raise InputError("gait: every foot is in the air in the last gait slot; the robot cannot come to "
+                         "rest at the goal out of a flight, so put at least one foot down there")
+
+
 class QuadrupedNLP:
     """The trajectory optimisation problem of a scenario, as a cyipopt problem object."""
 
     def __init__(self, scenario: Scenario, options: SolveOptions = SolveOptions()):
+        check_gait(scenario)
         self.scenario = scenario
         self.options = options
         self.model = model = scenario.model

@@ -191,11 +191,19 @@ def test_feet_cannot_move_in_all_contact():
     assert "no slip" in r.message
 
 
+def test_gaits_without_a_possible_solution_are_refused_before_solving():
+    with pytest.raises(InputError, match="no foot is ever in contact"):
+        solve(make_scenario(presets=["all S", "all S"]))
+    with pytest.raises(InputError, match="last gait slot"):
+        solve(make_scenario(presets=["trot", "all S"]))
+
+
 @pytest.mark.slow
 def test_infeasible_gait_is_reported_with_the_violated_group():
-    # All feet in the air for a whole second, yet the robot must end where it started, at rest.
-    scn = make_scenario(total_time=1.0, cycle_period=0.5, gait_period=0.25, presets=["all S", "all S"],
-                        goal=(1.0, 1.0, 0.42))
+    # Standing on the LF foot alone for a second: no force through that foot can hold the
+    # body up without pushing it away, yet the robot must end where it started, at rest.
+    scn = make_scenario(total_time=1.0, cycle_period=0.5, gait_period=0.25, dt=0.05,
+                        gait=["CCCC", "SSSS", "SSSS", "SSSS"], goal=(1.0, 1.0, 0.42))
     r = solve(scn, SolveOptions(max_iter=200))
     assert not r.converged
     assert r.status in ("infeasible", "max_iter", "failed")
