@@ -6,7 +6,7 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --thread 20     # also measure a worker *thread* for 20 s
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
 
-Targets (issue "desktop application"): Tk latency p99 < 50 ms while the 20 s, dt 0.01
+Targets: Tk latency p99 < 50 ms while the 20 s, dt 0.01
 trot solves; Cancel within 1 s; a frame in < 5 ms (median); replay ≥ 30 fps and within
 2 % of real time at 1×; the window up within 1.5 s of the command.
 """

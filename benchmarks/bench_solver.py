@@ -29,6 +29,7 @@ sys.path.insert(0, str(ROOT))
 from quadruped_gui.check import check_result  # noqa: E402
 from quadruped_gui.results import result_to_dict, validate_result  # noqa: E402
 from quadruped_gui.scenario import load_scenario, scenario_from_dict  # noqa: E402
+from quadruped_gui.srbd import quat_angle, slerp  # noqa: E402
 from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
 
 SETTINGS = {
@@ -74,15 +75,46 @@ def table_examples(repeats: int):
 def table_objective():
     print("### Objective: zero (seed) vs regularised (default), RK4 fidelity of the plan\n")
     print("| scenario | objective | iterations | s | largest rotation defect per step (°) | median (°) "
-          "| largest position defect (cm) |")
-    print("|---|---|---|---|---|---|---|")
+          "| largest position defect (cm) | largest turn away from the start→goal slerp (°) |")
+    print("|---|---|---|---|---|---|---|---|")
     for path in sorted((ROOT / "examples").glob("*.json")):
         scn = load_scenario(path)
         for obj in ("zero", "regularised"):
             r = solve(scn, SolveOptions(objective=obj))
             rep = fidelity(scn, r)
+            ref = slerp(r.x[0, 6:10], r.x[-1, 6:10], np.linspace(0.0, 1.0, len(r.x)))
+            sway = np.degrees(quat_angle(r.x[:, 6:10], ref)).max()
             print(f"| {scn.name} | {obj} | {r.iterations} | {r.solve_seconds:.2f} | {rep.rot_defect_deg.max():.1f} | "
-                  f"{np.median(rep.rot_defect_deg):.2f} | {100 * rep.pos_defect.max():.1f} |", flush=True)
+                  f"{np.median(rep.rot_defect_deg):.2f} | {100 * rep.pos_defect.max():.1f} | {sway:.1f} |", flush=True)
+    print()
+
+
+def table_unit_quaternion():
+    print("### The seed's unit-quaternion constraint, redundant with the exponential step\n")
+    print("| scenario | unit-norm rows | status | iterations | s | status without | iterations without | s without |")
+    print("|---|---|---|---|---|---|---|---|")
+    for path in sorted((ROOT / "examples").glob("*.json")):
+        scn = load_scenario(path)
+        a = solve(scn, SolveOptions(unit_quaternion_constraint=True))
+        b = solve(scn, SolveOptions())
+        print(f"| {scn.name} | {scn.timing.n_knots - 1} | {a.status} | {a.iterations} | {a.solve_seconds:.2f} | "
+              f"{b.status} | {b.iterations} | {b.solve_seconds:.2f} |", flush=True)
+    print()
+
+
+def table_mumps_scaling():
+    print("### MUMPS scaling (IPOPT's default) vs none (this project's default)\n")
+    print("| scenario | K | iterations, MUMPS scaling | s | iterations, no scaling | s | ratio |")
+    print("|---|---|---|---|---|---|---|")
+    on = {"mumps_permuting_scaling": 7, "mumps_scaling": 77}
+    cases = [load_scenario(p) for p in sorted((ROOT / "examples").glob("*.json"))]
+    cases += [scenario_from_dict(trot(8.0, 0.01)), scenario_from_dict(trot(20.0, 0.01))]
+    for scn in cases:
+        a = solve(scn, SolveOptions(extra_ipopt=on))
+        b = solve(scn, SolveOptions())
+        print(f"| {scn.name} | {scn.timing.n_knots} | {a.iterations} ({a.status}) | {a.solve_seconds:.2f} | "
+              f"{b.iterations} ({b.status}) | {b.solve_seconds:.2f} | {a.solve_seconds / b.solve_seconds:.1f} |",
+              flush=True)
     print()
 
 
@@ -191,14 +223,14 @@ def table_long():
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--only", choices=("examples", "objective", "variety", "cost", "long"))
+    ap.add_argument("--only", choices=("examples", "objective", "unitq", "mumps", "variety", "cost", "long"))
     args = ap.parse_args()
     parts = {"examples": lambda: table_examples(1 if args.quick else 3), "objective": table_objective,
-             "variety": table_variety, "cost": table_eval_cost, "long": table_long}
+             "unitq": table_unit_quaternion, "mumps": table_mumps_scaling, "variety": table_variety, "cost": table_eval_cost, "long": table_long}
     for name, fn in parts.items():
         if args.only and name != args.only:
             continue
-        if args.quick and name == "long":
+        if args.quick and name in ("long", "mumps"):
             continue
         fn()
 
