@@ -821,9 +821,12 @@ class App:
             self.outcome_var.set("A field holds a value that was refused; fix it before START.")
             return False
         scenario = self.scenario()
-        if not scenario.grid.cells.any():
-            self.outcome_var.set("The gait grid is all swing: the robot would fall. Paint contacts or "
-                                 "apply a move type first.")
+        from .trajopt import check_gait  # numpy only; cyipopt is imported by the solve
+
+        try:
+            check_gait(scenario)
+        except InputError as e:
+            self.outcome_var.set(f"Cannot solve: {e}")
             return False
         self.session.start()
         try:

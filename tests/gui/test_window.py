@@ -167,6 +167,19 @@ def test_new_grid_asks_before_discarding(app):
     assert asked and not ed.grid.is_blank()
 
 
+def test_start_refuses_a_blank_grid_and_a_final_flight(app):
+    ed = app.grid_editor
+    ed.confirm = lambda title, text: True
+    assert ed.new_grid()
+    assert not app.start_solve()
+    assert app.state is AppState.IDLE and "no foot is ever in contact" in app.outcome_var.get()
+    ed.grid.apply_preset("trot")
+    ed.grid.apply_preset("all S", cycle=ed.grid.timing.n_cycles - 1)
+    ed.refresh()
+    assert not app.start_solve()
+    assert app.state is AppState.IDLE and "last gait slot" in app.outcome_var.get()
+
+
 def test_changing_timings_offers_dividing_values_and_retimes_the_grid(app):
     app.timing_vars["total"].set("3")
     app.timing_boxes["total"].event_generate("<<ComboboxSelected>>")
