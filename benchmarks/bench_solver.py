@@ -103,18 +103,20 @@ def table_unit_quaternion():
 
 
 def table_mumps_scaling():
-    print("### MUMPS scaling (IPOPT's default) vs none (this project's default)\n")
-    print("| scenario | K | iterations, MUMPS scaling | s | iterations, no scaling | s | ratio |")
-    print("|---|---|---|---|---|---|---|")
-    on = {"mumps_permuting_scaling": 7, "mumps_scaling": 77}
+    print("### MUMPS scaling: IPOPT's default, none, and this project's (permuting scaling only)\n")
+    settings = {"IPOPT default (7, 77)": {"mumps_permuting_scaling": 7, "mumps_scaling": 77},
+                "none (0, 0)": {"mumps_permuting_scaling": 0, "mumps_scaling": 0},
+                "default here (7, 0)": {}}
+    print("| scenario | K | " + " | ".join(f"{k}: iterations, s" for k in settings) + " |")
+    print("|---|---|" + "---|" * len(settings))
     cases = [load_scenario(p) for p in sorted((ROOT / "examples").glob("*.json"))]
-    cases += [scenario_from_dict(trot(8.0, 0.01)), scenario_from_dict(trot(20.0, 0.01))]
+    cases += [VARIETY[4](), scenario_from_dict(trot(8.0, 0.01)), scenario_from_dict(trot(20.0, 0.01))]
     for scn in cases:
-        a = solve(scn, SolveOptions(extra_ipopt=on))
-        b = solve(scn, SolveOptions())
-        print(f"| {scn.name} | {scn.timing.n_knots} | {a.iterations} ({a.status}) | {a.solve_seconds:.2f} | "
-              f"{b.iterations} ({b.status}) | {b.solve_seconds:.2f} | {a.solve_seconds / b.solve_seconds:.1f} |",
-              flush=True)
+        cells = []
+        for ex in settings.values():
+            r = solve(scn, SolveOptions(extra_ipopt=ex))
+            cells.append(f"{r.iterations}{'' if r.status == 'optimal' else ' (' + r.status + ')'}, {r.solve_seconds:.2f}")
+        print(f"| {scn.name} | {scn.timing.n_knots} | " + " | ".join(cells) + " |", flush=True)
     print()
 
 

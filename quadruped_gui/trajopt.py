@@ -845,9 +845,10 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     opts = {"sb": "yes", "print_level": options.print_level, "max_iter": options.max_iter,
             "tol": options.tol, "constr_viol_tol": options.constr_viol_tol,
             "hessian_approximation": options.hessian, "mu_strategy": options.mu_strategy,
-            # MUMPS's own scaling and permutation cost ~0.5 s per iteration at K = 2001 and
-            # did not reduce iterations on any benchmark problem (BENCHMARKS.md).
-            "mumps_permuting_scaling": 0, "mumps_scaling": 0}
+            # MUMPS's row/column scaling on top of its permuting scaling (IPOPT's default
+            # 77) doubled the iterations on long horizons; the permuting scaling alone is
+            # the fastest on every benchmark problem (BENCHMARKS.md).
+            "mumps_scaling": 0}
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
         problem.add_option(k, v)
