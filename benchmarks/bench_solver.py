@@ -49,8 +49,16 @@ def trot(total_time: float, dt: float) -> dict:
 
 
 def fidelity(scn, result):
-    rep = check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, result)))))
-    return rep
+    """``check`` of a solve, through its result file's JSON form."""
+    return check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, result)))))
+
+
+def verdict(rep) -> str:
+    return "pass" if rep.passed else "FAIL: " + ", ".join(rep.violated)
+
+
+def examples():
+    return [load_scenario(p) for p in sorted((ROOT / "examples").glob("*.json"))]
 
 
 def table_examples(repeats: int):
@@ -58,8 +66,7 @@ def table_examples(repeats: int):
     print("| scenario | K | variables | constraints | jac nnz | hess nnz | setting | status | iterations "
           "| median s | check |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for path in sorted((ROOT / "examples").glob("*.json")):
-        scn = load_scenario(path)
+    for scn in examples():
         for name, opts in SETTINGS.items():
             times, r = [], None
             for _ in range(repeats):
@@ -68,7 +75,7 @@ def table_examples(repeats: int):
             rep = fidelity(scn, r)
             print(f"| {scn.name} | {scn.timing.n_knots} | {r.n_variables} | {r.n_constraints} | {r.jac_nnz} | "
                   f"{r.hess_nnz} | {name} | {r.status} | {r.iterations} | {statistics.median(times):.2f} | "
-                  f"{'pass' if rep.passed else 'FAIL: ' + ', '.join(rep.violated)} |", flush=True)
+                  f"{verdict(rep)} |", flush=True)
     print()
 
 
@@ -77,8 +84,7 @@ def table_objective():
     print("| scenario | objective | iterations | s | largest rotation defect per step (°) | median (°) "
           "| largest position defect (cm) | largest turn away from the start→goal slerp (°) |")
     print("|---|---|---|---|---|---|---|---|")
-    for path in sorted((ROOT / "examples").glob("*.json")):
-        scn = load_scenario(path)
+    for scn in examples():
         for obj in ("zero", "regularised"):
             r = solve(scn, SolveOptions(objective=obj))
             rep = fidelity(scn, r)
@@ -93,8 +99,7 @@ def table_unit_quaternion():
     print("### The seed's unit-quaternion constraint, redundant with the exponential step\n")
     print("| scenario | unit-norm rows | status | iterations | s | status without | iterations without | s without |")
     print("|---|---|---|---|---|---|---|---|")
-    for path in sorted((ROOT / "examples").glob("*.json")):
-        scn = load_scenario(path)
+    for scn in examples():
         a = solve(scn, SolveOptions(unit_quaternion_constraint=True))
         b = solve(scn, SolveOptions())
         print(f"| {scn.name} | {scn.timing.n_knots - 1} | {a.status} | {a.iterations} | {a.solve_seconds:.2f} | "
@@ -109,8 +114,8 @@ def table_mumps_scaling():
                 "default here (7, 0)": {}}
     print("| scenario | K | " + " | ".join(f"{k}: iterations, s" for k in settings) + " |")
     print("|---|---|" + "---|" * len(settings))
-    cases = [load_scenario(p) for p in sorted((ROOT / "examples").glob("*.json"))]
-    cases += [VARIETY[4](), scenario_from_dict(trot(8.0, 0.01)), scenario_from_dict(trot(20.0, 0.01))]
+    cases = examples() + [VARIETY[4](), scenario_from_dict(trot(8.0, 0.01)),
+                          scenario_from_dict(trot(20.0, 0.01))]
     for scn in cases:
         cells = []
         for ex in settings.values():
@@ -162,7 +167,7 @@ def table_variety():
         r = solve(scn)
         rep = fidelity(scn, r)
         print(f"| {scn.name} | {scn.timing.n_knots} | {r.n_variables} | {r.status} | {r.iterations} | "
-              f"{r.solve_seconds:.2f} | {'pass' if rep.passed else 'FAIL: ' + ', '.join(rep.violated)} | "
+              f"{r.solve_seconds:.2f} | {verdict(rep)} | "
               f"{rep.rot_defect_deg.max():.1f} |", flush=True)
     print()
 
