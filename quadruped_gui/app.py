@@ -609,7 +609,17 @@ class App:
         model = model or self.model
         robots = [RobotPose.standing(model, self._preview_final.position, self._preview_final.quat, ghost=True),
                   RobotPose.standing(model, self._preview_initial.position, self._preview_initial.quat)]
-        self.canvas3d.set_robots(robots, self.trajectory.com_path() if self.trajectory else None)
+        self.canvas3d.set_robots(robots, self._path_for_preview())
+
+    def _path_for_preview(self) -> np.ndarray | None:
+        """The solved CoM path, while it still joins the start and goal being previewed."""
+        if self.trajectory is None:
+            return None
+        path = self.trajectory.com_path()
+        if (np.allclose(path[0], self._preview_initial.position, atol=1e-6)
+                and np.allclose(path[-1], self._preview_final.position, atol=1e-6)):
+            return path
+        return None
 
     def _commit_max_iter(self, text: str) -> str | None:
         try:

@@ -371,6 +371,18 @@ def synthetic_trajectory(duration=1.0, n=21) -> Trajectory:
                                       "x": x.tolist(), "contact": contact.tolist()})
 
 
+def test_preview_drops_the_old_path_once_the_poses_change(app):
+    app.set_trajectory(synthetic_trajectory(1.0))  # from (1, 1, 0.42) to (2, 1, 0.42)
+    app.stop_replay(to_preview=True)
+    assert app.canvas3d.path is not None  # start and goal are those of the solved motion
+    f = app.fields["final.px"]
+    f.var.set("3")
+    press_return(f)
+    pump(app.root)
+    assert app.canvas3d.path is None
+    assert app.trajectory is not None and enabled(app.show_button)  # still replayable
+
+
 def test_replay_runs_in_real_time_and_slider_scrubs(app):
     app.set_trajectory(synthetic_trajectory(1.0))
     assert enabled(app.show_button)
