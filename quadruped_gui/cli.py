@@ -73,7 +73,8 @@ def _solve(args) -> int:
     if args.out:
         save_result(args.out, scenario, result, options)
     worst = max(result.violations, key=result.violations.get)
-    print(f"{scenario.name}: {result.status} (IPOPT {result.ipopt_status}: {result.ipopt_message}) "
+    ipopt = f"IPOPT {result.ipopt_status}" + ("" if result.converged else f": {result.ipopt_message}")
+    print(f"{scenario.name}: {result.status} ({ipopt}) "
           f"in {result.iterations} iterations, {result.solve_seconds:.2f} s; largest violation "
           f"{result.violations[worst]:.1e} ({worst})" + (f"; wrote {args.out}" if args.out else ""))
     if not result.converged:
