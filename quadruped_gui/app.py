@@ -52,6 +52,9 @@ def default_scenario() -> Scenario:
                     Pose((2.0, 1.0, 0.42), (0.0, 0.0, 0.0)), grid)
 
 
+DEFAULT_SOLVER_SETTINGS = {"hessian": "exact", "max_iter": 500}
+
+
 class Field:
     """One validated entry: ``commit_fn(text)`` returns an error message or None.
 
@@ -405,6 +408,7 @@ class App:
         opts.grid(row=1, column=0, columnspan=4, sticky="w", pady=(4, 0))
         ttk.Label(opts, text="Hessian").grid(row=0, column=0)
         self.hessian_var = tk.StringVar(value="exact")
+        self.hessian_var.trace_add("write", self._solver_settings_changed)
         ttk.Combobox(opts, values=("exact", "limited-memory"), textvariable=self.hessian_var,
                      width=13, state="readonly").grid(row=0, column=1, padx=(2, 8))
         ttk.Label(opts, text="max iterations").grid(row=0, column=2)
@@ -428,6 +432,9 @@ class App:
     # Fields ↔ scenario.
 
     def _load_fields(self, scenario: Scenario) -> None:
+        solver = self.extra.get("solver", {})
+        self.hessian_var.set(solver.get("hessian", DEFAULT_SOLVER_SETTINGS["hessian"]))
+        self.max_iter.set(str(solver.get("max_iter", DEFAULT_SOLVER_SETTINGS["max_iter"])))
         self._set_model_fields(scenario.model)
         self._set_timing_widgets(scenario.timing)
         for which, pose in (("initial", scenario.initial), ("final", scenario.final)):
@@ -628,7 +635,12 @@ class App:
             return str(e)
         if v != int(v):
             return "max iterations: must be a whole number"
+        self.root.after_idle(self._solver_settings_changed)  # once the field holds the new value
         return None
+
+    def _solver_settings_changed(self, *_) -> None:
+        if hasattr(self, "_saved"):  # the solver settings are saved with the scenario
+            self._update_title()
 
     def commit_all(self) -> bool:
         """Commit every field being edited; False when one was refused."""
@@ -669,9 +681,13 @@ class App:
     # The scenario and files.
 
     def scenario(self) -> Scenario:
-        """The scenario as committed in the fields."""
+        """The scenario as committed in the fields (with the solver settings)."""
+        extra = dict(self.extra)
+        solver = self.solve_options()
+        if "solver" in extra or solver != DEFAULT_SOLVER_SETTINGS:
+            extra["solver"] = solver
         return Scenario(self.name, self.model, self.timing, self.initial, self.final,
-                        self.grid_editor.grid.copy(), dict(self.extra))
+                        self.grid_editor.grid.copy(), extra)
 
     @property
     def modified(self) -> bool:

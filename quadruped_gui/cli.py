@@ -29,8 +29,10 @@ def _parser() -> argparse.ArgumentParser:
     s = sub.add_parser("solve", help="solve a scenario file")
     s.add_argument("scenario", help="scenario file (quadruped-gui/scenario@1)")
     s.add_argument("--out", help="write the result file here")
-    s.add_argument("--hessian", choices=("exact", "limited-memory"), default="exact")
-    s.add_argument("--max-iter", type=int, default=None, help="IPOPT iteration limit (default 500)")
+    s.add_argument("--hessian", choices=("exact", "limited-memory"), default=None,
+                   help="default: the file's solver.hessian, else exact")
+    s.add_argument("--max-iter", type=int, default=None,
+                   help="IPOPT iteration limit (default: the file's solver.max_iter, else 500)")
     s.add_argument("--objective", choices=("regularised", "zero"), default="regularised",
                    help="regularised (default) or the seed's zero objective")
     s.add_argument("--quiet", action="store_true", help="print only the summary line")
@@ -48,7 +50,10 @@ def _solve(args) -> int:
     from .results import save_result
 
     scenario = load_scenario(args.scenario)
-    kw = {"hessian": args.hessian, "objective": args.objective}
+    kw = dict(scenario.extra.get("solver", {}))
+    kw["objective"] = args.objective
+    if args.hessian is not None:
+        kw["hessian"] = args.hessian
     if args.max_iter is not None:
         if args.max_iter < 0:
             raise InputError(f"--max-iter: must be ≥ 0, got {args.max_iter}")

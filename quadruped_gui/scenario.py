@@ -51,7 +51,7 @@ class Scenario:
     initial: Pose
     final: Pose
     grid: GaitGrid
-    extra: dict = field(default_factory=dict)  # optional keys kept as they were
+    extra: dict = field(default_factory=dict)  # optional keys kept as they were ("solver", …)
 
     def to_dict(self) -> dict:
         d = {"format": SCENARIO_FORMAT, "name": self.name, "model": model_to_dict(self.model),
@@ -145,6 +145,25 @@ def _pose(d, key: str) -> Pose:
     return Pose(pos, eul)
 
 
+HESSIANS = ("exact", "limited-memory")
+
+
+def solver_settings(d) -> dict:
+    """The optional ``solver`` object of a scenario: ``{"hessian", "max_iter"}``, validated."""
+    d = _obj("solver", d)
+    out = {}
+    if "hessian" in d:
+        if d["hessian"] not in HESSIANS:
+            raise InputError(f"solver.hessian: expected one of {', '.join(HESSIANS)}, got {d['hessian']!r}")
+        out["hessian"] = d["hessian"]
+    if "max_iter" in d:
+        v = d["max_iter"]
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise InputError(f"solver.max_iter: expected a whole number ≥ 0, got {v!r}")
+        out["max_iter"] = v
+    return out
+
+
 def scenario_from_dict(d) -> Scenario:
     """Validate a parsed scenario file; raises ``InputError`` naming the key at fault."""
     d = _obj("scenario", d)
@@ -179,6 +198,8 @@ def scenario_from_dict(d) -> Scenario:
                              f"got z = {pose.position[2]:g}")
     known = {"format", "name", "model", "timing", "initial", "final", "gait", "presets"}
     extra = {k: v for k, v in d.items() if k not in known}
+    if "solver" in extra:
+        extra["solver"] = solver_settings(extra["solver"])
     return Scenario(name, model, timing, initial, final, grid, extra)
 
 

@@ -76,3 +76,15 @@ def test_not_converged_exits_1(tmp_path):
     code, stdout, stderr = run_cli("solve", str(EXAMPLES / "jump.json"), "--max-iter", "3")
     assert code == 1
     assert "max_iter" in stdout and "Not converged after 3 iterations" in stderr
+
+
+@pytest.mark.slow
+def test_solver_settings_in_the_file_are_defaults_that_flags_override(tmp_path):
+    d = json.loads((EXAMPLES / "jump.json").read_text())
+    d["solver"] = {"max_iter": 2}
+    p = tmp_path / "jump2.json"
+    p.write_text(json.dumps(d))
+    code, stdout, stderr = run_cli("solve", str(p), "--quiet")
+    assert code == 1 and "Not converged after 2 iterations" in stderr
+    code, stdout, stderr = run_cli("solve", str(p), "--quiet", "--max-iter", "500")
+    assert code == 0 and "optimal" in stdout

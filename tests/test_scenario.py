@@ -111,3 +111,16 @@ def test_atomic_save_keeps_old_file_on_failure(tmp_path, monkeypatch):
         save_scenario(p, s)
     assert p.read_text() == before
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_optional_solver_settings():
+    d = json.loads(json.dumps(GOOD))
+    d["solver"] = {"hessian": "limited-memory", "max_iter": 80}
+    s = scenario_from_dict(d)
+    assert s.extra["solver"] == {"hessian": "limited-memory", "max_iter": 80}
+    assert s.to_dict()["solver"] == {"hessian": "limited-memory", "max_iter": 80}
+    for bad, words in (({"hessian": "bfgs"}, "solver.hessian"), ({"max_iter": -1}, "solver.max_iter"),
+                       ({"max_iter": 2.5}, "solver.max_iter"), ("fast", "solver: expected an object")):
+        d["solver"] = bad
+        with pytest.raises(InputError, match=words):
+            scenario_from_dict(d)

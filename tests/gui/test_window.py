@@ -342,6 +342,21 @@ def test_save_and_reopen_round_trip_and_modified_mark(app, tmp_path):
     assert (tmp_path / "other.json").exists()
 
 
+def test_solver_settings_are_opened_and_saved_with_the_scenario(app, tmp_path):
+    d = json.loads(Path(EXAMPLES[0]).read_text())
+    d["solver"] = {"hessian": "limited-memory", "max_iter": 80}
+    p = tmp_path / "s.json"
+    p.write_text(json.dumps(d))
+    assert app.open_path(str(p))
+    assert app.hessian_var.get() == "limited-memory" and app.max_iter.committed == "80"
+    assert not app.modified
+    app.hessian_var.set("exact")
+    pump(app.root)
+    assert app.modified and app.root.title().startswith("s.json *")
+    assert app.save()
+    assert json.loads(p.read_text())["solver"] == {"hessian": "exact", "max_iter": 80}
+
+
 def test_quit_with_unsaved_changes_asks(app):
     app.fields["mass"].var.set("20")
     app.fields["mass"].commit()
