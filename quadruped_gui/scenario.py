@@ -180,6 +180,11 @@ def scenario_from_dict(d) -> Scenario:
                           for k in ("total_time", "cycle_period", "gait_period", "dt")))
     except InputError as e:
         msg = str(e)
+        for field_name, key in (("total time", "total_time"), ("cycle period", "cycle_period"),
+                                ("gait period", "gait_period"), ("dt", "dt")):
+            if msg.startswith(field_name + ":"):
+                msg = f"timing.{key}" + msg[len(field_name):]
+                break
         raise InputError(msg if msg.startswith("timing.") else f"timing: {msg}") from None
     initial = _pose(_need(d, "initial", ""), "initial")
     final = _pose(_need(d, "final", ""), "final")
