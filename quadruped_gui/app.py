@@ -33,7 +33,7 @@ from .errors import InputError
 from .gait import TOTAL_TIMES, GaitGrid, Timing
 from .gait_grid import GaitGridEditor, grid_for_timing
 from .scenario import Pose, Scenario, load_json, load_scenario, save_scenario, write_json_atomic
-from .srbd import Model, quat_to_rot
+from .srbd import Model
 
 log = logging.getLogger(__name__)
 

@@ -230,9 +230,6 @@ class GaitGrid:
     def n_slots(self) -> int:
         return self.cells.shape[1]
 
-    def cycle_of(self, slot: int) -> int:
-        return slot // self.timing.slots_per_cycle
-
     def copy(self) -> "GaitGrid":
         return GaitGrid(self.timing, self.cells)
 

@@ -19,7 +19,6 @@ import tkinter as tk
 from tkinter import messagebox, ttk
 from typing import Callable
 
-from .errors import InputError
 from .gait import PRESETS, GaitGrid, Timing
 from .srbd import LEGS
 
@@ -317,10 +316,4 @@ class GaitGridEditor:
 
 def grid_for_timing(grid: GaitGrid, timing: Timing) -> GaitGrid:
     """The grid carried over to a new timing (cells kept by time)."""
-    if timing == grid.timing:
-        return grid
-    try:
-        return grid.retimed(timing)
-    except InputError:
-        log.exception("retiming the gait grid failed; starting from all swing")
-        return GaitGrid(timing)
+    return grid if timing == grid.timing else grid.retimed(timing)

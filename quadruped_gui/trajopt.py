@@ -278,7 +278,7 @@ class Dynamics(Group):
         return c.ravel()
 
     def jac_values(self, xs, us):
-        dt, N = self.dt, self.N
+        dt = self.dt
         x0 = xs[:-1]
         a, b = srbd.jacobians(self.model, x0, us)
         e, je = exp_step(x0[:, 10:13], dt)

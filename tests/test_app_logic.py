@@ -1,6 +1,5 @@
 """Display-free logic of the window: state, messages, parsing, replay, timing choices."""
 
-import math
 
 import numpy as np
 import pytest

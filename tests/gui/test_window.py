@@ -11,7 +11,7 @@ import pytest
 
 tk = pytest.importorskip("tkinter")
 
-from quadruped_gui.app import App, default_scenario  # noqa: E402
+from quadruped_gui.app import App  # noqa: E402
 from quadruped_gui.app_logic import AppState, Trajectory  # noqa: E402
 from quadruped_gui.canvas3d import fitted_view  # noqa: E402
 from quadruped_gui.gait import GaitGrid, Timing, preset_cycle  # noqa: E402
@@ -34,7 +34,7 @@ def pump(root, seconds: float = 0.05, until=None, timeout: float = 30.0) -> bool
     return until is None
 
 
-def _make_app(worker_kind):
+def _running_app(worker_kind):
     root = tk.Tk()
     root.geometry("1500x950+0+0")
     a = App(root, worker_kind=worker_kind)
@@ -42,25 +42,20 @@ def _make_app(worker_kind):
     a.show_error = lambda title, text: a.errors.append((title, text))
     a.errors = []
     pump(root, 0.1)
-    return root, a
+    yield a
+    if not a._closing:
+        root.update_idletasks()
+        a.close()
 
 
 @pytest.fixture
 def app():
-    root, a = _make_app("thread")
-    yield a
-    if not a._closing:
-        root.update_idletasks()
-        a.close()
+    yield from _running_app("thread")
 
 
 @pytest.fixture
 def process_app():
-    root, a = _make_app("process")
-    yield a
-    if not a._closing:
-        root.update_idletasks()
-        a.close()
+    yield from _running_app("process")
 
 
 def press_return(field) -> None:
