@@ -989,7 +989,7 @@ class App:
         t = self.replay.time()
         self._draw_replay_frame(t)
         self.replay_stats["frames"] = self.replay_stats.get("frames", 0) + 1
-        if self.replay.finished:
+        if t >= self.replay.duration - 1e-12:  # judged on the drawn time, so the end is drawn
             self.replay.pause()
             self.replay_stats["wall_end"] = time.perf_counter()
             self.pause_button.configure(text="resume")
