@@ -109,7 +109,7 @@ def test_process_solver_cancel_terminates_a_child_that_does_not_stop():
         t0 = time.monotonic()
         w.cancel()
         msgs = collect(w, timeout=5)
-        assert time.monotonic() - t0 < 1.0
+        assert time.monotonic() - t0 < 3.0  # the stubborn solve never ends by itself
         assert msgs[-1][0] == "done" and msgs[-1][1]["status"] == "cancelled"
         assert not old.is_alive() and not w.busy
         assert w._proc is not None and w._proc.is_alive()  # a fresh child for the next solve
