@@ -32,7 +32,7 @@ from .canvas3d import AXIS_RANGE, Canvas3D, RobotPose
 from .errors import InputError
 from .gait import TOTAL_TIMES, GaitGrid, Timing
 from .gait_grid import GaitGridEditor, grid_for_timing
-from .scenario import Pose, Scenario, load_json, load_scenario, save_scenario, write_json_atomic
+from .scenario import HESSIANS, Pose, Scenario, load_json, load_scenario, save_scenario, write_json_atomic
 from .srbd import Model
 
 log = logging.getLogger(__name__)
@@ -409,7 +409,7 @@ class App:
         ttk.Label(opts, text="Hessian").grid(row=0, column=0)
         self.hessian_var = tk.StringVar(value="exact")
         self.hessian_var.trace_add("write", self._solver_settings_changed)
-        ttk.Combobox(opts, values=("exact", "limited-memory"), textvariable=self.hessian_var,
+        ttk.Combobox(opts, values=HESSIANS, textvariable=self.hessian_var,
                      width=13, state="readonly").grid(row=0, column=1, padx=(2, 8))
         ttk.Label(opts, text="max iterations").grid(row=0, column=2)
         self.max_iter = Field(opts, "max_iter", self._commit_max_iter, width=6)

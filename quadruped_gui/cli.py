@@ -12,6 +12,7 @@ import threading
 import time
 
 from .errors import InputError
+from .scenario import HESSIANS
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -29,7 +30,7 @@ def _parser() -> argparse.ArgumentParser:
     s = sub.add_parser("solve", help="solve a scenario file")
     s.add_argument("scenario", help="scenario file (quadruped-gui/scenario@1)")
     s.add_argument("--out", help="write the result file here")
-    s.add_argument("--hessian", choices=("exact", "limited-memory"), default=None,
+    s.add_argument("--hessian", choices=HESSIANS, default=None,
                    help="default: the file's solver.hessian, else exact")
     s.add_argument("--max-iter", type=int, default=None,
                    help="IPOPT iteration limit (default: the file's solver.max_iter, else 500)")

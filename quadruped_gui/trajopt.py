@@ -33,7 +33,7 @@ import numpy as np
 
 from . import srbd
 from .errors import InputError
-from .scenario import Scenario
+from .scenario import HESSIANS, Scenario
 from .srbd import NB, NU, NX, N_LEGS, P0, Q0, V0, W0, FEET0, Model
 
 log = logging.getLogger(__name__)
@@ -591,7 +591,7 @@ class SolveOptions:
     extra_ipopt: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        if self.hessian not in ("exact", "limited-memory"):
+        if self.hessian not in HESSIANS:
             raise InputError(f"hessian: expected 'exact' or 'limited-memory', got {self.hessian!r}")
         if self.objective not in ("regularised", "zero"):
             raise InputError(f"objective: expected 'regularised' or 'zero', got {self.objective!r}")
