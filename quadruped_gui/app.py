@@ -28,7 +28,8 @@ import numpy as np
 from . import __version__
 from .app_logic import (SPEEDS, AppState, ReplayClock, SolveSession, Trajectory, cascade_timing,
                         controls_for, fmt, parse_number)
-from .canvas3d import AXIS_RANGE, Canvas3D, RobotPose
+from .canvas3d import AXIS_RANGE, Canvas3D
+from .scene3d import RobotPose
 from .errors import InputError
 from .gait import TOTAL_TIMES, GaitGrid, Timing
 from .gait_grid import GaitGridEditor, grid_for_timing

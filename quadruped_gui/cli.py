@@ -24,10 +24,7 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="quadruped-gui", description="Design, optimise and replay quadruped motions.")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser)
-    s = sub.add_parser("solve", help="solve a scenario file")
+def _solve_arguments(s: argparse.ArgumentParser) -> None:
     s.add_argument("scenario", help="scenario file (quadruped-gui/scenario@1)")
     s.add_argument("--out", help="write the result file here")
     s.add_argument("--hessian", choices=HESSIANS, default=None,
@@ -37,11 +34,37 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--objective", choices=("regularised", "zero"), default="regularised",
                    help="regularised (default) or the seed's zero objective")
     s.add_argument("--quiet", action="store_true", help="print only the summary line")
-    c = sub.add_parser("check", help="re-evaluate a result file's constraints and fidelity")
+
+
+def _check_arguments(c: argparse.ArgumentParser) -> None:
     c.add_argument("result", help="result file (quadruped-gui/result@1)")
     c.add_argument("--tol", type=float, default=None, help="largest allowed violation (default 1e-6)")
-    g = sub.add_parser("gui", help="open the application window (the default)")
+
+
+def _gui_arguments(g: argparse.ArgumentParser) -> None:
     g.add_argument("scenario", nargs="?", help="scenario file to open")
+
+
+def _gui(args) -> int:
+    from .app import main as app_main
+    return app_main([args.scenario] if args.scenario else [])
+
+
+def _commands() -> dict:
+    """name -> (help, add_arguments(parser), run(args) -> exit code). A new command is
+    one entry here; its code lives in its own module."""
+    return {
+        "solve": ("solve a scenario file", _solve_arguments, _solve),
+        "check": ("re-evaluate a result file's constraints and fidelity", _check_arguments, _check),
+        "gui": ("open the application window (the default)", _gui_arguments, _gui),
+    }
+
+
+def _parser(commands: dict) -> argparse.ArgumentParser:
+    p = _Parser(prog="quadruped-gui", description="Design, optimise and replay quadruped motions.")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    for name, (help_, add_arguments, _run) in commands.items():
+        add_arguments(sub.add_parser(name, help=help_))
     return p
 
 
@@ -109,17 +132,13 @@ def _check(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if not argv or (argv[0] not in ("solve", "check", "gui", "-h", "--help")):
+    commands = _commands()
+    if not argv or (argv[0] not in commands and argv[0] not in ("-h", "--help")):
         from .app import main as app_main
         return app_main(argv)
-    args = _parser().parse_args(argv)
+    args = _parser(commands).parse_args(argv)
     try:
-        if args.command == "solve":
-            return _solve(args)
-        if args.command == "check":
-            return _check(args)
-        from .app import main as app_main
-        return app_main([args.scenario] if args.scenario else [])
+        return commands[args.command][2](args)
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

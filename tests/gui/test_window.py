@@ -13,7 +13,7 @@ tk = pytest.importorskip("tkinter")
 
 from quadruped_gui.app import App  # noqa: E402
 from quadruped_gui.app_logic import AppState, Trajectory  # noqa: E402
-from quadruped_gui.canvas3d import fitted_view  # noqa: E402
+from quadruped_gui.scene3d import fitted_view  # noqa: E402
 from quadruped_gui.gait import GaitGrid, Timing, preset_cycle  # noqa: E402
 from quadruped_gui.scenario import Pose, Scenario, load_scenario  # noqa: E402
 from quadruped_gui.srbd import Model  # noqa: E402

@@ -1,0 +1,413 @@
+"""The 3D wireframe scene, display-free: view matrices, primitives, paint order.
+
+Pipeline (4×4 homogeneous matrices, column vectors, world points ``(x, y, z, 1)``)::
+
+    clip = T_screen(cx + pan_x, cy + pan_y) · S(s, −s, 1) · P(D)
+           · R_x(elevation) · BASE · R_z(azimuth) · T(−target) · p_world
+    u = clip_x / clip_w,  v = clip_y / clip_w   (pixels, v downwards)
+    depth = clip_w                               (distance from the eye along the view axis, m)
+
+``BASE`` maps world axes to the camera (screen right = world y, screen up = world z,
+toward the viewer = world x), so with azimuth = elevation = 0 the view is the report's
+"z up, y right, x toward the viewer". ``R_z(azimuth)`` turns the world about its z
+axis (left/right drags), ``R_x(elevation)`` tilts it about the screen's horizontal axis,
+which is the world y axis of the start view (up/down drags). ``P(D)`` is a perspective
+with the eye at distance ``D`` from the target; ``s = zoom · D`` so that ``zoom`` is in
+pixels per metre at the target's depth. Pan is a translation of the projected image,
+which in homogeneous coordinates is the plain 4×4 translation applied before the
+divide. Items are painted far-to-near (painter's algorithm) with the ground layer
+(terrain, grid, x/y axes, contact marks) first when the eye is above the ground.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field, replace
+from typing import Sequence
+
+import numpy as np
+
+from .srbd import LEGS, Model, quat_to_rot
+
+log = logging.getLogger(__name__)
+
+# --------------------------------------------------------------------------------------
+# 4×4 homogeneous matrices (display-free).
+
+BASE = np.array([[0.0, 1.0, 0.0, 0.0],    # camera X (right)  = world y
+                 [0.0, 0.0, 1.0, 0.0],    # camera Y (up)     = world z
+                 [1.0, 0.0, 0.0, 0.0],    # camera Z (toward) = world x
+                 [0.0, 0.0, 0.0, 1.0]])
+
+
+def translation(tx: float, ty: float, tz: float) -> np.ndarray:
+    """4×4 translation by ``(tx, ty, tz)``."""
+    m = np.eye(4)
+    m[:3, 3] = (tx, ty, tz)
+    return m
+
+
+def scaling(sx: float, sy: float, sz: float) -> np.ndarray:
+    """4×4 scaling."""
+    return np.diag([float(sx), float(sy), float(sz), 1.0])
+
+
+def rotation_x(angle: float) -> np.ndarray:
+    """4×4 rotation about the x axis by ``angle`` rad (right-handed)."""
+    c, s = math.cos(angle), math.sin(angle)
+    m = np.eye(4)
+    m[1, 1], m[1, 2], m[2, 1], m[2, 2] = c, -s, s, c
+    return m
+
+
+def rotation_y(angle: float) -> np.ndarray:
+    """4×4 rotation about the y axis by ``angle`` rad (right-handed)."""
+    c, s = math.cos(angle), math.sin(angle)
+    m = np.eye(4)
+    m[0, 0], m[0, 2], m[2, 0], m[2, 2] = c, s, -s, c
+    return m
+
+
+def rotation_z(angle: float) -> np.ndarray:
+    """4×4 rotation about the z axis by ``angle`` rad (right-handed)."""
+    c, s = math.cos(angle), math.sin(angle)
+    m = np.eye(4)
+    m[0, 0], m[0, 1], m[1, 0], m[1, 1] = c, -s, s, c
+    return m
+
+
+def perspective(distance: float) -> np.ndarray:
+    """4×4 perspective with the eye on the camera Z axis at ``distance`` (m).
+
+    Camera point ``(X, Y, Z, 1)`` ↦ ``(X, Y, Z, D − Z)``: after the divide, a point at
+    the target's depth (Z = 0) keeps its size divided by D; nearer points grow.
+    """
+    m = np.eye(4)
+    m[3, 2] = -1.0
+    m[3, 3] = float(distance)
+    return m
+
+
+def to_homogeneous(points: np.ndarray) -> np.ndarray:
+    """(N, 3) → (N, 4) with w = 1."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    return np.hstack([points, np.ones((points.shape[0], 1))])
+
+
+def apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Homogeneous image (N, 4) of world points (N, 3) under a 4×4 matrix."""
+    return to_homogeneous(points) @ np.asarray(matrix, dtype=float).T
+
+
+def project(matrix: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Screen positions (N, 2) px and depths (N,) m of world points (N, 3).
+
+    A point at or behind the eye (depth ≤ 0) gets NaN screen coordinates.
+    """
+    h = apply(matrix, points)
+    w = h[:, 3]
+    ok = w > 1e-9
+    uv = np.full((h.shape[0], 2), np.nan)
+    uv[ok] = h[ok, :2] / w[ok, None]
+    return uv, w
+
+
+SENSITIVITY = {"low": 0.5, "normal": 1.0, "high": 2.0}
+DEG_PER_PX = 0.4  # rotation per pixel of drag at normal sensitivity
+ZOOM_STEP = 1.12  # zoom factor per wheel notch at normal sensitivity
+DEFAULT_AZIMUTH = -35.0  # deg
+DEFAULT_ELEVATION = 22.0  # deg
+
+
+@dataclass(frozen=True)
+class View:
+    """Camera parameters; ``matrix()`` composes them into the 4×4 world→screen matrix.
+
+    ``azimuth``/``elevation`` deg, ``zoom`` px per m at the target, ``pan`` px,
+    ``target`` (3,) world m, ``distance`` eye–target m.
+    """
+
+    azimuth: float = DEFAULT_AZIMUTH
+    elevation: float = DEFAULT_ELEVATION
+    zoom: float = 100.0
+    pan: tuple = (0.0, 0.0)
+    target: tuple = (2.5, 2.5, 0.0)
+    distance: float = 25.0
+
+    def camera_matrix(self) -> np.ndarray:
+        """World → camera (before the perspective), 4×4."""
+        return (rotation_x(math.radians(self.elevation)) @ BASE
+                @ rotation_z(math.radians(self.azimuth)) @ translation(*(-np.asarray(self.target))))
+
+    def matrix(self, width: float, height: float) -> np.ndarray:
+        """World → homogeneous screen (pixels after the divide), 4×4."""
+        s = self.zoom * self.distance
+        return (translation(width / 2.0 + self.pan[0], height / 2.0 + self.pan[1], 0.0)
+                @ scaling(s, -s, 1.0) @ perspective(self.distance) @ self.camera_matrix())
+
+    def eye(self) -> np.ndarray:
+        """Eye position (3,) in world coordinates, m."""
+        return (np.linalg.inv(self.camera_matrix()) @ np.array([0.0, 0.0, self.distance, 1.0]))[:3]
+
+    # Interaction ---------------------------------------------------------------------
+    def rotated(self, dx_px: float, dy_px: float, sensitivity: str = "normal") -> "View":
+        """Left-drag by (dx, dy) px: about world z (dx) and the screen horizontal (dy)."""
+        k = DEG_PER_PX * SENSITIVITY[sensitivity]
+        az = (self.azimuth + k * dx_px + 180.0) % 360.0 - 180.0
+        el = min(90.0, max(-90.0, self.elevation + k * dy_px))
+        return replace(self, azimuth=az, elevation=el)
+
+    def panned(self, dx_px: float, dy_px: float, sensitivity: str = "normal") -> "View":
+        """Right-drag by (dx, dy) px: the image follows the pointer (× sensitivity)."""
+        k = SENSITIVITY[sensitivity]
+        return replace(self, pan=(self.pan[0] + k * dx_px, self.pan[1] + k * dy_px))
+
+    def zoomed(self, notches: float, at: tuple | None = None, size: tuple | None = None,
+               sensitivity: str = "normal") -> "View":
+        """Wheel: ``notches`` > 0 zooms in; the screen point ``at`` (px) stays put."""
+        f = ZOOM_STEP ** (notches * SENSITIVITY[sensitivity])
+        zoom = min(1e5, max(1e-2, self.zoom * f))
+        f = zoom / self.zoom
+        pan = self.pan
+        if at is not None and size is not None:
+            cx, cy = size[0] / 2.0, size[1] / 2.0
+            pan = (at[0] - cx - f * (at[0] - cx - pan[0]), at[1] - cy - f * (at[1] - cy - pan[1]))
+        return replace(self, zoom=zoom, pan=pan)
+
+
+def world_box(ranges: Sequence[float]) -> np.ndarray:
+    """(8, 3) corners of the first-octant box ``[0, X] × [0, Y] × [0, Z]``."""
+    x, y, z = ranges
+    return np.array([[i * x, j * y, k * z] for i in (0, 1) for j in (0, 1) for k in (0, 1)], float)
+
+
+def fitted_view(ranges: Sequence[float], width: float, height: float,
+                azimuth: float = DEFAULT_AZIMUTH, elevation: float = DEFAULT_ELEVATION,
+                margin: float = 0.88, focus: np.ndarray | None = None) -> View:
+    """The reset view: the world box (or ``focus`` points (N, 3)) fills the canvas.
+
+    The target is the centre of the terrain (z = 0) or of ``focus``.
+    """
+    ranges = np.asarray(ranges, dtype=float)
+    pts = world_box(ranges) if focus is None else np.asarray(focus, float).reshape(-1, 3)
+    if focus is None:
+        target = (ranges[0] / 2.0, ranges[1] / 2.0, 0.0)
+    else:
+        target = tuple((pts.min(axis=0) + pts.max(axis=0)) / 2.0)
+    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
+    view = View(azimuth=azimuth, elevation=elevation, zoom=1.0, pan=(0.0, 0.0),
+                target=target, distance=2.5 * diag)
+    # With no pan and a zero-size viewport, screen positions scale linearly with zoom.
+    uv, _ = project(view.matrix(0.0, 0.0), pts)
+    span = np.maximum(np.nanmax(uv, axis=0) - np.nanmin(uv, axis=0), 1e-9)
+    zoom = margin * min(width / span[0], height / span[1])
+    view = replace(view, zoom=float(zoom))
+    uv, _ = project(view.matrix(0.0, 0.0), pts)
+    mid = (np.nanmin(uv, axis=0) + np.nanmax(uv, axis=0)) / 2.0
+    return replace(view, pan=(-float(mid[0]), -float(mid[1])))
+
+
+# --------------------------------------------------------------------------------------
+# The scene (display-free): points and primitives.
+
+LEG_COLOURS = {"LF": "#e00000", "LH": "#d4a800", "RF": "#8b4513", "RH": "#a020f0"}
+AXIS_COLOURS = ("#c62828", "#2e7d32", "#1565c0")
+TERRAIN_FILL = "#e4ecdc"
+TERRAIN_GRID = "#c3cfb9"
+BODY_COLOUR = "#263238"
+GHOST_COLOUR = "#9aa5ad"
+PATH_COLOUR = "#ff8f00"
+BACKGROUND = "#fafafa"
+
+GROUND, SPACE = 0, 1  # layers
+
+# Edges of a box whose corners are ordered (±x, ±y, ±z) as in ``box_corners``.
+BOX_EDGES = ((0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7),
+             (0, 4), (1, 5), (2, 6), (3, 7))
+
+
+def box_corners(size: Sequence[float]) -> np.ndarray:
+    """(8, 3) corners of a box of ``size`` (lx, ly, lz) centred at the origin, body frame."""
+    lx, ly, lz = (s / 2.0 for s in size)
+    return np.array([[i * lx, j * ly, k * lz] for i in (1, -1) for j in (1, -1) for k in (1, -1)])
+
+
+def nice_step(extent: float, max_ticks: int = 10) -> float:
+    """A 1-2-5 step that puts at most ``max_ticks`` ticks on ``[0, extent]``."""
+    raw = extent / max_ticks
+    mag = 10.0 ** math.floor(math.log10(raw))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * mag >= raw - 1e-12:
+            return m * mag
+    return 10.0 * mag
+
+
+@dataclass
+class Primitive:
+    """One canvas item: ``kind`` line/point/text/polygon/mark over point indices ``idx``.
+
+    ``style`` holds Tk options (fill, width, dash, …); ``radius`` px for points and
+    marks; ``layer`` GROUND or SPACE; ``label`` names a hoverable point.
+    """
+
+    key: tuple
+    kind: str
+    idx: tuple
+    layer: int = SPACE
+    style: dict = field(default_factory=dict)
+    radius: float = 0.0
+    text: str = ""
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class RobotPose:
+    """A robot to draw: CoM ``position`` (3,) world m, ``quat`` (4,) body→world, scalar
+    first, ``feet`` (4, 3) world m, ``contact`` (4,) bool or None, ``ghost`` style."""
+
+    position: tuple
+    quat: tuple
+    feet: tuple
+    contact: tuple | None = None
+    ghost: bool = False
+
+    @classmethod
+    def standing(cls, model: Model, position, quat, ghost: bool = False) -> "RobotPose":
+        """The nominal stance of a pose (feet on the ground)."""
+        feet = model.stance(position, quat)
+        return cls(tuple(map(float, position)), tuple(map(float, quat)),
+                   tuple(map(tuple, feet)), None, ghost)
+
+
+class SceneBuilder:
+    """Collects world points and primitives; ``add_point`` returns the point index."""
+
+    def __init__(self):
+        self.points: list = []
+        self.prims: list[Primitive] = []
+
+    def add_point(self, p) -> int:
+        self.points.append(p)
+        return len(self.points) - 1
+
+    def add_points(self, pts: np.ndarray) -> list[int]:
+        start = len(self.points)
+        self.points.extend(np.asarray(pts, float))
+        return list(range(start, start + len(pts)))
+
+    def array(self) -> np.ndarray:
+        return np.array(self.points, dtype=float).reshape(-1, 3)
+
+
+def static_scene(ranges: Sequence[float], show_axes: bool) -> tuple[np.ndarray, list[Primitive]]:
+    """World axes (first octant, ticks and labels) and the terrain ``[0, X] × [0, Y]``."""
+    sb = SceneBuilder()
+    if not show_axes:
+        return sb.array(), sb.prims
+    x, y, z = (float(r) for r in ranges)
+    c = sb.add_points([[0, 0, 0], [x, 0, 0], [x, y, 0], [0, y, 0]])
+    sb.prims.append(Primitive(("terrain",), "polygon", tuple(c), GROUND,
+                              {"fill": TERRAIN_FILL, "outline": TERRAIN_GRID}))
+    step = nice_step(max(x, y))
+    for i, v in enumerate(np.arange(step, x - 1e-9, step)):
+        a, b = sb.add_point([v, 0, 0]), sb.add_point([v, y, 0])
+        sb.prims.append(Primitive(("grid", "x", i), "line", (a, b), GROUND, {"fill": TERRAIN_GRID}))
+    for i, v in enumerate(np.arange(step, y - 1e-9, step)):
+        a, b = sb.add_point([0, v, 0]), sb.add_point([x, v, 0])
+        sb.prims.append(Primitive(("grid", "y", i), "line", (a, b), GROUND, {"fill": TERRAIN_GRID}))
+    o = sb.add_point([0, 0, 0])
+    for axis, (extent, name) in enumerate(zip((x, y, z), "xyz")):
+        end = np.zeros(3)
+        end[axis] = extent
+        e = sb.add_point(end)
+        layer = GROUND if axis < 2 else SPACE
+        sb.prims.append(Primitive(("axis", name), "line", (o, e), layer,
+                                  {"fill": AXIS_COLOURS[axis], "width": 2, "arrow": "last"}))
+        lbl = end.copy()
+        lbl[axis] += 0.04 * max(x, y, z)
+        sb.prims.append(Primitive(("axis-label", name), "text", (sb.add_point(lbl),), layer,
+                                  {"fill": AXIS_COLOURS[axis], "font": ("TkDefaultFont", 11, "bold")},
+                                  text=name))
+        ax_step = nice_step(extent, 5)
+        for i, v in enumerate(np.arange(ax_step, extent - 1e-9, ax_step)):
+            p = np.zeros(3)
+            p[axis] = v
+            q = p.copy()
+            q[1 if axis == 0 else 0] = -0.012 * max(x, y, z)
+            sb.prims.append(Primitive(("tick", name, i), "text", (sb.add_point(q),), layer,
+                                      {"fill": "#607080", "font": ("TkDefaultFont", 8)},
+                                      text=f"{v:g}"))
+    return sb.array(), sb.prims
+
+
+def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, show_points: bool,
+                path: np.ndarray | None = None, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+    """Body boxes, legs (hip → foot), vertex and foot points, contact marks and the CoM
+    path; point indices start at ``start``."""
+    sb = SceneBuilder()
+    corners_b = box_corners(model.body_size)
+    hips_b = model.hips
+    for r, robot in enumerate(robots):
+        if not show_robot:
+            break
+        rot = quat_to_rot(np.asarray(robot.quat, float))
+        p = np.asarray(robot.position, float)
+        corners = p + corners_b @ rot.T
+        hips = p + hips_b @ rot.T
+        feet = np.asarray(robot.feet, float).reshape(4, 3)
+        ci = [start + i for i in sb.add_points(corners)]
+        hi = [start + i for i in sb.add_points(hips)]
+        fi = [start + i for i in sb.add_points(feet)]
+        body = GHOST_COLOUR if robot.ghost else BODY_COLOUR
+        width = 1 if robot.ghost else 2
+        dash = (4, 3) if robot.ghost else ()
+        for e, (a, b) in enumerate(BOX_EDGES):
+            sb.prims.append(Primitive(("robot", r, "edge", e), "line", (ci[a], ci[b]), SPACE,
+                                      {"fill": body, "width": width, "dash": dash}))
+        for i, leg in enumerate(LEGS):
+            colour = GHOST_COLOUR if robot.ghost else LEG_COLOURS[leg]
+            sb.prims.append(Primitive(("robot", r, "leg", i), "line", (hi[i], fi[i]), SPACE,
+                                      {"fill": colour, "width": width + 1, "dash": dash}))
+            if robot.contact is not None and robot.contact[i]:
+                g = feet[i].copy()
+                g[2] = 0.0
+                sb.prims.append(Primitive(("robot", r, "contact", i), "mark", (start + sb.add_point(g),),
+                                          GROUND, {"outline": LEG_COLOURS[leg], "width": 2, "fill": ""},
+                                          radius=7.0))
+        if show_points:
+            who = "goal" if robot.ghost else "robot"
+            for v in range(8):
+                sb.prims.append(Primitive(("robot", r, "vertex", v), "point", (ci[v],), SPACE,
+                                          {"fill": body, "outline": body}, radius=2.5,
+                                          label=f"{who} body vertex {v + 1}"))
+            for i, leg in enumerate(LEGS):
+                colour = GHOST_COLOUR if robot.ghost else LEG_COLOURS[leg]
+                sb.prims.append(Primitive(("robot", r, "foot", i), "point", (fi[i],), SPACE,
+                                          {"fill": colour, "outline": "#000000"}, radius=4.0,
+                                          label=f"{who} {leg} foot"))
+    if path is not None and len(path) >= 2:
+        pi = [start + i for i in sb.add_points(np.asarray(path, float).reshape(-1, 3))]
+        sb.prims.append(Primitive(("path",), "polyline", tuple(pi), SPACE,
+                                  {"fill": PATH_COLOUR, "width": 1, "dash": (2, 2)}))
+    return sb.array(), sb.prims
+
+
+def paint_order(prims: Sequence[Primitive], depth: np.ndarray, eye_above_ground: bool) -> list[int]:
+    """Indices of ``prims`` in drawing order: ground layer first when the eye is above the
+    ground (else last), and inside the 3D layer far-to-near by the mean depth of each
+    primitive's points (points a hair nearer than the lines that end on them)."""
+    space, ground = [], []
+    for n, pr in enumerate(prims):
+        if pr.layer == GROUND:
+            ground.append(n)
+        else:
+            d = float(np.mean(depth[list(pr.idx)]))
+            if pr.kind in ("point", "text"):
+                d -= 1e-6
+            space.append((-d, n))
+    space.sort()
+    far_to_near = [n for _, n in space]
+    # Terrain polygon under the grid lines and marks.
+    ground.sort(key=lambda n: 0 if prims[n].kind == "polygon" else 1)
+    return ground + far_to_near if eye_above_ground else far_to_near + ground
