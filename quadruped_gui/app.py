@@ -148,10 +148,10 @@ class App:
 
     def __init__(self, root: tk.Tk, scenario: Scenario | None = None, path: str | None = None,
                  worker_kind: str = "process", solver: str | None = None):
-        from .worker import DEFAULT_SOLVER, make_solver
+        from .worker import make_solver
 
         self.root = root
-        self.worker = make_solver(worker_kind, solver or DEFAULT_SOLVER)
+        self.worker = make_solver(worker_kind)
         self.session = SolveSession()
         self.trajectory: Trajectory | None = None
         self.replay: ReplayClock | None = None

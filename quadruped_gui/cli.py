@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-import threading
 import time
 
+from . import __version__, solver_settings
+from .check import DEFAULT_TOL, check_result
 from .errors import InputError
-from .scenario import HESSIANS
+from .results import load_result, save_result
+from .scenario import load_scenario
+from .trajopt import solve, solve_options
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -27,10 +30,7 @@ class _Parser(argparse.ArgumentParser):
 def _solve_arguments(s: argparse.ArgumentParser) -> None:
     s.add_argument("scenario", help="scenario file (quadruped-gui/scenario@1)")
     s.add_argument("--out", help="write the result file here")
-    s.add_argument("--hessian", choices=HESSIANS, default=None,
-                   help="default: the file's solver.hessian, else exact")
-    s.add_argument("--max-iter", type=int, default=None,
-                   help="IPOPT iteration limit (default: the file's solver.max_iter, else 500)")
+    solver_settings.add_arguments(s)  # --hessian, --max-iter, … (one per solver setting)
     s.add_argument("--objective", choices=("regularised", "zero"), default="regularised",
                    help="regularised (default) or the seed's zero objective")
     s.add_argument("--quiet", action="store_true", help="print only the summary line")
@@ -41,13 +41,17 @@ def _check_arguments(c: argparse.ArgumentParser) -> None:
     c.add_argument("--tol", type=float, default=None, help="largest allowed violation (default 1e-6)")
 
 
-def _gui_arguments(g: argparse.ArgumentParser) -> None:
-    g.add_argument("scenario", nargs="?", help="scenario file to open")
+def gui_arguments(g: argparse.ArgumentParser) -> None:
+    """The window's arguments (``quadruped-gui [gui] [SCENARIO] [--worker …]``)."""
+    g.add_argument("scenario", nargs="?", help="a scenario file to open")
+    g.add_argument("--worker", choices=("process", "thread"), default="process",
+                   help="run the solver in a child process (default) or a thread")
 
 
 def _gui(args) -> int:
-    from .app import main as app_main
-    return app_main([args.scenario] if args.scenario else [])
+    # Imported here so that solve and check run where tkinter is missing (headless).
+    from .gui.shell import run
+    return run(args)
 
 
 def _commands() -> dict:
@@ -56,12 +60,13 @@ def _commands() -> dict:
     return {
         "solve": ("solve a scenario file", _solve_arguments, _solve),
         "check": ("re-evaluate a result file's constraints and fidelity", _check_arguments, _check),
-        "gui": ("open the application window (the default)", _gui_arguments, _gui),
+        "gui": ("open the application window (the default)", gui_arguments, _gui),
     }
 
 
 def _parser(commands: dict) -> argparse.ArgumentParser:
     p = _Parser(prog="quadruped-gui", description="Design, optimise and replay quadruped motions.")
+    p.add_argument("--version", action="version", version=f"quadruped-gui {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
     for name, (help_, add_arguments, _run) in commands.items():
         add_arguments(sub.add_parser(name, help=help_))
@@ -69,24 +74,12 @@ def _parser(commands: dict) -> argparse.ArgumentParser:
 
 
 def _solve(args) -> int:
-    from .scenario import load_scenario
-    from .trajopt import SolveOptions, solve
-    from .results import save_result
-
     scenario = load_scenario(args.scenario)
-    kw = dict(scenario.extra.get("solver", {}))
-    kw["objective"] = args.objective
-    if args.hessian is not None:
-        kw["hessian"] = args.hessian
-    if args.max_iter is not None:
-        if args.max_iter < 0:
-            raise InputError(f"--max-iter: must be ≥ 0, got {args.max_iter}")
-        kw["max_iter"] = args.max_iter
-    options = SolveOptions(**kw)
+    settings = solver_settings.settings_from_arguments(args, scenario.extra.get("solver"))
+    options = solve_options(settings, objective=args.objective)
     t = scenario.timing
     print(f"{scenario.name}: {t.n_knots} knots, dt {t.dt:g} s, {t.n_cycles} cycles × "
           f"{t.slots_per_cycle} slots; hessian {options.hessian}", flush=True)
-    stop = threading.Event()
     t0 = time.perf_counter()
 
     def progress(k, inf_pr, inf_du):
@@ -95,7 +88,7 @@ def _solve(args) -> int:
                   f"{time.perf_counter() - t0:7.2f} s", flush=True)
 
     try:
-        result = solve(scenario, options, progress=progress, should_stop=stop.is_set)
+        result = solve(scenario, options, progress=progress)
     except KeyboardInterrupt:  # pragma: no cover - interactive
         print("cancelled", file=sys.stderr)
         return EXIT_FAIL
@@ -112,9 +105,6 @@ def _solve(args) -> int:
 
 
 def _check(args) -> int:
-    from .check import DEFAULT_TOL, check_result
-    from .results import load_result
-
     d = load_result(args.result)
     tol = DEFAULT_TOL if args.tol is None else args.tol
     if not tol > 0:
@@ -133,9 +123,8 @@ def _check(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     commands = _commands()
-    if not argv or (argv[0] not in commands and argv[0] not in ("-h", "--help")):
-        from .app import main as app_main
-        return app_main(argv)
+    if not argv or (argv[0] not in commands and argv[0] not in ("-h", "--help", "--version")):
+        argv = ["gui", *argv]  # no command: the window, with the window's arguments
     args = _parser(commands).parse_args(argv)
     try:
         return commands[args.command][2](args)

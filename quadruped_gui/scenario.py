@@ -17,6 +17,8 @@ import numpy as np
 
 from .errors import InputError
 from .gait import GaitGrid, Timing
+from .model_fields import model_from_dict, model_to_dict  # noqa: F401  (the file's model object)
+from .solver_settings import HESSIANS, validate_settings  # noqa: F401  (HESSIANS: for other modules)
 from .srbd import Model, euler_zyx_to_quat
 
 SCENARIO_FORMAT = "quadruped-gui/scenario@1"
@@ -91,53 +93,6 @@ def _need(d: dict, key: str, path: str):
     return d[key]
 
 
-def model_to_dict(model: Model) -> dict:
-    i = model.inertia
-    d = {"mass": model.mass, "gravity": model.gravity,
-         "inertia": {"xx": i[0][0], "yy": i[1][1], "zz": i[2][2],
-                     "xy": i[0][1], "xz": i[0][2], "yz": i[1][2]},
-         "body_size": list(model.body_size),
-         "feet": {"lf_xy": list(model.lf_xy), "leg_height": model.leg_height,
-                  "lf_to_lh": model.lf_to_lh, "lf_to_rf": model.lf_to_rf},
-         "friction": model.friction}
-    if model.force_limit_factor != Model().force_limit_factor:
-        d["force_limit_factor"] = model.force_limit_factor
-    return d
-
-
-def model_from_dict(d) -> Model:
-    """Model of a scenario's ``model`` object; missing keys take the defaults."""
-    d = _obj("model", d)
-    kw = {}
-    if "mass" in d:
-        kw["mass"] = _num("model.mass", d["mass"])
-    if "gravity" in d:
-        kw["gravity"] = _num("model.gravity", d["gravity"])
-    if "inertia" in d:
-        inert = _obj("model.inertia", d["inertia"])
-        e = {k: _num(f"model.inertia.{k}", _need(inert, k, "model.inertia."))
-             for k in ("xx", "yy", "zz", "xy", "xz", "yz")}
-        kw["inertia"] = ((e["xx"], e["xy"], e["xz"]), (e["xy"], e["yy"], e["yz"]),
-                         (e["xz"], e["yz"], e["zz"]))
-    if "body_size" in d:
-        kw["body_size"] = _floats("model.body_size", d["body_size"], 3)
-    if "feet" in d:
-        feet = _obj("model.feet", d["feet"])
-        if "lf_xy" in feet:
-            kw["lf_xy"] = _floats("model.feet.lf_xy", feet["lf_xy"], 2)
-        for k in ("leg_height", "lf_to_lh", "lf_to_rf"):
-            if k in feet:
-                kw[k] = _num(f"model.feet.{k}", feet[k])
-    if "friction" in d:
-        kw["friction"] = _num("model.friction", d["friction"])
-    if "force_limit_factor" in d:
-        kw["force_limit_factor"] = _num("model.force_limit_factor", d["force_limit_factor"])
-    try:
-        return Model(**kw)
-    except InputError as e:
-        raise InputError(f"model: {e}") from None
-
-
 def _pose(d, key: str) -> Pose:
     d = _obj(key, d)
     pos = _floats(f"{key}.position", _need(d, "position", f"{key}."), 3)
@@ -145,23 +100,10 @@ def _pose(d, key: str) -> Pose:
     return Pose(pos, eul)
 
 
-HESSIANS = ("exact", "limited-memory")
-
-
 def solver_settings(d) -> dict:
-    """The optional ``solver`` object of a scenario: ``{"hessian", "max_iter"}``, validated."""
-    d = _obj("solver", d)
-    out = {}
-    if "hessian" in d:
-        if d["hessian"] not in HESSIANS:
-            raise InputError(f"solver.hessian: expected one of {', '.join(HESSIANS)}, got {d['hessian']!r}")
-        out["hessian"] = d["hessian"]
-    if "max_iter" in d:
-        v = d["max_iter"]
-        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-            raise InputError(f"solver.max_iter: expected a whole number ≥ 0, got {v!r}")
-        out["max_iter"] = v
-    return out
+    """The optional ``solver`` object of a scenario, checked against
+    ``solver_settings.SOLVER_SETTINGS`` (errors name ``solver.<key>``)."""
+    return validate_settings(d, "solver")
 
 
 def scenario_from_dict(d) -> Scenario:
@@ -237,11 +179,16 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
 
 
 def write_json_atomic(path: str | os.PathLike, data: dict) -> None:
-    """Write JSON so that the file is either the old one or the complete new one."""
+    """Write JSON so that the file is either the old one or the complete new one.
+
+    The file gets the usual permissions of a new file (0666 less the umask, so 0644
+    under umask 022), not the 0600 of ``mkstemp``'s temporary.
+    """
     path = Path(path)
     text = json.dumps(data, indent=1, allow_nan=False)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
             fh.write("\n")
@@ -254,6 +201,13 @@ def write_json_atomic(path: str | os.PathLike, data: dict) -> None:
         except OSError:
             pass
         raise
+
+
+def _umask() -> int:
+    """The process's umask (read by setting it and setting it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def save_scenario(path: str | os.PathLike, scenario: Scenario) -> None:

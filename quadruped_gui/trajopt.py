@@ -34,6 +34,7 @@ import numpy as np
 from . import srbd
 from .errors import InputError
 from .scenario import HESSIANS, Scenario
+from .solver_settings import validate_settings
 from .srbd import NB, NU, NX, N_LEGS, P0, Q0, V0, W0, FEET0, Model
 
 log = logging.getLogger(__name__)
@@ -597,6 +598,15 @@ class SolveOptions:
             raise InputError(f"objective: expected 'regularised' or 'zero', got {self.objective!r}")
         if not isinstance(self.max_iter, int) or self.max_iter < 0:
             raise InputError(f"max iterations: expected a whole number ≥ 0, got {self.max_iter!r}")
+
+
+def solve_options(settings: dict | None = None, **extra) -> SolveOptions:
+    """The options of the user's solver settings (a scenario file's ``solver`` object,
+    the command line's flags, the window's solve panel: keys of
+    ``solver_settings.SOLVER_SETTINGS``), checked by that table's rules, plus ``extra``
+    keywords of ``SolveOptions`` (``objective``…)."""
+    checked = validate_settings(settings or {}, "solver")
+    return SolveOptions(**{**checked, **extra})
 
 
 STATUS_OF_IPOPT = {0: "optimal", 1: "acceptable", -1: "max_iter", 2: "infeasible",

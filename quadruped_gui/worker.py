@@ -17,12 +17,11 @@ answered a cancel within ``cancel_grace`` seconds it is terminated, a "cancelled
 result is reported, and a fresh child is started for the next solve. ``close()``
 stops the child and, if it does not end within its timeout, terminates it.
 
-This module never imports tkinter (the child imports it by name).
+This module never imports tkinter.
 """
 
 from __future__ import annotations
 
-import importlib
 import logging
 import multiprocessing as mp
 import os
@@ -31,53 +30,36 @@ import threading
 import time
 from typing import Callable
 
+from . import trajopt
 from .errors import InputError
+from .results import result_to_dict
+from .scenario import scenario_from_dict
 
 log = logging.getLogger(__name__)
 
-DEFAULT_SOLVER = "quadruped_gui.trajopt:solve"
+SolveFunction = Callable  # solve(scenario, options=, progress=, should_stop=) like trajopt.solve
 
 
-def _load(solver: str) -> Callable:
-    module_name, _, name = solver.partition(":")
-    return getattr(importlib.import_module(module_name), name or "solve")
-
-
-def _options(solver: str, options: dict | None):
-    """The solver's options object (``SolveOptions(**options)`` of its module) or None."""
-    if not options:
-        return None
-    module = importlib.import_module(solver.partition(":")[0])
-    cls = getattr(module, "SolveOptions", None)
-    return cls(**options) if cls is not None else options
-
-
-def run_job(scenario_dict: dict, options: dict | None, emit: Callable[[tuple], None],
-            should_stop: Callable[[], bool], solver: str = DEFAULT_SOLVER) -> None:
+def run_job(scenario_dict: dict, settings: dict | None, emit: Callable[[tuple], None],
+            should_stop: Callable[[], bool], solve: SolveFunction | None = None) -> None:
     """Solve one scenario, emitting the protocol's messages; never raises.
 
-    ``solver`` names ``module:function`` with trajopt.solve's signature; a function
-    that returns a dict has it sent as the result as it is (for tests).
+    ``settings`` are the user's solver settings (``solver_settings``); ``solve`` has
+    ``trajopt.solve``'s signature (default: that one). A module-level function
+    pickles by reference, so it reaches a ``spawn`` child as it is. A function that
+    returns a dict has it sent as the result as it is (for tests).
     """
+    solve = solve or trajopt.solve
     try:
-        from .scenario import scenario_from_dict
-
         scenario = scenario_from_dict(scenario_dict)
-        solve = _load(solver)
-        opts = _options(solver, options)
+        options = trajopt.solve_options(settings)
 
         def progress(k, inf_pr, inf_du):
             emit(("iter", int(k), float(inf_pr), float(inf_du)))
 
-        kwargs = {"progress": progress, "should_stop": should_stop}
-        if opts is not None:
-            kwargs["options"] = opts
-        result = solve(scenario, **kwargs)
+        result = solve(scenario, options=options, progress=progress, should_stop=should_stop)
         if not isinstance(result, dict):
-            from .results import result_to_dict
-
-            result = result_to_dict(scenario, result, opts) if opts is not None else \
-                result_to_dict(scenario, result)
+            result = result_to_dict(scenario, result, options)
         emit(("done", result))
     except InputError as e:
         emit(("error", str(e)))
@@ -91,8 +73,8 @@ class ThreadSolver:
 
     kind = "thread"
 
-    def __init__(self, solver: str = DEFAULT_SOLVER):
-        self.solver = solver
+    def __init__(self, solve: SolveFunction | None = None):
+        self.solve = solve
         self._queue: queue.Queue = queue.Queue()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -104,14 +86,14 @@ class ThreadSolver:
     def busy(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
 
-    def start(self, scenario_dict: dict, options: dict | None = None) -> None:
+    def start(self, scenario_dict: dict, settings: dict | None = None) -> None:
         if self.busy:
             raise RuntimeError("a solve is already running")
         self._stop = threading.Event()
         self._queue = queue.Queue()
         stop = self._stop
         self._thread = threading.Thread(
-            target=run_job, args=(scenario_dict, options, self._queue.put, stop.is_set, self.solver),
+            target=run_job, args=(scenario_dict, settings, self._queue.put, stop.is_set, self.solve),
             name="quadruped-gui-solve", daemon=True)
         self._thread.start()
 
@@ -145,19 +127,20 @@ def _exit_with_parent() -> None:
     threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
-def _serve(jobs, out, stop, solver: str) -> None:
-    """Child process: import the solver at once, then run jobs until ``None`` arrives."""
+def _serve(jobs, out, stop, solve: SolveFunction | None) -> None:
+    """Child process: import IPOPT at once (while the user edits), then run jobs until
+    ``None`` arrives."""
     _exit_with_parent()
     try:
-        _load(solver)
+        import cyipopt  # noqa: F401  (the first solve then pays nothing for it)
     except Exception:  # reported when a job runs
         pass
     while True:
         job = jobs.get()
         if job is None:
             break
-        job_id, scenario_dict, options = job
-        run_job(scenario_dict, options, lambda m, j=job_id: out.put((j, m)), stop.is_set, solver)
+        job_id, scenario_dict, settings = job
+        run_job(scenario_dict, settings, lambda m, j=job_id: out.put((j, m)), stop.is_set, solve)
 
 
 class ProcessSolver:
@@ -165,8 +148,8 @@ class ProcessSolver:
 
     kind = "process"
 
-    def __init__(self, solver: str = DEFAULT_SOLVER, cancel_grace: float = 0.4):
-        self.solver = solver
+    def __init__(self, solve: SolveFunction | None = None, cancel_grace: float = 0.4):
+        self.solve = solve
         self.cancel_grace = cancel_grace
         self._ctx = mp.get_context("spawn")
         self._proc = None
@@ -184,7 +167,7 @@ class ProcessSolver:
         if self._proc is not None and self._proc.is_alive():
             return
         self._jobs, self._out, self._stop = self._ctx.Queue(), self._ctx.Queue(), self._ctx.Event()
-        self._proc = self._ctx.Process(target=_serve, args=(self._jobs, self._out, self._stop, self.solver),
+        self._proc = self._ctx.Process(target=_serve, args=(self._jobs, self._out, self._stop, self.solve),
                                        name="quadruped-gui-solver", daemon=True)
         self._proc.start()
         log.info("solver process %s started", self._proc.pid)
@@ -197,13 +180,13 @@ class ProcessSolver:
     def pid(self) -> int | None:
         return self._proc.pid if self._proc is not None else None
 
-    def start(self, scenario_dict: dict, options: dict | None = None) -> None:
+    def start(self, scenario_dict: dict, settings: dict | None = None) -> None:
         if self._busy:
             raise RuntimeError("a solve is already running")
         self._ensure()
         self._stop.clear()
         self._job += 1
-        self._jobs.put((self._job, scenario_dict, options))
+        self._jobs.put((self._job, scenario_dict, settings))
         self._busy = True
         self._cancel_deadline = None
         self._iterations = 0
@@ -282,10 +265,11 @@ class ProcessSolver:
             self._jobs = self._out = self._stop = None
 
 
-def make_solver(kind: str = "process", solver: str = DEFAULT_SOLVER):
-    """A ``ProcessSolver`` ("process") or ``ThreadSolver`` ("thread")."""
+def make_solver(kind: str = "process", solve: SolveFunction | None = None):
+    """A ``ProcessSolver`` ("process") or ``ThreadSolver`` ("thread") running ``solve``
+    (default ``trajopt.solve``)."""
     if kind == "thread":
-        return ThreadSolver(solver)
+        return ThreadSolver(solve)
     if kind == "process":
-        return ProcessSolver(solver)
+        return ProcessSolver(solve)
     raise ValueError(f"unknown worker kind {kind!r}")

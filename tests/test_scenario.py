@@ -43,7 +43,9 @@ def test_good_file_and_defaults():
 @pytest.mark.parametrize("path, value, words", [
     (["format"], "other@2", "format"),
     (["model", "mass"], "30", "model.mass: expected a number"),
-    (["model", "mass"], -3, "model: mass: must be positive"),
+    (["model", "mass"], -3, "model.mass: must be positive"),
+    (["model", "body_size", 1], 0, r"model.body_size\[1\]: must be positive"),
+    (["model", "friction"], -1, "model.friction: must be positive"),
     (["model", "inertia", "xy"], 5.0, "positive definite"),
     (["model", "inertia", "yz"], KeyError, "model.inertia.yz: missing"),
     (["model", "body_size"], [1, 2], "model.body_size: expected a list of 3 numbers"),

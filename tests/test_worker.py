@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-from quadruped_gui.app import default_scenario
+from quadruped_gui.gui.document import default_scenario
 from quadruped_gui.worker import ProcessSolver, ThreadSolver, make_solver, run_job
 
 SCN = None
@@ -49,7 +49,7 @@ def collect(worker, timeout=30.0):
 
 def test_run_job_messages():
     msgs = []
-    run_job(scenario_dict(), None, msgs.append, lambda: False, solver="test_worker:fake_solve")
+    run_job(scenario_dict(), None, msgs.append, lambda: False, solve=fake_solve)
     assert [m[0] for m in msgs] == ["iter", "iter", "iter", "done"]
     assert msgs[1] == ("iter", 1, 0.1, 1.0) and msgs[-1][1]["status"] == "optimal"
 
@@ -58,15 +58,15 @@ def test_run_job_reports_bad_input_and_crashes_as_errors():
     msgs = []
     bad = scenario_dict()
     bad["timing"]["dt"] = 0.033
-    run_job(bad, None, msgs.append, lambda: False, solver="test_worker:fake_solve")
+    run_job(bad, None, msgs.append, lambda: False, solve=fake_solve)
     assert msgs[-1][0] == "error" and "dt" in msgs[-1][1]
     msgs.clear()
-    run_job(scenario_dict(), None, msgs.append, lambda: False, solver="test_worker:broken_solve")
+    run_job(scenario_dict(), None, msgs.append, lambda: False, solve=broken_solve)
     assert msgs == [("error", "RuntimeError: boom")]
 
 
 def test_thread_solver():
-    w = ThreadSolver("test_worker:fake_solve")
+    w = ThreadSolver(fake_solve)
     w.start(scenario_dict())
     msgs = collect(w)
     assert msgs[-1][0] == "done" and not w.busy
@@ -81,7 +81,7 @@ def test_make_solver():
 
 
 def test_process_solver_runs_jobs_and_is_reused():
-    w = ProcessSolver("test_worker:fake_solve")
+    w = ProcessSolver(fake_solve)
     try:
         w.start(scenario_dict())
         assert w.busy
@@ -96,7 +96,7 @@ def test_process_solver_runs_jobs_and_is_reused():
 
 
 def test_process_solver_cancel_terminates_a_child_that_does_not_stop():
-    w = ProcessSolver("test_worker:stubborn_solve", cancel_grace=0.3)
+    w = ProcessSolver(stubborn_solve, cancel_grace=0.3)
     try:
         w.start(scenario_dict())
         end = time.monotonic() + 30
@@ -118,7 +118,7 @@ def test_process_solver_cancel_terminates_a_child_that_does_not_stop():
 
 
 def test_process_solver_close_during_a_solve_ends_the_child():
-    w = ProcessSolver("test_worker:stubborn_solve")
+    w = ProcessSolver(stubborn_solve)
     w.start(scenario_dict())
     proc = w._proc
     time.sleep(0.2)

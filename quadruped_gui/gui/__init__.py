@@ -1,0 +1,1 @@
+"""The window: a document (display-free) and the panels around it."""

@@ -1,0 +1,194 @@
+"""The robot model's fields in one table: file key, label, unit, bounds (numpy only).
+
+One row per number the user can set. The scenario file reader and writer
+(``scenario.model_from_dict`` / ``model_to_dict``), the window's model form and the
+validation all read this table, so a field is added here once. A file error names the
+file key (``model.inertia.xy: expected a number``), the form names the label
+(``Ixy: …``). Checks that involve several fields (the inertia must be positive definite)
+stay in ``srbd.Model``.
+
+A row's ``path`` is where the value lives in the scenario file's ``model`` object:
+``("mass",)``, ``("inertia", "xy")``, ``("body_size", 0)`` (an index into a list).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import InputError
+from .srbd import Model
+
+
+@dataclass(frozen=True)
+class ModelField:
+    """One number of the model. ``lo``/``hi`` inclusive bounds, ``positive`` means > 0;
+    ``digits`` is how many significant digits the form shows (the full value is kept)."""
+
+    key: str
+    path: tuple
+    label: str
+    unit: str
+    positive: bool = False
+    lo: float | None = None
+    hi: float | None = None
+    digits: int = 6
+    omit_default: bool = False  # written to files only when it differs from the default
+
+    @property
+    def file_key(self) -> str:
+        """The key as files spell it: ``model.inertia.xy``, ``model.body_size[0]``."""
+        out = "model"
+        for p in self.path:
+            out += f"[{p}]" if isinstance(p, int) else f".{p}"
+        return out
+
+    def check(self, value, name: str | None = None) -> float:
+        """``value`` as a float within this field's bounds, else ``InputError`` naming
+        ``name`` (default: the label)."""
+        name = self.label if name is None else name
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(f"{name}: expected a number, got {value!r}")
+        x = float(value)
+        if not math.isfinite(x):
+            raise InputError(f"{name}: must be finite, got {value!r}")
+        if self.positive and x <= 0.0:
+            raise InputError(f"{name}: must be positive, got {x:g}")
+        if self.lo is not None and x < self.lo:
+            raise InputError(f"{name}: must be at least {self.lo:g}, got {x:g}")
+        if self.hi is not None and x > self.hi:
+            raise InputError(f"{name}: must be at most {self.hi:g}, got {x:g}")
+        return x
+
+    def parse(self, text: str) -> float:
+        """A value typed in the form (comma or point as decimal mark); errors name the label."""
+        s = str(text).strip().replace(",", ".") if text is not None else ""
+        if not s:
+            raise InputError(f"{self.label}: enter a number")
+        try:
+            x = float(s)
+        except ValueError:
+            raise InputError(f"{self.label}: {text!r} is not a number") from None
+        return self.check(x)
+
+    def show(self, value: float) -> str:
+        """The text the form shows (rounded to ``digits`` significant digits)."""
+        return f"{float(value):.{self.digits}g}"
+
+
+F = ModelField
+MODEL_FIELDS: tuple[ModelField, ...] = (
+    F("mass", ("mass",), "mass", "kg", positive=True),
+    F("gravity", ("gravity",), "gravity", "m/s²", positive=True),
+    F("ixx", ("inertia", "xx"), "Ixx", "kg·m²"),
+    F("iyy", ("inertia", "yy"), "Iyy", "kg·m²"),
+    F("izz", ("inertia", "zz"), "Izz", "kg·m²"),
+    F("ixy", ("inertia", "xy"), "Ixy", "kg·m²"),
+    F("ixz", ("inertia", "xz"), "Ixz", "kg·m²"),
+    F("iyz", ("inertia", "yz"), "Iyz", "kg·m²"),
+    F("lx", ("body_size", 0), "body length x", "m", positive=True),
+    F("ly", ("body_size", 1), "body width y", "m", positive=True),
+    F("lz", ("body_size", 2), "body height z", "m", positive=True),
+    F("lf_x", ("feet", "lf_xy", 0), "LF foot x", "m"),
+    F("lf_y", ("feet", "lf_xy", 1), "LF foot y", "m"),
+    F("leg_height", ("feet", "leg_height"), "leg height", "m", positive=True),
+    F("lf_to_lh", ("feet", "lf_to_lh"), "LF→LH distance", "m", positive=True),
+    F("lf_to_rf", ("feet", "lf_to_rf"), "LF→RF distance", "m", positive=True),
+    F("friction", ("friction",), "friction μ", "", positive=True),
+    F("force_limit_factor", ("force_limit_factor",), "force limit", "× m g", positive=True,
+      omit_default=True),
+)
+del F
+FIELDS_BY_KEY = {f.key: f for f in MODEL_FIELDS}
+
+
+def model_values(model: Model) -> dict[str, float]:
+    """Every field's value of ``model``, by key."""
+    i = model.inertia
+    return {"mass": model.mass, "gravity": model.gravity, "ixx": i[0][0], "iyy": i[1][1],
+            "izz": i[2][2], "ixy": i[0][1], "ixz": i[0][2], "iyz": i[1][2],
+            "lx": model.body_size[0], "ly": model.body_size[1], "lz": model.body_size[2],
+            "lf_x": model.lf_xy[0], "lf_y": model.lf_xy[1], "leg_height": model.leg_height,
+            "lf_to_lh": model.lf_to_lh, "lf_to_rf": model.lf_to_rf, "friction": model.friction,
+            "force_limit_factor": model.force_limit_factor}
+
+
+def model_from_values(values: dict[str, float]) -> Model:
+    """A model from field values by key (missing keys take the default robot's values).
+    Each value is checked against its row; ``Model`` then checks the whole (the inertia)."""
+    v = model_values(Model())
+    for key, x in values.items():
+        v[key] = FIELDS_BY_KEY[key].check(x)
+    return Model(mass=v["mass"], gravity=v["gravity"],
+                 inertia=((v["ixx"], v["ixy"], v["ixz"]), (v["ixy"], v["iyy"], v["iyz"]),
+                          (v["ixz"], v["iyz"], v["izz"])),
+                 body_size=(v["lx"], v["ly"], v["lz"]), lf_xy=(v["lf_x"], v["lf_y"]),
+                 leg_height=v["leg_height"], lf_to_lh=v["lf_to_lh"], lf_to_rf=v["lf_to_rf"],
+                 friction=v["friction"], force_limit_factor=v["force_limit_factor"])
+
+
+def model_to_dict(model: Model) -> dict:
+    """The scenario file's ``model`` object (nested as the rows' paths say)."""
+    values = model_values(model)
+    defaults = model_values(Model())
+    out: dict = {}
+    for f in MODEL_FIELDS:
+        if f.omit_default and values[f.key] == defaults[f.key]:
+            continue
+        node = out
+        for p, nxt in zip(f.path[:-1], f.path[1:]):
+            if p not in node:
+                node[p] = [] if isinstance(nxt, int) else {}
+            node = node[p]
+        last = f.path[-1]
+        if isinstance(last, int):
+            node.append(values[f.key])
+        else:
+            node[last] = values[f.key]
+    return out
+
+
+# Groups of the file's model object: a list must be complete; the inertia object must
+# have all six entries; the feet keys may each be left out (defaults).
+_LISTS = {("body_size",): 3, ("feet", "lf_xy"): 2}
+_COMPLETE_OBJECTS = {("inertia",)}
+
+
+def _key_of(path: tuple) -> str:
+    out = "model"
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else f".{p}"
+    return out
+
+
+def model_from_dict(d) -> Model:
+    """The model of a scenario file's ``model`` object; missing keys take the defaults.
+    Errors name the file key."""
+    if not isinstance(d, dict):
+        raise InputError(f"model: expected an object, got {type(d).__name__}")
+    values: dict[str, float] = {}
+    for f in MODEL_FIELDS:
+        node = d
+        found = True
+        for depth, p in enumerate(f.path):
+            parent_path = f.path[:depth]
+            if isinstance(p, int):
+                n = _LISTS[parent_path]
+                if not isinstance(node, (list, tuple)) or len(node) != n:
+                    raise InputError(f"{_key_of(parent_path)}: expected a list of {n} numbers, got {node!r}")
+                node = node[p]
+                continue
+            if depth > 0 and not isinstance(node, dict):
+                raise InputError(f"{_key_of(parent_path)}: expected an object, got {type(node).__name__}")
+            if p not in node:
+                if parent_path in _COMPLETE_OBJECTS:
+                    raise InputError(f"{_key_of(f.path[:depth + 1])}: missing")
+                found = False
+                break
+            node = node[p]
+        if found:
+            values[f.key] = f.check(node, f.file_key)
+    try:
+        return model_from_values(values)
+    except InputError as e:
+        raise InputError(f"model: {e}") from None
