@@ -26,6 +26,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))  # xdisplay.py: the virtual X server helper
 
 
 def long_trot():
@@ -178,7 +179,7 @@ def screenshots(out: Path) -> None:
 
     from quadruped_gui.app import App
     from quadruped_gui.app_logic import AppState
-    from quadruped_gui.xdisplay import screenshot
+    from xdisplay import screenshot
 
     out.mkdir(parents=True, exist_ok=True)
     w, h = 1560, 940
@@ -237,7 +238,7 @@ def main(argv=None) -> int:
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
     args = ap.parse_args(argv)
 
-    from quadruped_gui.xdisplay import VirtualDisplay, display_usable
+    from xdisplay import VirtualDisplay, display_usable
 
     vd = None
     if not display_usable()[0]:

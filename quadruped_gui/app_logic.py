@@ -208,8 +208,9 @@ class Trajectory:
 
     def sample(self, time_s: float):
         """State at ``time_s`` (clamped): position (3,), quat (4,), feet (4, 3) world, and
-        contacts (4,) of the knot interval it falls in. Positions and feet are
-        interpolated linearly, the orientation by slerp."""
+        contacts (4,): at a knot, that knot's; between two knots, a foot is in contact
+        only when it is at both (at lift-off and touch-down it is in the air in between).
+        Positions and feet are interpolated linearly, the orientation by slerp."""
         t = self.t
         time_s = min(max(float(time_s), t[0]), t[-1])
         k = int(np.searchsorted(t, time_s, side="right") - 1)
@@ -220,7 +221,12 @@ class Trajectory:
         q0, q1 = x0[Q], x1[Q]
         quat = slerp(q0 / np.linalg.norm(q0), q1 / np.linalg.norm(q1), np.array([a]))[0]
         feet = ((1 - a) * x0[FEET] + a * x1[FEET]).reshape(4, 3)
-        contact = self.contact[k + 1] if a >= 1.0 - 1e-9 else self.contact[k]
+        if a <= 1e-9:
+            contact = self.contact[k]
+        elif a >= 1.0 - 1e-9:
+            contact = self.contact[k + 1]
+        else:  # a foot lifting off or touching down is in the air between the knots
+            contact = self.contact[k] & self.contact[k + 1]
         return pos, quat, feet, contact
 
     def com_path(self) -> np.ndarray:

@@ -19,6 +19,8 @@ log = logging.getLogger(__name__)
 # The canvas widget.
 
 AXIS_RANGE = (5.0, 100.0)
+#: Camera presets: (azimuth, elevation) deg. "front" looks along −x at the robot's face.
+PRESETS = {"3D": (-35.0, 22.0), "top": (0.0, 90.0), "side": (-90.0, 0.0), "front": (0.0, 0.0)}
 
 
 class Canvas3D:
@@ -51,6 +53,7 @@ class Canvas3D:
         self.sensitivity = "normal"
         self.robots: list[RobotPose] = []
         self.path: np.ndarray | None = None
+        self.path_current = True
         self.view: View | None = None  # fitted at the first draw
         self._auto_view = True  # refit on resize until the user moves the view
         self._items: dict[tuple, int] = {}
@@ -70,9 +73,11 @@ class Canvas3D:
         self.model = model
         self.request_redraw()
 
-    def set_robots(self, robots: Sequence[RobotPose], path: np.ndarray | None = None) -> None:
+    def set_robots(self, robots: Sequence[RobotPose], path: np.ndarray | None = None,
+                   path_current: bool = True) -> None:
         self.robots = list(robots)
         self.path = path
+        self.path_current = path_current
         self.request_redraw()
 
     def set_ranges(self, ranges: Sequence[float]) -> None:
@@ -99,6 +104,46 @@ class Canvas3D:
         self._auto_view = True
         self._size = (w, h)
         self.request_redraw()
+
+    def content_points(self) -> np.ndarray:
+        """(N, 3) world points of the robots and the path (what "fit" frames)."""
+        pts = []
+        for r in self.robots:
+            pts.append(np.asarray(r.position, float).reshape(1, 3))
+            pts.append(np.asarray(r.feet, float).reshape(-1, 3))
+        if self.path is not None:
+            pts.append(np.asarray(self.path, float).reshape(-1, 3))
+        if not pts:
+            return np.zeros((0, 3))
+        pts = np.vstack(pts)
+        half = np.array([max(self.model.body_size) / 2.0] * 3)
+        return np.vstack([pts - half, pts + half])
+
+    def fit(self, preset: str | None = None) -> None:
+        """Frame the robots and the path (keeping the direction, or taking a preset's)."""
+        w, h = self._canvas_size()
+        az, el = PRESETS[preset] if preset else ((self.view.azimuth, self.view.elevation) if self.view
+                                                 else PRESETS["3D"])
+        pts = self.content_points()
+        self.view = fitted_view(self.ranges, w, h, azimuth=az, elevation=el,
+                                focus=pts if len(pts) else None)
+        self._auto_view = False
+        self.request_redraw()
+
+    def look_from(self, preset: str) -> None:
+        """A camera preset ("3D", "top", "side", "front") over the whole world box."""
+        az, el = PRESETS[preset]
+        w, h = self._canvas_size()
+        self.view = fitted_view(self.ranges, w, h, azimuth=az, elevation=el)
+        self._auto_view = False
+        self.request_redraw()
+
+    def follow(self, position) -> None:
+        """Keep the view's direction and zoom, centred on ``position`` (3,) world m."""
+        if self.view is None:
+            return
+        self.view = replace(self.view, target=tuple(float(a) for a in position), pan=(0.0, 0.0))
+        self._auto_view = False
 
     def set_view(self, view: View) -> None:
         self.view = view
@@ -139,7 +184,7 @@ class Canvas3D:
             self._static = static_scene(self.ranges, self.show_axes)
         spts, sprims = self._static
         rpts, rprims = robot_scene(self.model, self.robots, self.show_robot, self.show_points,
-                                   self.path, start=len(spts))
+                                   self.path, start=len(spts), path_current=self.path_current)
         pts = np.vstack([spts, rpts]) if len(rpts) else spts
         prims = sprims + rprims
         if len(pts):

@@ -341,10 +341,17 @@ def static_scene(ranges: Sequence[float], show_axes: bool) -> tuple[np.ndarray, 
     return sb.array(), sb.prims
 
 
+STALE_PATH_COLOUR = "#b0bec5"
+FRONT_LENGTH = 0.18  # m, the front marker's length beyond the body's front face
+
+
 def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, show_points: bool,
-                path: np.ndarray | None = None, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
-    """Body boxes, legs (hip → foot), vertex and foot points, contact marks and the CoM
-    path; point indices start at ``start``."""
+                path: np.ndarray | None = None, start: int = 0,
+                path_current: bool = True) -> tuple[np.ndarray, list[Primitive]]:
+    """Body boxes, legs (hip → foot), the CoM point, a front marker (a line from the
+    front face's centre along the body x axis), vertex and foot points, contact marks
+    and the CoM path (grey when ``path_current`` is False: a plan of earlier edits);
+    point indices start at ``start``."""
     sb = SceneBuilder()
     corners_b = box_corners(model.body_size)
     hips_b = model.hips
@@ -375,8 +382,17 @@ def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, sho
                 sb.prims.append(Primitive(("robot", r, "contact", i), "mark", (start + sb.add_point(g),),
                                           GROUND, {"outline": LEG_COLOURS[leg], "width": 2, "fill": ""},
                                           radius=7.0))
+        front_b = np.array([[model.body_size[0] / 2.0, 0.0, 0.0],
+                            [model.body_size[0] / 2.0 + FRONT_LENGTH, 0.0, 0.0]])
+        fr = [start + i for i in sb.add_points(p + front_b @ rot.T)]
+        sb.prims.append(Primitive(("robot", r, "front"), "line", (fr[0], fr[1]), SPACE,
+                                  {"fill": body, "width": width + 1, "dash": dash, "arrow": "last"}))
+        who = "goal" if robot.ghost else "robot"
+        com = start + sb.add_point(p)
+        sb.prims.append(Primitive(("robot", r, "com"), "point", (com,), SPACE,
+                                  {"fill": "#ffffff", "outline": body, "width": 2}, radius=4.5,
+                                  label=f"{who} CoM"))
         if show_points:
-            who = "goal" if robot.ghost else "robot"
             for v in range(8):
                 sb.prims.append(Primitive(("robot", r, "vertex", v), "point", (ci[v],), SPACE,
                                           {"fill": body, "outline": body}, radius=2.5,
@@ -388,8 +404,9 @@ def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, sho
                                           label=f"{who} {leg} foot"))
     if path is not None and len(path) >= 2:
         pi = [start + i for i in sb.add_points(np.asarray(path, float).reshape(-1, 3))]
+        colour = PATH_COLOUR if path_current else STALE_PATH_COLOUR
         sb.prims.append(Primitive(("path",), "polyline", tuple(pi), SPACE,
-                                  {"fill": PATH_COLOUR, "width": 1, "dash": (2, 2)}))
+                                  {"fill": colour, "width": 1, "dash": (2, 2)}))
     return sb.array(), sb.prims
 
 

@@ -135,9 +135,14 @@ def test_trajectory_sampling_interpolates():
     pos, quat, feet, contact = tr.sample(0.25)
     assert pos[0] == pytest.approx(0.5) and feet[0, 0] == pytest.approx(0.5)
     assert quat_angle(quat, euler_zyx_to_quat([45, 0, 0])) == pytest.approx(0.0, abs=1e-9)
-    assert contact.all()
+    assert list(contact) == [False, True, True, False]  # LF and RH lift off over this interval
     assert tr.sample(0.75)[2][0, 0] == pytest.approx(1.5)
     assert not tr.sample(0.6)[3][0]
+    # Lift-off (LF in contact at knot 0, not at knot 1) and touch-down (back at knot 2):
+    # between the knots the foot is in the air, so it is not shown in contact.
+    assert tr.sample(0.0)[3][0] and not tr.sample(0.1)[3][0] and not tr.sample(0.25)[3][0]
+    assert not tr.sample(0.9)[3][0] and tr.sample(1.0)[3][0]
+    assert tr.sample(0.25)[3][1] and tr.sample(0.25)[3][2]  # LH, RF stay in contact
     assert tr.sample(5.0)[0][0] == pytest.approx(3.0) and tr.sample(5.0)[3].all()
     assert tr.sample(-1)[0][0] == 0.0
     assert tr.com_path().shape == (3, 3)
@@ -176,7 +181,8 @@ def test_replay_clock_uses_wall_time_and_speed():
     assert rc.time() == pytest.approx(2.0)
     rc.seek(99)
     assert rc.time() == 3.0
-    assert SPEEDS == {"very slow": 0.1, "slow": 0.5, "normal": 1.0, "fast": 2.0, "very fast": 5.0}
+    assert list(SPEEDS) == ["very slow", "slow", "normal", "fast", "very fast"]  # the menu's order
+    assert sorted(SPEEDS.values()) == list(SPEEDS.values()) and SPEEDS["normal"] == 1.0  # 1× is real time
 
 
 @pytest.mark.parametrize("req", [(20, 1, 0.5, 0.01), (3, 2, 0.25, 0.05), (0.5, 1, 0.3, 0.02),

@@ -143,7 +143,15 @@ def test_robot_scene_box_legs_points_and_contacts():
     edges = [p for p in prims if p.key[2] == "edge"]
     legs = [p for p in prims if p.key[2] == "leg"]
     assert len(edges) == 12 and len(legs) == 4
-    assert len([p for p in prims if p.kind == "point"]) == 12
+    assert len([p for p in prims if p.kind == "point"]) == 13  # 8 vertices, 4 feet, the CoM
+    com = [p for p in prims if p.key[2] == "com"]
+    assert len(com) == 1 and np.allclose(pts[com[0].idx[0]], [1.0, 1.0, 0.42]) and com[0].label == "robot CoM"
+    # The front marker leaves the front face's centre along the body x axis (yawed 30°).
+    front = [p for p in prims if p.key[2] == "front"][0]
+    a, b = pts[list(front.idx)]
+    heading = np.array([np.cos(np.radians(30)), np.sin(np.radians(30)), 0.0])
+    assert np.allclose(a, np.array([1.0, 1.0, 0.42]) + model.body_size[0] / 2 * heading)
+    assert np.allclose((b - a) / np.linalg.norm(b - a), heading)
     # Legs go from the hips (body underside) to the feet on the ground.
     for leg in legs:
         hip, foot = pts[list(leg.idx)]
@@ -156,7 +164,7 @@ def test_robot_scene_box_legs_points_and_contacts():
     _, prims = robot_scene(model, [c], True, False)
     marks = [p for p in prims if p.kind == "mark"]
     assert len(marks) == 2 and all(p.layer == GROUND for p in marks)
-    assert not [p for p in prims if p.kind == "point"]
+    assert [p.key[2] for p in prims if p.kind == "point"] == ["com"]  # the CoM shows without points
     assert robot_scene(model, [c], False, True)[1] == []
 
 

@@ -8,7 +8,7 @@ import os
 
 import pytest
 
-from quadruped_gui.xdisplay import VirtualDisplay, display_usable
+from xdisplay import VirtualDisplay, display_usable
 
 _state: dict = {}
 

@@ -1,0 +1,162 @@
+"""The motion form: the timing (total time, cycle T, gait T, dt: each list offers only
+values that divide the one above) and the initial and final poses (CoM position, ZYX
+Euler angles). Every accepted value is one undoable edit of the document."""
+
+from __future__ import annotations
+
+import tkinter as tk
+from tkinter import ttk
+from typing import Callable
+
+from ..app_logic import cascade_timing, fmt, parse_number
+from ..errors import InputError
+from ..gait import TOTAL_TIMES, Timing
+from ..scenario import Pose
+from .document import Document
+from .widgets import INFO_COLOUR, Field, MessageLine
+
+TIMING_KEYS = (("total", "total time"), ("cycle", "cycle T"), ("gait", "gait T"), ("dt", "dt"))
+POSES = (("initial", "initial state"), ("final", "final state"))
+
+
+class MotionForm:
+    """In ``self.frame``. ``on_preview(which, pose)`` runs while a pose is typed."""
+
+    def __init__(self, parent, doc: Document, on_preview: Callable[[str, Pose], None] | None = None):
+        self.doc = doc
+        self.on_preview = on_preview or (lambda which, pose: None)
+        self.frame = ttk.Frame(parent, padding=6)
+        timing = ttk.Frame(self.frame)
+        timing.grid(row=0, column=0, sticky="w")
+        self.timing_vars: dict[str, tk.StringVar] = {}
+        self.timing_boxes: dict[str, ttk.Combobox] = {}
+        self.timing_info: dict[str, tk.StringVar] = {}
+        for row, (key, label) in enumerate(TIMING_KEYS):
+            ttk.Label(timing, text=label).grid(row=row, column=0, sticky="w", padx=(0, 4))
+            var = tk.StringVar()
+            box = ttk.Combobox(timing, textvariable=var, width=7, state="readonly")
+            box.grid(row=row, column=1, sticky="w", pady=1)
+            box.bind("<<ComboboxSelected>>", lambda e, k=key: self._timing_chosen(k))
+            ttk.Label(timing, text="s").grid(row=row, column=2, sticky="w", padx=(2, 6))
+            info = tk.StringVar()
+            ttk.Label(timing, textvariable=info, foreground=INFO_COLOUR).grid(row=row, column=3, sticky="w")
+            self.timing_vars[key], self.timing_boxes[key], self.timing_info[key] = var, box, info
+        self.timing_boxes["total"].configure(values=[f"{v:g}" for v in TOTAL_TIMES])
+
+        poses = ttk.Frame(self.frame)
+        poses.grid(row=1, column=0, sticky="w", pady=(8, 0))
+        ttk.Label(poses, text="orientation: ZYX Euler angles (deg), rotations about the world Z, then Y, "
+                              "then X axes (R = Rx·Ry·Rz)", foreground=INFO_COLOUR,
+                  wraplength=420, justify="left").grid(row=0, column=0, columnspan=8, sticky="w")
+        self.messages = MessageLine(self.frame, lines=2, width=420)
+        self.fields: dict[str, Field] = {}
+        row = 1
+        for which, title in POSES:
+            ttk.Label(poses, text=title, style="Head.TLabel").grid(row=row, column=0, sticky="w", pady=(4, 0))
+            row += 1
+            for part, names, unit in (("p", "xyz", "m"), ("e", "zyx", "deg")):
+                ttk.Label(poses, text="position" if part == "p" else "orientation").grid(
+                    row=row, column=0, sticky="w", padx=(0, 4))
+                for i, axis in enumerate(names):
+                    key = f"{which}.{part}{axis}"
+                    f = Field(poses, key, lambda text, k=key: self._commit_pose(k, text), self.messages,
+                              lambda text, w=which: self._live_pose(w), width=7)
+                    ttk.Label(poses, text=axis).grid(row=row, column=1 + 2 * i, sticky="e", padx=(4, 1))
+                    f.entry.grid(row=row, column=2 + 2 * i, sticky="w", pady=1)
+                    self.fields[key] = f
+                ttk.Label(poses, text=unit).grid(row=row, column=7, sticky="w", padx=(2, 0))
+                row += 1
+        self.messages.frame.grid(row=2, column=0, sticky="we", pady=(2, 0))
+        doc.subscribe(self._changed)
+        self._show_timing(doc.timing)
+        self._show_poses()
+
+    # Document → form -------------------------------------------------------------------
+    def _changed(self, changes) -> None:
+        if "timing" in changes:
+            self._show_timing(self.doc.timing)
+        if "poses" in changes:
+            self._show_poses()
+
+    def _show_timing(self, timing: Timing) -> None:
+        _, offered = cascade_timing(timing.total_time, timing.cycle_period, timing.gait_period, timing.dt)
+        self.timing_vars["total"].set(f"{timing.total_time:g}")
+        for key, value in (("cycle", timing.cycle_period), ("gait", timing.gait_period), ("dt", timing.dt)):
+            self.timing_boxes[key].configure(values=[f"{v:g}" for v in offered[key]])
+            self.timing_vars[key].set(f"{value:g}")
+        n = timing.n_cycles
+        self.timing_info["total"].set("")
+        self.timing_info["cycle"].set(f"= {n} cycle{'s' if n != 1 else ''}")
+        self.timing_info["gait"].set(f"= {timing.n_slots} gait slots ({timing.slots_per_cycle} per cycle)")
+        self.timing_info["dt"].set(f"= {timing.n_knots} knots, {37 * timing.n_knots - 12} variables")
+
+    def _show_poses(self) -> None:
+        for which, _ in POSES:
+            pose = self.doc.pose(which)
+            for part, names, values in (("p", "xyz", pose.position), ("e", "zyx", pose.euler_zyx_deg)):
+                for axis, v in zip(names, values):
+                    f = self.fields[f"{which}.{part}{axis}"]
+                    if f.committed != fmt(v):
+                        f.set(fmt(v))
+
+    # Form → document -------------------------------------------------------------------
+    def _timing_chosen(self, key: str) -> None:
+        try:
+            vals = [float(self.timing_vars[k].get()) for k, _ in TIMING_KEYS]
+            timing, _ = cascade_timing(*vals)
+        except (InputError, ValueError) as e:
+            self._show_timing(self.doc.timing)
+            self.timing_info[key].set(str(e))
+            return
+        self.doc.set_timing(timing)
+
+    def _pose_texts(self, which: str, key: str | None = None, text: str | None = None,
+                    live: bool = False) -> dict:
+        out = {}
+        for part, names in (("p", "xyz"), ("e", "zyx")):
+            for axis in names:
+                k = f"{which}.{part}{axis}"
+                out[k] = self.fields[k].var.get() if live else self.fields[k].committed
+        if key is not None:
+            out[key] = text
+        return out
+
+    @staticmethod
+    def pose_from_texts(which: str, texts: dict) -> Pose:
+        pos = [parse_number(f"{which} position {a}", texts[f"{which}.p{a}"]) for a in "xyz"]
+        eul = [parse_number(f"{which} orientation {a}", texts[f"{which}.e{a}"]) for a in "zyx"]
+        if pos[2] <= 0.0:
+            raise InputError(f"{which} position z: the CoM must be above the ground (z > 0), got {pos[2]:g}")
+        return Pose(tuple(pos), tuple(eul))
+
+    def _commit_pose(self, key: str, text: str) -> str | None:
+        which = key.split(".")[0]
+        try:
+            pose = self.pose_from_texts(which, self._pose_texts(which, key, text))
+        except InputError as e:
+            return str(e)
+        # Keep the full values of the other axes (the entries may show them rounded).
+        old = self.doc.pose(which)
+        pos, eul = list(old.position), list(old.euler_zyx_deg)
+        part, axis = key.split(".")[1][0], key.split(".")[1][1]
+        if part == "p":
+            pos["xyz".index(axis)] = pose.position["xyz".index(axis)]
+        else:
+            eul["zyx".index(axis)] = pose.euler_zyx_deg["zyx".index(axis)]
+        self.doc.set_pose(which, Pose(tuple(pos), tuple(eul)))
+        return None
+
+    def _live_pose(self, which: str) -> None:
+        """Preview: the robot moves as the user types (valid texts only)."""
+        try:
+            pose = self.pose_from_texts(which, self._pose_texts(which, live=True))
+        except InputError:
+            pose = self.doc.pose(which)
+        self.on_preview(which, pose)
+
+    def commit_all(self) -> bool:
+        ok = True
+        for f in self.fields.values():
+            if f.dirty:
+                ok = f.commit() and ok
+        return ok

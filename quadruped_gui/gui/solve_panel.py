@@ -1,0 +1,245 @@
+"""The solve panel: START / Cancel, the solver settings (one widget per row of
+``solver_settings.SOLVER_SETTINGS``), the progress line and plot, and the outcome.
+
+It runs the solve through a worker (``worker.make_solver``) and drains the worker's
+messages in an ``after()`` loop; a converged result becomes the document's plan,
+together with the scenario that was sent. A plan that no longer matches the edited
+scenario is announced here as out of date.
+"""
+
+from __future__ import annotations
+
+import logging
+import tkinter as tk
+from tkinter import ttk
+from typing import Callable
+
+import numpy as np
+
+from ..app_logic import AppState, SolveSession, controls_for
+from ..errors import InputError
+from ..solver_settings import SOLVER_SETTINGS
+from ..trajopt import check_gait
+from .document import Document
+from .widgets import INFO_COLOUR, STALE_COLOUR, Field, MessageLine, Tooltip
+
+log = logging.getLogger(__name__)
+
+POLL_MS = 40
+STALE_TEXT = "The plan is for the previous edits — START to update it."
+
+
+class SolvePanel:
+    """In ``self.frame``. ``commit_all()`` commits every field being typed in (False
+    when one was refused); ``on_state()`` runs when the state (idle / solving /
+    cancelling / done) changes, so the shell can enable its menu entries."""
+
+    def __init__(self, parent, doc: Document, worker, commit_all: Callable[[], bool] = lambda: True,
+                 on_state: Callable[[], None] = lambda: None):
+        self.doc, self.worker = doc, worker
+        self.commit_all, self.on_state = commit_all, on_state
+        self.session = SolveSession()
+        self._sent: dict | None = None
+        self._poll_job = None
+        self._closed = False
+        self.frame = f = ttk.Frame(parent, padding=(6, 4))
+        buttons = ttk.Frame(f)
+        buttons.grid(row=0, column=0, sticky="w")
+        self.start_button = ttk.Button(buttons, text="START", style="Start.TButton", command=self.start)
+        self.start_button.pack(side="left", padx=(0, 4))
+        Tooltip(self.start_button, "Solve the scenario as it stands (F5)")
+        self.cancel_button = ttk.Button(buttons, text="Cancel", command=self.cancel)
+        self.cancel_button.pack(side="left", padx=(0, 12))
+        Tooltip(self.cancel_button, "Stop the solve (Esc)")
+        self.messages = MessageLine(f, lines=1, width=420)
+        self.setting_vars: dict[str, tk.StringVar] = {}
+        self.setting_fields: dict[str, Field] = {}
+        self.settings_row = buttons = ttk.Frame(f)  # room for more settings (a new row of the table)
+        buttons.grid(row=1, column=0, sticky="w", pady=(3, 0))
+        for s in SOLVER_SETTINGS:  # one widget per setting
+            ttk.Label(buttons, text=s.label).pack(side="left", padx=(0, 2))
+            if s.choices is not None:
+                var = tk.StringVar(value=str(doc.settings[s.key]))
+                box = ttk.Combobox(buttons, values=s.choices, textvariable=var, state="readonly",
+                                   width=max(len(c) for c in s.choices) + 1)
+                box.pack(side="left", padx=(0, 8))
+                box.bind("<<ComboboxSelected>>", lambda e, k=s.key: self._choice(k))
+                self.setting_vars[s.key] = var
+            else:
+                field = Field(buttons, s.key, lambda text, st=s: self._typed(st, text), self.messages, width=6)
+                field.entry.pack(side="left", padx=(0, 8))
+                field.set(str(doc.settings[s.key]))
+                self.setting_fields[s.key] = field
+            Tooltip(buttons.winfo_children()[-1], s.help)
+        self.messages.frame.grid(row=2, column=0, sticky="we")
+        self.progress_var = tk.StringVar(value="")
+        ttk.Label(f, textvariable=self.progress_var, foreground="#1565c0").grid(row=3, column=0, sticky="w")
+        self.plot = tk.Canvas(f, width=420, height=50, background="#ffffff", highlightthickness=1,
+                              highlightbackground="#cfd8dc")
+        self.plot.grid(row=4, column=0, sticky="we", pady=(2, 0))
+        self.outcome = MessageLine(f, lines=3, width=420, colour="#263238")
+        self.outcome.frame.grid(row=5, column=0, sticky="we", pady=(2, 0))
+        self.stale_var = tk.StringVar(value="")
+        self.stale_label = ttk.Label(f, textvariable=self.stale_var, foreground=STALE_COLOUR)
+        self.stale_label.grid(row=6, column=0, sticky="w")
+        f.columnconfigure(0, weight=1)
+        self.plot.bind("<Configure>", lambda e: self._draw_progress())
+        doc.subscribe(self._changed)
+        self._update_controls()
+
+    # State -----------------------------------------------------------------------------
+    @property
+    def state(self) -> AppState:
+        return self.session.state
+
+    @property
+    def outcome_text(self) -> str:
+        return self.outcome.get()
+
+    def _set_outcome(self, text: str) -> None:
+        self.outcome.set("outcome", text)
+
+    def _changed(self, changes) -> None:
+        if "settings" in changes:
+            for key, value in self.doc.settings.items():
+                if key in self.setting_vars:
+                    self.setting_vars[key].set(str(value))
+                elif key in self.setting_fields and self.setting_fields[key].committed != str(value):
+                    self.setting_fields[key].set(str(value))
+        if "loaded" in changes and self.state not in (AppState.SOLVING, AppState.CANCELLING):
+            self.session = SolveSession()
+            self._set_outcome("")
+            self.progress_var.set("")
+            self._draw_progress()
+        if "plan" in changes or "loaded" in changes:
+            stale = self.doc.plan is not None and not self.doc.plan_current
+            self.stale_var.set(STALE_TEXT if stale else "")
+            self._update_controls()
+
+    def _choice(self, key: str) -> None:
+        self.doc.set_setting(key, self.setting_vars[key].get())
+
+    def _typed(self, setting, text: str) -> str | None:
+        try:
+            value = setting.parse(text)
+        except InputError as e:
+            return str(e)
+        self.doc.set_setting(setting.key, value)
+        return None
+
+    def commit_settings(self) -> bool:
+        ok = True
+        for f in self.setting_fields.values():
+            if f.dirty:
+                ok = f.commit() and ok
+        return ok
+
+    def _update_controls(self) -> None:
+        ctl = controls_for(self.session.state, self.doc.plan is not None)
+        self.start_button.state(["!disabled"] if ctl.start else ["disabled"])
+        self.cancel_button.state(["!disabled"] if ctl.cancel else ["disabled"])
+        self.on_state()
+
+    # Solving ---------------------------------------------------------------------------
+    def start(self) -> bool:
+        if not controls_for(self.session.state, False).start:
+            return False
+        if not (self.commit_all() and self.commit_settings()):
+            self._set_outcome("A field holds a value that was refused; fix it before START.")
+            return False
+        scenario = self.doc.scenario()
+        try:
+            check_gait(scenario)
+        except InputError as e:
+            self._set_outcome(f"Cannot solve: {e}")
+            return False
+        self._sent = scenario.to_dict()
+        self.session.start()
+        self.session.result = None
+        try:
+            self.worker.start(self._sent, self.doc.settings)
+        except Exception as e:
+            log.exception("could not start the solve")
+            self.session.handle(("error", f"could not start the solver: {e}"))
+            self._show_outcome()
+            return False
+        self._set_outcome("")
+        self._draw_progress()
+        self._update_controls()
+        self._poll()
+        return True
+
+    def cancel(self) -> None:
+        if self.session.cancel():
+            self.worker.cancel()
+            self._update_controls()
+            self.progress_var.set(self.session.progress_text())
+
+    def _poll(self) -> None:
+        self._poll_job = None
+        if self._closed:
+            return
+        for msg in self.worker.poll():
+            self.handle(msg)
+        if self.session.state in (AppState.SOLVING, AppState.CANCELLING):
+            self.progress_var.set(self.session.progress_text())
+            self._draw_progress()
+            self._poll_job = self.frame.after(POLL_MS, self._poll)
+        else:
+            self._update_controls()
+
+    def handle(self, msg: tuple) -> None:
+        """One worker message (tests feed them here)."""
+        had_plan = self.doc.plan is not None
+        verdict = self.session.handle(msg)
+        if verdict == "accepted":
+            try:
+                self.doc.set_plan(self.session.result, self._sent or self.doc.to_dict())
+            except InputError as e:
+                self.session.outcome += f" (cannot replay it: {e})"
+        elif verdict == "rejected" and had_plan and "previous" not in self.session.outcome:
+            self.session.outcome += " The previous plan is kept."
+        if verdict is not None:
+            self._show_outcome()
+
+    def _show_outcome(self) -> None:
+        s = self.session
+        # One time per solve: the outcome sentence gives the solver's; the line above
+        # says only how many iterations ran.
+        n = s.iteration
+        self.progress_var.set(f"solve ended after {n} iteration{'s' if n != 1 else ''}" if s.history
+                              else "solve ended")
+        self._set_outcome(s.outcome)
+        self._draw_progress()
+        self._update_controls()
+
+    def _draw_progress(self) -> None:
+        """log10(primal infeasibility) against iteration."""
+        c = self.plot
+        h = self.session.history
+        c.delete("all")
+        w, ht = max(c.winfo_width(), int(c["width"]) if c.winfo_width() <= 1 else 0), int(c["height"])
+        if not h:
+            c.create_text(w / 2, ht / 2, text="primal infeasibility per iteration (while solving)",
+                          fill="#90a4ae", font=("TkDefaultFont", 8))
+            return
+        its = np.array([r[0] for r in h], float)
+        pr = np.log10(np.maximum([r[1] for r in h], 1e-16))
+        lo, hi = min(pr.min(), -8.0), max(pr.max(), 0.0)
+        xs = 30 + (w - 36) * its / max(its.max(), 1.0)
+        ys = 6 + (ht - 14) * (hi - pr) / max(hi - lo, 1e-9)
+        c.create_text(2, 6, text=f"1e{hi:.0f}", anchor="nw", font=("TkDefaultFont", 7), fill="#607080")
+        c.create_text(2, ht - 4, text=f"1e{lo:.0f}", anchor="sw", font=("TkDefaultFont", 7), fill="#607080")
+        if len(xs) >= 2:
+            c.create_line(*np.column_stack([xs, ys]).ravel(), fill="#1565c0", width=2)
+        else:
+            c.create_oval(xs[0] - 2, ys[0] - 2, xs[0] + 2, ys[0] + 2, fill="#1565c0")
+
+    def close(self) -> None:
+        self._closed = True
+        if self._poll_job is not None:
+            try:
+                self.frame.after_cancel(self._poll_job)
+            except tk.TclError:
+                pass
+            self._poll_job = None

@@ -1,0 +1,187 @@
+"""The 3D view: its strip (sensitivity, axis ranges, what is shown, camera presets,
+fit, follow) over the ``canvas3d.Canvas3D`` widget.
+
+Before a replay it previews the edited scenario: the start pose (solid), the goal
+(grey), and the plan's CoM path, orange while the plan is current and grey when it
+is for earlier edits. During a replay ``show_frame(trajectory, t)`` draws the plan.
+"""
+
+from __future__ import annotations
+
+import tkinter as tk
+from tkinter import ttk
+
+import numpy as np
+
+from ..app_logic import parse_number
+from ..canvas3d import AXIS_RANGE, PRESETS, Canvas3D
+from ..errors import InputError
+from ..scenario import Pose
+from ..scene3d import RobotPose
+from ..srbd import Model
+from .document import Document
+from .widgets import ERROR_COLOUR, Tooltip
+
+HINT = ("left-drag rotates · right-drag pans · wheel zooms · double right-click resets · "
+        "hover a point for its coordinates")
+
+
+def fitted_ranges(points: np.ndarray) -> tuple[float, float, float]:
+    """Axis ranges that hold ``points`` (N, 3) with a metre to spare: at least 5 m, in
+    steps of 5 m, at most the largest range."""
+    need = np.maximum(5.0, np.ceil((np.asarray(points, float).max(axis=0) + 1.0) / 5.0) * 5.0)
+    return tuple(float(v) for v in np.minimum(need, AXIS_RANGE[1]))
+
+
+class ViewPanel:
+    """In ``self.frame``: the strip, the canvas (``self.canvas3d``) and a hint line."""
+
+    def __init__(self, parent, doc: Document, width: int = 640, height: int = 480):
+        self.doc = doc
+        self.frame = ttk.Frame(parent)
+        strip = ttk.Frame(self.frame)
+        strip.pack(fill="x")
+        ttk.Label(strip, text="sensitivity").pack(side="left")
+        self.sensitivity_var = tk.StringVar(value="normal")
+        cb = ttk.Combobox(strip, values=("low", "normal", "high"), textvariable=self.sensitivity_var,
+                          width=6, state="readonly")
+        cb.pack(side="left", padx=(2, 6))
+        cb.bind("<<ComboboxSelected>>", lambda e: setattr(self.canvas3d, "sensitivity",
+                                                          self.sensitivity_var.get()))
+        self.range_vars: list[tk.StringVar] = []
+        for axis in "XYZ":
+            ttk.Label(strip, text=axis).pack(side="left")
+            var = tk.StringVar(value="5")
+            sp = ttk.Spinbox(strip, from_=AXIS_RANGE[0], to=AXIS_RANGE[1], increment=5, width=4,
+                             textvariable=var, command=self.ranges_changed)
+            sp.pack(side="left", padx=(1, 3))
+            sp.bind("<Return>", lambda e: self.ranges_changed())
+            sp.bind("<FocusOut>", lambda e: self.ranges_changed())
+            self.range_vars.append(var)
+        ttk.Label(strip, text="m").pack(side="left", padx=(0, 6))
+        self.axes_var = tk.BooleanVar(value=True)
+        self.robot_var = tk.BooleanVar(value=True)
+        self.points_var = tk.BooleanVar(value=True)
+        for text, var in (("axes+terrain", self.axes_var), ("robot", self.robot_var), ("points", self.points_var)):
+            ttk.Checkbutton(strip, text=text, variable=var, command=self.visibility_changed).pack(
+                side="left", padx=(0, 3))
+        # Camera: presets, fit, follow; room after them for overlay toggles.
+        self.camera = ttk.Frame(self.frame)
+        self.camera.pack(fill="x", pady=(2, 0))
+        ttk.Label(self.camera, text="view").pack(side="left", padx=(0, 3))
+        for name in PRESETS:
+            b = ttk.Button(self.camera, text=name, style="Small.TButton", command=lambda n=name: self.look_from(n))
+            b.pack(side="left")
+            Tooltip(b, f"View from the {name} (over the whole world box)" if name != "3D"
+                    else "The start view (over the whole world box)")
+        b = ttk.Button(self.camera, text="fit", style="Small.TButton", command=self.fit)
+        b.pack(side="left", padx=(4, 0))
+        Tooltip(b, "Frame the robots and the path")
+        self.follow_var = tk.BooleanVar(value=False)
+        b = ttk.Checkbutton(self.camera, text="follow", variable=self.follow_var)
+        b.pack(side="left", padx=(6, 0))
+        Tooltip(b, "During the replay, keep the robot in the middle of the view")
+        self.overlays = ttk.Frame(self.camera)  # toggles of what is drawn over the robot
+        self.overlays.pack(side="left", padx=(12, 0))
+        self.range_error = tk.StringVar()
+        ttk.Label(self.camera, textvariable=self.range_error, foreground=ERROR_COLOUR).pack(side="left")
+
+        self.canvas3d = Canvas3D(self.frame, doc.model, width=width, height=height)
+        self.canvas3d.frame.pack(fill="both", expand=True)
+        self.canvas3d.ranges = (5.0, 5.0, 5.0)
+        Tooltip(self.canvas3d.canvas, HINT.replace(" · ", "\n"), delay_ms=1500)
+        self.replaying = False
+        self._preview = {"initial": doc.initial, "final": doc.final}
+        self._preview_model: Model | None = None
+        doc.subscribe(self._changed)
+        self.fit_ranges(shrink=True)
+        self.show_preview()
+
+    # Document → view -------------------------------------------------------------------
+    def _changed(self, changes) -> None:
+        if "poses" in changes or "loaded" in changes:
+            self._preview = {"initial": self.doc.initial, "final": self.doc.final}
+        if "model" in changes:
+            self._preview_model = None
+            self.canvas3d.set_model(self.doc.model)
+        if "loaded" in changes:
+            self.fit_ranges(shrink=True)
+        elif "poses" in changes:
+            self.fit_ranges(shrink=False)
+        if not self.replaying:
+            self.show_preview()
+
+    def preview_pose(self, which: str, pose: Pose) -> None:
+        """A pose being typed (not yet in the document)."""
+        self._preview[which] = pose
+        self.show_preview()
+
+    def preview_model(self, model: Model) -> None:
+        """A model being typed (not yet in the document)."""
+        self._preview_model = model
+        self.canvas3d.set_model(model)
+        self.show_preview()
+
+    def show_preview(self) -> None:
+        """The edited scenario: goal (ghost), start, and the plan's path."""
+        self.replaying = False
+        model = self._preview_model or self.doc.model
+        a, b = self._preview["initial"], self._preview["final"]
+        robots = [RobotPose.standing(model, b.position, b.quat, ghost=True),
+                  RobotPose.standing(model, a.position, a.quat)]
+        plan = self.doc.plan
+        path = plan.trajectory.com_path() if plan is not None else None
+        self.canvas3d.set_robots(robots, path, path_current=self.doc.plan_current)
+
+    def show_frame(self, t: float) -> None:
+        """The plan at time ``t`` (s): drawn now (a replay frame)."""
+        plan = self.doc.plan
+        if plan is None:
+            return
+        self.replaying = True
+        pos, quat, feet, contact = plan.trajectory.sample(t)
+        cv = self.canvas3d
+        cv.robots = [RobotPose(tuple(pos), tuple(quat), tuple(map(tuple, feet)), tuple(bool(c) for c in contact))]
+        cv.path = plan.trajectory.com_path()
+        cv.path_current = self.doc.plan_current
+        if self.follow_var.get():
+            cv.follow(pos)
+        cv.cancel_pending()
+        cv.draw()
+
+    # Strip -----------------------------------------------------------------------------
+    def fit_ranges(self, shrink: bool) -> None:
+        """Axis ranges that hold the start and goal (and the plan's path); ``shrink``
+        lets them get smaller (a scenario was opened), else they only grow."""
+        pts = [np.array([self.doc.initial.position, self.doc.final.position])]
+        if self.doc.plan is not None:
+            pts.append(self.doc.plan.trajectory.com_path())
+        need = fitted_ranges(np.vstack(pts))
+        if not shrink:
+            need = tuple(max(c, n) for c, n in zip(self.canvas3d.ranges, need))
+        for var, r in zip(self.range_vars, need):
+            var.set(f"{r:g}")
+        self.canvas3d.set_ranges(need)
+
+    def ranges_changed(self) -> None:
+        ranges, errors = [], []
+        current = self.canvas3d.ranges
+        for i, (axis, var) in enumerate(zip("XYZ", self.range_vars)):
+            try:
+                ranges.append(parse_number(f"{axis} range", var.get(), lo=AXIS_RANGE[0], hi=AXIS_RANGE[1]))
+            except InputError as e:
+                errors.append(str(e))
+                var.set(f"{current[i]:g}")
+                ranges.append(current[i])
+        self.range_error.set("; ".join(errors) + (" — kept the previous range" if errors else ""))
+        self.canvas3d.set_ranges(ranges)
+
+    def visibility_changed(self) -> None:
+        self.canvas3d.set_visibility(axes=self.axes_var.get(), robot=self.robot_var.get(),
+                                     points=self.points_var.get())
+
+    def look_from(self, preset: str) -> None:
+        self.canvas3d.look_from(preset)
+
+    def fit(self) -> None:
+        self.canvas3d.fit()
