@@ -88,3 +88,24 @@ def test_solver_settings_in_the_file_are_defaults_that_flags_override(tmp_path):
     assert code == 1 and "Not converged after 2 iterations" in stderr
     code, stdout, stderr = run_cli("solve", str(p), "--quiet", "--max-iter", "500")
     assert code == 0 and "optimal" in stdout
+
+
+def test_the_window_takes_the_same_arguments_with_or_without_the_gui_command(monkeypatch):
+    pytest.importorskip("tkinter")
+    import quadruped_gui.gui.shell as shell
+
+    seen = []
+    monkeypatch.setattr(shell, "run", lambda args: seen.append((args.scenario, args.worker)) or 0)
+    assert main(["gui", "--worker", "thread"]) == 0
+    assert main(["--worker", "thread", "x.json"]) == 0
+    assert main(["x.json"]) == 0
+    assert main([]) == 0
+    assert seen == [(None, "thread"), ("x.json", "thread"), ("x.json", "process"), (None, "process")]
+    with pytest.raises(SystemExit) as e:
+        main(["gui", "--worker", "fibre"])
+    assert e.value.code == 2
+
+
+def test_max_iter_flag_follows_the_settings_rule(tmp_path, capsys):
+    assert main(["solve", str(EXAMPLES / "jump.json"), "--max-iter", "-1"]) == 2
+    assert "--max-iter: expected a whole number from 0 to 100000" in capsys.readouterr().err

@@ -8,7 +8,6 @@ import pytest
 from quadruped_gui.gui.document import default_scenario
 from quadruped_gui.worker import ProcessSolver, ThreadSolver, make_solver, run_job
 
-SCN = None
 
 
 def scenario_dict():
@@ -125,3 +124,14 @@ def test_process_solver_close_during_a_solve_ends_the_child():
     t0 = time.monotonic()
     w.close(timeout=0.5)
     assert not proc.is_alive() and time.monotonic() - t0 < 4.0
+
+
+def test_the_worker_and_the_document_need_no_display():
+    import subprocess
+    import sys
+
+    code = ("import sys, quadruped_gui.worker, quadruped_gui.gui.document, quadruped_gui.cli; "
+            "print('tkinter' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"

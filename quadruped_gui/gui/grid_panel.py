@@ -242,7 +242,8 @@ class GridPanel:
         c = self.canvas
         width = c.winfo_width() if c.winfo_width() > 1 else int(c["width"])
         avail = max(100, width - LABEL_WIDTH - 2)
-        return min(MAX_CELL_WIDTH, max(MIN_CELL_WIDTH, self.zoom * avail / self.timing.n_slots))
+        fitted = min(MAX_CELL_WIDTH, max(MIN_CELL_WIDTH, avail / self.timing.n_slots))
+        return max(MIN_CELL_WIDTH, min(4 * MAX_CELL_WIDTH, self.zoom * fitted))
 
     def _layout(self) -> None:
         if abs(self._fit_width() - self._cell_w) > 1e-6:

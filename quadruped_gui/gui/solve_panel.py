@@ -51,7 +51,7 @@ class SolvePanel:
         self.cancel_button = ttk.Button(buttons, text="Cancel", command=self.cancel)
         self.cancel_button.pack(side="left", padx=(0, 12))
         Tooltip(self.cancel_button, "Stop the solve (Esc)")
-        self.messages = MessageLine(f, lines=1, width=420)
+        self.messages = MessageLine(f, lines=2, width=420)
         self.setting_vars: dict[str, tk.StringVar] = {}
         self.setting_fields: dict[str, Field] = {}
         self.settings_row = buttons = ttk.Frame(f)  # room for more settings (a new row of the table)

@@ -121,6 +121,7 @@ class Tooltip:
         widget.bind("<Enter>", self._schedule, add="+")
         widget.bind("<Leave>", self._hide, add="+")
         widget.bind("<ButtonPress>", self._hide, add="+")
+        widget.bind("<Destroy>", self._hide, add="+")
 
     def _schedule(self, _event=None):
         self._cancel()
@@ -128,7 +129,10 @@ class Tooltip:
 
     def _cancel(self):
         if self._job is not None:
-            self.widget.after_cancel(self._job)
+            try:
+                self.widget.after_cancel(self._job)
+            except tk.TclError:
+                pass
             self._job = None
 
     def _show(self):
@@ -146,7 +150,10 @@ class Tooltip:
     def _hide(self, _event=None):
         self._cancel()
         if self._tip is not None:
-            self._tip.destroy()
+            try:
+                self._tip.destroy()
+            except tk.TclError:
+                pass
             self._tip = None
 
 
