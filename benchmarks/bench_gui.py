@@ -112,7 +112,7 @@ def measure_startup(runs: int = 3) -> list[float]:
 
 def solve_in_app(app, scenario, timeout=300.0):
     app.load(scenario, None)
-    assert app.start_solve(), app.outcome_var.get()
+    assert app.start_solve(), app.outcome
     from quadruped_gui.app_logic import AppState
     ok = run_until(app.root, lambda: app.state is AppState.DONE, timeout)
     return ok
@@ -133,10 +133,10 @@ def long_solve_latency(app, thread_window: float | None = None):
         tc = time.perf_counter()
         app.cancel_solve()
         run_until(app.root, lambda: app.state is AppState.DONE, 120)
-        return probe.late, time.perf_counter() - t0, app.outcome_var.get(), time.perf_counter() - tc
+        return probe.late, time.perf_counter() - t0, app.outcome, time.perf_counter() - tc
     run_until(app.root, lambda: app.state is AppState.DONE, 600)
     probe.stop()
-    return probe.late, time.perf_counter() - t0, app.outcome_var.get(), None
+    return probe.late, time.perf_counter() - t0, app.outcome, None
 
 
 def cancel_latency(app, after_iterations: int = 3) -> tuple[float, str]:
@@ -148,86 +148,98 @@ def cancel_latency(app, after_iterations: int = 3) -> tuple[float, str]:
     t0 = time.perf_counter()
     app.cancel_solve()
     run_until(app.root, lambda: app.state is AppState.DONE, 60)
-    return time.perf_counter() - t0, app.outcome_var.get()
+    return time.perf_counter() - t0, app.outcome
 
 
 def frame_times(app, n: int = 300) -> list[float]:
-    traj = app.trajectory
+    traj = app.doc.plan.trajectory
     out = []
     for t in np.linspace(0.0, traj.duration, n):
         t0 = time.perf_counter()
-        app._draw_replay_frame(float(t))
+        app.replay_bar.seek(float(t))  # the 3D view and the grid's playhead
         app.root.update_idletasks()  # Tk repaints the canvas here
         out.append(time.perf_counter() - t0)
     return out
 
 
 def replay_timing(app, speed: str = "normal"):
-    app.speed_var.set(speed)
-    app._speed_changed()
-    app.show()
-    run_until(app.root, lambda: not app.replay.playing, 120)
-    st = app.replay_stats
+    rb = app.replay_bar
+    rb.set_speed(speed)
+    rb.play(from_start=True)
+    run_until(app.root, lambda: not rb.playing, 120)
+    st = rb.stats
     wall = st["wall_end"] - st["wall_start"]
-    expected = app.trajectory.duration / st["speed"]
+    expected = app.doc.plan.trajectory.duration / st["speed"]
     return st["frames"] / wall, (wall - expected) / expected, wall, expected
 
 
-def screenshots(out: Path) -> None:
-    """idle.png (new window), grid.png (a painted grid), replay.png (mid-replay)."""
+def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
+    """For each screen size: idle-WxH.png (a new window), grid-WxH.png (a painted grid,
+    a goal being typed), replay-WxH.png (mid-replay), each of the whole screen with the
+    window opened at the size it takes on that screen."""
     import tkinter as tk
 
     from quadruped_gui.app import App
     from quadruped_gui.app_logic import AppState
-    from xdisplay import screenshot
+    from quadruped_gui.gui.shell import window_size
+    from xdisplay import VirtualDisplay, screenshot
 
     out.mkdir(parents=True, exist_ok=True)
-    w, h = 1560, 940
+    for sw, sh in sizes:
+        vd = VirtualDisplay(sw, sh)
+        vd.start()
+        try:
+            root = tk.Tk()
+            w, h = window_size(sw, sh)
+            root.geometry(f"{w}x{h}+0+0")
+            app = App(root, worker_kind="process")
+            tag = f"{sw}x{sh}"
 
-    def shot(name):
-        root.update()
-        time.sleep(0.3)
-        root.update()
-        path = out / name
-        screenshot(str(path))
-        bottom = root.winfo_rooty() + root.winfo_height()  # the menu bar sits above rooty
-        subprocess.run(["convert", str(path), "-crop", f"{root.winfo_width()}x{bottom}+0+0", "+repage",
-                        str(path)], check=True)
-        print("wrote", path)
+            def shot(name):
+                # The pointer rests off the window, so no tooltip covers the picture.
+                subprocess.run(["xdotool", "mousemove", str(sw - 2), str(sh - 2)], check=False)
+                root.update()
+                time.sleep(0.3)
+                root.update()
+                path = out / f"{name}-{tag}.png"
+                screenshot(str(path))
+                print("wrote", path)
 
-    root = tk.Tk()
-    root.geometry(f"{w}x{h}+0+0")
-    app = App(root, worker_kind="process")
-    run_until(root, lambda: False, 1.0)
-    shot("idle.png")
-
-    app.open_path(str(ROOT / "examples" / "trot_run.json"))
-    ed = app.grid_editor
-    root.update()
-    # Paint by a right-button drag: swing over LF's first cycle, then contact back on two cells.
-    c = ed.canvas
-    ed.toggle_paint_mode()  # paint swing
-    x0, y0 = ed.cell_centre(0, 1)
-    x1, y1 = ed.cell_centre(3, 1)
-    c.event_generate("<ButtonPress-3>", x=int(x0), y=int(y0))
-    c.event_generate("<Motion>", x=int(x1), y=int(y1), state=0x400)
-    c.event_generate("<ButtonRelease-3>", x=int(x1), y=int(y1), state=0x400)
-    ed.toggle_paint_mode()  # paint contact
-    x0, y0 = ed.cell_centre(1, 1)
-    c.event_generate("<ButtonPress-3>", x=int(x0), y=int(y0))
-    c.event_generate("<ButtonRelease-3>", x=int(x0), y=int(y0), state=0x400)
-    app.fields["final.ez"].var.set("-60")  # a typed value: the goal preview turns at once
-    shot("grid.png")
-    app.fields["final.ez"].commit()
-    app.open_path(str(ROOT / "examples" / "trot_run.json"))
-    app.start_solve()
-    run_until(root, lambda: app.state is AppState.DONE, 120)
-    app._slider_moved(str(app.trajectory.duration * 0.42))
-    app.canvas3d.set_view(app.canvas3d.view.zoomed(3, at=app.canvas3d.screen_of(app.trajectory.sample(1.3)[0]),
-                                                   size=app.canvas3d._canvas_size()))
-    app._slider_moved(str(app.trajectory.duration * 0.42))
-    shot("replay.png")
-    app.close()
+            run_until(root, lambda: False, 1.0)
+            shot("idle")
+            app.open_path(str(ROOT / "examples" / "trot_run.json"))
+            gp = app.grid_panel
+            root.update()
+            # Paint by right-button drags: swing down LF's second slot, contact back on LH.
+            c = gp.canvas
+            gp.toggle_paint_mode()
+            for (a, b) in (((0, 1), (3, 1)),):
+                x0, y0 = gp.cell_centre(*a)
+                x1, y1 = gp.cell_centre(*b)
+                c.event_generate("<ButtonPress-3>", x=int(x0), y=int(y0))
+                c.event_generate("<Motion>", x=int(x1), y=int(y1), state=0x400)
+                c.event_generate("<ButtonRelease-3>", x=int(x1), y=int(y1), state=0x400)
+            gp.toggle_paint_mode()
+            x0, y0 = gp.cell_centre(1, 1)
+            c.event_generate("<ButtonPress-3>", x=int(x0), y=int(y0))
+            c.event_generate("<ButtonRelease-3>", x=int(x0), y=int(y0), state=0x400)
+            x0, y0 = gp.cell_centre(2, 5)
+            c.event_generate("<Motion>", x=int(x0), y=int(y0))  # the hover readout
+            field = app.motion_form.fields["final.ez"]
+            field.var.set("-60")  # a typed value: the goal preview turns at once
+            shot("grid")
+            field.set(field.committed)
+            app.load(app.doc.scenario(), None)
+            app.open_path(str(ROOT / "examples" / "trot_run.json"))
+            app.start_solve()
+            run_until(root, lambda: app.state is AppState.DONE, 120)
+            app.replay_bar.seek(app.doc.plan.trajectory.duration * 0.42)
+            app.view.fit()
+            app.replay_bar.seek(app.doc.plan.trajectory.duration * 0.42)
+            shot("replay")
+            app.close()
+        finally:
+            vd.stop()
 
 
 def main(argv=None) -> int:
@@ -236,18 +248,24 @@ def main(argv=None) -> int:
     ap.add_argument("--thread", type=float, default=0.0, metavar="S",
                     help="also measure a worker thread for S seconds of the long solve")
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
+    ap.add_argument("--size", metavar="WxH", help="with --screenshots: only this screen size")
     args = ap.parse_args(argv)
 
     from xdisplay import VirtualDisplay, display_usable
 
+    if args.screenshots:  # each size on a virtual screen of its own, in a process of its own
+        if args.size:
+            screenshots(Path(args.screenshots), [tuple(int(v) for v in args.size.split("x"))])
+            return 0
+        for size in ("1366x768", "1920x1080"):
+            subprocess.run([sys.executable, __file__, "--screenshots", args.screenshots, "--size", size],
+                           check=True)
+        return 0
     vd = None
     if not display_usable()[0]:
         vd = VirtualDisplay(1600, 1000)
         vd.start()
     try:
-        if args.screenshots:
-            screenshots(Path(args.screenshots))
-            return 0
         import tkinter as tk
 
         from quadruped_gui.app import App
@@ -268,7 +286,7 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         solve_in_app(app, jump)
         rows.append(("small solve through the GUI (walk example)", f"{time.perf_counter() - t0:.2f} s",
-                     app.outcome_var.get()[:40]))
+                     app.outcome[:40]))
         ft = frame_times(app)
         rows.append(("frame draw (robot + axes + terrain), median", f"{percentile(ft, 50):.2f} ms", "< 5 ms"))
         rows.append(("frame draw, p95", f"{percentile(ft, 95):.2f} ms", ""))

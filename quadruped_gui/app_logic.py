@@ -21,7 +21,9 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import InputError
-from .srbd import P, Q, FEET, slerp
+from .gait import Timing, offered_cycle_periods, offered_dts, offered_gait_periods
+from .srbd import FEET, P, Q, slerp
+from .trajopt import summary_message
 
 SPEEDS = {"very slow": 0.1, "slow": 0.5, "normal": 1.0, "fast": 2.0, "very fast": 5.0}
 
@@ -138,7 +140,6 @@ def outcome_text(result: dict) -> str:
     msg = result.get("message")
     if isinstance(msg, str) and msg.strip():
         return msg.strip()
-    from .trajopt import summary_message  # numpy only; cyipopt is imported by solve()
     return summary_message(result.get("status", "failed"), int(result.get("iterations", 0) or 0),
                            result.get("solve_seconds"), result.get("violations") or {},
                            result.get("ipopt_message", ""))
@@ -291,8 +292,6 @@ def cascade_timing(total: float, cycle: float, gait: float, dt: float):
     The total time is kept; each later choice keeps its value when it still divides the
     one before it, else takes the nearest value that does.
     """
-    from .gait import Timing, offered_cycle_periods, offered_dts, offered_gait_periods
-
     cycles = offered_cycle_periods(total)
     if not cycles:
         raise InputError(f"total time: no cycle period divides {total:g} s")

@@ -5,6 +5,8 @@ from __future__ import annotations
 import logging
 import math
 import time
+import tkinter as tk
+from tkinter import ttk
 from dataclasses import replace
 from typing import Sequence
 
@@ -32,9 +34,6 @@ class Canvas3D:
     """
 
     def __init__(self, parent, model: Model, width: int = 760, height: int = 640):
-        import tkinter as tk
-        from tkinter import ttk
-
         self.frame = ttk.Frame(parent)
         self.canvas = tk.Canvas(self.frame, width=width, height=height, background=BACKGROUND,
                                 highlightthickness=0)

@@ -846,6 +846,8 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
           should_stop: Callable[[], bool] | None = None, x0: np.ndarray | None = None) -> SolveResult:
     """Solve a scenario.  ``progress(iteration, inf_pr, inf_du)`` is called every
     iteration; ``should_stop()`` returning True cancels (IPOPT User_Requested_Stop)."""
+    # Imported here: cyipopt (with scipy) takes about 0.4 s to import, which the window
+    # would otherwise pay at start-up; the window's solver process imports it early.
     import cyipopt
 
     t_start = time.perf_counter()

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -230,8 +231,6 @@ class Document:
 
     def mark_saved(self, path: str) -> None:
         """The scenario was written to ``path`` (a first save names an untitled scenario)."""
-        from pathlib import Path
-
         if self._state.name == "untitled":
             self._state = replace(self._state, name=Path(path).stem)
         self.path = str(path)

@@ -23,6 +23,7 @@ import tkinter as tk
 from pathlib import Path
 from tkinter import filedialog, messagebox, ttk
 
+from .. import __version__
 from ..app_logic import AppState, controls_for
 from ..cli import gui_arguments
 from ..errors import InputError
@@ -434,8 +435,6 @@ class App:
         self.help_window = top
 
     def show_about(self) -> None:
-        from .. import __version__
-
         messagebox.showinfo("About", f"quadruped-gui {__version__}\nDesign, optimise and replay quadruped "
                                      "motions.", parent=self.root)
 

@@ -70,11 +70,12 @@ class ViewPanel:
         self.camera.pack(fill="x", pady=(2, 0))
         ttk.Label(self.camera, text="view").pack(side="left", padx=(0, 3))
         for name in PRESETS:
-            b = ttk.Button(self.camera, text=name, style="Small.TButton", command=lambda n=name: self.look_from(n))
+            b = ttk.Button(self.camera, text=name, style="Small.TButton", width=len(name) + 1,
+                           command=lambda n=name: self.look_from(n))
             b.pack(side="left")
             Tooltip(b, f"View from the {name} (over the whole world box)" if name != "3D"
                     else "The start view (over the whole world box)")
-        b = ttk.Button(self.camera, text="fit", style="Small.TButton", command=self.fit)
+        b = ttk.Button(self.camera, text="fit", style="Small.TButton", width=4, command=self.fit)
         b.pack(side="left", padx=(4, 0))
         Tooltip(b, "Frame the robots and the path")
         self.follow_var = tk.BooleanVar(value=False)
