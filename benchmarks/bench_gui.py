@@ -236,6 +236,7 @@ def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
             app.replay_bar.seek(app.doc.plan.trajectory.duration * 0.42)
             app.view.fit()
             app.replay_bar.seek(app.doc.plan.trajectory.duration * 0.42)
+            gp.hover_var.set("")
             shot("replay")
             app.close()
         finally:

@@ -16,7 +16,6 @@ Colours (SPEC §5): contact red, yellow, brown, purple for LF, LH, RF, RH; swing
 
 from __future__ import annotations
 
-import math
 import tkinter as tk
 from tkinter import ttk
 from typing import Callable

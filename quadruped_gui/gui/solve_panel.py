@@ -21,7 +21,7 @@ from ..errors import InputError
 from ..solver_settings import SOLVER_SETTINGS
 from ..trajopt import check_gait
 from .document import Document
-from .widgets import INFO_COLOUR, STALE_COLOUR, Field, MessageLine, Tooltip
+from .widgets import STALE_COLOUR, Field, MessageLine, Tooltip
 
 log = logging.getLogger(__name__)
 

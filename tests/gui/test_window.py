@@ -18,7 +18,7 @@ import pytest
 tk = pytest.importorskip("tkinter")
 
 from quadruped_gui.app import App  # noqa: E402
-from quadruped_gui.app_logic import AppState, Trajectory  # noqa: E402
+from quadruped_gui.app_logic import AppState  # noqa: E402
 from quadruped_gui.gait import GaitGrid, Timing, preset_cycle  # noqa: E402
 from quadruped_gui.gui.grid_panel import MIN_CELL_WIDTH  # noqa: E402
 from quadruped_gui.gui.replay_bar import PAUSE, PLAY  # noqa: E402
