@@ -19,6 +19,7 @@ import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -144,7 +145,7 @@ def cancel_latency(app, after_iterations: int = 3) -> tuple[float, str]:
 
     app.load(long_trot(), None)
     assert app.start_solve()
-    run_until(app.root, lambda: app.session.iteration >= after_iterations, 300)
+    run_until(app.root, lambda: app.solve_panel.session.iteration >= after_iterations, 300)
     t0 = time.perf_counter()
     app.cancel_solve()
     run_until(app.root, lambda: app.state is AppState.DONE, 60)
@@ -251,6 +252,8 @@ def main(argv=None) -> int:
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
     ap.add_argument("--size", metavar="WxH", help="with --screenshots: only this screen size")
     args = ap.parse_args(argv)
+    # The window remembers recent files; keep the benchmark's out of the user's list.
+    os.environ.setdefault("QUADRUPED_GUI_CONFIG_DIR", tempfile.mkdtemp(prefix="bench-gui-config-"))
 
     from xdisplay import VirtualDisplay, display_usable
 

@@ -8,11 +8,15 @@ file key (``model.inertia.xy: expected a number``), the form names the label
 stay in ``srbd.Model``.
 
 A row's ``path`` is where the value lives in the scenario file's ``model`` object:
-``("mass",)``, ``("inertia", "xy")``, ``("body_size", 0)`` (an index into a list).
+``("mass",)``, ``("inertia", "xy")``, ``("body_size", 0)`` (an index into a list);
+``attr`` and ``index`` where it lives in ``srbd.Model`` (``inertia`` (0, 1), which
+being symmetric also sets (1, 0)). A new field of the model is one row here (and the
+``Model`` attribute it sets).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -29,11 +33,24 @@ class ModelField:
     path: tuple
     label: str
     unit: str
+    attr: str = ""  # the srbd.Model attribute (default: the key)
+    index: tuple = ()  # into a tuple attribute: (i,) or (i, j)
     positive: bool = False
     lo: float | None = None
     hi: float | None = None
     digits: int = 6
     omit_default: bool = False  # written to files only when it differs from the default
+
+    @property
+    def model_attr(self) -> str:
+        return self.attr or self.key
+
+    def get(self, model: Model) -> float:
+        """This field's value in ``model``."""
+        v = getattr(model, self.model_attr)
+        for i in self.index:
+            v = v[i]
+        return float(v)
 
     @property
     def file_key(self) -> str:
@@ -80,17 +97,17 @@ F = ModelField
 MODEL_FIELDS: tuple[ModelField, ...] = (
     F("mass", ("mass",), "mass", "kg", positive=True),
     F("gravity", ("gravity",), "gravity", "m/s²", positive=True),
-    F("ixx", ("inertia", "xx"), "Ixx", "kg·m²"),
-    F("iyy", ("inertia", "yy"), "Iyy", "kg·m²"),
-    F("izz", ("inertia", "zz"), "Izz", "kg·m²"),
-    F("ixy", ("inertia", "xy"), "Ixy", "kg·m²"),
-    F("ixz", ("inertia", "xz"), "Ixz", "kg·m²"),
-    F("iyz", ("inertia", "yz"), "Iyz", "kg·m²"),
-    F("lx", ("body_size", 0), "body length x", "m", positive=True),
-    F("ly", ("body_size", 1), "body width y", "m", positive=True),
-    F("lz", ("body_size", 2), "body height z", "m", positive=True),
-    F("lf_x", ("feet", "lf_xy", 0), "LF foot x", "m"),
-    F("lf_y", ("feet", "lf_xy", 1), "LF foot y", "m"),
+    F("ixx", ("inertia", "xx"), "Ixx", "kg·m²", "inertia", (0, 0)),
+    F("iyy", ("inertia", "yy"), "Iyy", "kg·m²", "inertia", (1, 1)),
+    F("izz", ("inertia", "zz"), "Izz", "kg·m²", "inertia", (2, 2)),
+    F("ixy", ("inertia", "xy"), "Ixy", "kg·m²", "inertia", (0, 1)),
+    F("ixz", ("inertia", "xz"), "Ixz", "kg·m²", "inertia", (0, 2)),
+    F("iyz", ("inertia", "yz"), "Iyz", "kg·m²", "inertia", (1, 2)),
+    F("lx", ("body_size", 0), "body length x", "m", "body_size", (0,), positive=True),
+    F("ly", ("body_size", 1), "body width y", "m", "body_size", (1,), positive=True),
+    F("lz", ("body_size", 2), "body height z", "m", "body_size", (2,), positive=True),
+    F("lf_x", ("feet", "lf_xy", 0), "LF foot x", "m", "lf_xy", (0,)),
+    F("lf_y", ("feet", "lf_xy", 1), "LF foot y", "m", "lf_xy", (1,)),
     F("leg_height", ("feet", "leg_height"), "leg height", "m", positive=True),
     F("lf_to_lh", ("feet", "lf_to_lh"), "LF→LH distance", "m", positive=True),
     F("lf_to_rf", ("feet", "lf_to_rf"), "LF→RF distance", "m", positive=True),
@@ -104,27 +121,35 @@ FIELDS_BY_KEY = {f.key: f for f in MODEL_FIELDS}
 
 def model_values(model: Model) -> dict[str, float]:
     """Every field's value of ``model``, by key."""
-    i = model.inertia
-    return {"mass": model.mass, "gravity": model.gravity, "ixx": i[0][0], "iyy": i[1][1],
-            "izz": i[2][2], "ixy": i[0][1], "ixz": i[0][2], "iyz": i[1][2],
-            "lx": model.body_size[0], "ly": model.body_size[1], "lz": model.body_size[2],
-            "lf_x": model.lf_xy[0], "lf_y": model.lf_xy[1], "leg_height": model.leg_height,
-            "lf_to_lh": model.lf_to_lh, "lf_to_rf": model.lf_to_rf, "friction": model.friction,
-            "force_limit_factor": model.force_limit_factor}
+    return {f.key: f.get(model) for f in MODEL_FIELDS}
+
+
+def _nested_list(v):
+    return [_nested_list(a) for a in v] if isinstance(v, (tuple, list)) else v
+
+
+def _nested_tuple(v):
+    return tuple(_nested_tuple(a) for a in v) if isinstance(v, list) else v
 
 
 def model_from_values(values: dict[str, float]) -> Model:
     """A model from field values by key (missing keys take the default robot's values).
     Each value is checked against its row; ``Model`` then checks the whole (the inertia)."""
-    v = model_values(Model())
+    base = Model()
+    kw = {f.name: _nested_list(getattr(base, f.name)) for f in dataclasses.fields(Model)}
     for key, x in values.items():
-        v[key] = FIELDS_BY_KEY[key].check(x)
-    return Model(mass=v["mass"], gravity=v["gravity"],
-                 inertia=((v["ixx"], v["ixy"], v["ixz"]), (v["ixy"], v["iyy"], v["iyz"]),
-                          (v["ixz"], v["iyz"], v["izz"])),
-                 body_size=(v["lx"], v["ly"], v["lz"]), lf_xy=(v["lf_x"], v["lf_y"]),
-                 leg_height=v["leg_height"], lf_to_lh=v["lf_to_lh"], lf_to_rf=v["lf_to_rf"],
-                 friction=v["friction"], force_limit_factor=v["force_limit_factor"])
+        field = FIELDS_BY_KEY[key]
+        x = field.check(x)
+        attr, idx = field.model_attr, field.index
+        if not idx:
+            kw[attr] = x
+        elif len(idx) == 1:
+            kw[attr][idx[0]] = x
+        else:
+            i, j = idx
+            kw[attr][i][j] = kw[attr][j][i] = x  # the inertia is symmetric
+    kw = {k: _nested_tuple(v) for k, v in kw.items()}
+    return Model(**kw)
 
 
 def model_to_dict(model: Model) -> dict:

@@ -227,8 +227,8 @@ class App:
     def _typing(widget) -> bool:
         """True when the keyboard focus is in a widget that takes these keys itself."""
         try:
-            return widget is not None and widget.winfo_class() in ("TEntry", "Entry", "TSpinbox", "Spinbox",
-                                                                   "TCombobox", "Text")
+            return widget is not None and widget.winfo_class() in (
+                "TEntry", "Entry", "TSpinbox", "Spinbox", "TCombobox", "Text", "TButton", "TCheckbutton")
         except (tk.TclError, AttributeError):
             return False
 

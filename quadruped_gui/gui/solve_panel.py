@@ -40,6 +40,8 @@ class SolvePanel:
         self.commit_all, self.on_state = commit_all, on_state
         self.session = SolveSession()
         self._sent: dict | None = None
+        self._loads = 0  # scenarios opened so far; a solve belongs to the one open at its START
+        self._started_at_load = 0
         self._poll_job = None
         self._closed = False
         self.frame = f = ttk.Frame(parent, padding=(6, 4))
@@ -106,6 +108,8 @@ class SolvePanel:
                     self.setting_vars[key].set(str(value))
                 elif key in self.setting_fields and self.setting_fields[key].committed != str(value):
                     self.setting_fields[key].set(str(value))
+        if "loaded" in changes:
+            self._loads += 1
         if "loaded" in changes and self.state not in (AppState.SOLVING, AppState.CANCELLING):
             self.session = SolveSession()
             self._set_outcome("")
@@ -154,6 +158,7 @@ class SolvePanel:
             self._set_outcome(f"Cannot solve: {e}")
             return False
         self._sent = scenario.to_dict()
+        self._started_at_load = self._loads
         self.session.start()
         self.session.result = None
         try:
@@ -192,7 +197,10 @@ class SolvePanel:
         """One worker message (tests feed them here)."""
         had_plan = self.doc.plan is not None
         verdict = self.session.handle(msg)
-        if verdict == "accepted":
+        if verdict == "accepted" and self._started_at_load != self._loads:
+            # Another scenario was opened meanwhile: this plan is not for it.
+            self.session.outcome += " It was for the scenario open before, so it is not kept."
+        elif verdict == "accepted":
             try:
                 self.doc.set_plan(self.session.result, self._sent or self.doc.to_dict())
             except InputError as e:

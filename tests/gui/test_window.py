@@ -117,6 +117,22 @@ def matching_plan(app, duration=1.0, n=21):
     return doc.set_plan(result, sent)
 
 
+class SilentWorker:
+    """A worker that takes the job and sends nothing (the test feeds the messages)."""
+
+    def start(self, scenario_dict, settings=None):
+        self.job = (scenario_dict, settings)
+
+    def poll(self):
+        return []
+
+    def cancel(self):
+        pass
+
+    def close(self):
+        pass
+
+
 def inside_window(app, widget) -> bool:
     """The widget is mapped and lies wholly inside the window."""
     r = app.root
@@ -749,6 +765,18 @@ def test_a_failed_solve_keeps_the_previous_plan_and_one_time_is_shown(app):
     sp.handle(("done", dict(plan.result, solve_seconds=0.4)))
     shown = sp.progress_var.get() + " " + app.outcome
     assert re.findall(r"\d+(?:\.\d+)? s\b", shown) == ["0.40 s"], shown
+
+
+def test_a_plan_that_arrives_after_another_scenario_was_opened_is_not_kept(app):
+    sp = app.solve_panel
+    sp.worker = SilentWorker()
+    assert app.start_solve()
+    sent = app.doc.to_dict()
+    app.load(load_scenario(ROOT / "examples" / "walk.json"), None)
+    result = dict(matching_plan(app).result, scenario=sent)
+    app.doc.clear_plan()
+    sp.handle(("done", result))
+    assert app.doc.plan is None and "not kept" in app.outcome
 
 
 def test_save_result_dialog_offers_result_files(app, tmp_path):
