@@ -251,7 +251,7 @@ class Document:
         self._open_merge = merge
         self._redo.clear()
         self._state = after
-        self._notify(changes | {"history", "file", *self._plan_change(before)})
+        self._notify(changes | {"history", "file", *self._plan_change()})
         return True
 
     def end_merge(self) -> None:
@@ -337,9 +337,8 @@ class Document:
 
     def _move_to(self, current: _State, target: _State) -> None:
         self._open_merge = None
-        before = self._state
         self._state = target
-        self._notify(current.differences(target) | {"history", "file", *self._plan_change(before)})
+        self._notify(current.differences(target) | {"history", "file", *self._plan_change()})
 
     # The plan --------------------------------------------------------------------------
     def key(self) -> dict:
@@ -351,8 +350,8 @@ class Document:
         """True when there is a plan and it was solved for exactly the edited scenario."""
         return self.plan is not None and self.plan.key == self.key()
 
-    def _plan_change(self, before: _State) -> set[str]:
-        """{"plan"} when a change of the edited scenario may change whether the plan is current."""
+    def _plan_change(self) -> set[str]:
+        """{"plan"} when there is a plan: an edit may change whether it is current."""
         return {"plan"} if self.plan is not None else set()
 
     def set_plan(self, result: dict, solved: dict, source: str = "solve") -> Plan:

@@ -303,8 +303,6 @@ class GridPanel:
                           fill="#37474f", tags=("ruler",))
             k += 1
         c.create_text(2, 1, text="t (s)", anchor="nw", font=("TkDefaultFont", 7), fill="#607080")
-        c.create_rectangle(LABEL_WIDTH, 0, LABEL_WIDTH + n * w, RULER_HEIGHT, fill="", outline="",
-                           tags=("ruler",))
         for leg, name in enumerate(LEGS):
             c.create_text(4, RULER_HEIGHT + (leg + 0.5) * CELL_HEIGHT, text=name, anchor="w",
                           font=("TkDefaultFont", 9, "bold"))

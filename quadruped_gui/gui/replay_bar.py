@@ -32,6 +32,7 @@ class ReplayBar:
         self.clock: ReplayClock | None = None
         self.stats: dict = {}
         self.active = False  # frames of the plan are on screen (not the preview)
+        self._plan = None  # the plan the clock is for
         self._job = None
         self._quiet = False
         self.frame = f = ttk.Frame(parent)
@@ -75,7 +76,7 @@ class ReplayBar:
         if "plan" not in changes and "loaded" not in changes:
             return
         plan = self.doc.plan
-        if plan is not None and (self.clock is None or getattr(self, "_plan", None) is not plan):
+        if plan is not None and (self.clock is None or self._plan is not plan):
             self._plan = plan
             self.stop(to_preview=False)
             self.clock = ReplayClock(plan.trajectory.duration, SPEEDS[self.speed_var.get()])

@@ -395,7 +395,7 @@ class App:
         except InputError as e:
             self.show_error("Cannot open the result", str(e))
             return False
-        self.solve_panel._set_outcome(
+        self.solve_panel.show_message(
             f"Opened {Path(path).name}: {result.get('message') or result.get('status', '')}")
         self.recent.add(path, "result")
         return True

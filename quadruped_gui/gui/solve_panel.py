@@ -98,7 +98,8 @@ class SolvePanel:
     def outcome_text(self) -> str:
         return self.outcome.get()
 
-    def _set_outcome(self, text: str) -> None:
+    def show_message(self, text: str) -> None:
+        """Text in the outcome box (an opened result says what it was)."""
         self.outcome.set("outcome", text)
 
     def _changed(self, changes) -> None:
@@ -112,7 +113,7 @@ class SolvePanel:
             self._loads += 1
         if "loaded" in changes and self.state not in (AppState.SOLVING, AppState.CANCELLING):
             self.session = SolveSession()
-            self._set_outcome("")
+            self.show_message("")
             self.progress_var.set("")
             self._draw_progress()
         if "plan" in changes or "loaded" in changes:
@@ -149,13 +150,13 @@ class SolvePanel:
         if not controls_for(self.session.state, False).start:
             return False
         if not (self.commit_all() and self.commit_settings()):
-            self._set_outcome("A field holds a value that was refused; fix it before START.")
+            self.show_message("A field holds a value that was refused; fix it before START.")
             return False
         scenario = self.doc.scenario()
         try:
             check_gait(scenario)
         except InputError as e:
-            self._set_outcome(f"Cannot solve: {e}")
+            self.show_message(f"Cannot solve: {e}")
             return False
         self._sent = scenario.to_dict()
         self._started_at_load = self._loads
@@ -168,7 +169,7 @@ class SolvePanel:
             self.session.handle(("error", f"could not start the solver: {e}"))
             self._show_outcome()
             return False
-        self._set_outcome("")
+        self.show_message("")
         self._draw_progress()
         self._update_controls()
         self._poll()
@@ -217,7 +218,7 @@ class SolvePanel:
         n = s.iteration
         self.progress_var.set(f"solve ended after {n} iteration{'s' if n != 1 else ''}" if s.history
                               else "solve ended")
-        self._set_outcome(s.outcome)
+        self.show_message(s.outcome)
         self._draw_progress()
         self._update_controls()
 
