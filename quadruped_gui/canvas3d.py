@@ -38,6 +38,7 @@ class Canvas3D:
         self.canvas = tk.Canvas(self.frame, width=width, height=height, background=BACKGROUND,
                                 highlightthickness=0)
         self.canvas.grid(row=0, column=0, sticky="nsew")
+        self.hint = ""  # shown in the hover line while no point is under the pointer
         self.hover_var = tk.StringVar(value="")
         self.hover = ttk.Label(self.frame, textvariable=self.hover_var, anchor="w")
         self.hover.grid(row=1, column=0, sticky="ew")
@@ -286,7 +287,7 @@ class Canvas3D:
         c.bind("<Button-4>", lambda e: self._zoom(e, 1))
         c.bind("<Button-5>", lambda e: self._zoom(e, -1))
         c.bind("<Motion>", self._motion)
-        c.bind("<Leave>", lambda e: self.hover_var.set(""))
+        c.bind("<Leave>", lambda e: self.hover_var.set(self.hint))
         c.bind("<Configure>", lambda e: self.request_redraw())
 
     def _press(self, event) -> None:
@@ -314,8 +315,12 @@ class Canvas3D:
         self.set_view(self.view.zoomed(notches, at=(event.x, event.y), size=self._canvas_size(),
                                        sensitivity=self.sensitivity))
 
+    def set_hint(self, text: str) -> None:
+        self.hint = text
+        self.hover_var.set(text)
+
     def _motion(self, event) -> None:
-        self.hover_var.set(self.hover_text(event.x, event.y))
+        self.hover_var.set(self.hover_text(event.x, event.y) or self.hint)
 
     def hover_text(self, x: float, y: float, tolerance: float = 7.0) -> str:
         """World coordinates of the labelled point nearest the screen point, if close."""

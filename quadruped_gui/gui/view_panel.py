@@ -90,7 +90,7 @@ class ViewPanel:
         self.canvas3d = Canvas3D(self.frame, doc.model, width=width, height=height)
         self.canvas3d.frame.pack(fill="both", expand=True)
         self.canvas3d.ranges = (5.0, 5.0, 5.0)
-        Tooltip(self.canvas3d.canvas, HINT.replace(" · ", "\n"), delay_ms=1500)
+        self.canvas3d.set_hint(HINT)
         self.replaying = False
         self._preview = {"initial": doc.initial, "final": doc.final}
         self._preview_model: Model | None = None

@@ -156,7 +156,7 @@ def test_idle_window_state(app):
 
 # Layout ----------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("size", ["1366x740", "1024x640"])
+@pytest.mark.parametrize("size", ["1346x708", "1024x640"])  # as opened on a 1366×768 screen; the least
 def test_everything_fits_a_laptop_screen(size):
     """At 1366×768 (less the panel) and at 1024×640: all grid rows, the grid controls and
     the replay bar are inside the window."""
