@@ -72,7 +72,7 @@ class Setting:
 
 
 SOLVER_SETTINGS: tuple[Setting, ...] = (
-    Setting("hessian", "Hessian", "exact", "exact (default) or limited-memory", choices=HESSIANS),
+    Setting("hessian", "Hessian", "exact", "exact or limited-memory", choices=HESSIANS),
     Setting("max_iter", "max iterations", 500, "IPOPT iteration limit (0 evaluates the initial guess only)",
             lo=0, hi=100000),
 )

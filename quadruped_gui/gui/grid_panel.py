@@ -75,9 +75,11 @@ class GridPanel:
         top = ttk.Frame(self.frame)
         top.grid(row=0, column=0, sticky="we")
         self.info_var = tk.StringVar()
-        ttk.Label(top, textvariable=self.info_var).pack(side="left")
         self.hover_var = tk.StringVar()
         ttk.Label(top, textvariable=self.hover_var, foreground=INFO_COLOUR).pack(side="right")
+        ttk.Label(top, textvariable=self.info_var).pack(side="left")
+        self.mode_var = tk.StringVar()
+        ttk.Label(top, textvariable=self.mode_var, foreground=INFO_COLOUR).pack(side="left", padx=(12, 0))
         self.canvas = tk.Canvas(self.frame, height=RULER_HEIGHT + 4 * CELL_HEIGHT + 2, width=600,
                                 background="#ffffff", highlightthickness=0)
         self.canvas.grid(row=1, column=0, sticky="ew")
@@ -114,8 +116,6 @@ class GridPanel:
         ttk.Button(controls, text="−", width=2, command=lambda: self.set_zoom(self.zoom / 1.5)).pack(
             side="left", padx=(8, 0))
         ttk.Button(controls, text="+", width=2, command=lambda: self.set_zoom(self.zoom * 1.5)).pack(side="left")
-        self.mode_var = tk.StringVar()
-        ttk.Label(controls, textvariable=self.mode_var, foreground=INFO_COLOUR).pack(side="left", padx=(8, 0))
         self.frame.columnconfigure(0, weight=1)
 
         c = self.canvas
@@ -230,7 +230,7 @@ class GridPanel:
 
     def _show_mode(self) -> None:
         what = "CONTACT" if self.paint_contact else "SWING"
-        self.mode_var.set(f"right-drag paints {what} · middle click switches")
+        self.mode_var.set(f"right-drag paints {what}")
 
     # Geometry --------------------------------------------------------------------------
     def set_zoom(self, zoom: float) -> None:

@@ -9,6 +9,7 @@ Layout (a new panel is one file plus a few lines in ``_build``)::
     │   (room for a timeline pane)             │   notebook: Motion │ Model    │
     │ replay bar (always visible)              │                               │
     ├──────────────────────────────────────────┴───────────────────────────────┤
+    │ (packed first, at the bottom: always its full height)                     │
     │ gait grid (ruler, cells, controls)                                        │
     └───────────────────────────────────────────────────────────────────────────┘
 """
@@ -45,7 +46,7 @@ log = logging.getLogger(__name__)
 SCENARIO_FILETYPES = [("Scenario files", "*.json"), ("All files", "*")]
 RESULT_FILETYPES = [("Result files", "*.result.json"), ("JSON files", "*.json"), ("All files", "*")]
 TICK_MS = 250  # lets Python run signal handlers (SIGTERM) while Tk waits for events
-MIN_SIZE = (1024, 640)
+MIN_SIZE = (1024, 612)  # the window's inside; with the menu bar about 1024 × 640
 
 KEYS = (
     ("F5", "START: solve the scenario as it stands"),
@@ -119,10 +120,12 @@ class App:
 
     def _build(self) -> None:
         root, doc = self.root, self.doc
-        self.outer = ttk.PanedWindow(root, orient="vertical")
-        self.outer.pack(fill="both", expand=True)
-        self.upper = ttk.PanedWindow(self.outer, orient="horizontal")
-        self.outer.add(self.upper, weight=1)
+        # The grid is packed first, at the bottom, so it always gets the height it needs;
+        # the view and the side panel share what is left.
+        grid_frame = ttk.LabelFrame(root, text="Gait grid", padding=(6, 2, 6, 4))
+        grid_frame.pack(side="bottom", fill="x")
+        self.upper = ttk.PanedWindow(root, orient="horizontal")
+        self.upper.pack(side="top", fill="both", expand=True)
 
         left = ttk.Frame(self.upper, padding=(4, 4, 2, 0))
         self.upper.add(left, weight=3)
@@ -134,7 +137,7 @@ class App:
         self.view_column.pack(side="top", fill="both", expand=True)
         self.view_column.add(self.view.frame, weight=3)
 
-        self.side = ScrollFrame(self.upper, width=470)
+        self.side = ScrollFrame(self.upper, width=440)
         self.upper.add(self.side.frame, weight=0)
         inner = self.side.inner
         self.model_form: ModelForm
@@ -149,8 +152,6 @@ class App:
         self.notebook.add(self.motion_form.frame, text="Motion (timing, poses)")
         self.notebook.add(self.model_form.frame, text="Quadruped model")
 
-        grid_frame = ttk.LabelFrame(self.outer, text="Gait grid", padding=(6, 2, 6, 4))
-        self.outer.add(grid_frame, weight=0)
         self.grid_panel = GridPanel(grid_frame, doc, on_seek=self._seek)
         self.grid_panel.frame.pack(fill="both", expand=True)
 
@@ -496,9 +497,9 @@ class App:
 
 
 def window_size(screen_w: int, screen_h: int) -> tuple[int, int]:
-    """The opening size: large, but never larger than the screen (room for the panel
-    and the title bar)."""
-    return min(1600, screen_w - 20), min(1000, screen_h - 60)
+    """The opening size of the window's inside: large, but with the menu bar, the
+    title bar and a desktop panel never larger than the screen."""
+    return min(1600, screen_w - 20), min(1000, screen_h - 90)
 
 
 def run(args: argparse.Namespace) -> int:

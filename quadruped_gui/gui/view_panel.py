@@ -34,20 +34,15 @@ def fitted_ranges(points: np.ndarray) -> tuple[float, float, float]:
 
 
 class ViewPanel:
-    """In ``self.frame``: the strip, the canvas (``self.canvas3d``) and a hint line."""
+    """In ``self.frame``: the strip (``self.strip``: ranges, what is shown, then
+    ``self.overlays`` for more toggles), the camera row (``self.camera``), and the canvas
+    (``self.canvas3d``) with its line of hints, hover readouts and range errors."""
 
     def __init__(self, parent, doc: Document, width: int = 640, height: int = 480):
         self.doc = doc
         self.frame = ttk.Frame(parent)
         strip = ttk.Frame(self.frame)
         strip.pack(fill="x")
-        ttk.Label(strip, text="sensitivity").pack(side="left")
-        self.sensitivity_var = tk.StringVar(value="normal")
-        cb = ttk.Combobox(strip, values=("low", "normal", "high"), textvariable=self.sensitivity_var,
-                          width=6, state="readonly")
-        cb.pack(side="left", padx=(2, 6))
-        cb.bind("<<ComboboxSelected>>", lambda e: setattr(self.canvas3d, "sensitivity",
-                                                          self.sensitivity_var.get()))
         self.range_vars: list[tk.StringVar] = []
         for axis in "XYZ":
             ttk.Label(strip, text=axis).pack(side="left")
@@ -65,6 +60,7 @@ class ViewPanel:
         for text, var in (("axes+terrain", self.axes_var), ("robot", self.robot_var), ("points", self.points_var)):
             ttk.Checkbutton(strip, text=text, variable=var, command=self.visibility_changed).pack(
                 side="left", padx=(0, 3))
+        self.strip = strip
         # Camera: presets, fit, follow; room after them for overlay toggles.
         self.camera = ttk.Frame(self.frame)
         self.camera.pack(fill="x", pady=(2, 0))
@@ -82,10 +78,17 @@ class ViewPanel:
         b = ttk.Checkbutton(self.camera, text="follow", variable=self.follow_var)
         b.pack(side="left", padx=(6, 0))
         Tooltip(b, "During the replay, keep the robot in the middle of the view")
-        self.overlays = ttk.Frame(self.camera)  # toggles of what is drawn over the robot
-        self.overlays.pack(side="left", padx=(12, 0))
-        self.range_error = tk.StringVar()
-        ttk.Label(self.camera, textvariable=self.range_error, foreground=ERROR_COLOUR).pack(side="left")
+        ttk.Label(self.camera, text="sensitivity").pack(side="left", padx=(10, 2))
+        self.sensitivity_var = tk.StringVar(value="normal")
+        cb = ttk.Combobox(self.camera, values=("low", "normal", "high"), textvariable=self.sensitivity_var,
+                          width=6, state="readonly")
+        cb.pack(side="left")
+        cb.bind("<<ComboboxSelected>>", lambda e: setattr(self.canvas3d, "sensitivity",
+                                                          self.sensitivity_var.get()))
+        Tooltip(cb, "How far the view turns, pans and zooms per pixel of drag or wheel notch")
+        self.overlays = ttk.Frame(self.strip)  # toggles of what is drawn over the robot
+        self.overlays.pack(side="left", padx=(6, 0))
+        self.range_error = tk.StringVar()  # shown in the line under the canvas
 
         self.canvas3d = Canvas3D(self.frame, doc.model, width=width, height=height)
         self.canvas3d.frame.pack(fill="both", expand=True)
@@ -174,7 +177,10 @@ class ViewPanel:
                 errors.append(str(e))
                 var.set(f"{current[i]:g}")
                 ranges.append(current[i])
-        self.range_error.set("; ".join(errors) + (" — kept the previous range" if errors else ""))
+        message = "; ".join(errors) + (" — kept the previous range" if errors else "")
+        self.range_error.set(message)
+        self.canvas3d.hover.configure(foreground=ERROR_COLOUR if message else "")
+        self.canvas3d.set_hint(message or HINT)
         self.canvas3d.set_ranges(ranges)
 
     def visibility_changed(self) -> None:

@@ -156,10 +156,10 @@ def test_idle_window_state(app):
 
 # Layout ----------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("size", ["1346x708", "1024x640"])  # as opened on a 1366×768 screen; the least
+@pytest.mark.parametrize("size", ["1346x678", "1024x612"])  # as opened on a 1366×768 screen; the least
 def test_everything_fits_a_laptop_screen(size):
-    """At 1366×768 (less the panel) and at 1024×640: all grid rows, the grid controls and
-    the replay bar are inside the window."""
+    """As opened on a 1366×768 screen, and at the smallest size (1024×640 with the menu
+    bar): all grid rows, the grid controls, the replay bar and the view's strip show."""
     with running_app("thread", f"{size}+0+0") as app:
         pump(app.root, 0.3)
         gp, rb = app.grid_panel, app.replay_bar
@@ -169,12 +169,18 @@ def test_everything_fits_a_laptop_screen(size):
         assert last_row_bottom <= app.root.winfo_rooty() + app.root.winfo_height()
         assert inside_window(app, app.solve_panel.start_button)
         assert app.view.canvas3d.canvas.winfo_height() > 150
+        # Nothing of the view's strip hides under the side panel.
+        right = app.view.frame.winfo_rootx() + app.view.frame.winfo_width()
+        for row in (app.view.strip, app.view.camera):
+            for w in row.winfo_children():  # none squeezed below its size, none past the edge
+                assert w.winfo_width() >= w.winfo_reqwidth() - 1, w
+                assert w.winfo_rootx() + w.winfo_width() <= right + 1, w
 
 
 def test_opens_no_larger_than_the_screen():
     for sw, sh in ((1366, 768), (1024, 640), (1920, 1080), (3840, 2160)):
         w, h = window_size(sw, sh)
-        assert w <= sw and h <= sh - 40
+        assert w <= sw and h + 28 + 30 <= sh  # with the menu bar and a title bar
 
 
 # Gait grid -------------------------------------------------------------------------------
