@@ -139,9 +139,7 @@ class App:
 
         self.side = ScrollFrame(self.upper, width=440)
         self.upper.add(self.side.frame, weight=0)
-        inner = self.side.inner
-        self.model_form: ModelForm
-        self.motion_form: MotionForm
+        inner = self.side.inner  # the side panel's panels stack here
         self.solve_panel = SolvePanel(inner, doc, self.worker, commit_all=self.commit_all,
                                       on_state=self._update_controls)
         self.solve_panel.frame.pack(fill="x")
