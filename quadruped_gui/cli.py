@@ -57,7 +57,22 @@ def _commands() -> dict:
         "solve": ("solve a scenario file", _solve_arguments, _solve),
         "check": ("re-evaluate a result file's constraints and fidelity", _check_arguments, _check),
         "gui": ("open the application window (the default)", _gui_arguments, _gui),
+        "export": ("write a result's plan as CSV, sampled in time", *_module("export")),
     }
+
+
+def _module(name: str) -> tuple:
+    """(add_arguments, run) of a command whose code lives in its own module, imported
+    only when that command runs."""
+    import importlib
+
+    def add_arguments(parser):
+        importlib.import_module(f".{name}", __package__).add_arguments(parser)
+
+    def run(args):
+        return importlib.import_module(f".{name}", __package__).run(args)
+
+    return add_arguments, run
 
 
 def _parser(commands: dict) -> argparse.ArgumentParser:
