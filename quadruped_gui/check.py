@@ -66,6 +66,13 @@ class CheckReport:
     pos_defect: np.ndarray  # (K-1,) m
     rot_defect_deg: np.ndarray  # (K-1,) degrees
     where: dict = field(default_factory=dict)
+    rate_defect: np.ndarray | None = None  # (K-1,) body rate, rad/s
+
+    def verdict(self) -> str:
+        """The closing line: PASS, or FAIL with the violated groups."""
+        if self.passed:
+            return f"PASS: every constraint within {self.tol:g}"
+        return f"FAIL: violated: {', '.join(self.violated)}"
 
     @property
     def passed(self) -> bool:
@@ -189,4 +196,12 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
     nxt = np.array(states_next)
     pos_def = np.linalg.norm(nxt[:, 0:3] - x[1:, 0:3], axis=1)
     rot_def = np.array([_qangle_deg(nxt[k, 6:10], x[k + 1, 6:10]) for k in range(K - 1)])
-    return CheckReport(viol, tol, pos_def, rot_def, where)
+    rate_def = np.linalg.norm(nxt[:, 10:13] - x[1:, 10:13], axis=1)
+    return CheckReport(viol, tol, pos_def, rot_def, where, rate_def)
+
+
+def step_defects(d: dict, substeps: int = 20) -> dict:
+    """Per-step fidelity of a validated result against RK4, each (K−1,): ``position`` m,
+    ``rotation_deg`` degrees, ``rate`` body rate rad/s (step k runs from knot k to k+1)."""
+    r = check_result(d, substeps=substeps)
+    return {"position": r.pos_defect, "rotation_deg": r.rot_defect_deg, "rate": r.rate_defect}

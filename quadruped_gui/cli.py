@@ -58,6 +58,8 @@ def _commands() -> dict:
         "check": ("re-evaluate a result file's constraints and fidelity", _check_arguments, _check),
         "gui": ("open the application window (the default)", _gui_arguments, _gui),
         "export": ("write a result's plan as CSV, sampled in time", *_module("export")),
+        "plot": ("draw a result's timeline (forces, friction, angles, fidelity) to png/svg/pdf",
+                 *_module("timeline")),
     }
 
 
@@ -138,11 +140,8 @@ def _check(args) -> int:
     print(f"{d.get('name', '?')}: status {d.get('status')}, {len(d['arrays']['t'])} knots")
     for line in report.lines():
         print(line)
-    if report.passed:
-        print(f"PASS: every constraint within {tol:g}")
-        return EXIT_OK
-    print(f"FAIL: violated: {', '.join(report.violated)}")
-    return EXIT_FAIL
+    print(report.verdict())
+    return EXIT_OK if report.passed else EXIT_FAIL
 
 
 def main(argv: list[str] | None = None) -> int:
