@@ -60,6 +60,7 @@ def _commands() -> dict:
         "export": ("write a result's plan as CSV, sampled in time", *_module("export")),
         "plot": ("draw a result's timeline (forces, friction, angles, fidelity) to png/svg/pdf",
                  *_module("timeline")),
+        "animate": ("render a result's replay to an animated GIF, no display needed", *_module("animate")),
     }
 
 

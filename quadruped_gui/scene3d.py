@@ -411,3 +411,223 @@ def paint_order(prims: Sequence[Primitive], depth: np.ndarray, eye_above_ground:
     # Terrain polygon under the grid lines and marks.
     ground.sort(key=lambda n: 0 if prims[n].kind == "polygon" else 1)
     return ground + far_to_near if eye_above_ground else far_to_near + ground
+
+
+# --------------------------------------------------------------------------------------
+# Overlays (display-free): forces, friction pyramids, support polygon, CoM projection,
+# swing-foot paths and a ghost of another plan. Each function returns (points (N, 3),
+# primitives) with point indices starting at ``start``, as ``robot_scene`` does.
+
+OVERLAYS = ("forces", "pyramids", "support", "com", "swing", "ghost")
+DEFAULT_FORCE_SCALE_BW = 0.5  # arrow length (m) of a force equal to the body weight
+PYRAMID_HEIGHT = 0.15  # m
+SUPPORT_FILL = "#cfe0f3"
+SUPPORT_OUTLINE = "#1565c0"
+COM_COLOUR = "#00838f"
+_TINY_FORCE = 1e-6  # N
+
+
+def _offset(prims: list[Primitive], start: int) -> list[Primitive]:
+    return [replace(p, idx=tuple(start + i for i in p.idx)) for p in prims]
+
+
+def force_arrows(feet, forces, scale: float, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+    """Ground-reaction force arrows from each foot, ``feet`` (4, 3) world m, ``forces``
+    (4, 3) world N, length ``scale`` m per N (e.g. ``DEFAULT_FORCE_SCALE_BW / (m g)``);
+    no arrow for a zero force."""
+    feet = np.asarray(feet, float).reshape(4, 3)
+    forces = np.asarray(forces, float).reshape(4, 3)
+    sb = SceneBuilder()
+    for i, leg in enumerate(LEGS):
+        if np.linalg.norm(forces[i]) <= _TINY_FORCE:
+            continue
+        a, b = sb.add_point(feet[i]), sb.add_point(feet[i] + scale * forces[i])
+        sb.prims.append(Primitive(("overlay", "force", i), "line", (a, b), SPACE,
+                                  {"fill": LEG_COLOURS[leg], "width": 3, "arrow": "last"}))
+    return sb.array(), _offset(sb.prims, start)
+
+
+def force_scale_text(scale: float, weight: float) -> str:
+    """The legend of ``force_arrows``: how long an arrow of the body weight is."""
+    return f"force arrows: {scale * weight:.2f} m = body weight ({weight:.0f} N)"
+
+
+def friction_pyramids(feet, contact, mu: float, height: float = PYRAMID_HEIGHT,
+                      start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+    """The linearised friction pyramid ``|f_x|, |f_y| ≤ μ f_z`` of each foot in contact:
+    apex at the foot, ``height`` m tall, edges along ``(±μ, ±μ, 1)``."""
+    feet = np.asarray(feet, float).reshape(4, 3)
+    sb = SceneBuilder()
+    corners = np.array([[mu, mu, 1.0], [-mu, mu, 1.0], [-mu, -mu, 1.0], [mu, -mu, 1.0]]) * height
+    for i, leg in enumerate(LEGS):
+        if not contact[i]:
+            continue
+        apex = sb.add_point(feet[i])
+        ring = sb.add_points(feet[i] + corners)
+        style = {"fill": LEG_COLOURS[leg], "width": 1, "dash": (3, 2)}
+        for e, c in enumerate(ring):
+            sb.prims.append(Primitive(("overlay", "pyramid", i, e), "line", (apex, c), SPACE, dict(style)))
+            sb.prims.append(Primitive(("overlay", "pyramid", i, 4 + e), "line", (c, ring[(e + 1) % 4]), SPACE,
+                                      dict(style)))
+    return sb.array(), _offset(sb.prims, start)
+
+
+def convex_hull_2d(points: np.ndarray) -> np.ndarray:
+    """Indices of the convex hull of (N, 2) points, counter-clockwise (monotone chain)."""
+    pts = np.asarray(points, float)
+    order = sorted(range(len(pts)), key=lambda i: (pts[i, 0], pts[i, 1]))
+
+    def cross(o, a, b):
+        return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0])
+
+    def chain(seq):
+        out = []
+        for i in seq:
+            while len(out) >= 2 and cross(out[-2], out[-1], i) <= 1e-12:
+                out.pop()
+            out.append(i)
+        return out
+
+    if len(order) <= 2:
+        return np.array(order, dtype=int)
+    lower, upper = chain(order), chain(order[::-1])
+    return np.array(lower[:-1] + upper[:-1], dtype=int)
+
+
+def support_polygon(feet, contact, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+    """The support polygon on the ground: convex hull of the feet in contact (a line for
+    two feet, a mark for one, nothing in flight)."""
+    feet = np.asarray(feet, float).reshape(4, 3)
+    on = [i for i in range(4) if contact[i]]
+    sb = SceneBuilder()
+    if not on:
+        return sb.array(), []
+    g = feet[on].copy()
+    g[:, 2] = 0.0
+    hull = convex_hull_2d(g[:, :2]) if len(on) >= 3 else np.arange(len(on))
+    idx = tuple(sb.add_points(g[hull]))
+    if len(idx) >= 3:
+        sb.prims.append(Primitive(("overlay", "support"), "polygon", idx, GROUND,
+                                  {"fill": SUPPORT_FILL, "outline": SUPPORT_OUTLINE, "width": 2}))
+    elif len(idx) == 2:
+        sb.prims.append(Primitive(("overlay", "support"), "line", idx, GROUND,
+                                  {"fill": SUPPORT_OUTLINE, "width": 3}))
+    else:
+        sb.prims.append(Primitive(("overlay", "support"), "mark", idx, GROUND,
+                                  {"outline": SUPPORT_OUTLINE, "width": 3, "fill": ""}, radius=4.0))
+    return sb.array(), _offset(sb.prims, start)
+
+
+def com_projection(position, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+    """The CoM's ground projection: a filled mark at ``(x, y, 0)`` and a dashed drop line
+    from the CoM, ``position`` (3,) world m."""
+    p = np.asarray(position, float).reshape(3)
+    g = p.copy()
+    g[2] = 0.0
+    sb = SceneBuilder()
+    a, b = sb.add_point(p), sb.add_point(g)
+    sb.prims.append(Primitive(("overlay", "com", "drop"), "line", (a, b), SPACE,
+                              {"fill": COM_COLOUR, "width": 1, "dash": (2, 3)}))
+    sb.prims.append(Primitive(("overlay", "com", "mark"), "mark", (sb.add_point(g),), GROUND,
+                              {"outline": "#ffffff", "width": 1, "fill": COM_COLOUR}, radius=5.0,
+                              label="CoM ground projection"))
+    return sb.array(), _offset(sb.prims, start)
+
+
+def swing_phases(contact: np.ndarray) -> list[tuple[int, int, int]]:
+    """(leg, first, last) knot ranges of each swing, ``contact`` (K, 4) bool: from the last
+    contact knot before lift-off (or the first knot) to the touchdown knot (or the last)."""
+    contact = np.asarray(contact, bool)
+    K = contact.shape[0]
+    out = []
+    for i in range(contact.shape[1]):
+        k = 0
+        while k < K:
+            if contact[k, i]:
+                k += 1
+                continue
+            j = k
+            while j < K and not contact[j, i]:
+                j += 1
+            out.append((i, max(k - 1, 0), min(j, K - 1)))
+            k = j
+    return out
+
+
+def swing_paths(x: np.ndarray, contact: np.ndarray, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+    """Each swing foot's path through the knots, ``x`` (K, 25) states, ``contact`` (K, 4):
+    a dashed polyline per swing in the leg's colour."""
+    x = np.asarray(x, float)
+    sb = SceneBuilder()
+    for n, (i, a, b) in enumerate(swing_phases(contact)):
+        path = x[a:b + 1, 13 + 3 * i:16 + 3 * i]
+        if len(path) < 2:
+            continue
+        idx = tuple(sb.add_points(path))
+        sb.prims.append(Primitive(("overlay", "swing", i, n), "polyline", idx, SPACE,
+                                  {"fill": LEG_COLOURS[LEGS[i]], "width": 1, "dash": (3, 3)}))
+    return sb.array(), _offset(sb.prims, start)
+
+
+def ghost_plan(model: Model, pose: RobotPose, path: np.ndarray | None = None,
+               start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+    """Another plan's robot (dashed grey, no contact marks) and its CoM path (N, 3), keyed
+    apart from the robots of ``robot_scene``."""
+    pts, prims = robot_scene(model, [replace(pose, ghost=True, contact=None)], True, False, None, start)
+    prims = [replace(p, key=("overlay", "ghost") + p.key) for p in prims]
+    if path is not None and len(path) >= 2:
+        sb = SceneBuilder()
+        idx = tuple(start + len(pts) + i for i in sb.add_points(np.asarray(path, float).reshape(-1, 3)))
+        prims.append(Primitive(("overlay", "ghost", "path"), "polyline", idx, SPACE,
+                               {"fill": GHOST_COLOUR, "width": 1, "dash": (2, 2)}))
+        pts = np.vstack([pts, sb.array()]) if len(pts) else sb.array()
+    return pts, prims
+
+
+@dataclass(frozen=True)
+class OverlayState:
+    """What the overlays show at one instant: the robot's CoM ``position`` (3,), ``feet``
+    (4, 3) world m, ``forces`` (4, 3) world N, ``contact`` (4,) bool; the whole plan's
+    ``x`` (K, 25) and ``contact`` (K, 4) for the swing paths; and a ghost robot (with its
+    path) of another plan, if any."""
+
+    position: tuple
+    feet: tuple
+    forces: tuple
+    contact: tuple
+    plan_x: np.ndarray | None = None
+    plan_contact: np.ndarray | None = None
+    ghost: RobotPose | None = None
+    ghost_path: np.ndarray | None = None
+
+
+def overlay_scene(model: Model, state: OverlayState, overlays: Sequence[str], mu: float,
+                  force_scale: float | None = None, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+    """The overlays named in ``overlays`` (from ``OVERLAYS``); ``force_scale`` m per N
+    (default ``DEFAULT_FORCE_SCALE_BW / (m g)``)."""
+    unknown = [o for o in overlays if o not in OVERLAYS]
+    if unknown:
+        raise ValueError(f"unknown overlays {unknown}; expected some of {OVERLAYS}")
+    scale = DEFAULT_FORCE_SCALE_BW / model.weight if force_scale is None else force_scale
+    parts = []
+    n = start
+
+    def add(part):
+        nonlocal n
+        parts.append(part)
+        n += len(part[0])
+
+    if "support" in overlays:
+        add(support_polygon(state.feet, state.contact, n))
+    if "com" in overlays:
+        add(com_projection(state.position, n))
+    if "swing" in overlays and state.plan_x is not None:
+        add(swing_paths(state.plan_x, state.plan_contact, n))
+    if "pyramids" in overlays:
+        add(friction_pyramids(state.feet, state.contact, mu, start=n))
+    if "forces" in overlays:
+        add(force_arrows(state.feet, state.forces, scale, n))
+    if "ghost" in overlays and state.ghost is not None:
+        add(ghost_plan(model, state.ghost, state.ghost_path, n))
+    pts = [p for p, _ in parts if len(p)]
+    return (np.vstack(pts) if pts else np.zeros((0, 3))), [pr for _, prims in parts for pr in prims]
