@@ -78,6 +78,7 @@ class TimelineData:
     weight: float
     mu: float
     fidelity: dict | None
+    result: dict | None = None
 
     @classmethod
     def from_result(cls, result: dict, fidelity: dict | None | bool = None) -> "TimelineData":
@@ -103,7 +104,7 @@ class TimelineData:
         return cls(t=s.t, p=s.p, v=s.v, euler=s.euler_zyx_deg, tk=tk, fn=fn, friction=use, contact=c,
                    slots=slots, slot_time=slot_time, slots_per_cycle=per_cycle,
                    weight=float(d["model"]["mass"]) * float(d["model"]["gravity"]), mu=mu,
-                   fidelity=fidelity or None)
+                   fidelity=fidelity or None, result=d)
 
     def step_at(self, t: float) -> int:
         """Index of the step containing ``t`` (the last step at the final time)."""
@@ -355,20 +356,21 @@ class Timeline:
     def values_at(self, t: float) -> dict:
         """What the strips show at ``t`` s: ``t``, ``step``; per leg dicts ``contact``,
         ``normal_force_N``, ``friction_use`` (None out of contact); ``height_m``,
-        ``roll_deg``, ``pitch_deg``, ``yaw_deg``, ``speed_m_s``; and, when known, the step's
+        ``roll_deg``, ``pitch_deg``, ``yaw_deg``, ``speed_m_s`` (the plan sampled at t by
+        its step rule, ``export.sample_plan``); and, when known, the step's
         ``position_defect_m`` and ``rotation_defect_deg``."""
         d = self.data
         t = float(np.clip(t, d.tk[0], d.tk[-1]))
         k = d.step_at(t)
-        yaw, pitch, roll = (float(np.interp(t, d.t, d.euler[:, c])) for c in range(3))
+        s = sample_plan(d.result, [t])
+        yaw, pitch, roll = (float(a) for a in s.euler_zyx_deg[0])
         out = {"t": t, "step": k,
                "contact": {leg: bool(d.contact[k, i]) for i, leg in enumerate(LEGS)},
                "normal_force_N": {leg: float(d.fn[k, i]) for i, leg in enumerate(LEGS)},
                "friction_use": {leg: (None if math.isnan(d.friction[k, i]) else float(d.friction[k, i]))
                                 for i, leg in enumerate(LEGS)},
-               "height_m": float(np.interp(t, d.t, d.p[:, 2])),
-               "roll_deg": roll, "pitch_deg": pitch, "yaw_deg": yaw,
-               "speed_m_s": float(np.interp(t, d.t, np.linalg.norm(d.v, axis=1)))}
+               "height_m": float(s.p[0, 2]), "roll_deg": roll, "pitch_deg": pitch, "yaw_deg": yaw,
+               "speed_m_s": float(np.linalg.norm(s.v[0]))}
         if d.fidelity is not None:
             out["position_defect_m"] = float(d.fidelity["position"][k])
             out["rotation_defect_deg"] = float(d.fidelity["rotation_deg"][k])

@@ -1,0 +1,66 @@
+"""Result dicts of plans built by stepping the dynamics forward (no solve): the plan
+satisfies its own step rule exactly, so sampling, plots and overlays can be tested fast."""
+import json
+
+import numpy as np
+
+from builders import make_scenario
+from quadruped_gui import srbd
+from quadruped_gui.results import result_to_dict, validate_result
+from quadruped_gui.trajopt import SolveResult
+
+
+def stepped_plan(transcription=None, status="optimal", w0=(0.2, -0.3, 0.5), objective=1.25):
+    """A 1 s trot (dt 0.05, 21 knots) stepped from rest at (1, 1, 0.42) with nonzero body
+    rate, pushing forces in contact and swing feet lifting and moving; a result dict,
+    validated. ``transcription``: None (key absent: Euler), "euler" or "accurate"."""
+    scn = make_scenario(total_time=1.0, cycle_period=0.5, gait_period=0.25, dt=0.05)
+    model = scn.model
+    timing = scn.timing
+    contact = scn.grid.knot_contacts()
+    K, dt = timing.n_knots, timing.dt
+    x = np.zeros((K, srbd.NX))
+    x[0, srbd.P] = scn.initial.position
+    x[0, srbd.Q] = scn.initial.quat
+    x[0, srbd.W] = w0
+    x[0, srbd.FEET] = model.stance(scn.initial.position, scn.initial.quat).ravel()
+    u = np.zeros((K - 1, srbd.NU))
+    for k in range(K - 1):
+        n_c = max(1, int(contact[k].sum()))
+        for i in range(4):
+            if contact[k, i]:
+                fz = model.weight / n_c * (1.0 + 0.3 * np.sin(k + i))
+                u[k, 3 * i:3 * i + 3] = (0.2 * fz * np.cos(k), -0.1 * fz, fz)
+        rate = srbd.dynamics(model, x[k], u[k])
+        p, v, q, w = x[k, srbd.P], x[k, srbd.V], x[k, srbd.Q], x[k, srbd.W]
+        a, wd = rate[srbd.V], rate[srbd.W]
+        if transcription == "accurate":
+            x[k + 1, srbd.P] = p + dt * v + 0.5 * dt * dt * a
+            w_step = w + 0.5 * dt * wd  # a midpoint rate for the quaternion step
+        else:
+            x[k + 1, srbd.P] = p + dt * v
+            w_step = w
+        x[k + 1, srbd.V] = v + dt * a
+        x[k + 1, srbd.Q] = srbd.quat_mul(q, srbd.quat_exp(0.5 * dt * w_step))
+        x[k + 1, srbd.W] = w + dt * wd
+        feet = x[k, srbd.FEET].reshape(4, 3).copy()
+        for i in range(4):
+            if not contact[k + 1, i]:
+                feet[i] += (0.03, 0.0, 0.0)
+                feet[i, 2] = 0.04
+            elif not contact[k, i]:
+                feet[i, 2] = 0.0
+        x[k + 1, srbd.FEET] = feet.ravel()
+    res = SolveResult(status=status, ipopt_status=0 if status == "optimal" else -1,
+                      ipopt_message="Optimal Solution Found." if status == "optimal" else "Maximum number of iterations exceeded.",
+                      message="", iterations=17, solve_seconds=0.25, t=timing.times, x=x, u=u, contact=contact,
+                      violations={"dynamics": 0.0}, objective=objective)
+    d = json.loads(json.dumps(result_to_dict(scn, res)))
+    if transcription is not None:
+        d["transcription"] = transcription
+    return validate_result(d)
+
+
+def raw(d):
+    """The JSON-able part of a validated result dict (for writing a file)."""
+    return {k: v for k, v in d.items() if k not in ("arrays", "scenario_obj")}
