@@ -1,9 +1,13 @@
 import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
+from builders import ROOT
 from plans import raw, stepped_plan
 from quadruped_gui import check, export
 from quadruped_gui.cli import main
@@ -24,13 +28,10 @@ def timeline(plan):
 
 
 def test_the_figure_is_a_plain_figure_with_one_axes_per_strip_sharing_time(timeline, plan):
-    import subprocess
-    import sys
-    from builders import ROOT
     code = ("import sys, quadruped_gui.timeline as m; from plans import stepped_plan; "
             "m.Timeline(stepped_plan()).figure.canvas.draw(); assert 'matplotlib.pyplot' not in sys.modules")
     p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
-                       env={**__import__("os").environ, "PYTHONPATH": f"{ROOT}{__import__('os').pathsep}{ROOT / 'tests'}",
+                       env={**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{ROOT / 'tests'}",
                             "MPLBACKEND": "TkAgg", "DISPLAY": ""})
     assert p.returncode == 0, p.stderr
     assert isinstance(timeline.figure.canvas, FigureCanvasAgg)
