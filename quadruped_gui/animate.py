@@ -152,6 +152,15 @@ def _ranges_for(points: np.ndarray) -> tuple[float, float, float]:
     return tuple(float(v) for v in need)
 
 
+def _body_corners(model: Model, x: np.ndarray) -> np.ndarray:
+    """(8K, 3) world corners of the body box at every knot of states ``x`` (K, 25)."""
+    from .scene3d import box_corners
+    from .srbd import quat_to_rot
+
+    rot = quat_to_rot(x[:, 6:10] / np.linalg.norm(x[:, 6:10], axis=1, keepdims=True))
+    return (x[:, None, 0:3] + np.einsum("kij,cj->kci", rot, box_corners(model.body_size))).reshape(-1, 3)
+
+
 class Replay:
     """Frames of a result's replay, display-free.
 
@@ -178,15 +187,13 @@ class Replay:
         self.mu = float(self.d["model"]["friction"])
         self.force_scale = DEFAULT_FORCE_SCALE_BW / self.weight if force_scale is None else force_scale
         self.converged = self.d.get("status") in ("optimal", "acceptable")
-        feet = self.x[:, 13:25].reshape(-1, 3)
-        body = self.x[:, 0:3]
-        focus = [body + [0.0, 0.0, 0.35], body - [0.0, 0.0, 0.1], feet]
+        focus = [_body_corners(self.draw_model, self.x), self.x[:, 13:25].reshape(-1, 3)]
         if self.ghost is not None:
             gx = self.ghost["arrays"]["x"]
-            focus += [gx[:, 0:3], gx[:, 13:25].reshape(-1, 3)]
+            focus += [_body_corners(self.draw_model, gx), gx[:, 13:25].reshape(-1, 3)]
         focus = np.vstack(focus)
         self.ranges = _ranges_for(focus)
-        self.view = fitted_view(self.ranges, size[0], size[1], focus=focus, margin=0.8)
+        self.view = fitted_view(self.ranges, size[0], size[1], focus=focus, margin=0.95)
         self.static = static_scene(self.ranges, True)
 
     def scene_at(self, t: float) -> tuple[np.ndarray, list[Primitive]]:
@@ -250,7 +257,7 @@ def _palette(sample: Image.Image) -> Image.Image:
 
     keys = [*scene3d.LEG_COLOURS.values(), *scene3d.AXIS_COLOURS, scene3d.TERRAIN_FILL, scene3d.TERRAIN_GRID,
             scene3d.BODY_COLOUR, scene3d.GHOST_COLOUR, scene3d.PATH_COLOUR, scene3d.BACKGROUND,
-            scene3d.SUPPORT_FILL, scene3d.SUPPORT_OUTLINE, scene3d.COM_COLOUR, "#000000", "#ffffff",
+            scene3d.SUPPORT_FILL, scene3d.SUPPORT_OUTLINE, scene3d.COM_COLOUR, scene3d.FORCE_COLOUR, "#000000", "#ffffff",
             "#111111", "#37474f", "#607080", "#c62828"]
     fixed = list(dict.fromkeys(ImageColor.getrgb(c)[:3] for c in keys))
     rest = sample.quantize(colors=PALETTE_COLOURS - len(fixed), method=Image.Quantize.MEDIANCUT)

@@ -423,7 +423,8 @@ DEFAULT_FORCE_SCALE_BW = 0.5  # arrow length (m) of a force equal to the body we
 PYRAMID_HEIGHT = 0.15  # m
 SUPPORT_FILL = "#cfe0f3"
 SUPPORT_OUTLINE = "#1565c0"
-COM_COLOUR = "#00838f"
+COM_COLOUR = "#0d47a1"
+FORCE_COLOUR = "#009e73"  # apart from the leg colours, so an arrow along a leg shows
 _TINY_FORCE = 1e-6  # N
 
 
@@ -437,13 +438,13 @@ def force_arrows(feet, forces, scale: float, start: int = 0) -> tuple[np.ndarray
     no arrow for a zero force."""
     feet = np.asarray(feet, float).reshape(4, 3)
     forces = np.asarray(forces, float).reshape(4, 3)
-    sb = SceneBuilder()
-    for i, leg in enumerate(LEGS):
+    sb = SceneBuilder()  # one colour for all arrows: the foot they start at names the leg
+    for i in range(4):
         if np.linalg.norm(forces[i]) <= _TINY_FORCE:
             continue
         a, b = sb.add_point(feet[i]), sb.add_point(feet[i] + scale * forces[i])
         sb.prims.append(Primitive(("overlay", "force", i), "line", (a, b), SPACE,
-                                  {"fill": LEG_COLOURS[leg], "width": 3, "arrow": "last"}))
+                                  {"fill": FORCE_COLOUR, "width": 3, "arrow": "last"}))
     return sb.array(), _offset(sb.prims, start)
 
 

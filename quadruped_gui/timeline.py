@@ -128,7 +128,9 @@ class Timeline:
 
     ``strips``: names from ``STRIPS`` to show, in that order. ``figure``: draw into this
     one (e.g. the window's), else a new ``Figure`` of ``size_px`` at ``dpi`` with an
-    Agg canvas. ``fidelity``: see ``TimelineData.from_result``.
+    Agg canvas. ``fidelity``: precomputed ``check.step_defects`` (e.g. from a worker
+    thread), None to compute it now if the fidelity strip is shown, False to compute it
+    only when that strip is first shown.
     """
 
     def __init__(self, result: dict, strips: Sequence[str] = DEFAULT_STRIPS, figure: Figure | None = None,
@@ -172,9 +174,8 @@ class Timeline:
         needed afterwards (``figure.canvas.draw_idle()``)."""
         strips = self._checked(strips)
         if "fidelity" in strips and self.data.fidelity is None:
-            strips = tuple(s for s in strips if s != "fidelity")
-            if not strips:
-                raise InputError("strips: the fidelity strip needs the per-step defects")
+            from .check import step_defects
+            self.data.fidelity = step_defects(self.data.result)
         self.strips = strips
         fig = self.figure
         fig.clear()

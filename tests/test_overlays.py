@@ -22,7 +22,7 @@ def test_force_arrows_start_at_the_feet_with_length_proportional_to_force():
         a, b = ends(pts, scene3d.replace(pr, idx=tuple(j - 5 for j in pr.idx)))
         np.testing.assert_allclose(a, FEET[i])
         np.testing.assert_allclose(b - a, 0.002 * f[i])
-        assert pr.style["arrow"] == "last" and pr.style["fill"] == LEG_COLOURS[LEGS[i]]
+        assert pr.style["arrow"] == "last" and pr.style["fill"] == scene3d.FORCE_COLOUR
     assert min(min(p.idx) for p in prims) == 5
     assert "body weight" in scene3d.force_scale_text(0.002, 300.0)
 

@@ -210,3 +210,11 @@ def test_plot_of_a_missing_or_wrong_file_exits_2(tmp_path, capsys):
     (tmp_path / "s.json").write_text("{}")
     assert run_main(["plot", str(tmp_path / "s.json"), "--out", str(tmp_path / "a.png")]) == 2
     assert "format" in capsys.readouterr().err
+
+
+def test_the_fidelity_strip_is_computed_when_first_shown(plan):
+    tl = Timeline(plan, strips=("force",), fidelity=False)
+    assert tl.data.fidelity is None
+    tl.set_strips(("force", "fidelity"))
+    assert tl.strips == ("force", "fidelity")
+    np.testing.assert_array_equal(tl.data.fidelity["position"], check.check_result(plan).pos_defect)
