@@ -497,7 +497,8 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
 
 def support_polygon(feet, contact, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
     """The support polygon on the ground: convex hull of the feet in contact (a line for
-    two feet, a mark for one, nothing in flight)."""
+    two feet, a mark for one, nothing in flight); the key names the kind, so a canvas
+    that keeps items by key never reshapes one kind into another."""
     feet = np.asarray(feet, float).reshape(4, 3)
     on = [i for i in range(4) if contact[i]]
     sb = SceneBuilder()
@@ -508,13 +509,13 @@ def support_polygon(feet, contact, start: int = 0) -> tuple[np.ndarray, list[Pri
     hull = convex_hull_2d(g[:, :2]) if len(on) >= 3 else np.arange(len(on))
     idx = tuple(sb.add_points(g[hull]))
     if len(idx) >= 3:
-        sb.prims.append(Primitive(("overlay", "support"), "polygon", idx, GROUND,
+        sb.prims.append(Primitive(("overlay", "support", "polygon"), "polygon", idx, GROUND,
                                   {"fill": SUPPORT_FILL, "outline": SUPPORT_OUTLINE, "width": 2}))
     elif len(idx) == 2:
-        sb.prims.append(Primitive(("overlay", "support"), "line", idx, GROUND,
+        sb.prims.append(Primitive(("overlay", "support", "line"), "line", idx, GROUND,
                                   {"fill": SUPPORT_OUTLINE, "width": 3}))
     else:
-        sb.prims.append(Primitive(("overlay", "support"), "mark", idx, GROUND,
+        sb.prims.append(Primitive(("overlay", "support", "mark"), "mark", idx, GROUND,
                                   {"outline": SUPPORT_OUTLINE, "width": 3, "fill": ""}, radius=4.0))
     return sb.array(), _offset(sb.prims, start)
 
