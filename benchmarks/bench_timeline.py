@@ -13,7 +13,6 @@ positions; then the time to render one GIF frame with and without overlays.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import subprocess
 import sys

@@ -17,7 +17,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from .errors import InputError
-from .export import result_model, sample_plan, validated
+from .export import sample_plan, validated
 from .scene3d import (BACKGROUND, OVERLAYS, OverlayState, Primitive, RobotPose, View, fitted_view,
                       force_scale_text, overlay_scene, paint_order, project, robot_scene, static_scene,
                       DEFAULT_FORCE_SCALE_BW)
