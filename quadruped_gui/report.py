@@ -35,6 +35,7 @@ class SolveReport:
     solve_seconds: float | None
     transcription: str
     check: CheckReport
+    times: object = None  # (K,) knot times, s
 
     @property
     def violations(self) -> dict:
@@ -66,9 +67,17 @@ class SolveReport:
             lines.append(f"IPOPT {self.ipopt_status}: {self.ipopt_message or '(no message)'}")
         return lines
 
+    def where_line(self) -> str:
+        """When in the motion the worst fidelity steps are (step k runs t_k → t_{k+1})."""
+        t = self.times
+        (kp, _), (kr, _) = self.worst_position, self.worst_rotation
+        return (f"worst steps: position at t {t[kp]:.3f}–{t[kp + 1]:.3f} s, "
+                f"rotation at t {t[kr]:.3f}–{t[kr + 1]:.3f} s")
+
     def lines(self) -> list[str]:
-        """The whole report: header, then check's table, fidelity line and verdict."""
-        return self.header_lines() + self.check.lines() + [self.check.verdict()]
+        """The whole report: header, then check's table and fidelity line, when the worst
+        steps are, and check's verdict."""
+        return self.header_lines() + self.check.lines() + [self.where_line(), self.check.verdict()]
 
     def text(self) -> str:
         return "\n".join(self.lines())
@@ -93,4 +102,4 @@ def solve_report(result: dict, tol: float = DEFAULT_TOL, check: CheckReport | No
                        ipopt_status=d.get("ipopt_status", "?"), ipopt_message=str(d.get("ipopt_message") or ""),
                        outcome=outcome_text(d), iterations=int(it) if isinstance(it, int) else None,
                        objective=_number(d, "objective"), solve_seconds=_number(d, "solve_seconds"),
-                       transcription=transcription_of(d), check=rep)
+                       transcription=transcription_of(d), check=rep, times=d["arrays"]["t"])

@@ -18,8 +18,10 @@ def test_report_shows_checks_own_lines_and_numbers():
     chk = check_result(d)
     lines = rep.lines()
     n = len(chk.lines())
-    assert lines[-n - 1:-1] == chk.lines()
+    assert lines[-n - 2:-2] == chk.lines()
     assert lines[-1] == chk.verdict()
+    kp = int(np.argmax(chk.pos_defect))
+    assert lines[-2].startswith("worst steps") and f"position at t {0.05 * kp:.3f}–{0.05 * (kp + 1):.3f} s" in lines[-2]
     assert rep.violations == chk.violations
     assert rep.worst_position == (int(np.argmax(chk.pos_defect)), float(chk.pos_defect.max()))
     assert rep.worst_rotation == (int(np.argmax(chk.rot_defect_deg)), float(chk.rot_defect_deg.max()))
@@ -63,6 +65,7 @@ def test_report_of_a_real_solve_has_the_numbers_check_prints(tmp_path):
     d = validate_result(json.loads(res.read_text()))
     rep = solve_report(d)
     printed = chk.stdout.strip().splitlines()[1:]  # after check's header line
-    assert rep.lines()[-len(printed):] == printed
+    mine = [line for line in rep.lines() if not line.startswith("worst steps")]
+    assert mine[-len(printed):] == printed
     assert rep.header_lines()[0].startswith(NOT_CONVERGED_MARK)
     assert isinstance(d["objective"], float) and f"{d['objective']:.6g}" in rep.text()
