@@ -220,8 +220,18 @@ class Timeline:
         self._ylabel(ax, "contact")
 
     def _per_leg_legend(self, ax):
+        """Leg colours: the contact strip's coloured leg names say them; without that strip,
+        a legend on the first per-leg strip."""
+        if "contact" in self.strips or ax is not self._first_per_leg():
+            return
         ax.legend(loc="upper right", fontsize=7.5, ncol=4, frameon=True, framealpha=0.8,
                   handlelength=1.2, columnspacing=0.9, borderpad=0.3)
+
+    def _first_per_leg(self):
+        for name in ("force", "friction"):
+            if name in self.axes:
+                return self.axes[name]
+        return None
 
     def _draw_force(self, ax):
         d = self.data
@@ -244,6 +254,7 @@ class Timeline:
                 fontsize=7.5, color="#c62828")
         top = float(np.nanmax(d.friction)) if np.any(np.isfinite(d.friction)) else 1.0
         ax.set_ylim(0.0, max(1.15, top * 1.1))
+        self._per_leg_legend(ax)
         self._ylabel(ax, "|f_t| / μ f_z")
 
     def _draw_height(self, ax):

@@ -218,3 +218,14 @@ def test_the_fidelity_strip_is_computed_when_first_shown(plan):
     tl.set_strips(("force", "fidelity"))
     assert tl.strips == ("force", "fidelity")
     np.testing.assert_array_equal(tl.data.fidelity["position"], check.check_result(plan).pos_defect)
+
+
+def test_leg_legend_only_without_the_contact_strip(plan):
+    tl = Timeline(plan, strips=("contact", "force", "friction"), fidelity=False)
+    assert all(ax.get_legend() is None for ax in tl.axes.values())
+    tl.set_strips(("force", "friction"))
+    legend = tl.axes["force"].get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == list(LEGS)
+    assert tl.axes["friction"].get_legend() is None
+    tl.set_strips(("friction",))
+    assert tl.axes["friction"].get_legend() is not None
