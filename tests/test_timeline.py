@@ -229,3 +229,16 @@ def test_leg_legend_only_without_the_contact_strip(plan):
     assert tl.axes["friction"].get_legend() is None
     tl.set_strips(("friction",))
     assert tl.axes["friction"].get_legend() is not None
+
+
+def test_a_canvas_attached_later_keeps_the_blitting(plan):
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(8, 3), dpi=100)
+    tl = Timeline(plan, strips=("force",), figure=fig, fidelity=False)
+    FigureCanvasAgg(fig)  # as FigureCanvasTkAgg(fig, master) attaches its own canvas
+    tl.set_cursor(None)
+    fig.canvas.draw()
+    clean = _buffer(tl)
+    tl.set_cursor(0.5)
+    tl.blit()
+    assert not np.array_equal(_buffer(tl), clean)
