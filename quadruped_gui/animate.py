@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import replace
 from functools import lru_cache
 from typing import Sequence
 
@@ -26,8 +27,10 @@ from .srbd import Model
 DEFAULT_FPS = 25.0
 DEFAULT_SIZE = (640, 480)
 SUPERSAMPLE = 2
-MAX_FRAMES = 5000
+MAX_FRAMES = 2000
 PALETTE_COLOURS = 160
+TOP_BAND = 34  # px above the fitted view, for the time stamp
+BOTTOM_BAND = 22  # px below it, for the force legend
 _ARROW = (8.0, 10.0, 3.0)  # Tk's default arrowshape: d1, d2, d3 px
 
 
@@ -193,7 +196,10 @@ class Replay:
             focus += [_body_corners(self.draw_model, gx), gx[:, 13:25].reshape(-1, 3)]
         focus = np.vstack(focus)
         self.ranges = _ranges_for(focus)
-        self.view = fitted_view(self.ranges, size[0], size[1], focus=focus, margin=0.95)
+        # Fitted between a band for the time stamp and one for the force legend.
+        bottom = BOTTOM_BAND if "forces" in self.overlays else 0
+        view = fitted_view(self.ranges, size[0], size[1] - TOP_BAND - bottom, focus=focus, margin=0.92)
+        self.view = replace(view, pan=(view.pan[0], view.pan[1] + (TOP_BAND - bottom) / 2.0))
         self.static = static_scene(self.ranges, True)
 
     def scene_at(self, t: float) -> tuple[np.ndarray, list[Primitive]]:
@@ -273,15 +279,15 @@ def write_gif(replay: Replay, path: str | os.PathLike, fps: float = DEFAULT_FPS,
     from .atomic import write_atomic
 
     times = frame_times(replay.t_final, fps, speed)
-    rgb = [replay.frame(t) for t in times]
-    # One palette for all frames (from a strip of sample frames), so that each frame
-    # stores only what changed since the one before.
-    picks = rgb[:: max(1, len(rgb) // 6)][:6]
-    sheet = Image.new("RGB", (rgb[0].width, rgb[0].height * len(picks)))
+    # One palette for all frames (from six frames spread over the motion), so that each
+    # frame stores only what changed since the one before; frames are kept quantised
+    # (a third of the memory of RGB).
+    picks = [replay.frame(t) for t in np.linspace(0.0, replay.t_final, 6)]
+    sheet = Image.new("RGB", (picks[0].width, picks[0].height * len(picks)))
     for i, im in enumerate(picks):
         sheet.paste(im, (0, i * im.height))
     palette = _palette(sheet)
-    frames = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in rgb]
+    frames = [replay.frame(t).quantize(palette=palette, dither=Image.Dither.NONE) for t in times]
     duration = int(round(1000.0 / fps))
 
     def write(tmp):
