@@ -18,10 +18,9 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from .errors import InputError
-from .export import sample_plan, validated
-from .scene3d import (BACKGROUND, OVERLAYS, OverlayState, Primitive, RobotPose, View, fitted_view,
-                      force_scale_text, overlay_scene, paint_order, project, robot_scene, static_scene,
-                      DEFAULT_FORCE_SCALE_BW)
+from .export import overlay_state_at, robot_pose_at, validated
+from .scene3d import (BACKGROUND, DEFAULT_FORCE_SCALE_BW, OVERLAYS, Primitive, View, fitted_view,
+                      force_scale_text, overlay_scene, paint_order, project, robot_scene, static_scene)
 from .srbd import Model
 
 DEFAULT_FPS = 25.0
@@ -204,20 +203,12 @@ class Replay:
 
     def scene_at(self, t: float) -> tuple[np.ndarray, list[Primitive]]:
         """Points and primitives of the replay at ``t`` s (static, robot, overlays)."""
-        s = sample_plan(self.d, [t])
-        robot = RobotPose(tuple(s.p[0]), tuple(s.q[0]), tuple(map(tuple, s.feet[0])), tuple(s.contact[0]))
+        robot = robot_pose_at(self.d, t)
         spts, sprims = self.static
         rpts, rprims = robot_scene(self.draw_model, [robot], True, False, self.x[:, 0:3], start=len(spts))
         parts, prims = [spts, rpts], sprims + rprims
         if self.overlays:
-            ghost, gpath = None, None
-            if self.ghost is not None:
-                g = sample_plan(self.ghost, [t])
-                ghost = RobotPose(tuple(g.p[0]), tuple(g.q[0]), tuple(map(tuple, g.feet[0])))
-                gpath = self.ghost["arrays"]["x"][:, 0:3]
-            state = OverlayState(position=tuple(s.p[0]), feet=tuple(map(tuple, s.feet[0])),
-                                 forces=tuple(map(tuple, s.forces[0])), contact=tuple(s.contact[0]),
-                                 plan_x=self.x, plan_contact=self.contact, ghost=ghost, ghost_path=gpath)
+            state = overlay_state_at(self.d, t, self.ghost)
             opts, oprims = overlay_scene(self.draw_model, state, self.overlays, self.mu, self.force_scale,
                                          start=len(spts) + len(rpts))
             parts.append(opts)

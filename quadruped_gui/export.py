@@ -157,6 +157,34 @@ def sample_plan(result: dict, times) -> PlanSamples:
                        euler_zyx_deg=euler, interval=iv, knot=np.where(on_knot, k, -1))
 
 
+def robot_pose_at(result: dict, t: float, ghost: bool = False):
+    """The robot to draw at ``t`` s (``scene3d.RobotPose``), by the plan's step rule."""
+    from .scene3d import RobotPose
+
+    s = sample_plan(result, [t])
+    return RobotPose(tuple(s.p[0]), tuple(s.q[0]), tuple(map(tuple, s.feet[0])),
+                     None if ghost else tuple(bool(c) for c in s.contact[0]), ghost)
+
+
+def overlay_state_at(result: dict, t: float, ghost: dict | None = None):
+    """What ``scene3d.overlay_scene`` draws at ``t`` s (``scene3d.OverlayState``): this
+    plan's CoM, feet, forces and contacts at t, its knots for the swing paths, and
+    ``ghost`` (another result) at the same time with its CoM path."""
+    from .scene3d import OverlayState
+
+    result = validated(result)
+    s = sample_plan(result, [t])
+    a = result["arrays"]
+    g_pose = g_path = None
+    if ghost is not None:
+        ghost = validated(ghost)
+        g_pose = robot_pose_at(ghost, t, ghost=True)
+        g_path = ghost["arrays"]["x"][:, P]
+    return OverlayState(position=tuple(s.p[0]), feet=tuple(map(tuple, s.feet[0])),
+                        forces=tuple(map(tuple, s.forces[0])), contact=tuple(bool(c) for c in s.contact[0]),
+                        plan_x=a["x"], plan_contact=a["contact"], ghost=g_pose, ghost_path=g_path)
+
+
 def export_times(t_final: float, rate: float) -> np.ndarray:
     """Row times ``0, 1/rate, 2/rate, …`` up to ``t_final``, and ``t_final`` itself as the
     last row (when it is not on that grid)."""

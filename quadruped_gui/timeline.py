@@ -354,8 +354,9 @@ class Timeline:
 
     # Pointer ----------------------------------------------------------------------------
     def time_at(self, x_pixel: float) -> float | None:
-        """Time (s) under a pointer's x (pixels from the figure's left edge, as Tk and
-        matplotlib events give it), clamped to the plan; None left or right of the strips."""
+        """Time (s) under a pointer's x in figure pixels from the left edge (matplotlib's
+        ``event.x``; a Tk event's x times the canvas's device pixel ratio), clamped to the
+        plan; None left or right of the strips. Valid after the figure was drawn once."""
         if not self.axes:
             return None
         ax = next(iter(self.axes.values()))

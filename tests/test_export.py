@@ -242,3 +242,20 @@ def test_export_of_a_real_solve_matches_its_knots(tmp_path):
     from quadruped_gui.results import validate_result
     s = export.sample_plan(validate_result(d), np.array(d["t"][1:]) - 1e-9)
     np.testing.assert_allclose(s.p, x[1:, 0:3], atol=1e-6)
+
+
+def test_overlay_state_and_robot_pose_follow_the_samples(plan):
+    t = 0.33
+    s = export.sample_plan(plan, [t])
+    pose = export.robot_pose_at(plan, t)
+    np.testing.assert_array_equal(pose.position, s.p[0])
+    np.testing.assert_array_equal(pose.quat, s.q[0])
+    assert pose.contact == tuple(bool(c) for c in s.contact[0]) and not pose.ghost
+    other = stepped_plan(w0=(0.0, 0.0, -0.4))
+    st = export.overlay_state_at(plan, t, ghost=other)
+    np.testing.assert_array_equal(st.forces, s.forces[0])
+    np.testing.assert_array_equal(st.feet, s.feet[0])
+    assert st.ghost.ghost and st.ghost.contact is None
+    np.testing.assert_array_equal(st.ghost.position, export.sample_plan(other, [t]).p[0])
+    np.testing.assert_array_equal(st.ghost_path, other["arrays"]["x"][:, 0:3])
+    assert export.overlay_state_at(plan, t).ghost is None
