@@ -10,7 +10,7 @@ import argparse
 import sys
 import time
 
-from . import __version__, solver_settings
+from . import __version__, animate, export, solver_settings, timeline
 from .check import DEFAULT_TOL, check_result
 from .errors import InputError
 from .results import load_result, save_result
@@ -61,6 +61,11 @@ def _commands() -> dict:
         "solve": ("solve a scenario file", _solve_arguments, _solve),
         "check": ("re-evaluate a result file's constraints and fidelity", _check_arguments, _check),
         "gui": ("open the application window (the default)", gui_arguments, _gui),
+        "export": ("write a result's plan as CSV, sampled in time", export.add_arguments, export.run),
+        "plot": ("draw a result's timeline (forces, friction, angles, fidelity) to png/svg/pdf",
+                 timeline.add_arguments, timeline.run),
+        "animate": ("render a result's replay to an animated GIF, no display needed",
+                    animate.add_arguments, animate.run),
     }
 
 
@@ -113,11 +118,8 @@ def _check(args) -> int:
     print(f"{d.get('name', '?')}: status {d.get('status')}, {len(d['arrays']['t'])} knots")
     for line in report.lines():
         print(line)
-    if report.passed:
-        print(f"PASS: every constraint within {tol:g}")
-        return EXIT_OK
-    print(f"FAIL: violated: {', '.join(report.violated)}")
-    return EXIT_FAIL
+    print(report.verdict())
+    return EXIT_OK if report.passed else EXIT_FAIL
 
 
 def main(argv: list[str] | None = None) -> int:
