@@ -20,6 +20,28 @@ from .srbd import NU, NX, N_LEGS, Model
 RESULT_FORMAT = "quadruped-gui/result@1"
 
 
+def summary_message(status: str, iterations: int, seconds: float | None, violations: dict,
+                    ipopt_msg: str = "") -> str:
+    """The plain-words sentence on how a solve ended (shown by the CLI and the GUI)."""
+    violations = {k: float(v) for k, v in (violations or {}).items() if isinstance(v, (int, float))}
+    took = f" ({seconds:.2f} s)" if isinstance(seconds, (int, float)) else ""
+    worst = max(violations, key=violations.get) if violations else None
+    worst_txt = f"{worst.replace('_', ' ')} {violations[worst]:.2g}" if worst else "none"
+    if status == "optimal":
+        return f"Converged: a feasible motion in {iterations} iterations{took}."
+    if status == "acceptable":
+        return (f"Converged to IPOPT's acceptable level in {iterations} iterations{took}; "
+                f"largest violation {worst_txt}.")
+    if status == "max_iter":
+        return f"Not converged after {iterations} iterations; largest violation: {worst_txt}."
+    if status == "infeasible":
+        return (f"No feasible motion found (IPOPT: locally infeasible) after {iterations} iterations; "
+                f"most violated: {worst_txt}. Check the gait, the timing and the goal.")
+    if status == "cancelled":
+        return f"Cancelled after {iterations} iterations."
+    return f"IPOPT failed after {iterations} iterations: {ipopt_msg or 'unknown reason'} (largest violation: {worst_txt})."
+
+
 def resolved_model(model: Model) -> dict:
     return {"mass": model.mass, "gravity": model.gravity, "inertia": model.inertia_matrix.tolist(),
             "friction": model.friction, "force_limit": model.force_limit,

@@ -147,6 +147,7 @@ def _rot_quadratic_tensor() -> np.ndarray:
 
 
 ROT_C = _rot_quadratic_tensor()
+QUAT_BASIS_LEFT = quat_left(np.eye(4))  # (4, 4, 4): L(e_a), with L(q) = Σ_a q_a L(e_a)
 
 
 def rot_t_apply(q: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -167,6 +168,59 @@ def quat_exp(phi: np.ndarray) -> np.ndarray:
     out[..., 0] = np.cos(theta)
     out[..., 1:] = np.sinc(theta / np.pi)[..., None] * phi
     return out
+
+
+# The exponential quaternion step ``e = exp(½ ω dt)`` and its derivatives (for the NLP).
+
+_SERIES_BELOW = 0.1
+
+
+def sinc_terms(theta: np.ndarray):
+    """``s = sinθ/θ``, ``a = s'/θ``, ``b = a'/θ`` (each (N,)), by series near θ = 0."""
+    th = np.asarray(theta, dtype=float)
+    t2 = th * th
+    small = th < _SERIES_BELOW
+    safe = np.where(small, 1.0, th)
+    sn, cs = np.sin(safe), np.cos(safe)
+    s = np.where(small, 1.0 - t2 / 6.0 + t2 * t2 / 120.0 - t2 ** 3 / 5040.0, sn / safe)
+    a = np.where(small, -1.0 / 3.0 + t2 / 30.0 - t2 * t2 / 840.0,
+                 (safe * cs - sn) / safe ** 3)
+    b = np.where(small, 1.0 / 15.0 - t2 / 210.0 + t2 * t2 / 7560.0,
+                 (3.0 * sn - 3.0 * safe * cs - safe * safe * sn) / safe ** 5)
+    return s, a, b
+
+
+def exp_step(w: np.ndarray, dt: float):
+    """``e = exp(½ ω dt)`` (N, 4) and its Jacobian ``∂e/∂ω`` (N, 4, 3), ω (N, 3) rad/s."""
+    c = 0.5 * dt
+    phi = c * np.asarray(w, dtype=float)
+    theta = np.linalg.norm(phi, axis=-1)
+    s, a, _ = sinc_terms(theta)
+    e = np.empty(phi.shape[:-1] + (4,))
+    e[..., 0] = np.cos(theta)
+    e[..., 1:] = s[..., None] * phi
+    jac = np.empty(phi.shape[:-1] + (4, 3))
+    jac[..., 0, :] = -c * s[..., None] * phi
+    jac[..., 1:, :] = c * (s[..., None, None] * np.eye(3) + a[..., None, None] * phi[..., :, None] * phi[..., None, :])
+    return e, jac
+
+
+def exp_step_hessian(w: np.ndarray, dt: float, weights: np.ndarray) -> np.ndarray:
+    """``Σ_j weights_j ∂²e_j/∂ω²`` (N, 3, 3) for ``e = exp(½ ω dt)``; weights (N, 4)."""
+    c = 0.5 * dt
+    phi = c * np.asarray(w, dtype=float)
+    theta = np.linalg.norm(phi, axis=-1)
+    s, a, b = sinc_terms(theta)
+    w0 = weights[..., 0]
+    wv = weights[..., 1:]
+    wphi = np.einsum("...i,...i->...", wv, phi)
+    pp = phi[..., :, None] * phi[..., None, :]
+    eye = np.eye(3)
+    h = (w0[..., None, None] * (-s[..., None, None] * eye - a[..., None, None] * pp)
+         + a[..., None, None] * (wv[..., :, None] * phi[..., None, :] + phi[..., :, None] * wv[..., None, :]
+                                 + wphi[..., None, None] * eye)
+         + (b * wphi)[..., None, None] * pp)
+    return c * c * h
 
 
 def quat_log(q: np.ndarray) -> np.ndarray:

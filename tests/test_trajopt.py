@@ -10,7 +10,8 @@ from quadruped_gui import srbd
 from quadruped_gui.check import check_result
 from quadruped_gui.errors import InputError
 from quadruped_gui.results import result_to_dict, validate_result
-from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, exp_step, exp_step_hessian, solve
+from quadruped_gui.srbd import FEET, exp_step, exp_step_hessian
+from quadruped_gui.trajopt import INF, QuadrupedNLP, SolveOptions, solve
 
 
 @pytest.mark.parametrize("scale", [0.0, 1e-9, 1e-4, 0.05, 0.3, 1.0, 3.0, 30.0])
@@ -77,6 +78,98 @@ def test_whole_problem_jacobian_and_hessian_match_finite_differences(seed, unit_
     assert np.abs(jfd[~mask]).max(initial=0.0) < 1e-7
 
 
+GROUPS = ["dynamics", "final_orientation", "no_slip", "friction", "kinematics", "unit_quaternion"]
+
+
+def _group_problem():
+    scn = make_scenario(total_time=0.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot"],
+                        goal=(1.2, 1.1, 0.45), goal_euler=(30.0, 5.0, -5.0))
+    return QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=True))
+
+
+def _dense(blocks, raw, shape):
+    rows = np.concatenate([b.rows() for b in blocks.values()])
+    cols = np.concatenate([b.cols() for b in blocks.values()])
+    return sparse.coo_matrix((np.concatenate(raw), (rows, cols)), shape=shape).toarray()
+
+
+def _worst_block(blocks, err):
+    """Name of the declared block holding the largest entry of ``err`` (for messages)."""
+    r, c = np.unravel_index(np.argmax(np.abs(err)), err.shape)
+    for name, b in blocks.items():
+        hit = (b.rows() == r) & (b.cols() == c)
+        if hit.any() or ((b.rows() == c) & (b.cols() == r)).any():
+            return f"block {name!r} (entry {r}, {c})"
+    return f"undeclared entry ({r}, {c})"
+
+
+@pytest.mark.parametrize("name", GROUPS)
+def test_group_derivatives_match_finite_differences(name):
+    nlp = _group_problem()
+    g = next(g for g in nlp.groups if g.name == name)
+    assert g.n > 0
+    rng = np.random.default_rng(3)
+    z = nlp.initial_guess() + 0.2 * rng.standard_normal(nlp.n)
+    z[nlp.lay.n_x:] *= 50.0  # forces of realistic size
+    lam = rng.standard_normal(g.n)
+    eps = 1e-6
+
+    def values(z):
+        return g.values(*nlp.lay.split(z))
+
+    def jac(z):
+        return _dense(g.jac, g.jac_values(*nlp.lay.split(z)), (g.n, nlp.n))
+
+    j = jac(z)
+    jfd = np.zeros_like(j)
+    hfd = np.zeros((nlp.n, nlp.n))
+    for k in range(nlp.n):
+        d = np.zeros(nlp.n)
+        d[k] = eps
+        jfd[:, k] = (values(z + d) - values(z - d)) / (2 * eps)
+        if g.hess:
+            hfd[:, k] = (jac(z + d).T @ lam - jac(z - d).T @ lam) / (2 * eps)
+    tol = 1e-6 * max(1.0, np.abs(jfd).max())
+    err = j - jfd
+    assert np.abs(err).max() <= tol, f"{name} Jacobian: {_worst_block(g.jac, err)} off by {np.abs(err).max():.3g}"
+    if g.hess:
+        a = _dense(g.hess, g.hess_values(*nlp.lay.split(z), lam), (nlp.n, nlp.n))
+        h = a + a.T - np.diag(np.diag(a))
+    else:
+        h = np.zeros_like(hfd)
+    err = h - hfd
+    tol = 1e-6 * max(1.0, np.abs(hfd).max())
+    assert np.abs(err).max() <= tol, f"{name} Hessian: {_worst_block(g.hess, err)} off by {np.abs(err).max():.3g}"
+
+
+def test_regulariser_derivatives_match_finite_differences():
+    nlp = _group_problem()
+    rng = np.random.default_rng(5)
+    z = nlp.initial_guess() + 0.2 * rng.standard_normal(nlp.n)
+    z[nlp.lay.n_x:] *= 50.0
+    reg, eps = nlp.reg, 1e-6
+    gfd, hfd = np.zeros(nlp.n), np.zeros((nlp.n, nlp.n))
+    for k in range(nlp.n):
+        d = np.zeros(nlp.n)
+        d[k] = eps
+        gfd[k] = (reg.value(z + d) - reg.value(z - d)) / (2 * eps)
+        hfd[:, k] = (reg.gradient(z + d) - reg.gradient(z - d)) / (2 * eps)
+    np.testing.assert_allclose(reg.gradient(z), gfd, atol=1e-6 * max(1.0, np.abs(gfd).max()))
+    a = sparse.coo_matrix((reg.h_vals, (reg.h_rows, reg.h_cols)), shape=(nlp.n, nlp.n)).toarray()
+    np.testing.assert_allclose(a + np.tril(a, -1).T, hfd, atol=1e-6 * max(1.0, np.abs(hfd).max()))
+
+
+def test_block_values_are_paired_by_name():
+    nlp = _group_problem()
+    g = nlp.groups[0]
+    xs, us = nlp.lay.split(nlp.initial_guess())
+    parts = g.jac_parts(xs, us)
+    parts.pop("q/w0")
+    from quadruped_gui.nlp.sparse import take_blocks
+    with pytest.raises(ValueError, match="q/w0"):
+        take_blocks(g.jac, parts, g.name)
+
+
 def test_structure_is_fixed_and_declared():
     scn = make_scenario()
     nlp = QuadrupedNLP(scn)
@@ -100,8 +193,14 @@ def test_bounds_fix_start_goal_and_contacts():
     np.testing.assert_array_equal(xl[-1, 0:6], xu[-1, 0:6])
     assert (xl[-1, 10:13] < -1e19).all()  # final ω free
     assert nlp.q_goal @ nlp.q_start >= 0.0  # goal sign nearest the start
-    feet_z = xu[:, 13:].reshape(K, 4, 3)[:, :, 2]
-    assert ((feet_z == 0.0) == nlp.contact).all() or (feet_z[nlp.contact] == 0).all()
+    feet_zl = xl[:, FEET].reshape(K, 4, 3)[:, :, 2]
+    feet_zu = xu[:, FEET].reshape(K, 4, 3)[:, :, 2]
+    assert nlp.contact.any() and (~nlp.contact).any()
+    assert (feet_zl == 0.0).all()  # no foot below the ground
+    assert (feet_zu[nlp.contact] == 0.0).all()  # feet in contact on it
+    inner = ~nlp.contact[1:-1]  # (start and goal feet are fixed on the ground)
+    assert inner.any() and (feet_zu[1:-1][inner] >= INF).all()  # swing feet free to lift
+    assert (feet_zu[[0, -1]] == 0.0).all()
     ul = nlp.lb[25 * K:].reshape(K - 1, 4, 3)
     uu = nlp.ub[25 * K:].reshape(K - 1, 4, 3)
     swing = ~nlp.contact[:-1]

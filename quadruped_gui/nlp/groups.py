@@ -1,0 +1,381 @@
+"""Constraint groups of the NLP and its regulariser objective.
+
+Each group is a small class: its rows ``n``, ``bounds()``, ``values(xs, us)`` (n,) and
+its derivatives.  ``jac`` and ``hess`` are dicts of named ``Block`` s (declared once in
+``__init__``); ``jac_parts`` / ``hess_parts`` return dicts of values under the same
+names, and ``jac_values`` / ``hess_values`` pair the two by name.  Jacobian blocks have
+rows local to the group; Hessian blocks use variable indices (lower triangle or not:
+the assembler folds them).  ``xs`` (K, 25) states, ``us`` (K−1, 12) forces, ``lam``
+(n,) the group's multipliers.
+
+* ``Dynamics``: explicit Euler for p, v, ω, ``x_{k+1} − x_k − f(x_k, u_k)·dt = 0``, and
+  the quaternion stepped on the unit sphere, ``q_{k+1} − q_k ⊗ exp(½ ω_k dt) = 0``;
+* ``FinalOrientation``: vector part of ``q_goal⁻¹ ⊗ q_{K−1}`` = 0 (three equations;
+  |q| is kept by the step and q_0 is fixed, so four would be rank-deficient);
+* ``NoSlip``: ``p̄_i,k+1 − p̄_i,k = 0`` (x, y) for a leg in contact at k and k+1;
+* ``Friction``: ``±f_x − μ f_z ≤ 0``, ``±f_y − μ f_z ≤ 0`` for a leg in contact at k;
+* ``Kinematics``: ``lb_i ≤ R_kᵀ (p_i,k − p_k) ≤ ub_i`` for every knot and leg;
+* ``UnitQuaternion`` (optional, redundant with the exponential step): ``q_kᵀ q_k = 1``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import srbd
+from ..srbd import FEET, FEET0, N_LEGS, NB, NU, P, P0, Q, Q0, V, V0, W, W0, Model, foot_slice
+from .sparse import INF, Block, Layout, take_blocks
+
+
+class Group:
+    """One constraint group: rows, bounds, values, Jacobian and Hessian blocks by name."""
+
+    name = "group"
+    n = 0
+
+    def __init__(self):
+        self.jac: dict[str, Block] = {}
+        self.hess: dict[str, Block] = {}
+
+    def bounds(self):
+        return np.zeros(self.n), np.zeros(self.n)
+
+    def values(self, xs, us) -> np.ndarray:
+        raise NotImplementedError
+
+    def jac_parts(self, xs, us) -> dict:
+        raise NotImplementedError
+
+    def hess_parts(self, xs, us, lam) -> dict:
+        return {}
+
+    def jac_values(self, xs, us) -> list[np.ndarray]:
+        return take_blocks(self.jac, self.jac_parts(xs, us), self.name)
+
+    def hess_values(self, xs, us, lam) -> list[np.ndarray]:
+        return take_blocks(self.hess, self.hess_parts(xs, us, lam), self.name)
+
+
+class Dynamics(Group):
+    """Rows per interval k (13), laid out as the body states ``[p, v, q, ω]``::
+
+        p_{k+1} − p_k − v_k dt = 0
+        v_{k+1} − v_k − (g + Σ f_i / m) dt = 0
+        q_{k+1} − q_k ⊗ exp(½ ω_k dt) = 0
+        ω_{k+1} − ω_k − I⁻¹ (R_kᵀ τ_k − ω_k × I ω_k) dt = 0
+    """
+
+    name = "dynamics"
+
+    def __init__(self, lay: Layout, model: Model, dt: float):
+        super().__init__()
+        self.lay, self.model, self.dt = lay, model, dt
+        self.N = lay.K - 1
+        self.n = NB * self.N
+        k = np.arange(self.N)
+        r = NB * k
+        x0, x1, u0 = lay.x(k), lay.x(k + 1), lay.u(k)
+        B = Block
+        legs = range(N_LEGS)
+        self.jac = {
+            "p/p1": B(r + P0, x1 + P0, 3, 3, "diag"), "p/p0": B(r + P0, x0 + P0, 3, 3, "diag"),
+            "p/v0": B(r + P0, x0 + V0, 3, 3, "diag"),
+            "v/v1": B(r + V0, x1 + V0, 3, 3, "diag"), "v/v0": B(r + V0, x0 + V0, 3, 3, "diag"),
+            **{f"v/f{i}": B(r + V0, u0 + 3 * i, 3, 3, "diag") for i in legs},
+            "q/q1": B(r + Q0, x1 + Q0, 4, 4, "diag"), "q/q0": B(r + Q0, x0 + Q0, 4, 4),
+            "q/w0": B(r + Q0, x0 + W0, 4, 3),
+            "w/w1": B(r + W0, x1 + W0, 3, 3, "diag"), "w/w0": B(r + W0, x0 + W0, 3, 3),
+            "w/q0": B(r + W0, x0 + Q0, 3, 4), "w/p0": B(r + W0, x0 + P0, 3, 3),
+            **{f"w/foot{i}": B(r + W0, x0 + FEET0 + 3 * i, 3, 3) for i in legs},
+            **{f"w/f{i}": B(r + W0, u0 + 3 * i, 3, 3) for i in legs},
+        }
+        self.hess = {
+            "q0q0": B(x0 + Q0, x0 + Q0, 4, 4, "lower"),                                 # ω rows
+            "q0p0": B(x0 + Q0, x0 + P0, 4, 3),
+            **{f"q0foot{i}": B(x0 + Q0, x0 + FEET0 + 3 * i, 4, 3) for i in legs},
+            **{f"q0f{i}": B(x0 + Q0, u0 + 3 * i, 4, 3) for i in legs},
+            **{f"foot{i}f{i}": B(x0 + FEET0 + 3 * i, u0 + 3 * i, 3, 3) for i in legs},
+            **{f"p0f{i}": B(x0 + P0, u0 + 3 * i, 3, 3) for i in legs},
+            "w0w0": B(x0 + W0, x0 + W0, 3, 3, "lower"),                                 # ω rows and q rows
+            "q0w0": B(x0 + Q0, x0 + W0, 4, 3),                                          # q rows
+        }
+
+    def values(self, xs, us):
+        dt, m = self.dt, self.model
+        x0, x1 = xs[:-1], xs[1:]
+        c = np.empty((self.N, NB))
+        c[:, P] = x1[:, P] - x0[:, P] - dt * x0[:, V]
+        acc = us.reshape(self.N, N_LEGS, 3).sum(axis=1) / m.mass
+        acc[:, 2] -= m.gravity
+        c[:, V] = x1[:, V] - x0[:, V] - dt * acc
+        e, _ = srbd.exp_step(x0[:, W], dt)
+        c[:, Q] = x1[:, Q] - srbd.quat_mul(x0[:, Q], e)
+        wdot = srbd.dynamics(m, x0, us)[:, W]
+        c[:, W] = x1[:, W] - x0[:, W] - dt * wdot
+        return c.ravel()
+
+    def jac_parts(self, xs, us):
+        dt = self.dt
+        x0 = xs[:-1]
+        a, b = srbd.jacobians(self.model, x0, us)
+        e, je = srbd.exp_step(x0[:, W], dt)
+        legs = range(N_LEGS)
+        return {
+            "p/p1": 1.0, "p/p0": -1.0, "p/v0": -dt,
+            "v/v1": 1.0, "v/v0": -1.0, **{f"v/f{i}": -dt / self.model.mass for i in legs},
+            "q/q1": 1.0, "q/q0": -srbd.quat_right(e), "q/w0": -srbd.quat_left(x0[:, Q]) @ je,
+            "w/w1": 1.0, "w/w0": -np.eye(3) - dt * a[:, W, W], "w/q0": -dt * a[:, W, Q],
+            "w/p0": -dt * a[:, W, P],
+            **{f"w/foot{i}": -dt * a[:, W, foot_slice(i)] for i in legs},
+            **{f"w/f{i}": -dt * b[:, W, 3 * i:3 * i + 3] for i in legs},
+        }
+
+    def hess_parts(self, xs, us, lam):
+        dt, model = self.dt, self.model
+        x0 = xs[:-1]
+        lam = lam.reshape(self.N, NB)
+        q, w = x0[:, Q], x0[:, W]
+        p = x0[:, P]
+        feet = x0[:, FEET].reshape(self.N, N_LEGS, 3)
+        f = us.reshape(self.N, N_LEGS, 3)
+        inertia = model.inertia_matrix
+        # ω rows: λᵀ(−dt I⁻¹(Rᵀτ − ω×Iω)) = μᵀ(Rᵀτ − ω×Iω), μ = −dt I⁻¹ λ_ω
+        mu = -dt * lam[:, W] @ model.inertia_inv.T
+        tau = srbd.torque(x0, us)
+        h_qq = 2.0 * np.einsum("ijab,ki,kj->kab", srbd.ROT_C, tau, mu)
+        g_qt = 2.0 * np.einsum("ijab,kj,kb->kai", srbd.ROT_C, mu, q)  # ∂²/∂q∂τ (N, 4, 3)
+        fh = srbd.hat(f)
+        rh = srbd.hat(feet - p[:, None, :])
+        nu = np.einsum("kij,kj->ki", srbd.quat_to_rot(q), mu)  # R μ
+        nuh = srbd.hat(nu)
+        muh = srbd.hat(mu)
+        h_ww = muh @ inertia - inertia @ muh
+        # q rows: −λ_qᵀ (q ⊗ e(ω))
+        lq = lam[:, Q]
+        e, je = srbd.exp_step(w, dt)
+        wts = np.einsum("kji,kj->ki", srbd.quat_left(q), lq)  # L(q)ᵀ λ_q
+        h_ww = h_ww - srbd.exp_step_hessian(w, dt, wts)
+        h_qw = -np.einsum("aji,kj,kil->kal", srbd.QUAT_BASIS_LEFT, lq, je)
+        legs = range(N_LEGS)
+        return {
+            "q0q0": h_qq, "q0p0": g_qt @ fh.sum(axis=1),
+            **{f"q0foot{i}": -g_qt @ fh[:, i] for i in legs},
+            **{f"q0f{i}": g_qt @ rh[:, i] for i in legs},
+            **{f"foot{i}f{i}": -nuh for i in legs},
+            **{f"p0f{i}": nuh for i in legs},
+            "w0w0": h_ww, "q0w0": h_qw,
+        }
+
+
+class FinalOrientation(Group):
+    """``vec(q_goal⁻¹ ⊗ q_{K−1}) = 0``: three linear equations pinning the final orientation."""
+
+    name = "final_orientation"
+    n = 3
+
+    def __init__(self, lay: Layout, q_goal: np.ndarray):
+        super().__init__()
+        self.M = srbd.quat_left(srbd.quat_conj(q_goal))[1:, :]  # (3, 4)
+        self.col = lay.x(lay.K - 1, Q0)
+        self.jac = {"q": Block(np.array([0]), np.array([self.col]), 3, 4)}
+
+    def values(self, xs, us):
+        return self.M @ xs[-1, Q]
+
+    def jac_parts(self, xs, us):
+        return {"q": self.M[None]}
+
+
+class NoSlip(Group):
+    """``p̄_i,k+1 − p̄_i,k = 0`` (x, y) for every leg i in contact at knots k and k+1."""
+
+    name = "no_slip"
+
+    def __init__(self, lay: Layout, contact: np.ndarray):
+        super().__init__()
+        k, i = np.nonzero(contact[:-1] & contact[1:])
+        self.k, self.i = k, i
+        self.n = 2 * len(k)
+        r = 2 * np.arange(len(k))
+        self.jac = {"foot1": Block(r, lay.x(k + 1, FEET0) + 3 * i, 2, 2, "diag"),
+                    "foot0": Block(r, lay.x(k, FEET0) + 3 * i, 2, 2, "diag")}
+
+    def values(self, xs, us):
+        feet = xs[:, FEET].reshape(-1, N_LEGS, 3)
+        return (feet[self.k + 1, self.i, :2] - feet[self.k, self.i, :2]).ravel()
+
+    def jac_parts(self, xs, us):
+        return {"foot1": 1.0, "foot0": -1.0}
+
+
+class Friction(Group):
+    """Linearised pyramid, for every leg i in contact during interval k::
+
+        f_x − μ f_z ≤ 0,  −f_x − μ f_z ≤ 0,  f_y − μ f_z ≤ 0,  −f_y − μ f_z ≤ 0
+    """
+
+    name = "friction"
+
+    def __init__(self, lay: Layout, contact: np.ndarray, mu: float):
+        super().__init__()
+        k, i = np.nonzero(contact[:-1])
+        self.k, self.i = k, i
+        self.n = 4 * len(k)
+        self.M = np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu]])
+        self.jac = {"f": Block(4 * np.arange(len(k)), lay.u(k, 3 * i), 4, 3)}
+
+    def bounds(self):
+        return np.full(self.n, -INF), np.zeros(self.n)
+
+    def values(self, xs, us):
+        f = us.reshape(-1, N_LEGS, 3)[self.k, self.i]
+        return (f @ self.M.T).ravel()
+
+    def jac_parts(self, xs, us):
+        return {"f": self.M[None]}
+
+
+class Kinematics(Group):
+    """Foot boxes in the body frame, every knot k and leg i: ``lb_i ≤ R_kᵀ(p_i,k − p_k) ≤ ub_i``."""
+
+    name = "kinematics"
+
+    def __init__(self, lay: Layout, model: Model):
+        super().__init__()
+        K = lay.K
+        self.K = K
+        self.n = 3 * N_LEGS * K
+        self.lb = np.tile(model.foot_lower.ravel(), K)
+        self.ub = np.tile(model.foot_upper.ravel(), K)
+        k = np.arange(K)
+        r = 3 * N_LEGS * k
+        x = lay.x(k)
+        B = Block
+        for i in range(N_LEGS):
+            self.jac.update({f"{i}/q": B(r + 3 * i, x + Q0, 3, 4), f"{i}/p": B(r + 3 * i, x + P0, 3, 3),
+                             f"{i}/foot": B(r + 3 * i, x + FEET0 + 3 * i, 3, 3)})
+            self.hess.update({f"{i}/qq": B(x + Q0, x + Q0, 4, 4, "lower"),
+                              f"{i}/qfoot": B(x + Q0, x + FEET0 + 3 * i, 4, 3),
+                              f"{i}/qp": B(x + Q0, x + P0, 4, 3)})
+
+    def bounds(self):
+        return self.lb, self.ub
+
+    def _rel(self, xs):
+        return xs[:, FEET].reshape(self.K, N_LEGS, 3) - xs[:, None, P]
+
+    def values(self, xs, us):
+        rel = self._rel(xs)
+        rot = srbd.quat_to_rot(xs[:, Q])
+        return np.einsum("kji,klj->kli", rot, rel).ravel()
+
+    def jac_parts(self, xs, us):
+        rel = self._rel(xs)
+        q = xs[:, Q]
+        rt = np.swapaxes(srbd.quat_to_rot(q), -1, -2)
+        out = {}
+        for i in range(N_LEGS):
+            out.update({f"{i}/q": srbd.rot_t_apply_dq(q, rel[:, i]), f"{i}/p": -rt, f"{i}/foot": rt})
+        return out
+
+    def hess_parts(self, xs, us, lam):
+        rel = self._rel(xs)
+        q = xs[:, Q]
+        lam = lam.reshape(self.K, N_LEGS, 3)
+        out = {}
+        for i in range(N_LEGS):
+            h_qq = 2.0 * np.einsum("ijab,ki,kj->kab", srbd.ROT_C, rel[:, i], lam[:, i])
+            g = 2.0 * np.einsum("ijab,kj,kb->kai", srbd.ROT_C, lam[:, i], q)
+            out.update({f"{i}/qq": h_qq, f"{i}/qfoot": g, f"{i}/qp": -g})
+        return out
+
+
+class UnitQuaternion(Group):
+    """``q_kᵀ q_k − 1 = 0`` for k = 1 … K−1 (the seed's; redundant with the exp step)."""
+
+    name = "unit_quaternion"
+
+    def __init__(self, lay: Layout):
+        super().__init__()
+        self.k = np.arange(1, lay.K)
+        self.n = len(self.k)
+        self.jac = {"q": Block(np.arange(self.n), lay.x(self.k, Q0), 1, 4)}
+        self.hess = {"qq": Block(lay.x(self.k, Q0), lay.x(self.k, Q0), 4, 4, "diag")}
+
+    def values(self, xs, us):
+        q = xs[self.k, Q]
+        return np.einsum("ki,ki->k", q, q) - 1.0
+
+    def jac_parts(self, xs, us):
+        return {"q": 2.0 * xs[self.k, None, Q]}
+
+    def hess_parts(self, xs, us, lam):
+        return {"qq": 2.0 * lam[:, None, None] * np.eye(4)}
+
+
+# --------------------------------------------------------------------------------------
+# Objective.
+
+
+class Regulariser:
+    """Quadratic regulariser of smoothness and effort, forces scaled by m g::
+
+        J = w_f dt Σ_k |f_k/mg|² + w_df Σ_k |(f_{k+1} − f_k)/mg|²
+            + w_ω dt Σ_k |ω_k|² + w_dω Σ_k |ω_{k+1} − ω_k|²
+            + w_q dt Σ_k |q_k − q̄_k|²        (q̄: the slerp from start to goal)
+
+    With all weights zero this is the seed's pure feasibility problem.  The Hessian is
+    constant (diagonal plus the couplings of consecutive knots): ``h_rows``, ``h_cols``,
+    ``h_vals``.
+    """
+
+    name = "objective"
+
+    def __init__(self, lay: Layout, model: Model, dt: float, w_force: float, w_rate: float,
+                 w_omega: float, w_omega_rate: float, w_posture: float = 0.0, q_ref: np.ndarray | None = None):
+        K = lay.K
+        sf = 1.0 / model.weight ** 2
+        ui = lay.u(0) + np.arange(NU * (K - 1))
+        wi = (lay.x(np.arange(K))[:, None] + W0 + np.arange(3)).ravel()
+        qi = lay.x(np.arange(K))[:, None] + Q0 + np.arange(4)
+        # (indices (N, d) per knot, reference (N, d) or 0, weight of Σ|v − ref|², weight of Σ|v_{k+1} − v_k|²)
+        self.terms = [(ui.reshape(K - 1, NU), 0.0, w_force * dt * sf, w_rate * sf),
+                      (wi.reshape(K, 3), 0.0, w_omega * dt, w_omega_rate),
+                      (qi, 0.0 if q_ref is None else q_ref, w_posture * dt, 0.0)]
+        self.active = any(c > 0 for _, _, a, b in self.terms for c in (a, b))
+        rows, cols, vals = [], [], []
+        for idx, _, ca, cb in self.terms:
+            rows.append(idx.ravel())
+            cols.append(idx.ravel())
+            vals.append(np.full(idx.size, 2.0 * ca))
+            if len(idx) > 1:
+                a, b = idx[:-1].ravel(), idx[1:].ravel()
+                rows += [a, b, b]
+                cols += [a, b, a]
+                vals += [np.full(a.size, 2.0 * cb), np.full(a.size, 2.0 * cb), np.full(a.size, -2.0 * cb)]
+        self.h_rows = np.concatenate(rows)
+        self.h_cols = np.concatenate(cols)
+        self.h_vals = np.concatenate(vals)
+
+    def value(self, z) -> float:
+        if not self.active:
+            return 0.0
+        total = 0.0
+        for idx, ref, ca, cb in self.terms:
+            v = z[idx]
+            d = np.diff(v, axis=0)
+            e = v - ref
+            total += ca * np.sum(e * e) + cb * np.sum(d * d)
+        return float(total)
+
+    def gradient(self, z) -> np.ndarray:
+        g = np.zeros_like(z)
+        for idx, ref, ca, cb in self.terms:
+            v = z[idx]
+            gv = 2.0 * ca * (v - ref)
+            if len(v) > 1:
+                d = np.diff(v, axis=0)
+                gv[1:] += 2.0 * cb * d
+                gv[:-1] -= 2.0 * cb * d
+            g[idx] += gv
+        return g

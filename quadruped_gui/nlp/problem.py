@@ -1,0 +1,302 @@
+"""The trajectory optimisation problem of a scenario and its IPOPT solve.
+
+``QuadrupedNLP`` wires the constraint groups (``groups``) and the regulariser into a
+cyipopt problem over ``z = [x_0 … x_{K−1}, u_0 … u_{K−2}]`` (37K − 12): states (25,)
+per knot and forces (12,) per interval (see ``srbd`` for their layout).
+
+Variable bounds fix the initial state, the final position, velocity and feet, put feet
+in contact on the ground, keep swing feet above it, make contact forces push and swing
+forces zero, and bound every force component by ``force_limit_factor · m g``.
+
+The Jacobian and the Hessian of the Lagrangian are analytic with a sparsity structure
+declared once; values are computed for all knots in one numpy call per block.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .. import srbd
+from ..errors import InputError
+from ..results import summary_message
+from ..scenario import HESSIANS, Scenario, check_gait
+from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
+from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser,
+                     UnitQuaternion)
+from .sparse import INF, Assembler, Layout
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """Solver settings.  ``objective``: "regularised" (default) or "zero" (the seed's).
+
+    The regulariser's weights (see ``Regulariser``) were chosen by the benchmark
+    (BENCHMARKS.md): they keep each step of the plan close to an accurate integration
+    of its own forces and the body near the start→goal slerp, at little cost in
+    iterations.
+    """
+
+    hessian: str = "exact"  # or "limited-memory"
+    max_iter: int = 500
+    objective: str = "regularised"
+    w_force: float = 0.1
+    w_rate: float = 0.1
+    w_omega: float = 0.1
+    w_omega_rate: float = 0.1
+    w_posture: float = 10.0
+    unit_quaternion_constraint: bool = False
+    tol: float = 1e-6
+    constr_viol_tol: float = 1e-8
+    mu_strategy: str = "adaptive"
+    print_level: int = 0
+    extra_ipopt: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.hessian not in HESSIANS:
+            raise InputError(f"hessian: expected 'exact' or 'limited-memory', got {self.hessian!r}")
+        if self.objective not in ("regularised", "zero"):
+            raise InputError(f"objective: expected 'regularised' or 'zero', got {self.objective!r}")
+        if not isinstance(self.max_iter, int) or self.max_iter < 0:
+            raise InputError(f"max iterations: expected a whole number ≥ 0, got {self.max_iter!r}")
+
+
+STATUS_OF_IPOPT = {0: "optimal", 1: "acceptable", -1: "max_iter", 2: "infeasible",
+                   5: "cancelled", -4: "max_iter", -5: "max_iter"}
+
+
+@dataclass
+class SolveResult:
+    """Outcome of a solve.  Arrays: ``t`` (K,) s, ``x`` (K, 25), ``u`` (K−1, 12) N,
+    ``contact`` (K, 4) bool; ``violations`` maps each constraint group (and "bounds")
+    to its largest unscaled violation."""
+
+    status: str
+    ipopt_status: int
+    ipopt_message: str
+    message: str
+    iterations: int
+    solve_seconds: float
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    contact: np.ndarray
+    violations: dict
+    objective: float = 0.0
+    n_variables: int = 0
+    n_constraints: int = 0
+    jac_nnz: int = 0
+    hess_nnz: int = 0
+
+    @property
+    def converged(self) -> bool:
+        return self.status in ("optimal", "acceptable")
+
+    @property
+    def max_violation(self) -> float:
+        return max(self.violations.values()) if self.violations else 0.0
+
+
+class QuadrupedNLP:
+    """The trajectory optimisation problem of a scenario, as a cyipopt problem object."""
+
+    def __init__(self, scenario: Scenario, options: SolveOptions = SolveOptions()):
+        check_gait(scenario)
+        self.scenario = scenario
+        self.options = options
+        self.model = model = scenario.model
+        timing = scenario.timing
+        self.dt = dt = timing.dt
+        self.K = K = timing.n_knots
+        self.lay = lay = Layout(K)
+        self.n = lay.n
+        self.contact = scenario.grid.knot_contacts()
+        self.q_start = scenario.initial.quat
+        q_goal = scenario.final.quat
+        if q_goal @ self.q_start < 0.0:
+            q_goal = -q_goal
+        self.q_goal = q_goal
+        self.groups: list[Group] = [Dynamics(lay, model, dt), FinalOrientation(lay, q_goal),
+                                    NoSlip(lay, self.contact), Friction(lay, self.contact, model.friction),
+                                    Kinematics(lay, model)]
+        if options.unit_quaternion_constraint:
+            self.groups.append(UnitQuaternion(lay))
+        self.offsets = np.cumsum([0] + [g.n for g in self.groups])
+        self.m = int(self.offsets[-1])
+        cl, cu = zip(*(g.bounds() for g in self.groups))
+        self.cl, self.cu = np.concatenate(cl), np.concatenate(cu)
+        w = (0.0,) * 5 if options.objective == "zero" else (
+            options.w_force, options.w_rate, options.w_omega, options.w_omega_rate, options.w_posture)
+        self.q_ref = srbd.slerp(self.q_start, self.q_goal, np.linspace(0.0, 1.0, K))
+        self.reg = Regulariser(lay, model, dt, *w, q_ref=self.q_ref)
+        # Declared structures.
+        jr, jc = [], []
+        for off, g in zip(self.offsets, self.groups):
+            for b in g.jac.values():
+                jr.append(b.rows() + off)
+                jc.append(b.cols())
+        self.jac = Assembler(np.concatenate(jr), np.concatenate(jc), self.n)
+        hr, hc = [self.reg.h_rows], [self.reg.h_cols]
+        for g in self.groups:
+            for b in g.hess.values():
+                hr.append(b.rows())
+                hc.append(b.cols())
+        self.hess = Assembler(np.concatenate(hr), np.concatenate(hc), self.n, lower=True)
+        self.lb, self.ub = self._variable_bounds()
+        self.iterations = 0
+        self.progress: Callable | None = None
+        self.should_stop: Callable | None = None
+
+    # Bounds and the initial guess ---------------------------------------------------
+    def _variable_bounds(self):
+        K, model = self.K, self.model
+        sc = self.scenario
+        xl = np.full((K, NX), -INF)
+        xu = np.full((K, NX), INF)
+        feet_l = xl[:, FEET].reshape(K, N_LEGS, 3)
+        feet_u = xu[:, FEET].reshape(K, N_LEGS, 3)
+        feet_l[:, :, 2] = 0.0
+        feet_u[:, :, 2] = np.where(self.contact, 0.0, INF)
+        start = np.concatenate([sc.initial.position, np.zeros(3), self.q_start, np.zeros(3),
+                                model.stance(sc.initial.position, self.q_start).ravel()])
+        xl[0] = xu[0] = start
+        for sl, val in ((P, sc.final.position), (V, np.zeros(3)),
+                        (FEET, model.stance(sc.final.position, self.q_goal).ravel())):
+            xl[-1, sl] = xu[-1, sl] = val
+        lim = model.force_limit
+        c = self.contact[:-1, :, None]
+        ul = np.where(c, np.array([-lim, -lim, 0.0]), 0.0).reshape(K - 1, NU)
+        uu = np.where(c, np.full(3, lim), 0.0).reshape(K - 1, NU)
+        return np.concatenate([xl.ravel(), ul.ravel()]), np.concatenate([xu.ravel(), uu.ravel()])
+
+    def initial_guess(self) -> np.ndarray:
+        """Base interpolated (position linearly, orientation by slerp), feet at the
+        nominal stance of the interpolated pose (held still through each contact
+        phase), the weight shared over the legs in contact."""
+        K, model, sc = self.K, self.model, self.scenario
+        s = np.linspace(0.0, 1.0, K)
+        p0, p1 = np.array(sc.initial.position), np.array(sc.final.position)
+        xs = np.zeros((K, NX))
+        xs[:, P] = p0 + s[:, None] * (p1 - p0)
+        tf = (K - 1) * self.dt
+        xs[1:-1, V] = (p1 - p0) / tf
+        q = srbd.slerp(self.q_start, self.q_goal, s)
+        xs[:, Q] = q
+        phi = srbd.quat_log(srbd.quat_mul(srbd.quat_conj(self.q_start), self.q_goal))
+        xs[:-1, W] = 2.0 * phi / tf
+        feet = xs[:, None, P] + np.einsum("kij,lj->kli", srbd.quat_to_rot(q), model.nominal_feet)
+        feet[:, :, 2] = 0.0
+        for i in range(N_LEGS):  # hold a foot still through each contact run
+            c = self.contact[:, i]
+            k = 0
+            while k < K:
+                if c[k]:
+                    e = k
+                    while e + 1 < K and c[e + 1]:
+                        e += 1
+                    anchor = 0 if k == 0 else (K - 1 if e == K - 1 else (k + e) // 2)
+                    feet[k:e + 1, i] = feet[anchor, i]
+                    k = e + 1
+                else:
+                    k += 1
+        xs[:, FEET] = feet.reshape(K, 12)
+        us = np.zeros((K - 1, N_LEGS, 3))
+        nc = self.contact[:-1].sum(axis=1)
+        us[:, :, 2] = np.where(self.contact[:-1], model.weight / np.maximum(nc, 1)[:, None], 0.0)
+        z = np.concatenate([xs.ravel(), us.ravel()])
+        return np.clip(z, self.lb, self.ub)
+
+    # cyipopt callbacks ---------------------------------------------------------------
+    def objective(self, z):
+        return self.reg.value(z)
+
+    def gradient(self, z):
+        return self.reg.gradient(z)
+
+    def constraints(self, z):
+        xs, us = self.lay.split(z)
+        return np.concatenate([g.values(xs, us) for g in self.groups])
+
+    def jacobianstructure(self):
+        return self.jac.rows, self.jac.cols
+
+    def jacobian(self, z):
+        xs, us = self.lay.split(z)
+        raw = np.concatenate([v for g in self.groups for v in g.jac_values(xs, us)])
+        return self.jac.values(raw)
+
+    def hessianstructure(self):
+        return self.hess.rows, self.hess.cols
+
+    def hessian(self, z, lagrange, obj_factor):
+        xs, us = self.lay.split(z)
+        parts = [obj_factor * self.reg.h_vals]
+        for off, g in zip(self.offsets, self.groups):
+            if g.hess:
+                parts.extend(g.hess_values(xs, us, lagrange[off:off + g.n]))
+        return self.hess.values(np.concatenate(parts))
+
+    def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
+                     regularization_size, alpha_du, alpha_pr, ls_trials):
+        self.iterations = int(iter_count)
+        if self.progress is not None:
+            self.progress(int(iter_count), float(inf_pr), float(inf_du))
+        if self.should_stop is not None and self.should_stop():
+            return False
+        return True
+
+    # Evaluation -----------------------------------------------------------------------
+    def violations(self, z) -> dict:
+        """Largest unscaled violation of each constraint group and of the variable bounds."""
+        xs, us = self.lay.split(z)
+        out = {}
+        for off, g in zip(self.offsets, self.groups):
+            c = g.values(xs, us)
+            lo, hi = self.cl[off:off + g.n], self.cu[off:off + g.n]
+            out[g.name] = float(np.max(np.maximum(lo - c, c - hi), initial=0.0))
+        out["bounds"] = float(np.max(np.maximum(self.lb - z, z - self.ub), initial=0.0))
+        return out
+
+
+def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: Callable | None = None,
+          should_stop: Callable[[], bool] | None = None, x0: np.ndarray | None = None) -> SolveResult:
+    """Solve a scenario.  ``progress(iteration, inf_pr, inf_du)`` is called every
+    iteration; ``should_stop()`` returning True cancels (IPOPT User_Requested_Stop)."""
+    import cyipopt
+
+    t_start = time.perf_counter()
+    nlp = QuadrupedNLP(scenario, options)
+    nlp.progress, nlp.should_stop = progress, should_stop
+    problem = cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=nlp, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
+    opts = {"sb": "yes", "print_level": options.print_level, "max_iter": options.max_iter,
+            "tol": options.tol, "constr_viol_tol": options.constr_viol_tol,
+            "hessian_approximation": options.hessian, "mu_strategy": options.mu_strategy,
+            # MUMPS's row/column scaling on top of its permuting scaling (IPOPT's default
+            # 77) doubled the iterations on long horizons; the permuting scaling alone is
+            # the fastest on every benchmark problem (BENCHMARKS.md).
+            "mumps_scaling": 0}
+    opts.update(options.extra_ipopt)
+    for k, v in opts.items():
+        problem.add_option(k, v)
+    z0 = nlp.initial_guess() if x0 is None else np.clip(x0, nlp.lb, nlp.ub)
+    z, info = problem.solve(z0)
+    seconds = time.perf_counter() - t_start
+    code = int(info["status"])
+    raw_msg = info["status_msg"]
+    ipopt_msg = raw_msg.decode() if isinstance(raw_msg, bytes) else str(raw_msg)
+    status = STATUS_OF_IPOPT.get(code, "failed")
+    viol = nlp.violations(z)
+    xs, us = nlp.lay.split(z)
+    log.info("solve %s: %s (%d), %d iterations, %.2f s", scenario.name, status, code, nlp.iterations, seconds)
+    return SolveResult(status=status, ipopt_status=code, ipopt_message=ipopt_msg,
+                       message=summary_message(status, nlp.iterations, seconds, viol, ipopt_msg),
+                       iterations=nlp.iterations, solve_seconds=seconds, t=scenario.timing.times,
+                       x=xs.copy(), u=us.copy(), contact=nlp.contact.copy(), violations=viol,
+                       objective=float(info["obj_val"]), n_variables=nlp.n, n_constraints=nlp.m,
+                       jac_nnz=nlp.jac.nnz, hess_nnz=nlp.hess.nnz)
