@@ -3,12 +3,15 @@
 Deliberately written apart from ``srbd`` and ``trajopt`` (own quaternion algebra, a
 plain loop over knots), so that it can catch their mistakes.  Two things are checked:
 
-* every constraint of the problem (start and goal, Euler dynamics with the exponential
-  quaternion step, unit quaternions, no slip, ground, forces, friction pyramid, foot
-  boxes), each as its largest unscaled violation;
+* every constraint of the problem (start and goal, the dynamics of the transcription
+  the result names: Euler with the exponential quaternion step, or "accurate", exact
+  translation and Hermite–Simpson rotation with the file's midpoints; unit
+  quaternions, no slip, ground, forces, friction pyramid, foot boxes), each as its
+  largest unscaled violation;
 * how physical the plan is beyond the Euler model: each step is integrated accurately
   (RK4, ``substeps`` per step, forces held, feet held) from ``x_k``, and compared with
-  ``x_{k+1}``; the largest position (m) and rotation (degrees) defects are reported.
+  ``x_{k+1}``; the largest position (m), rotation (degrees) and body-rate (rad/s)
+  defects are reported.
 """
 
 from __future__ import annotations
@@ -66,6 +69,8 @@ class CheckReport:
     pos_defect: np.ndarray  # (K-1,) m
     rot_defect_deg: np.ndarray  # (K-1,) degrees
     where: dict = field(default_factory=dict)
+    rate_defect: np.ndarray | None = None  # (K-1,) rad/s, largest component of ω
+    transcription: str = "euler"
 
     @property
     def passed(self) -> bool:
@@ -76,7 +81,8 @@ class CheckReport:
         return [k for k, v in self.violations.items() if v > self.tol]
 
     def lines(self) -> list[str]:
-        out = [f"{'constraint':<18} {'largest violation':>18}  verdict"]
+        out = [f"dynamics checked against the {self.transcription} transcription",
+               f"{'constraint':<18} {'largest violation':>18}  verdict"]
         for k, v in self.violations.items():
             where = f"  ({self.where[k]})" if k in self.where and v > self.tol else ""
             out.append(f"{k:<18} {v:>18.3e}  {'ok' if v <= self.tol else 'VIOLATED'}{where}")
@@ -85,6 +91,9 @@ class CheckReport:
         out.append(f"fidelity vs RK4: largest position defect {self.pos_defect[kp]:.3e} m (step {kp}), "
                    f"largest rotation defect {self.rot_defect_deg[kr]:.3f}° (step {kr}); "
                    f"medians {np.median(self.pos_defect):.2e} m, {np.median(self.rot_defect_deg):.3f}°")
+        if self.rate_defect is not None:
+            kw = int(np.argmax(self.rate_defect))
+            out.append(f"fidelity vs RK4: largest body-rate defect {self.rate_defect[kw]:.3e} rad/s (step {kw})")
         return out
 
 
@@ -101,6 +110,35 @@ def _body_rate(state, f, feet, mass, grav, inertia, inv):
     return np.concatenate([v, acc, qd, wd])
 
 
+def _accurate_residual(xk, xn, mid, f, feet, dt, mass, grav, inertia, inv):
+    """Residual (20,) of the accurate transcription over one step (see nlp/accurate.py):
+    exact translation under the held forces, Hermite–Simpson for (q, ω) with the
+    torque about the CoM where it is at 0, dt/2 and dt."""
+    p, v, q, w = xk[0:3], xk[3:6], xk[6:10], xk[10:13]
+    acc = f.sum(axis=0) / mass + np.array([0.0, 0.0, -grav])
+    qm, wm = mid[0:4], mid[4:7]
+    q1, w1 = xn[6:10], xn[10:13]
+
+    def rate(t, qq, ww):
+        c = p + v * t + 0.5 * acc * t * t
+        tau = np.zeros(3)
+        for i in range(4):
+            tau += np.cross(feet[i] - c, f[i])
+        r = _qrot(qq) * float(np.dot(qq, qq))  # the NLP's quadratic form for a non-unit q
+        return inv @ (r.T @ tau - np.cross(ww, inertia @ ww))
+
+    g0, gm, g1 = rate(0.0, q, w), rate(0.5 * dt, qm, wm), rate(dt, q1, w1)
+    psi1 = (w + 4.0 * wm + w1) / 6.0 + dt / 24.0 * np.cross(w, w1)
+    psim = (5.0 * w + 8.0 * wm - w1) / 24.0
+    return np.concatenate([
+        xn[0:3] - (p + v * dt + 0.5 * acc * dt * dt),
+        xn[3:6] - (v + acc * dt),
+        q1 - _qmul(q, _qexp(0.5 * dt * psi1)),
+        w1 - w - dt / 6.0 * (g0 + 4.0 * gm + g1),
+        wm - 0.5 * (w + w1) - dt / 8.0 * (g0 - g1),
+        qm - _qmul(q, _qexp(0.5 * dt * psim))])
+
+
 def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> CheckReport:
     """Re-evaluate a validated result (``results.validate_result``)."""
     a = d["arrays"]
@@ -112,6 +150,8 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
     nom, lo, hi = a["model.nominal_feet"], a["model.foot_lower"], a["model.foot_upper"]
     dt = float(d["dt"])
     K = x.shape[0]
+    transcription = d.get("transcription", "euler")
+    mid = a.get("mid")
     viol: dict[str, float] = {}
     where: dict[str, str] = {}
 
@@ -147,10 +187,14 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
         xk, xn = x[k], x[k + 1]
         f = u[k].reshape(4, 3)
         feet = xk[13:25].reshape(4, 3)
-        rate = _body_rate(xk[0:13], f, feet, mass, grav, inertia, inv)
-        euler = xk[0:13] + dt * rate
-        euler[6:10] = _qmul(xk[6:10], _qexp(0.5 * dt * xk[10:13]))
-        note("dynamics", np.abs(xn[0:13] - euler).max(), f"step {k}")
+        if transcription == "accurate":
+            res = _accurate_residual(xk, xn, mid[k], f, feet, dt, mass, grav, inertia, inv)
+            note("dynamics", np.abs(res).max(), f"step {k}")
+        else:
+            rate = _body_rate(xk[0:13], f, feet, mass, grav, inertia, inv)
+            euler = xk[0:13] + dt * rate
+            euler[6:10] = _qmul(xk[6:10], _qexp(0.5 * dt * xk[10:13]))
+            note("dynamics", np.abs(xn[0:13] - euler).max(), f"step {k}")
         # RK4 of the continuous dynamics over the step.
         s = xk[0:13].copy()
         h = dt / substeps
@@ -189,4 +233,5 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
     nxt = np.array(states_next)
     pos_def = np.linalg.norm(nxt[:, 0:3] - x[1:, 0:3], axis=1)
     rot_def = np.array([_qangle_deg(nxt[k, 6:10], x[k + 1, 6:10]) for k in range(K - 1)])
-    return CheckReport(viol, tol, pos_def, rot_def, where)
+    rate_def = np.abs(nxt[:, 10:13] - x[1:, 10:13]).max(axis=1)
+    return CheckReport(viol, tol, pos_def, rot_def, where, rate_def, transcription)

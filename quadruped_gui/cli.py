@@ -12,7 +12,7 @@ import threading
 import time
 
 from .errors import InputError
-from .scenario import HESSIANS
+from .scenario import HESSIANS, TRANSCRIPTIONS
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -31,6 +31,9 @@ def _solve_arguments(s: argparse.ArgumentParser) -> None:
                    help="default: the file's solver.hessian, else exact")
     s.add_argument("--max-iter", type=int, default=None,
                    help="IPOPT iteration limit (default: the file's solver.max_iter, else 500)")
+    s.add_argument("--transcription", choices=TRANSCRIPTIONS, default=None,
+                   help="dynamics scheme: euler (default) or accurate (exact translation, Hermite–Simpson "
+                        "rotation); default: the file's solver.transcription")
     s.add_argument("--objective", choices=("regularised", "zero"), default="regularised",
                    help="regularised (default) or the seed's zero objective")
     s.add_argument("--quiet", action="store_true", help="print only the summary line")
@@ -78,6 +81,8 @@ def _solve(args) -> int:
     kw["objective"] = args.objective
     if args.hessian is not None:
         kw["hessian"] = args.hessian
+    if args.transcription is not None:
+        kw["transcription"] = args.transcription
     if args.max_iter is not None:
         if args.max_iter < 0:
             raise InputError(f"--max-iter: must be ≥ 0, got {args.max_iter}")
@@ -85,7 +90,7 @@ def _solve(args) -> int:
     options = SolveOptions(**kw)
     t = scenario.timing
     print(f"{scenario.name}: {t.n_knots} knots, dt {t.dt:g} s, {t.n_cycles} cycles × "
-          f"{t.slots_per_cycle} slots; hessian {options.hessian}", flush=True)
+          f"{t.slots_per_cycle} slots; hessian {options.hessian}, transcription {options.transcription}", flush=True)
     stop = threading.Event()
     t0 = time.perf_counter()
 

@@ -2,7 +2,9 @@
 
 Arrays are stored as nested lists: ``x`` (K × 25: p, v, q scalar-first, ω body frame,
 p_LF, p_LH, p_RF, p_RH), ``u`` ((K−1) × 12: f_LF, f_LH, f_RF, f_RH world frame, N),
-``contact`` (K × 4 booleans), ``t`` (K,) s.  ``model`` holds the resolved robot, with
+``contact`` (K × 4 booleans), ``t`` (K,) s; ``transcription`` names the dynamics scheme
+("euler" when absent), and an "accurate" result adds ``mid`` ((K−1) × 7: the
+Hermite–Simpson midpoint ``[q_m, ω_m]`` of each step).  ``model`` holds the resolved robot, with
 the foot boxes in the body frame relative to the CoM, so that ``check`` needs nothing
 but this file.
 """
@@ -14,7 +16,7 @@ import os
 import numpy as np
 
 from .errors import InputError
-from .scenario import Scenario, load_validated, scenario_from_dict, write_json_atomic
+from .scenario import TRANSCRIPTIONS, Scenario, load_validated, scenario_from_dict, write_json_atomic
 from .srbd import NU, NX, N_LEGS, Model
 
 RESULT_FORMAT = "quadruped-gui/result@1"
@@ -58,14 +60,17 @@ def result_to_dict(scenario: Scenario, result, options=None) -> dict:
          "scenario": scenario.to_dict(), "model": resolved_model(scenario.model),
          "initial": scenario.initial.to_dict(), "final": scenario.final.to_dict(),
          "dt": scenario.timing.dt, "quaternion_step": "exp",
+         "transcription": getattr(result, "transcription", "euler"),
          "t": np.round(result.t, 12).tolist(), "x": result.x.tolist(), "u": result.u.tolist(),
          "contact": result.contact.astype(bool).tolist(),
          "violations": {k: float(v) for k, v in result.violations.items()},
          "problem": {"variables": result.n_variables, "constraints": result.n_constraints,
                      "jacobian_nonzeros": result.jac_nnz, "hessian_nonzeros": result.hess_nnz}}
+    if getattr(result, "mid", None) is not None:
+        d["mid"] = result.mid.tolist()  # (K−1) × 7: the accurate transcription's midpoints [q_m, ω_m]
     if options is not None:
         d["options"] = {"hessian": options.hessian, "max_iter": options.max_iter,
-                        "objective": options.objective}
+                        "objective": options.objective, "transcription": options.transcription}
     return d
 
 
@@ -99,6 +104,11 @@ def validate_result(d) -> dict:
     k = len(d["t"])
     arrays = {"t": _array(d, "t", (k,)), "x": _array(d, "x", (k, NX)), "u": _array(d, "u", (k - 1, NU)),
               "contact": _array(d, "contact", (k, N_LEGS), dtype=bool)}
+    transcription = d.get("transcription", "euler")
+    if transcription not in TRANSCRIPTIONS:
+        raise InputError(f"transcription: expected one of {', '.join(TRANSCRIPTIONS)}, got {transcription!r}")
+    if transcription == "accurate":
+        arrays["mid"] = _array(d, "mid", (k - 1, 7))
     m = d.get("model")
     if not isinstance(m, dict):
         raise InputError("model: missing")
@@ -115,6 +125,7 @@ def validate_result(d) -> dict:
     except InputError as e:
         raise InputError(f"scenario: {e}") from None
     out = dict(d)
+    out["transcription"] = transcription
     out["arrays"] = arrays
     out["scenario_obj"] = scn
     return out

@@ -146,10 +146,11 @@ def _pose(d, key: str) -> Pose:
 
 
 HESSIANS = ("exact", "limited-memory")
+TRANSCRIPTIONS = ("euler", "accurate")  # how the dynamics are discretised (see nlp/accurate.py)
 
 
 def solver_settings(d) -> dict:
-    """The optional ``solver`` object of a scenario: ``{"hessian", "max_iter"}``, validated."""
+    """The optional ``solver`` object of a scenario: ``{"hessian", "max_iter", "transcription"}``, validated."""
     d = _obj("solver", d)
     out = {}
     if "hessian" in d:
@@ -161,6 +162,11 @@ def solver_settings(d) -> dict:
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
             raise InputError(f"solver.max_iter: expected a whole number ≥ 0, got {v!r}")
         out["max_iter"] = v
+    if "transcription" in d:
+        if d["transcription"] not in TRANSCRIPTIONS:
+            raise InputError(f"solver.transcription: expected one of {', '.join(TRANSCRIPTIONS)}, "
+                             f"got {d['transcription']!r}")
+        out["transcription"] = d["transcription"]
     return out
 
 

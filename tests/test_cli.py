@@ -56,6 +56,20 @@ def test_check_passes_on_a_solved_example_and_fails_on_a_tampered_one(solved_run
     assert "FAIL" in stdout and "dynamics" in stdout.split("FAIL")[1] and "forces" in stdout.split("FAIL")[1]
 
 
+@pytest.mark.slow
+def test_solve_with_the_accurate_transcription_records_it_and_check_verifies_it(tmp_path):
+    out = tmp_path / "jump.result.json"
+    code, stdout, stderr = run_cli("solve", str(EXAMPLES / "jump.json"), "--transcription", "accurate",
+                                   "--quiet", "--out", str(out))
+    assert code == 0, stderr
+    assert "transcription accurate" in stdout
+    d = json.loads(out.read_text())
+    assert d["transcription"] == "accurate" and len(d["mid"]) == len(d["t"]) - 1
+    code, stdout, _ = run_cli("check", str(out))
+    assert code == 0, stdout
+    assert "against the accurate transcription" in stdout and "body-rate defect" in stdout
+
+
 def test_bad_input_exits_2_with_a_message(tmp_path, capsys):
     bad = tmp_path / "bad.json"
     bad.write_text('{"format": "quadruped-gui/scenario@1", "timing": {"total_time": 2}}')

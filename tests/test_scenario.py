@@ -119,8 +119,11 @@ def test_optional_solver_settings():
     s = scenario_from_dict(d)
     assert s.extra["solver"] == {"hessian": "limited-memory", "max_iter": 80}
     assert s.to_dict()["solver"] == {"hessian": "limited-memory", "max_iter": 80}
+    d["solver"] = {"transcription": "accurate"}
+    assert scenario_from_dict(d).extra["solver"] == {"transcription": "accurate"}
     for bad, words in (({"hessian": "bfgs"}, "solver.hessian"), ({"max_iter": -1}, "solver.max_iter"),
-                       ({"max_iter": 2.5}, "solver.max_iter"), ("fast", "solver: expected an object")):
+                       ({"max_iter": 2.5}, "solver.max_iter"), ("fast", "solver: expected an object"),
+                       ({"transcription": "rk4"}, "solver.transcription: expected one of euler, accurate")):
         d["solver"] = bad
         with pytest.raises(InputError, match=words):
             scenario_from_dict(d)

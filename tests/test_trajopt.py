@@ -39,15 +39,17 @@ def dense_jacobian(nlp, z):
     return sparse.coo_matrix((nlp.jacobian(z), nlp.jacobianstructure()), shape=(nlp.m, nlp.n)).toarray()
 
 
-@pytest.mark.parametrize("seed, unit_q, objective", [(0, False, "regularised"), (1, True, "regularised"),
-                                                     (2, False, "zero")])
-def test_whole_problem_jacobian_and_hessian_match_finite_differences(seed, unit_q, objective):
+@pytest.mark.parametrize("seed, unit_q, objective, transcription", [
+    (0, False, "regularised", "euler"), (1, True, "regularised", "euler"), (2, False, "zero", "euler"),
+    (4, False, "regularised", "accurate")])
+def test_whole_problem_jacobian_and_hessian_match_finite_differences(seed, unit_q, objective, transcription):
     scn = make_scenario(total_time=0.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot"],
                         goal=(1.2, 1.1, 0.45), goal_euler=(30.0, 5.0, -5.0))
-    nlp = QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=unit_q, objective=objective))
+    nlp = QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=unit_q, objective=objective,
+                                         transcription=transcription))
     rng = np.random.default_rng(seed)
     z = nlp.initial_guess() + 0.2 * rng.standard_normal(nlp.n)
-    z[nlp.lay.n_x:] *= 50.0  # forces of realistic size
+    z[nlp.lay.n_x:nlp.lay.n_xu] *= 50.0  # forces of realistic size
     lam = rng.standard_normal(nlp.m)
     sigma = 0.7
     eps = 1e-6
@@ -78,13 +80,14 @@ def test_whole_problem_jacobian_and_hessian_match_finite_differences(seed, unit_
     assert np.abs(jfd[~mask]).max(initial=0.0) < 1e-7
 
 
-GROUPS = ["dynamics", "final_orientation", "no_slip", "friction", "kinematics", "unit_quaternion"]
+GROUPS = [("euler", "dynamics"), ("accurate", "dynamics"), ("euler", "final_orientation"),
+          ("euler", "no_slip"), ("euler", "friction"), ("euler", "kinematics"), ("euler", "unit_quaternion")]
 
 
-def _group_problem():
+def _group_problem(transcription="euler"):
     scn = make_scenario(total_time=0.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot"],
                         goal=(1.2, 1.1, 0.45), goal_euler=(30.0, 5.0, -5.0))
-    return QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=True))
+    return QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=True, transcription=transcription))
 
 
 def _dense(blocks, raw, shape):
@@ -103,22 +106,23 @@ def _worst_block(blocks, err):
     return f"undeclared entry ({r}, {c})"
 
 
-@pytest.mark.parametrize("name", GROUPS)
-def test_group_derivatives_match_finite_differences(name):
-    nlp = _group_problem()
-    g = next(g for g in nlp.groups if g.name == name)
+@pytest.mark.parametrize("transcription, name", GROUPS, ids=[f"{t}-{n}" for t, n in GROUPS])
+def test_group_derivatives_match_finite_differences(transcription, name):
+    nlp = _group_problem(transcription)
+    gi = next(i for i, g in enumerate(nlp.groups) if g.name == name)
+    g = nlp.groups[gi]
     assert g.n > 0
     rng = np.random.default_rng(3)
     z = nlp.initial_guess() + 0.2 * rng.standard_normal(nlp.n)
-    z[nlp.lay.n_x:] *= 50.0  # forces of realistic size
+    z[nlp.lay.n_x:nlp.lay.n_xu] *= 50.0  # forces of realistic size
     lam = rng.standard_normal(g.n)
     eps = 1e-6
 
-    def values(z):
-        return g.values(*nlp.lay.split(z))
+    def args(z):
+        return nlp._args(z)[gi]
 
     def jac(z):
-        return _dense(g.jac, g.jac_values(*nlp.lay.split(z)), (g.n, nlp.n))
+        return _dense(g.jac, g.jac_values(*args(z)), (g.n, nlp.n))
 
     j = jac(z)
     jfd = np.zeros_like(j)
@@ -126,14 +130,14 @@ def test_group_derivatives_match_finite_differences(name):
     for k in range(nlp.n):
         d = np.zeros(nlp.n)
         d[k] = eps
-        jfd[:, k] = (values(z + d) - values(z - d)) / (2 * eps)
+        jfd[:, k] = (g.values(*args(z + d)) - g.values(*args(z - d))) / (2 * eps)
         if g.hess:
             hfd[:, k] = (jac(z + d).T @ lam - jac(z - d).T @ lam) / (2 * eps)
     tol = 1e-6 * max(1.0, np.abs(jfd).max())
     err = j - jfd
     assert np.abs(err).max() <= tol, f"{name} Jacobian: {_worst_block(g.jac, err)} off by {np.abs(err).max():.3g}"
     if g.hess:
-        a = _dense(g.hess, g.hess_values(*nlp.lay.split(z), lam), (nlp.n, nlp.n))
+        a = _dense(g.hess, g.hess_values(*args(z), lam), (nlp.n, nlp.n))
         h = a + a.T - np.diag(np.diag(a))
     else:
         h = np.zeros_like(hfd)
@@ -314,6 +318,8 @@ def test_infeasible_gait_is_reported_with_the_violated_group():
 def test_solve_options_validation():
     with pytest.raises(InputError, match="hessian"):
         SolveOptions(hessian="bfgs")
+    with pytest.raises(InputError, match="transcription"):
+        SolveOptions(transcription="trapezoid")
     with pytest.raises(InputError, match="max iterations"):
         SolveOptions(max_iter=-1)
 
@@ -330,3 +336,30 @@ def test_report_examples_solve_to_optimal_and_pass_check(name):
     rep = checked(scn, r)
     assert rep.passed, rep.lines()
     assert max(r.violations.values()) <= 1e-6
+
+
+@pytest.mark.slow
+def test_accurate_transcription_matches_rk4_and_passes_check_against_its_own_scheme():
+    scn = make_scenario(total_time=1.0, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot", "trot"],
+                        goal=(1.3, 1.1, 0.42), goal_euler=(20.0, 0.0, 0.0))
+    euler = solve(scn)
+    r = solve(scn, SolveOptions(transcription="accurate"))
+    assert r.status == "optimal", r.message
+    assert r.transcription == "accurate" and r.mid.shape == (scn.timing.n_knots - 1, 7)
+    d = json.loads(json.dumps(result_to_dict(scn, r, SolveOptions(transcription="accurate"))))
+    assert d["transcription"] == "accurate" and d["options"]["transcription"] == "accurate"
+    rep = check_result(validate_result(d))
+    assert rep.passed, rep.lines()
+    assert rep.transcription == "accurate"
+    # the target: ≤ 1 mm, 0.1° and 0.01 rad/s per step against fine RK4 (Euler is far off)
+    assert rep.pos_defect.max() <= 1e-3 and rep.rot_defect_deg.max() <= 0.1 and rep.rate_defect.max() <= 0.01
+    rep_e = checked(scn, euler)
+    assert rep_e.pos_defect.max() > 10 * max(rep.pos_defect.max(), 1e-4)
+    # checked against the other scheme, the same plan violates the dynamics
+    d["transcription"] = "euler"
+    wrong = check_result(validate_result(d))
+    assert "dynamics" in wrong.violated
+    # and a tampered midpoint is caught
+    d["transcription"] = "accurate"
+    d["mid"][3][4] += 0.01
+    assert "dynamics" in check_result(validate_result(d)).violated

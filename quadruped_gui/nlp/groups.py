@@ -32,6 +32,7 @@ class Group:
 
     name = "group"
     n = 0
+    needs_mid = False  # True: the methods also take the midpoint variables ys after us
 
     def __init__(self):
         self.jac: dict[str, Block] = {}

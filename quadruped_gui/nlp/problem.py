@@ -24,10 +24,11 @@ import numpy as np
 from .. import srbd
 from ..errors import InputError
 from ..results import summary_message
-from ..scenario import HESSIANS, Scenario, check_gait
+from ..scenario import HESSIANS, TRANSCRIPTIONS, Scenario, check_gait
 from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
 from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser,
                      UnitQuaternion)
+from .accurate import N_MID, AccurateDynamics, mid_guess
 from .sparse import INF, Assembler, Layout
 
 log = logging.getLogger(__name__)
@@ -44,6 +45,7 @@ class SolveOptions:
     """
 
     hessian: str = "exact"  # or "limited-memory"
+    transcription: str = "euler"  # or "accurate" (exact translation, Hermite–Simpson rotation)
     max_iter: int = 500
     objective: str = "regularised"
     w_force: float = 0.1
@@ -61,6 +63,9 @@ class SolveOptions:
     def __post_init__(self):
         if self.hessian not in HESSIANS:
             raise InputError(f"hessian: expected 'exact' or 'limited-memory', got {self.hessian!r}")
+        if self.transcription not in TRANSCRIPTIONS:
+            raise InputError(f"transcription: expected one of {', '.join(TRANSCRIPTIONS)}, "
+                             f"got {self.transcription!r}")
         if self.objective not in ("regularised", "zero"):
             raise InputError(f"objective: expected 'regularised' or 'zero', got {self.objective!r}")
         if not isinstance(self.max_iter, int) or self.max_iter < 0:
@@ -93,6 +98,8 @@ class SolveResult:
     n_constraints: int = 0
     jac_nnz: int = 0
     hess_nnz: int = 0
+    transcription: str = "euler"
+    mid: np.ndarray | None = None  # (K−1, 7) midpoint [q_m, ω_m] of the accurate transcription
 
     @property
     def converged(self) -> bool:
@@ -114,7 +121,8 @@ class QuadrupedNLP:
         timing = scenario.timing
         self.dt = dt = timing.dt
         self.K = K = timing.n_knots
-        self.lay = lay = Layout(K)
+        accurate = options.transcription == "accurate"
+        self.lay = lay = Layout(K, N_MID if accurate else 0)
         self.n = lay.n
         self.contact = scenario.grid.knot_contacts()
         self.q_start = scenario.initial.quat
@@ -122,7 +130,8 @@ class QuadrupedNLP:
         if q_goal @ self.q_start < 0.0:
             q_goal = -q_goal
         self.q_goal = q_goal
-        self.groups: list[Group] = [Dynamics(lay, model, dt), FinalOrientation(lay, q_goal),
+        dynamics = AccurateDynamics(lay, model, dt) if accurate else Dynamics(lay, model, dt)
+        self.groups: list[Group] = [dynamics, FinalOrientation(lay, q_goal),
                                     NoSlip(lay, self.contact), Friction(lay, self.contact, model.friction),
                                     Kinematics(lay, model)]
         if options.unit_quaternion_constraint:
@@ -173,7 +182,9 @@ class QuadrupedNLP:
         c = self.contact[:-1, :, None]
         ul = np.where(c, np.array([-lim, -lim, 0.0]), 0.0).reshape(K - 1, NU)
         uu = np.where(c, np.full(3, lim), 0.0).reshape(K - 1, NU)
-        return np.concatenate([xl.ravel(), ul.ravel()]), np.concatenate([xu.ravel(), uu.ravel()])
+        yl = np.full(self.lay.n - self.lay.n_xu, -INF)
+        return (np.concatenate([xl.ravel(), ul.ravel(), yl]),
+                np.concatenate([xu.ravel(), uu.ravel(), -yl]))
 
     def initial_guess(self) -> np.ndarray:
         """Base interpolated (position linearly, orientation by slerp), feet at the
@@ -210,6 +221,8 @@ class QuadrupedNLP:
         nc = self.contact[:-1].sum(axis=1)
         us[:, :, 2] = np.where(self.contact[:-1], model.weight / np.maximum(nc, 1)[:, None], 0.0)
         z = np.concatenate([xs.ravel(), us.ravel()])
+        if self.lay.n_mid:
+            z = np.concatenate([z, mid_guess(xs).ravel()])
         return np.clip(z, self.lb, self.ub)
 
     # cyipopt callbacks ---------------------------------------------------------------
@@ -219,27 +232,31 @@ class QuadrupedNLP:
     def gradient(self, z):
         return self.reg.gradient(z)
 
-    def constraints(self, z):
+    def _args(self, z):
+        """Per group, the variables its methods take: ``(xs, us)``, or ``(xs, us, ys)``."""
         xs, us = self.lay.split(z)
-        return np.concatenate([g.values(xs, us) for g in self.groups])
+        full = (xs, us, self.lay.split_mid(z))
+        return [full if g.needs_mid else full[:2] for g in self.groups]
+
+    def constraints(self, z):
+        return np.concatenate([g.values(*a) for g, a in zip(self.groups, self._args(z), strict=True)])
 
     def jacobianstructure(self):
         return self.jac.rows, self.jac.cols
 
     def jacobian(self, z):
-        xs, us = self.lay.split(z)
-        raw = np.concatenate([v for g in self.groups for v in g.jac_values(xs, us)])
+        args = self._args(z)
+        raw = np.concatenate([v for g, a in zip(self.groups, args, strict=True) for v in g.jac_values(*a)])
         return self.jac.values(raw)
 
     def hessianstructure(self):
         return self.hess.rows, self.hess.cols
 
     def hessian(self, z, lagrange, obj_factor):
-        xs, us = self.lay.split(z)
         parts = [obj_factor * self.reg.h_vals]
-        for off, g in zip(self.offsets, self.groups):
+        for off, g, a in zip(self.offsets, self.groups, self._args(z)):
             if g.hess:
-                parts.extend(g.hess_values(xs, us, lagrange[off:off + g.n]))
+                parts.extend(g.hess_values(*a, lagrange[off:off + g.n]))
         return self.hess.values(np.concatenate(parts))
 
     def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
@@ -254,10 +271,9 @@ class QuadrupedNLP:
     # Evaluation -----------------------------------------------------------------------
     def violations(self, z) -> dict:
         """Largest unscaled violation of each constraint group and of the variable bounds."""
-        xs, us = self.lay.split(z)
         out = {}
-        for off, g in zip(self.offsets, self.groups):
-            c = g.values(xs, us)
+        for off, g, a in zip(self.offsets, self.groups, self._args(z)):
+            c = g.values(*a)
             lo, hi = self.cl[off:off + g.n], self.cu[off:off + g.n]
             out[g.name] = float(np.max(np.maximum(lo - c, c - hi), initial=0.0))
         out["bounds"] = float(np.max(np.maximum(self.lb - z, z - self.ub), initial=0.0))
@@ -284,6 +300,8 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
         problem.add_option(k, v)
+    if x0 is not None and nlp.lay.n_mid and len(x0) == nlp.lay.n_xu:  # a start without midpoints
+        x0 = np.concatenate([x0, mid_guess(nlp.lay.split(np.asarray(x0, float))[0]).ravel()])
     z0 = nlp.initial_guess() if x0 is None else np.clip(x0, nlp.lb, nlp.ub)
     z, info = problem.solve(z0)
     seconds = time.perf_counter() - t_start
@@ -299,4 +317,5 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
                        iterations=nlp.iterations, solve_seconds=seconds, t=scenario.timing.times,
                        x=xs.copy(), u=us.copy(), contact=nlp.contact.copy(), violations=viol,
                        objective=float(info["obj_val"]), n_variables=nlp.n, n_constraints=nlp.m,
-                       jac_nnz=nlp.jac.nnz, hess_nnz=nlp.hess.nnz)
+                       jac_nnz=nlp.jac.nnz, hess_nnz=nlp.hess.nnz, transcription=options.transcription,
+                       mid=nlp.lay.split_mid(z).copy() if nlp.lay.n_mid else None)

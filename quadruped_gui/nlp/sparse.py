@@ -95,12 +95,16 @@ class Assembler:
 
 
 class Layout:
-    """Index arithmetic of ``z``: state ``x_k`` at ``25k``, force ``u_k`` at ``25K + 12k``."""
+    """Index arithmetic of ``z``: state ``x_k`` at ``25k``, force ``u_k`` at ``25K + 12k``
+    and, for a transcription with midpoint variables (``n_mid`` per interval), the
+    midpoint ``y_k`` at ``37K − 12 + n_mid k``."""
 
-    def __init__(self, n_knots: int):
+    def __init__(self, n_knots: int, n_mid: int = 0):
         self.K = n_knots
+        self.n_mid = n_mid
         self.n_x = NX * n_knots
-        self.n = self.n_x + NU * (n_knots - 1)
+        self.n_xu = self.n_x + NU * (n_knots - 1)
+        self.n = self.n_xu + n_mid * (n_knots - 1)
 
     def x(self, k, offset: int = 0) -> np.ndarray:
         return NX * np.asarray(k) + offset
@@ -108,6 +112,13 @@ class Layout:
     def u(self, k, offset: int = 0) -> np.ndarray:
         return self.n_x + NU * np.asarray(k) + offset
 
+    def mid(self, k, offset: int = 0) -> np.ndarray:
+        return self.n_xu + self.n_mid * np.asarray(k) + offset
+
     def split(self, z: np.ndarray):
         """``xs`` (K, 25), ``us`` (K−1, 12) views of ``z``."""
-        return z[:self.n_x].reshape(self.K, NX), z[self.n_x:].reshape(self.K - 1, NU)
+        return z[:self.n_x].reshape(self.K, NX), z[self.n_x:self.n_xu].reshape(self.K - 1, NU)
+
+    def split_mid(self, z: np.ndarray) -> np.ndarray:
+        """The midpoint variables (K−1, n_mid) of ``z`` (an empty (K−1, 0) without them)."""
+        return z[self.n_xu:].reshape(self.K - 1, self.n_mid)
