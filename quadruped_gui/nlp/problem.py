@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import srbd
 from ..errors import InputError
+from ..reach import check_reach
 from ..results import summary_message
 from ..scenario import HESSIANS, TRANSCRIPTIONS, Scenario, check_gait
 from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
@@ -115,6 +116,7 @@ class QuadrupedNLP:
 
     def __init__(self, scenario: Scenario, options: SolveOptions = SolveOptions()):
         check_gait(scenario)
+        check_reach(scenario)
         self.scenario = scenario
         self.options = options
         self.model = model = scenario.model

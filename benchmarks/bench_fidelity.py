@@ -1,0 +1,120 @@
+"""Euler vs accurate transcription: iterations, time and fidelity against fine RK4.
+
+    python benchmarks/bench_fidelity.py              # examples + other scenarios, 3 repeats, + 20 s trot
+    python benchmarks/bench_fidelity.py --repeats 1 --no-long
+
+For every scenario both transcriptions are solved (default settings otherwise), one
+after the other in the same process, ``--repeats`` times each; times are medians and
+the ratio is accurate / Euler of the medians.  The defects are ``check``'s: each step
+integrated by RK4 (20 substeps, forces and feet held) from the plan's state, compared
+with the plan's next state — position (mm), rotation (°), body rate (rad/s), the
+largest over the steps.  The target for accurate is ≤ 1 mm, 0.1°, 0.01 rad/s at ≤ 2×
+the Euler time.  Last, the 20 s trot at dt = 0.01 solved with accurate in a fresh
+process (time, iterations, peak resident memory).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from bench_solver import SMALL_ROBOT, VARIETY, _scn, examples, fidelity, trot  # noqa: E402
+from quadruped_gui.trajopt import SolveOptions, solve  # noqa: E402
+
+HEAVY_ROBOT = {"mass": 60.0, "body_size": [1.2, 0.6, 0.2],
+               "inertia": {"xx": 2.0, "yy": 7.4, "zz": 8.8, "xy": 0, "xz": 0, "yz": 0},
+               "feet": {"lf_xy": [0.4, 0.22], "leg_height": 0.45, "lf_to_lh": 0.8, "lf_to_rf": 0.44}}
+
+MORE = [
+    lambda: _scn("12 kg robot, pronk, turn 45°", 2, 1, 0.25, 0.05, ["jump"] * 2, (1, 1, 0.3), (1.6, 1.2, 0.3),
+                 goal_euler=(45, 0, 0), model=SMALL_ROBOT),
+    lambda: _scn("60 kg robot, walk, turn -30°", 3, 1.5, 0.1, 0.05, ["walk"] * 2, (1, 1, 0.55), (1.8, 1.3, 0.55),
+                 goal_euler=(-30, 0, 0), model=HEAVY_ROBOT),
+    lambda: _scn("pitched and rolled goal (0°, 12°, 10°), trot", 2, 1, 0.25, 0.05, ["trot"] * 2, (1, 1, 0.42),
+                 (1.3, 1, 0.40), goal_euler=(0, 12, 10)),
+    lambda: _scn("bound 1.5 m at dt 0.1", 2, 1, 0.1, 0.1, ["run"] * 2, (1, 1, 0.42), (2.5, 1, 0.42)),
+]
+
+
+def scenarios():
+    return [(s, "example") for s in examples()] + [(make(), "other") for make in VARIETY + MORE]
+
+
+def row(scn, repeats: int) -> str:
+    runs = {"euler": [], "accurate": []}
+    last = {}
+    for _ in range(repeats):
+        for tr in runs:
+            r = solve(scn, SolveOptions(transcription=tr))
+            runs[tr].append(r.solve_seconds)
+            last[tr] = r
+    cells = []
+    for tr in runs:
+        r = last[tr]
+        rep = fidelity(scn, r)
+        status = "" if r.status == "optimal" else f" ({r.status})"
+        cells.append(f"{r.iterations}{status} | {statistics.median(runs[tr]):.2f} | "
+                     f"{1000 * rep.pos_defect.max():.3g} | {rep.rot_defect_deg.max():.3g} | {rep.rate_defect.max():.3g}")
+    ratio = statistics.median(runs["accurate"]) / statistics.median(runs["euler"])
+    return f"| {scn.name} | {scn.timing.n_knots} | {scn.timing.dt:g} | " + " | ".join(cells) + f" | {ratio:.2f} |"
+
+
+def table(repeats: int):
+    print(f"### Euler vs accurate (default settings; median of {repeats} solves each, in one run)\n")
+    print("| scenario | K | dt | Euler iterations | Euler s | Euler mm | Euler ° | Euler rad/s "
+          "| accurate iterations | accurate s | accurate mm | accurate ° | accurate rad/s | time ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for scn, _kind in scenarios():
+        print(row(scn, repeats), flush=True)
+    print()
+
+
+_CHILD = r"""
+import json, resource, sys
+sys.path.insert(0, sys.argv[1])
+from quadruped_gui.scenario import scenario_from_dict
+from quadruped_gui.trajopt import SolveOptions, solve
+scn = scenario_from_dict(json.loads(sys.argv[2]))
+r = solve(scn, SolveOptions(transcription=sys.argv[3]))
+print(json.dumps({"status": r.status, "iterations": r.iterations, "seconds": r.solve_seconds,
+                  "n": r.n_variables, "m": r.n_constraints, "viol": r.max_violation,
+                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def table_long():
+    print("### 20 s trot at dt = 0.01 (K = 2001), one solve each in a fresh process\n")
+    print("| transcription | variables | constraints | status | iterations | wall s | largest violation | peak memory MB |")
+    print("|---|---|---|---|---|---|---|---|")
+    for tr in ("euler", "accurate"):
+        p = subprocess.run([sys.executable, "-c", _CHILD, str(ROOT), json.dumps(trot(20.0, 0.01)), tr],
+                           capture_output=True, text=True)
+        if p.returncode != 0:
+            print(f"| {tr} | failed: {p.stderr.strip().splitlines()[-1]} |")
+            continue
+        d = json.loads(p.stdout.strip().splitlines()[-1])
+        print(f"| {tr} | {d['n']} | {d['m']} | {d['status']} | {d['iterations']} | {d['seconds']:.1f} | "
+              f"{d['viol']:.1e} | {d['peak_mb']:.0f} |", flush=True)
+    print()
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--no-long", action="store_true")
+    args = ap.parse_args()
+    table(args.repeats)
+    if not args.no_long:
+        table_long()
+
+
+if __name__ == "__main__":
+    main()
