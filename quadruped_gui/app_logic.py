@@ -141,7 +141,7 @@ def outcome_text(result: dict) -> str:
     from .trajopt import summary_message  # numpy only; cyipopt is imported by solve()
     return summary_message(result.get("status", "failed"), int(result.get("iterations", 0) or 0),
                            result.get("solve_seconds"), result.get("violations") or {},
-                           result.get("ipopt_message", ""))
+                           result.get("ipopt_message", ""), result.get("failure"))
 
 
 # --------------------------------------------------------------------------------------

@@ -22,26 +22,48 @@ from .srbd import NU, NX, N_LEGS, Model
 RESULT_FORMAT = "quadruped-gui/result@1"
 
 
+def failure_words(failure: dict | None) -> str:
+    """Where the largest violation of a failed solve is, in words:
+    ``0.28 m/s (dynamics, at t = 1.20 s)``, ``0.05 m (kinematics, leg LF, at t = 0.85 s)``."""
+    if not failure or failure.get("group") is None:
+        return "none"
+    unit = f" {failure['unit']}" if failure.get("unit") else ""
+    leg = f", leg {failure['leg']}" if failure.get("leg") else ""
+    where = f", at t = {failure['t']:.2f} s" if isinstance(failure.get("t"), (int, float)) else ""
+    return f"{failure['value']:.2g}{unit} ({failure['group'].replace('_', ' ')}{leg}{where})"
+
+
 def summary_message(status: str, iterations: int, seconds: float | None, violations: dict,
-                    ipopt_msg: str = "") -> str:
-    """The plain-words sentence on how a solve ended (shown by the CLI and the GUI)."""
+                    ipopt_msg: str = "", failure: dict | None = None) -> str:
+    """The plain-words sentence on how a solve ended (shown by the CLI and the GUI).
+
+    ``failure`` (a ``SolveResult.failure``: group, t, leg, value, unit, hint) names
+    where the largest violation of an unconverged solve is, and why where a simple
+    bound explains it."""
     violations = {k: float(v) for k, v in (violations or {}).items() if isinstance(v, (int, float))}
     took = f" ({seconds:.2f} s)" if isinstance(seconds, (int, float)) else ""
     worst = max(violations, key=violations.get) if violations else None
-    worst_txt = f"{worst.replace('_', ' ')} {violations[worst]:.2g}" if worst else "none"
+    located = bool(failure and failure.get("group"))
+    if located:
+        worst_txt = failure_words(failure)
+    else:
+        worst_txt = f"{worst.replace('_', ' ')} {violations[worst]:.2g}" if worst else "none"
+    hint = f" Hint: {failure['hint']}." if located and failure.get("hint") else ""
+    colon = "" if located else ":"
     if status == "optimal":
         return f"Converged: a feasible motion in {iterations} iterations{took}."
     if status == "acceptable":
         return (f"Converged to IPOPT's acceptable level in {iterations} iterations{took}; "
                 f"largest violation {worst_txt}.")
     if status == "max_iter":
-        return f"Not converged after {iterations} iterations; largest violation: {worst_txt}."
+        return f"Not converged after {iterations} iterations; largest violation{colon} {worst_txt}.{hint}"
     if status == "infeasible":
         return (f"No feasible motion found (IPOPT: locally infeasible) after {iterations} iterations; "
-                f"most violated: {worst_txt}. Check the gait, the timing and the goal.")
+                f"most violated{colon} {worst_txt}.{hint} Check the gait, the timing and the goal.")
     if status == "cancelled":
         return f"Cancelled after {iterations} iterations."
-    return f"IPOPT failed after {iterations} iterations: {ipopt_msg or 'unknown reason'} (largest violation: {worst_txt})."
+    return (f"IPOPT failed after {iterations} iterations: {ipopt_msg or 'unknown reason'} "
+            f"(largest violation{colon} {worst_txt}).{hint}")
 
 
 def resolved_model(model: Model) -> dict:
@@ -66,6 +88,8 @@ def result_to_dict(scenario: Scenario, result, options=None) -> dict:
          "violations": {k: float(v) for k, v in result.violations.items()},
          "problem": {"variables": result.n_variables, "constraints": result.n_constraints,
                      "jacobian_nonzeros": result.jac_nnz, "hessian_nonzeros": result.hess_nnz}}
+    if getattr(result, "failure", None):
+        d["failure"] = dict(result.failure)  # where the largest violation of an unconverged solve is
     if getattr(result, "mid", None) is not None:
         d["mid"] = result.mid.tolist()  # (K−1) × 7: the accurate transcription's midpoints [q_m, ω_m]
     if options is not None:

@@ -205,6 +205,11 @@ class AccurateDynamics(Group):
         c[:, R_Q_MID:R_Q_MID + 4] = q["m"] - srbd.quat_mul(x0[:, Q], em)
         return c.ravel()
 
+    def locate(self, row):
+        j = row % NROWS
+        unit = ("m" if j < R_V else "m/s" if j < R_Q else "" if j < R_W else "rad/s" if j < R_Q_MID else "")
+        return row // NROWS, None, unit
+
     def jac_parts(self, xs, us, ys):
         h, m = self.dt, self.model
         pos, q, w, feet = self._args(xs, us, ys)

@@ -53,6 +53,10 @@ class Group:
     def jac_values(self, xs, us) -> list[np.ndarray]:
         return take_blocks(self.jac, self.jac_parts(xs, us), self.name)
 
+    def locate(self, row: int) -> tuple[int, int | None, str]:
+        """Where row ``row`` of the group acts: (knot or step k, leg or None, unit)."""
+        raise NotImplementedError
+
     def hess_values(self, xs, us, lam) -> list[np.ndarray]:
         return take_blocks(self.hess, self.hess_parts(xs, us, lam), self.name)
 
@@ -114,6 +118,10 @@ class Dynamics(Group):
         wdot = srbd.dynamics(m, x0, us)[:, W]
         c[:, W] = x1[:, W] - x0[:, W] - dt * wdot
         return c.ravel()
+
+    def locate(self, row):
+        j = row % NB
+        return row // NB, None, ("m" if j < 3 else "m/s" if j < 6 else "" if j < 10 else "rad/s")
 
     def jac_parts(self, xs, us):
         dt = self.dt
@@ -178,10 +186,14 @@ class FinalOrientation(Group):
         super().__init__()
         self.M = srbd.quat_left(srbd.quat_conj(q_goal))[1:, :]  # (3, 4)
         self.col = lay.x(lay.K - 1, Q0)
+        self.last = lay.K - 1
         self.jac = {"q": Block(np.array([0]), np.array([self.col]), 3, 4)}
 
     def values(self, xs, us):
         return self.M @ xs[-1, Q]
+
+    def locate(self, row):
+        return self.last, None, ""
 
     def jac_parts(self, xs, us):
         return {"q": self.M[None]}
@@ -204,6 +216,9 @@ class NoSlip(Group):
     def values(self, xs, us):
         feet = xs[:, FEET].reshape(-1, N_LEGS, 3)
         return (feet[self.k + 1, self.i, :2] - feet[self.k, self.i, :2]).ravel()
+
+    def locate(self, row):
+        return int(self.k[row // 2]), int(self.i[row // 2]), "m"
 
     def jac_parts(self, xs, us):
         return {"foot1": 1.0, "foot0": -1.0}
@@ -231,6 +246,9 @@ class Friction(Group):
     def values(self, xs, us):
         f = us.reshape(-1, N_LEGS, 3)[self.k, self.i]
         return (f @ self.M.T).ravel()
+
+    def locate(self, row):
+        return int(self.k[row // 4]), int(self.i[row // 4]), "N"
 
     def jac_parts(self, xs, us):
         return {"f": self.M[None]}
@@ -270,6 +288,9 @@ class Kinematics(Group):
         rot = srbd.quat_to_rot(xs[:, Q])
         return np.einsum("kji,klj->kli", rot, rel).ravel()
 
+    def locate(self, row):
+        return row // (3 * N_LEGS), (row % (3 * N_LEGS)) // 3, "m"
+
     def jac_parts(self, xs, us):
         rel = self._rel(xs)
         q = xs[:, Q]
@@ -306,6 +327,9 @@ class UnitQuaternion(Group):
     def values(self, xs, us):
         q = xs[self.k, Q]
         return np.einsum("ki,ki->k", q, q) - 1.0
+
+    def locate(self, row):
+        return int(self.k[row]), None, ""
 
     def jac_parts(self, xs, us):
         return {"q": 2.0 * xs[self.k, None, Q]}

@@ -30,6 +30,7 @@ from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
 from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser,
                      UnitQuaternion)
 from .accurate import N_MID, AccurateDynamics, mid_guess
+from .diagnose import hints, locate_failure
 from .sparse import INF, Assembler, Layout
 
 log = logging.getLogger(__name__)
@@ -101,6 +102,9 @@ class SolveResult:
     hess_nnz: int = 0
     transcription: str = "euler"
     mid: np.ndarray | None = None  # (K−1, 7) midpoint [q_m, ω_m] of the accurate transcription
+    # Not converged: where the largest violation is, {"group", "t" (s), "knot", "leg"
+    # ("LF"… or None), "value", "unit", "hint"}; None when converged.
+    failure: dict | None = None
 
     @property
     def converged(self) -> bool:
@@ -312,12 +316,16 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     ipopt_msg = raw_msg.decode() if isinstance(raw_msg, bytes) else str(raw_msg)
     status = STATUS_OF_IPOPT.get(code, "failed")
     viol = nlp.violations(z)
+    failure = None
+    if status not in ("optimal", "acceptable"):
+        failure = locate_failure(nlp, z)
+        failure["hint"] = hints(nlp, failure)
     xs, us = nlp.lay.split(z)
     log.info("solve %s: %s (%d), %d iterations, %.2f s", scenario.name, status, code, nlp.iterations, seconds)
     return SolveResult(status=status, ipopt_status=code, ipopt_message=ipopt_msg,
-                       message=summary_message(status, nlp.iterations, seconds, viol, ipopt_msg),
+                       message=summary_message(status, nlp.iterations, seconds, viol, ipopt_msg, failure),
                        iterations=nlp.iterations, solve_seconds=seconds, t=scenario.timing.times,
                        x=xs.copy(), u=us.copy(), contact=nlp.contact.copy(), violations=viol,
                        objective=float(info["obj_val"]), n_variables=nlp.n, n_constraints=nlp.m,
                        jac_nnz=nlp.jac.nnz, hess_nnz=nlp.hess.nnz, transcription=options.transcription,
-                       mid=nlp.lay.split_mid(z).copy() if nlp.lay.n_mid else None)
+                       mid=nlp.lay.split_mid(z).copy() if nlp.lay.n_mid else None, failure=failure)

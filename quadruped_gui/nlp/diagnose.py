@@ -1,0 +1,111 @@
+"""Where and why a solve did not converge: the largest violation's place, and hints.
+
+``locate_failure(nlp, z)`` finds the constraint group (or the variable bounds) with the
+largest unscaled violation and, inside it, the row: the time (s), the leg if the row
+belongs to one, and the size with its unit.  ``hints(nlp, failure)`` adds a sentence
+where a simple bound explains the failure: the distance the feet boxes let the body
+travel against the distance asked, or a flight (no foot on the ground) around the
+failing time.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..srbd import FEET0, LEGS, NU, NX, Q0, V0, W0
+
+
+def _bound_location(nlp, j: int) -> tuple[str, int, int | None, str]:
+    lay = nlp.lay
+    if j < lay.n_x:
+        k, off = divmod(j, NX)
+        if off >= FEET0:
+            return "bounds", k, (off - FEET0) // 3, "m"
+        unit = "m" if off < V0 else "m/s" if off < Q0 else "" if off < W0 else "rad/s"
+        return "bounds", k, None, unit
+    if j < lay.n_xu:
+        k, off = divmod(j - lay.n_x, NU)
+        return "bounds", k, off // 3, "N"
+    return "bounds", (j - lay.n_xu) // max(lay.n_mid, 1), None, ""
+
+
+def locate_failure(nlp, z: np.ndarray) -> dict:
+    """The largest violation of ``z``: ``{"group", "t" (s), "knot", "leg" (name or None),
+    "value", "unit"}`` (``hint`` is added by ``hints``)."""
+    best = ("bounds", -1, 0.0)
+    for off, g, a in zip(nlp.offsets, nlp.groups, nlp._args(z)):
+        c = g.values(*a)
+        viol = np.maximum(nlp.cl[off:off + g.n] - c, c - nlp.cu[off:off + g.n])
+        if viol.size and viol.max() > best[2]:
+            best = (g.name, int(np.argmax(viol)), float(viol.max()))
+    vb = np.maximum(nlp.lb - z, z - nlp.ub)
+    if vb.max() > best[2]:
+        best = ("bounds", int(np.argmax(vb)), float(vb.max()))
+    name, row, value = best
+    if row < 0:
+        return {"group": None, "t": None, "knot": None, "leg": None, "value": 0.0, "unit": "", "hint": ""}
+    if name == "bounds":
+        _, k, leg, unit = _bound_location(nlp, row)
+    else:
+        g = next(g for g in nlp.groups if g.name == name)
+        k, leg, unit = g.locate(row)
+    return {"group": name, "t": float(k * nlp.dt), "knot": int(k), "leg": None if leg is None else LEGS[leg],
+            "value": value, "unit": unit, "hint": ""}
+
+
+def _planted_phases(contact: np.ndarray) -> int | None:
+    """Fewest windows of knots covering the motion with some foot planted throughout each
+    (None when some knot has no foot on the ground)."""
+    if not contact.any(axis=1).all():
+        return None
+    count, common = 1, contact[0].copy()
+    for row in contact[1:]:
+        common &= row
+        if not common.any():
+            count += 1
+            common = row.copy()
+    return count
+
+
+def _flights(contact: np.ndarray) -> list[tuple[int, int]]:
+    """Runs of steps (k0, k1) with no foot on the ground at knots k0 … k1 − 1."""
+    air = ~contact[:-1].any(axis=1)
+    runs, k = [], 0
+    while k < len(air):
+        if air[k]:
+            e = k
+            while e + 1 < len(air) and air[e + 1]:
+                e += 1
+            runs.append((k, e + 1))
+            k = e + 1
+        else:
+            k += 1
+    return runs
+
+
+def hints(nlp, failure: dict) -> str:
+    """A sentence (or "") on a simple bound that explains the failure."""
+    sc, model, dt = nlp.scenario, nlp.model, nlp.dt
+    contact = nlp.contact
+    out = []
+    dist = float(np.linalg.norm(np.subtract(sc.final.position[:2], sc.initial.position[:2])))
+    n_cycles = sc.timing.n_cycles
+    phases = _planted_phases(contact)
+    if phases is not None and dist > 0.0:
+        ext = model.foot_upper[:, :2] - model.foot_lower[:, :2]
+        per_phase = float(np.linalg.norm(ext, axis=1).min())
+        allowed = phases * per_phase
+        if dist > allowed:
+            out.append(f"the feet boxes let the body travel at most about {per_phase:.2f} m while a foot stays "
+                       f"planted, about {allowed:.1f} m over the gait's {phases} planted phases "
+                       f"({allowed / n_cycles:.2f} m per cycle), but the goal is {dist:.1f} m away "
+                       f"({dist / n_cycles:.2f} m per cycle): lengthen the motion, add cycles or shorten the distance")
+    k = failure.get("knot")
+    for k0, k1 in _flights(contact):
+        if k is not None and k0 - 1 <= k <= k1:
+            t_air = (k1 - k0) * dt
+            out.append(f"the largest violation falls in a flight of {t_air:.2f} s (no foot on the ground from "
+                       f"t = {k0 * dt:.2f} s): in the air the body only follows its take-off momentum, so it must "
+                       f"leave the ground at {model.gravity * t_air / 2:.2f} m/s upwards; a shorter flight is easier")
+            break
+    return "; ".join(out)
