@@ -42,6 +42,27 @@ R_P, R_V, R_Q, R_W, R_Q_MID = 0, 3, 6, 10, 16  # row offsets; ω and ω_m rows a
 POINTS = ("0", "m", "1")
 
 
+# Constant tensors as matrices, so that the contractions below are matrix products.
+_C_TQ = srbd.ROT_C.reshape(9, 16)                                   # (i j), (a b)
+_C_MQ = srbd.ROT_C.transpose(1, 3, 2, 0).reshape(12, 12)            # (j b), (a i)
+_C_WQ = srbd.ROT_C.transpose(0, 3, 1, 2).reshape(12, 12)            # (i b), (j a)
+_QBL = srbd.QUAT_BASIS_LEFT.transpose(1, 0, 2).reshape(4, 16)       # j, (a i)
+
+
+def _outer(a, b):
+    return (a[:, :, None] * b[:, None, :]).reshape(len(a), -1)
+
+
+def rot_t_apply_dq(q, w):
+    """``∂(R(q)ᵀ w)/∂q`` (N, 3, 4), as ``srbd.rot_t_apply_dq``, by one matrix product."""
+    return 2.0 * (_outer(w, q) @ _C_WQ).reshape(len(q), 3, 4)
+
+
+def quat_step_cross(lam, je):
+    """``∂²(−λᵀ (q ⊗ e(ψ)))/∂q∂ψ`` (N, 4, 3) for λ (N, 4) and ``∂e/∂ψ`` (N, 4, 3)."""
+    return -(lam @ _QBL).reshape(len(lam), 4, 4) @ je
+
+
 def _mixed_state(pos, q, w, feet):
     x = np.zeros(pos.shape[:-1] + (NX,))
     x[..., P], x[..., Q], x[..., W], x[..., FEET] = pos, q, w, feet
@@ -66,7 +87,7 @@ def rate_jacobian(model: Model, pos, q, w, feet, us) -> dict:
     def legs_side_by_side(blocks):  # (N, 4, 3, 3) → (N, 3, 12)
         return np.swapaxes(blocks, 1, 2).reshape(n, 3, 3 * N_LEGS)
 
-    return {"pos": m @ fh.sum(axis=1), "q": inv @ srbd.rot_t_apply_dq(q, tau),
+    return {"pos": m @ fh.sum(axis=1), "q": inv @ rot_t_apply_dq(q, tau),
             "w": inv @ (srbd.hat(w @ inertia.T) - srbd.hat(w) @ inertia),
             "feet": legs_side_by_side(-m[:, None] @ fh), "f": legs_side_by_side(m[:, None] @ rh)}
 
@@ -81,8 +102,8 @@ def rate_hessian(model: Model, pos, q, w, feet, us, lam) -> dict:
     x = _mixed_state(pos, q, w, feet)
     tau = srbd.torque(x, us)
     f = us.reshape(n, N_LEGS, 3)
-    h_qq = 2.0 * np.einsum("ijab,ki,kj->kab", srbd.ROT_C, tau, mu)
-    g_qt = 2.0 * np.einsum("ijab,kj,kb->kai", srbd.ROT_C, mu, q)  # ∂²/∂q∂τ (N, 4, 3)
+    h_qq = 2.0 * (_outer(tau, mu) @ _C_TQ).reshape(n, 4, 4)
+    g_qt = 2.0 * (_outer(mu, q) @ _C_MQ).reshape(n, 4, 3)  # ∂²/∂q∂τ (N, 4, 3)
     fh = srbd.hat(f)
     rh = srbd.hat(feet.reshape(n, N_LEGS, 3) - pos[:, None, :])
     nuh = srbd.hat(np.einsum("kij,kj->ki", srbd.quat_to_rot(q), mu))
@@ -99,7 +120,11 @@ class AccurateDynamics(Group):
     name = "dynamics"
     needs_mid = True
 
-    def __init__(self, lay: Layout, model: Model, dt: float):
+    def __init__(self, lay: Layout, model: Model, dt: float, contact: np.ndarray | None = None):
+        """``contact`` (K, 4) bool: legs in contact at knot k push during step k; a leg
+        in the air has its force fixed to zero by the variable bounds (IPOPT then takes
+        it as a parameter), so its feet and force blocks are declared only for the steps
+        where it pushes.  None: every leg at every step."""
         super().__init__()
         assert lay.n_mid == N_MID
         self.lay, self.model, self.dt = lay, model, dt
@@ -109,6 +134,8 @@ class AccurateDynamics(Group):
         k = np.arange(N)
         r = NROWS * k
         x0, x1, u0, y0 = lay.x(k), lay.x(k + 1), lay.u(k), lay.mid(k)
+        pushes = np.ones((N, N_LEGS), bool) if contact is None else np.asarray(contact[:-1], bool)
+        self.steps = ks = [np.nonzero(pushes[:, i])[0] for i in range(N_LEGS)]  # steps where leg i pushes
         grav = np.array([0.0, 0.0, -model.gravity])
         # torque centre p_k + c v_k + d g⃗ and the (q, ω) variables of each point
         self.c = {"0": 0.0, "m": 0.5 * h, "1": h}
@@ -124,9 +151,9 @@ class AccurateDynamics(Group):
         jac = {
             "p/p1": B(r + R_P, x1 + P0, 3, 3, "diag"), "p/p0": B(r + R_P, x0 + P0, 3, 3, "diag"),
             "p/v0": B(r + R_P, x0 + V0, 3, 3, "diag"),
-            **{f"p/f{i}": B(r + R_P, u0 + 3 * i, 3, 3, "diag") for i in legs},
+            **{f"p/f{i}": B(r[ks[i]] + R_P, u0[ks[i]] + 3 * i, 3, 3, "diag") for i in legs},
             "v/v1": B(r + R_V, x1 + V0, 3, 3, "diag"), "v/v0": B(r + R_V, x0 + V0, 3, 3, "diag"),
-            **{f"v/f{i}": B(r + R_V, u0 + 3 * i, 3, 3, "diag") for i in legs},
+            **{f"v/f{i}": B(r[ks[i]] + R_V, u0[ks[i]] + 3 * i, 3, 3, "diag") for i in legs},
             "q/q1": B(r + R_Q, x1 + Q0, 4, 4, "diag"), "q/q0": B(r + R_Q, x0 + Q0, 4, 4),
             **{f"q/w{s}": B(r + R_Q, self.wcol[s], 4, 3) for s in POINTS},
             "qm/qm": B(r + R_Q_MID, y0, 4, 4, "diag"), "qm/q0": B(r + R_Q_MID, x0 + Q0, 4, 4),
@@ -134,7 +161,8 @@ class AccurateDynamics(Group):
             **{f"w/w{s}": B(rw, self.wcol[s], 6, 3) for s in POINTS},
             **{f"w/q{s}": B(rw, self.qcol[s], 6, 4) for s in POINTS},
             "w/p0": B(rw, x0 + P0, 6, 3), "w/v0": B(rw, x0 + V0, 6, 3),
-            "w/feet": B(rw, x0 + FEET0, 6, 3 * N_LEGS), "w/f": B(rw, u0, 6, 3 * N_LEGS),
+            **{f"w/foot{i}": B(rw[ks[i]], x0[ks[i]] + FEET0 + 3 * i, 6, 3) for i in legs},
+            **{f"w/f{i}": B(rw[ks[i]], u0[ks[i]] + 3 * i, 6, 3) for i in legs},
         }
         self.jac = jac
         hess = {}
@@ -144,12 +172,13 @@ class AccurateDynamics(Group):
             hess[f"q{s}p0"] = B(q, x0 + P0, 4, 3)
             if s != "0":
                 hess[f"q{s}v0"] = B(q, x0 + V0, 4, 3)
-            hess[f"q{s}feet"] = B(q, x0 + FEET0, 4, 3 * N_LEGS)
-            hess[f"q{s}f"] = B(q, u0, 4, 3 * N_LEGS)
+            for i in legs:
+                hess[f"q{s}foot{i}"] = B(q[ks[i]], x0[ks[i]] + FEET0 + 3 * i, 4, 3)
+                hess[f"q{s}f{i}"] = B(q[ks[i]], u0[ks[i]] + 3 * i, 4, 3)
         for i in legs:
-            hess[f"foot{i}f{i}"] = B(x0 + FEET0 + 3 * i, u0 + 3 * i, 3, 3)
-        hess["p0f"] = B(x0 + P0, u0, 3, 3 * N_LEGS)
-        hess["v0f"] = B(x0 + V0, u0, 3, 3 * N_LEGS)
+            hess[f"foot{i}f{i}"] = B(x0[ks[i]] + FEET0 + 3 * i, u0[ks[i]] + 3 * i, 3, 3)
+            hess[f"p0f{i}"] = B(x0[ks[i]] + P0, u0[ks[i]] + 3 * i, 3, 3)
+            hess[f"v0f{i}"] = B(x0[ks[i]] + V0, u0[ks[i]] + 3 * i, 3, 3)
         # ω–ω (rate gyroscopic terms and both quaternion steps) and q_k–ω (quaternion steps)
         for a, s in enumerate(POINTS):
             for t in POINTS[:a + 1]:
@@ -243,9 +272,11 @@ class AccurateDynamics(Group):
                                         -sum(self.beta[s] * G[s]["pos"] for s in POINTS)], axis=1)
         parts["w/v0"] = np.concatenate([-sum(self.alpha[s] * self.c[s] * G[s]["pos"] for s in POINTS),
                                         -sum(self.beta[s] * self.c[s] * G[s]["pos"] for s in POINTS)], axis=1)
-        for key in ("feet", "f"):
-            parts[f"w/{key}"] = np.concatenate([-sum(self.alpha[s] * G[s][key] for s in POINTS),
-                                                -sum(self.beta[s] * G[s][key] for s in POINTS)], axis=1)
+        for key, name in (("feet", "foot"), ("f", "f")):
+            both = np.concatenate([-sum(self.alpha[s] * G[s][key] for s in POINTS),
+                                   -sum(self.beta[s] * G[s][key] for s in POINTS)], axis=1)
+            for i, ki in enumerate(self.steps):
+                parts[f"w/{name}{i}"] = both[ki][:, :, 3 * i:3 * i + 3]
         return parts
 
     def hess_parts(self, xs, us, ys, lam):
@@ -254,7 +285,6 @@ class AccurateDynamics(Group):
         lam = lam.reshape(self.N, NROWS)
         lw, lwm = lam[:, R_W:R_W + 3], lam[:, R_W + 3:R_W + 6]
         lq, lqm = lam[:, R_Q:R_Q + 4], lam[:, R_Q_MID:R_Q_MID + 4]
-        legs = range(N_LEGS)
         parts = {}
         # rate terms: the multiplier of g_s is −(α_s λ_ω + β_s λ_m)
         Hs = self._stacked(rate_hessian, pos, q, w, feet, us,
@@ -265,13 +295,16 @@ class AccurateDynamics(Group):
             parts[f"q{s}p0"] = H["qpos"]
             if s != "0":
                 parts[f"q{s}v0"] = self.c[s] * H["qpos"]
-            parts[f"q{s}feet"] = H["qfeet"]
-            parts[f"q{s}f"] = H["qf"]
+            for i, ki in enumerate(self.steps):
+                parts[f"q{s}foot{i}"] = H["qfeet"][ki][:, :, 3 * i:3 * i + 3]
+                parts[f"q{s}f{i}"] = H["qf"][ki][:, :, 3 * i:3 * i + 3]
         footf = sum(Hs[s]["footf"] for s in POINTS)
-        for i in legs:
-            parts[f"foot{i}f{i}"] = footf
-        parts["p0f"] = np.tile(sum(Hs[s]["posf"] for s in POINTS), (1, 1, N_LEGS))
-        parts["v0f"] = np.tile(sum(self.c[s] * Hs[s]["posf"] for s in POINTS), (1, 1, N_LEGS))
+        posf = sum(Hs[s]["posf"] for s in POINTS)
+        posf_v = sum(self.c[s] * Hs[s]["posf"] for s in POINTS)
+        for i, ki in enumerate(self.steps):
+            parts[f"foot{i}f{i}"] = footf[ki]
+            parts[f"p0f{i}"] = posf[ki]
+            parts[f"v0f{i}"] = posf_v[ki]
         # the quaternion steps: −λᵀ (q_k ⊗ exp(½ h ψ(ω)))
         psi1, j1, psim, jm = self._psi(w)
         left = srbd.quat_left(q["0"])
@@ -281,7 +314,7 @@ class AccurateDynamics(Group):
             e, je = srbd.exp_step(psi, h)
             wts = np.einsum("kji,kj->ki", left, lamq)  # L(q_k)ᵀ λ
             hpsi = srbd.exp_step_hessian(psi, h, wts)
-            h_qpsi = -np.einsum("aji,kj,kil->kal", srbd.QUAT_BASIS_LEFT, lamq, je)  # ∂²/∂q_k∂ψ (N, 4, 3)
+            h_qpsi = quat_step_cross(lamq, je)  # ∂²/∂q_k∂ψ (N, 4, 3)
             for a, s in enumerate(POINTS):
                 qw[s] = qw[s] + h_qpsi @ jac[s]
                 for t in POINTS[:a + 1]:

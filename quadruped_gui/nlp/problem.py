@@ -136,7 +136,7 @@ class QuadrupedNLP:
         if q_goal @ self.q_start < 0.0:
             q_goal = -q_goal
         self.q_goal = q_goal
-        dynamics = AccurateDynamics(lay, model, dt) if accurate else Dynamics(lay, model, dt)
+        dynamics = AccurateDynamics(lay, model, dt, self.contact) if accurate else Dynamics(lay, model, dt)
         self.groups: list[Group] = [dynamics, FinalOrientation(lay, q_goal),
                                     NoSlip(lay, self.contact), Friction(lay, self.contact, model.friction),
                                     Kinematics(lay, model)]
