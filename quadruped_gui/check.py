@@ -165,6 +165,9 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
     for name in ("initial state", "final state", "dynamics", "unit quaternion", "no slip",
                  "ground", "forces", "friction", "kinematics"):
         viol[name] = 0.0
+    swing_height = float(m.get("swing_height", 0.0) or 0.0)
+    if swing_height > 0.0:
+        viol["swing height"] = 0.0
 
     # Start and goal.
     for key, k, name in (("initial", 0, "initial state"), ("final", K - 1, "final state")):
@@ -229,6 +232,22 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
                 note("ground", abs(foot[2]), f"knot {k} leg {i}: not on the ground in contact")
             rel = r.T @ (foot - xk[0:3])
             note("kinematics", max(0.0, (lo[i] - rel).max(), (rel - hi[i]).max()), f"knot {k} leg {i}")
+
+    if swing_height > 0.0:  # every swing with a free knot lifts its foot that high at some knot
+        for i in range(4):
+            k = 0
+            while k < K:
+                if contact[k, i]:
+                    k += 1
+                    continue
+                e = k
+                while e + 1 < K and not contact[e + 1, i]:
+                    e += 1
+                free = range(max(k, 1), min(e, K - 2) + 1)
+                if len(free):
+                    top = max(x[j, 13 + 3 * i + 2] for j in free)
+                    note("swing height", max(0.0, swing_height - top), f"leg {i} swing from knot {free[0]}")
+                k = e + 1
 
     nxt = np.array(states_next)
     pos_def = np.linalg.norm(nxt[:, 0:3] - x[1:, 0:3], axis=1)

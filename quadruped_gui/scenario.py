@@ -102,6 +102,8 @@ def model_to_dict(model: Model) -> dict:
          "friction": model.friction}
     if model.force_limit_factor != Model().force_limit_factor:
         d["force_limit_factor"] = model.force_limit_factor
+    if model.swing_height != Model().swing_height:
+        d["swing_height"] = model.swing_height
     return d
 
 
@@ -132,6 +134,8 @@ def model_from_dict(d) -> Model:
         kw["friction"] = _num("model.friction", d["friction"])
     if "force_limit_factor" in d:
         kw["force_limit_factor"] = _num("model.force_limit_factor", d["force_limit_factor"])
+    if "swing_height" in d:
+        kw["swing_height"] = _num("model.swing_height", d["swing_height"])
     try:
         return Model(**kw)
     except InputError as e:

@@ -334,6 +334,8 @@ class Model:
     CoM, common leg height ``h`` (from the body's underside to the ground), distances
     LF→LH (along −x) and LF→RF (along −y).  Nominal foot z is ``−(h + lz/2)``.
     ``force_limit_factor`` bounds every force component by ``factor · m · g``.
+    ``swing_height`` (m, ≥ 0; 0 = no requirement): every swing lifts its foot at least
+    this high above the ground at its middle knot (see ``swing``).
     """
 
     mass: float = DEFAULT_MASS
@@ -346,6 +348,7 @@ class Model:
     lf_to_rf: float = DEFAULT_LF_TO_RF
     friction: float = DEFAULT_FRICTION
     force_limit_factor: float = DEFAULT_FORCE_LIMIT_FACTOR
+    swing_height: float = 0.0
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -356,6 +359,9 @@ class Model:
         set_(self, "lf_to_rf", _number("LF→RF distance", self.lf_to_rf))
         set_(self, "friction", _number("friction coefficient", self.friction))
         set_(self, "force_limit_factor", _number("force limit factor", self.force_limit_factor))
+        set_(self, "swing_height", _number("swing height", self.swing_height, positive=False))
+        if self.swing_height < 0.0:
+            raise InputError(f"swing height: must be ≥ 0, got {self.swing_height:g}")
         size = _vector("body size", self.body_size, 3)
         for name, s in zip(("length x", "width y", "height z"), size):
             if s <= 0.0:

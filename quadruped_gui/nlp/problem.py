@@ -25,6 +25,7 @@ from .. import srbd
 from ..errors import InputError
 from ..reach import check_reach
 from ..results import summary_message
+from ..swing import swing_mid_knots, swing_runs
 from ..scenario import HESSIANS, TRANSCRIPTIONS, Scenario, check_gait
 from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
 from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser,
@@ -178,6 +179,9 @@ class QuadrupedNLP:
         feet_u = xu[:, FEET].reshape(K, N_LEGS, 3)
         feet_l[:, :, 2] = 0.0
         feet_u[:, :, 2] = np.where(self.contact, 0.0, INF)
+        if model.swing_height > 0.0:  # each swing's middle free knot lifts the foot
+            for k, i in swing_mid_knots(self.contact):
+                feet_l[k, i, 2] = model.swing_height
         start = np.concatenate([sc.initial.position, np.zeros(3), self.q_start, np.zeros(3),
                                 model.stance(sc.initial.position, self.q_start).ravel()])
         xl[0] = xu[0] = start
@@ -222,6 +226,11 @@ class QuadrupedNLP:
                     k = e + 1
                 else:
                     k += 1
+        if model.swing_height > 0.0:  # lift each swing in a half sine through its bound
+            for i, a, b in swing_runs(self.contact):
+                k = np.arange(a, b + 1)
+                feet[k, i, 2] = model.swing_height * np.sin(np.pi * (k - a + 1) / (b - a + 2)) / np.sin(
+                    np.pi * ((a + b) // 2 - a + 1) / (b - a + 2))
         xs[:, FEET] = feet.reshape(K, 12)
         us = np.zeros((K - 1, N_LEGS, 3))
         nc = self.contact[:-1].sum(axis=1)
