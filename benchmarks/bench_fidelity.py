@@ -2,6 +2,7 @@
 
     python benchmarks/bench_fidelity.py              # examples + other scenarios, 3 repeats, + 20 s trot
     python benchmarks/bench_fidelity.py --repeats 1 --no-long
+    python benchmarks/bench_fidelity.py --swing      # only: the examples with swing_height 0.06 m
 
 For every scenario both transcriptions are solved (default settings otherwise), one
 after the other in the same process, ``--repeats`` times each; times are medians and
@@ -106,11 +107,38 @@ def table_long():
     print()
 
 
+def table_swing(height: float = 0.06):
+    from quadruped_gui.scenario import load_json, scenario_from_dict
+    from quadruped_gui.swing import swing_runs
+
+    print(f"### Swing height {height:g} m on the examples (one solve each)\n")
+    print("| scenario | transcription | status | iterations | s | lowest swing top (m) | iterations without | s without |")
+    print("|---|---|---|---|---|---|---|---|")
+    for path in sorted((ROOT / "examples").glob("*.json")):
+        d = load_json(path)
+        plain = scenario_from_dict(d)
+        d.setdefault("model", {})["swing_height"] = height
+        scn = scenario_from_dict(d)
+        for tr in ("euler", "accurate"):
+            r = solve(scn, SolveOptions(transcription=tr))
+            r0 = solve(plain, SolveOptions(transcription=tr))
+            z = r.x[:, 13:].reshape(-1, 4, 3)[:, :, 2]
+            runs = swing_runs(r.contact)
+            top = min(z[a:b + 1, i].max() for i, a, b in runs) if runs else float("nan")
+            print(f"| {scn.name} | {tr} | {r.status} | {r.iterations} | {r.solve_seconds:.2f} | {top:.3f} | "
+                  f"{r0.iterations} | {r0.solve_seconds:.2f} |", flush=True)
+    print()
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--no-long", action="store_true")
+    ap.add_argument("--swing", action="store_true")
     args = ap.parse_args()
+    if args.swing:
+        table_swing()
+        return
     table(args.repeats)
     if not args.no_long:
         table_long()
