@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import srbd
-from ..srbd import FEET, FEET0, N_LEGS, NX, P, P0, Q, Q0, V, V0, W, W0, Model
+from ..srbd import FEET, FEET0, N_LEGS, P, P0, Q, Q0, V, V0, W, W0, Model
 from .groups import Group
 from .sparse import Block, Layout, take_blocks
 
@@ -49,6 +49,13 @@ _C_WQ = srbd.ROT_C.transpose(0, 3, 1, 2).reshape(12, 12)            # (i b), (j 
 _QBL = srbd.QUAT_BASIS_LEFT.transpose(1, 0, 2).reshape(4, 16)       # j, (a i)
 
 
+def _cross(a, b):
+    """a × b along the last axis (a lean ``np.cross``)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _outer(a, b):
     return (a[:, :, None] * b[:, None, :]).reshape(len(a), -1)
 
@@ -63,15 +70,12 @@ def quat_step_cross(lam, je):
     return -(lam @ _QBL).reshape(len(lam), 4, 4) @ je
 
 
-def _mixed_state(pos, q, w, feet):
-    x = np.zeros(pos.shape[:-1] + (NX,))
-    x[..., P], x[..., Q], x[..., W], x[..., FEET] = pos, q, w, feet
-    return x
-
-
 def rate(model: Model, pos, q, w, feet, us):
     """``g = I⁻¹(R(q)ᵀ τ − ω × Iω)`` (N, 3), τ about ``pos`` (N, 3) from feet (N, 12) and forces (N, 12)."""
-    return srbd.dynamics(model, _mixed_state(pos, q, w, feet), us)[:, W]
+    n = len(q)
+    tau = _cross(feet.reshape(n, N_LEGS, 3) - pos[:, None, :], us.reshape(n, N_LEGS, 3)).sum(axis=1)
+    tau_b = (srbd.quat_to_rot(q).transpose(0, 2, 1) @ tau[:, :, None])[:, :, 0]
+    return (tau_b - _cross(w, w @ model.inertia_matrix.T)) @ model.inertia_inv.T
 
 
 def rate_jacobian(model: Model, pos, q, w, feet, us) -> dict:
@@ -83,7 +87,7 @@ def rate_jacobian(model: Model, pos, q, w, feet, us) -> dict:
     f = us.reshape(n, N_LEGS, 3)
     fh = srbd.hat(f)
     rh = srbd.hat(feet.reshape(n, N_LEGS, 3) - pos[:, None, :])
-    tau = np.cross(feet.reshape(n, N_LEGS, 3) - pos[:, None, :], f).sum(axis=1)
+    tau = _cross(feet.reshape(n, N_LEGS, 3) - pos[:, None, :], f).sum(axis=1)
     def legs_side_by_side(blocks):  # (N, 4, 3, 3) → (N, 3, 12)
         return np.swapaxes(blocks, 1, 2).reshape(n, 3, 3 * N_LEGS)
 
@@ -99,9 +103,8 @@ def rate_hessian(model: Model, pos, q, w, feet, us, lam) -> dict:
     n = len(q)
     inertia = model.inertia_matrix
     mu = lam @ model.inertia_inv.T
-    x = _mixed_state(pos, q, w, feet)
-    tau = srbd.torque(x, us)
     f = us.reshape(n, N_LEGS, 3)
+    tau = _cross(feet.reshape(n, N_LEGS, 3) - pos[:, None, :], f).sum(axis=1)
     h_qq = 2.0 * (_outer(tau, mu) @ _C_TQ).reshape(n, 4, 4)
     g_qt = 2.0 * (_outer(mu, q) @ _C_MQ).reshape(n, 4, 3)  # ∂²/∂q∂τ (N, 4, 3)
     fh = srbd.hat(f)
@@ -208,7 +211,7 @@ class AccurateDynamics(Group):
         """ψ_1, ψ_m (N, 3) and their Jacobians by ω point (N, 3, 3)."""
         h = self.dt
         eye = np.eye(3)
-        psi1 = (w["0"] + 4.0 * w["m"] + w["1"]) / 6.0 + (h / 24.0) * np.cross(w["0"], w["1"])
+        psi1 = (w["0"] + 4.0 * w["m"] + w["1"]) / 6.0 + (h / 24.0) * _cross(w["0"], w["1"])
         j1 = {"0": eye / 6.0 - (h / 24.0) * srbd.hat(w["1"]), "m": 4.0 / 6.0 * eye,
               "1": eye / 6.0 + (h / 24.0) * srbd.hat(w["0"])}
         psim = (5.0 * w["0"] + 8.0 * w["m"] - w["1"]) / 24.0

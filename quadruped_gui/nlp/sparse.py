@@ -55,6 +55,8 @@ class Block:
         values = np.asarray(values, dtype=float)
         if values.ndim == 0:
             return np.full(len(self.rows0) * len(self.pi), float(values))
+        if self.kind == "dense" and values.shape == (len(self.rows0), self.m, self.n):
+            return values.ravel()  # the dense pattern is row-major: no gather needed
         values = np.broadcast_to(values, (len(self.rows0), self.m, self.n))
         return values[:, self.pi, self.pj].ravel()
 
