@@ -312,6 +312,11 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
             # 77) doubled the iterations on long horizons; the permuting scaling alone is
             # the fastest on every benchmark problem (BENCHMARKS.md).
             "mumps_scaling": 0}
+    if options.transcription == "accurate":
+        # IPOPT's adaptive barrier falls back to its monotone mode when progress stalls;
+        # on the accurate problems that fallback cost iterations (pronk 1 m: 36 instead of
+        # 21) and never saved any on the benchmark problems (BENCHMARKS.md).
+        opts["adaptive_mu_globalization"] = "never-monotone-mode"
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
         problem.add_option(k, v)
