@@ -142,7 +142,7 @@ def outcome_text(result: dict) -> str:
         return msg.strip()
     return summary_message(result.get("status", "failed"), int(result.get("iterations", 0) or 0),
                            result.get("solve_seconds"), result.get("violations") or {},
-                           result.get("ipopt_message", ""))
+                           result.get("ipopt_message", ""), result.get("failure"))
 
 
 # --------------------------------------------------------------------------------------

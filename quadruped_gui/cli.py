@@ -84,7 +84,7 @@ def _solve(args) -> int:
     options = solve_options(settings, objective=args.objective)
     t = scenario.timing
     print(f"{scenario.name}: {t.n_knots} knots, dt {t.dt:g} s, {t.n_cycles} cycles × "
-          f"{t.slots_per_cycle} slots; hessian {options.hessian}", flush=True)
+          f"{t.slots_per_cycle} slots; hessian {options.hessian}, transcription {options.transcription}", flush=True)
     t0 = time.perf_counter()
 
     def progress(k, inf_pr, inf_du):

@@ -4,19 +4,21 @@
 itself steps (the transcription named in the result, ``"euler"`` when absent), with
 ``τ = t − t_k`` inside the step ``[t_k, t_{k+1})`` and the step's forces ``f_k`` held:
 
-=========  ===================================  ===================================
-quantity   euler                                accurate
-=========  ===================================  ===================================
+=========  ===================================  ===========================================
+quantity   euler                                accurate (Hermite–Simpson, ``σ = τ/dt``)
+=========  ===================================  ===========================================
 p          p_k + τ v_k                          p_k + τ v_k + ½ τ² a_k
 v          v_k + τ a_k                          v_k + τ a_k
-q          q_k ⊗ exp(½ ω_k τ)                   q_k ⊗ exp(½ ω̄_k τ)
-ω          ω_k + τ ω̇(x_k, f_k)                  ω_k + (τ/dt)(ω_{k+1} − ω_k)
+q          q_k ⊗ exp(½ ω_k τ)                   q_k ⊗ exp(½ τ [ω̄(σ) + (2σ−1) dt/24 ω_k × ω_{k+1}])
+ω          ω_k + τ ω̇(x_k, f_k)                  quadratic through ω_k, ω_m, ω_{k+1} at σ = 0, ½, 1
 feet       linear from knot k to knot k+1       linear from knot k to knot k+1
-=========  ===================================  ===================================
+=========  ===================================  ===========================================
 
-``a_k = Σf/m + g`` is constant over the step, ``ω̄_k = 2 log(q_k⁻¹ ⊗ q_{k+1}) / dt`` is
-the constant rate that carries ``q_k`` onto ``q_{k+1}`` by the exponential step (for an
-Euler plan it equals ``ω_k``).  At a knot's time the sample is the knot's state, bit for
+``a_k = Σf/m + g`` is constant over the step.  In an accurate plan ``ω_m`` is the
+step's midpoint rate (the result's ``mid``) and ``ω̄(σ)`` the mean of the quadratic rate
+over ``[0, τ]``, so the sample is the plan's own midpoint quaternion ``q_m`` at σ = ½
+and lands on ``q_{k+1}`` by the transcription's Simpson-plus-commutator step at σ = 1
+(see ``nlp/accurate.py``).  At a knot's time the sample is the knot's state, bit for
 bit.  Forces and contacts are those of the interval containing t; the final knot takes
 the last interval's.  Euler angles are the project's ZYX ``(z, y, x)`` = (yaw, pitch,
 roll) degrees with ``R = Rx·Ry·Rz``, unwrapped over time.
@@ -95,7 +97,8 @@ class PlanSamples:
 
 def step_rates(result: dict) -> dict:
     """Per-step constants of the plan's step rule, (K−1, 3) each: ``a`` world m/s², ``wdot``
-    body rad/s² (at x_k, f_k), ``wbar`` the exponential-step rate (body rad/s)."""
+    body rad/s² (at x_k, f_k), ``wbar`` the constant rate that carries q_k onto q_{k+1} by
+    the exponential step (body rad/s), ``h`` (K−1,) s."""
     a = result["arrays"]
     x, u = a["x"], a["u"]
     model = result_model(result)
@@ -136,9 +139,13 @@ def sample_plan(result: dict, times) -> PlanSamples:
     acc = r["a"][iv]
     if tr == "accurate":
         p = xk[:, P] + ta * xk[:, V] + 0.5 * ta * ta * acc
-        frac = np.where(k < K - 1, tau / r["h"][iv], 0.0)[:, None]
-        w = xk[:, W] + frac * (x[nxt, W] - xk[:, W])
-        q = quat_mul(xk[:, Q], quat_exp(0.5 * ta * r["wbar"][iv]))
+        sg = np.where(k < K - 1, tau / r["h"][iv], 0.0)[:, None]
+        w0, wm, w1 = x[iv, W], a["mid"][iv, 4:7], x[iv + 1, W]
+        w = (2 * sg * sg - 3 * sg + 1) * w0 + (4 * sg - 4 * sg * sg) * wm + (2 * sg * sg - sg) * w1
+        mean = ((2 * sg * sg / 3 - 1.5 * sg + 1) * w0 + (2 * sg - 4 * sg * sg / 3) * wm
+                + (2 * sg * sg / 3 - 0.5 * sg) * w1)
+        psi = mean + (2 * sg - 1) * (r["h"][iv, None] / 24.0) * np.cross(w0, w1)
+        q = quat_mul(xk[:, Q], quat_exp(0.5 * ta * psi))
     else:
         p = xk[:, P] + ta * xk[:, V]
         w = xk[:, W] + ta * r["wdot"][iv]

@@ -114,6 +114,7 @@ MODEL_FIELDS: tuple[ModelField, ...] = (
     F("friction", ("friction",), "friction μ", "", positive=True),
     F("force_limit_factor", ("force_limit_factor",), "force limit", "× m g", positive=True,
       omit_default=True),
+    F("swing_height", ("swing_height",), "swing height", "m", lo=0.0, omit_default=True),
 )
 del F
 FIELDS_BY_KEY = {f.key: f for f in MODEL_FIELDS}

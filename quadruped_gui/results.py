@@ -2,7 +2,9 @@
 
 Arrays are stored as nested lists: ``x`` (K × 25: p, v, q scalar-first, ω body frame,
 p_LF, p_LH, p_RF, p_RH), ``u`` ((K−1) × 12: f_LF, f_LH, f_RF, f_RH world frame, N),
-``contact`` (K × 4 booleans), ``t`` (K,) s.  ``model`` holds the resolved robot, with
+``contact`` (K × 4 booleans), ``t`` (K,) s; ``transcription`` names the dynamics scheme
+("euler" when absent), and an "accurate" result adds ``mid`` ((K−1) × 7: the
+Hermite–Simpson midpoint ``[q_m, ω_m]`` of each step).  ``model`` holds the resolved robot, with
 the foot boxes in the body frame relative to the CoM, so that ``check`` needs nothing
 but this file.
 """
@@ -14,17 +16,61 @@ import os
 import numpy as np
 
 from .errors import InputError
-from .scenario import Scenario, load_validated, scenario_from_dict, write_json_atomic
+from .scenario import TRANSCRIPTIONS, Scenario, load_validated, scenario_from_dict, write_json_atomic
 from .srbd import NU, NX, N_LEGS, Model
 
 RESULT_FORMAT = "quadruped-gui/result@1"
+
+
+def failure_words(failure: dict | None) -> str:
+    """Where the largest violation of a failed solve is, in words:
+    ``0.28 m/s (dynamics, at t = 1.20 s)``, ``0.05 m (kinematics, leg LF, at t = 0.85 s)``."""
+    if not failure or failure.get("group") is None:
+        return "none"
+    unit = f" {failure['unit']}" if failure.get("unit") else ""
+    leg = f", leg {failure['leg']}" if failure.get("leg") else ""
+    where = f", at t = {failure['t']:.2f} s" if isinstance(failure.get("t"), (int, float)) else ""
+    return f"{failure['value']:.2g}{unit} ({failure['group'].replace('_', ' ')}{leg}{where})"
+
+
+def summary_message(status: str, iterations: int, seconds: float | None, violations: dict,
+                    ipopt_msg: str = "", failure: dict | None = None) -> str:
+    """The plain-words sentence on how a solve ended (shown by the CLI and the GUI).
+
+    ``failure`` (a ``SolveResult.failure``: group, t, leg, value, unit, hint) names
+    where the largest violation of an unconverged solve is, and why where a simple
+    bound explains it."""
+    violations = {k: float(v) for k, v in (violations or {}).items() if isinstance(v, (int, float))}
+    took = f" ({seconds:.2f} s)" if isinstance(seconds, (int, float)) else ""
+    worst = max(violations, key=violations.get) if violations else None
+    located = bool(failure and failure.get("group"))
+    if located:
+        worst_txt = failure_words(failure)
+    else:
+        worst_txt = f"{worst.replace('_', ' ')} {violations[worst]:.2g}" if worst else "none"
+    hint = f" Hint: {failure['hint']}." if located and failure.get("hint") else ""
+    colon = "" if located else ":"
+    if status == "optimal":
+        return f"Converged: a feasible motion in {iterations} iterations{took}."
+    if status == "acceptable":
+        return (f"Converged to IPOPT's acceptable level in {iterations} iterations{took}; "
+                f"largest violation {worst_txt}.")
+    if status == "max_iter":
+        return f"Not converged after {iterations} iterations; largest violation{colon} {worst_txt}.{hint}"
+    if status == "infeasible":
+        return (f"No feasible motion found (IPOPT: locally infeasible) after {iterations} iterations; "
+                f"most violated{colon} {worst_txt}.{hint} Check the gait, the timing and the goal.")
+    if status == "cancelled":
+        return f"Cancelled after {iterations} iterations."
+    return (f"IPOPT failed after {iterations} iterations: {ipopt_msg or 'unknown reason'} "
+            f"(largest violation{colon} {worst_txt}).{hint}")
 
 
 def resolved_model(model: Model) -> dict:
     return {"mass": model.mass, "gravity": model.gravity, "inertia": model.inertia_matrix.tolist(),
             "friction": model.friction, "force_limit": model.force_limit,
             "nominal_feet": model.nominal_feet.tolist(), "foot_lower": model.foot_lower.tolist(),
-            "foot_upper": model.foot_upper.tolist()}
+            "foot_upper": model.foot_upper.tolist(), "swing_height": model.swing_height}
 
 
 def result_to_dict(scenario: Scenario, result, options=None) -> dict:
@@ -36,14 +82,19 @@ def result_to_dict(scenario: Scenario, result, options=None) -> dict:
          "scenario": scenario.to_dict(), "model": resolved_model(scenario.model),
          "initial": scenario.initial.to_dict(), "final": scenario.final.to_dict(),
          "dt": scenario.timing.dt, "quaternion_step": "exp",
+         "transcription": getattr(result, "transcription", "euler"),
          "t": np.round(result.t, 12).tolist(), "x": result.x.tolist(), "u": result.u.tolist(),
          "contact": result.contact.astype(bool).tolist(),
          "violations": {k: float(v) for k, v in result.violations.items()},
          "problem": {"variables": result.n_variables, "constraints": result.n_constraints,
                      "jacobian_nonzeros": result.jac_nnz, "hessian_nonzeros": result.hess_nnz}}
+    if getattr(result, "failure", None):
+        d["failure"] = dict(result.failure)  # where the largest violation of an unconverged solve is
+    if getattr(result, "mid", None) is not None:
+        d["mid"] = result.mid.tolist()  # (K−1) × 7: the accurate transcription's midpoints [q_m, ω_m]
     if options is not None:
         d["options"] = {"hessian": options.hessian, "max_iter": options.max_iter,
-                        "objective": options.objective}
+                        "objective": options.objective, "transcription": options.transcription}
     return d
 
 
@@ -77,6 +128,11 @@ def validate_result(d) -> dict:
     k = len(d["t"])
     arrays = {"t": _array(d, "t", (k,)), "x": _array(d, "x", (k, NX)), "u": _array(d, "u", (k - 1, NU)),
               "contact": _array(d, "contact", (k, N_LEGS), dtype=bool)}
+    transcription = d.get("transcription", "euler")
+    if transcription not in TRANSCRIPTIONS:
+        raise InputError(f"transcription: expected one of {', '.join(TRANSCRIPTIONS)}, got {transcription!r}")
+    if transcription == "accurate":
+        arrays["mid"] = _array(d, "mid", (k - 1, 7))
     m = d.get("model")
     if not isinstance(m, dict):
         raise InputError("model: missing")
@@ -93,6 +149,7 @@ def validate_result(d) -> dict:
     except InputError as e:
         raise InputError(f"scenario: {e}") from None
     out = dict(d)
+    out["transcription"] = transcription
     out["arrays"] = arrays
     out["scenario_obj"] = scn
     return out

@@ -18,7 +18,7 @@ import numpy as np
 from .errors import InputError
 from .gait import GaitGrid, Timing
 from .model_fields import model_from_dict, model_to_dict  # noqa: F401  (the file's model object)
-from .solver_settings import HESSIANS, validate_settings  # noqa: F401  (HESSIANS: for other modules)
+from .solver_settings import HESSIANS, TRANSCRIPTIONS, validate_settings  # noqa: F401  (for other modules)
 from .srbd import Model, euler_zyx_to_quat
 
 SCENARIO_FORMAT = "quadruped-gui/scenario@1"
@@ -148,6 +148,16 @@ def scenario_from_dict(d) -> Scenario:
     if "solver" in extra:
         extra["solver"] = solver_settings(extra["solver"])
     return Scenario(name, model, timing, initial, final, grid, extra)
+
+
+def check_gait(scenario: Scenario) -> None:
+    """Refuse, before any solve, gaits that can have no solution (``InputError``)."""
+    cells = scenario.grid.cells
+    if not cells.any():
+        raise InputError("gait: no foot is ever in contact; paint contacts on the grid or apply a move type")
+    if not cells[:, -1].any():
+        raise InputError("gait: every foot is in the air in the last gait slot; the robot cannot come to "
+                         "rest at the goal out of a flight, so put at least one foot down there")
 
 
 def load_json(path: str | os.PathLike, what: str = "file") -> dict:

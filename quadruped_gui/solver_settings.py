@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from .errors import InputError
 
 HESSIANS = ("exact", "limited-memory")
+TRANSCRIPTIONS = ("euler", "accurate")  # how the dynamics are discretised (see nlp/accurate.py)
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,9 @@ SOLVER_SETTINGS: tuple[Setting, ...] = (
     Setting("hessian", "Hessian", "exact", "exact or limited-memory", choices=HESSIANS),
     Setting("max_iter", "max iterations", 500, "IPOPT iteration limit (0 evaluates the initial guess only)",
             lo=0, hi=100000),
+    Setting("transcription", "transcription", "euler",
+            "dynamics scheme: euler (the seed's) or accurate (exact translation, Hermite–Simpson rotation)",
+            choices=TRANSCRIPTIONS),
 )
 SETTINGS_BY_KEY = {s.key: s for s in SOLVER_SETTINGS}
 

@@ -25,6 +25,7 @@ def stepped_plan(transcription=None, status="optimal", w0=(0.2, -0.3, 0.5), obje
     x[0, srbd.W] = w0
     x[0, srbd.FEET] = model.stance(scn.initial.position, scn.initial.quat).ravel()
     u = np.zeros((K - 1, srbd.NU))
+    mid = np.zeros((K - 1, 7))  # accurate plans: the midpoints [q_m, ω_m] of each step
     for k in range(K - 1):
         n_c = max(1, int(contact[k].sum()))
         for i in range(4):
@@ -34,15 +35,19 @@ def stepped_plan(transcription=None, status="optimal", w0=(0.2, -0.3, 0.5), obje
         rate = srbd.dynamics(model, x[k], u[k])
         p, v, q, w = x[k, srbd.P], x[k, srbd.V], x[k, srbd.Q], x[k, srbd.W]
         a, wd = rate[srbd.V], rate[srbd.W]
-        if transcription == "accurate":
+        w1 = w + dt * wd
+        if transcription == "accurate":  # the Hermite–Simpson rotation of nlp/accurate.py
             x[k + 1, srbd.P] = p + dt * v + 0.5 * dt * dt * a
-            w_step = w + 0.5 * dt * wd  # a midpoint rate for the quaternion step
+            wm = 0.5 * (w + w1) + 0.01 * np.array([1.0, -2.0, 0.5])  # a midpoint rate off the chord
+            psi1 = (w + 4 * wm + w1) / 6 + dt / 24 * np.cross(w, w1)
+            psim = (5 * w + 8 * wm - w1) / 24
+            mid[k] = np.concatenate([srbd.quat_mul(q, srbd.quat_exp(0.5 * dt * psim)), wm])
+            x[k + 1, srbd.Q] = srbd.quat_mul(q, srbd.quat_exp(0.5 * dt * psi1))
         else:
             x[k + 1, srbd.P] = p + dt * v
-            w_step = w
+            x[k + 1, srbd.Q] = srbd.quat_mul(q, srbd.quat_exp(0.5 * dt * w))
         x[k + 1, srbd.V] = v + dt * a
-        x[k + 1, srbd.Q] = srbd.quat_mul(q, srbd.quat_exp(0.5 * dt * w_step))
-        x[k + 1, srbd.W] = w + dt * wd
+        x[k + 1, srbd.W] = w1
         feet = x[k, srbd.FEET].reshape(4, 3).copy()
         for i in range(4):
             if not contact[k + 1, i]:
@@ -58,6 +63,8 @@ def stepped_plan(transcription=None, status="optimal", w0=(0.2, -0.3, 0.5), obje
     d = json.loads(json.dumps(result_to_dict(scn, res)))
     if transcription is not None:
         d["transcription"] = transcription
+    if transcription == "accurate":
+        d["mid"] = mid.tolist()
     return validate_result(d)
 
 

@@ -259,3 +259,13 @@ def test_overlay_state_and_robot_pose_follow_the_samples(plan):
     np.testing.assert_array_equal(st.ghost.position, export.sample_plan(other, [t]).p[0])
     np.testing.assert_array_equal(st.ghost_path, other["arrays"]["x"][:, 0:3])
     assert export.overlay_state_at(plan, t).ghost is None
+
+
+def test_accurate_sample_at_mid_step_is_the_plans_midpoint():
+    d = stepped_plan("accurate")
+    a = d["arrays"]
+    h = a["t"][1] - a["t"][0]
+    s = export.sample_plan(d, a["t"][:-1] + 0.5 * h)
+    mid = a["mid"]
+    np.testing.assert_allclose(np.abs(np.einsum("ij,ij->i", s.q, mid[:, 0:4])), 1.0, atol=1e-12)
+    np.testing.assert_allclose(s.w, mid[:, 4:7], atol=1e-12)

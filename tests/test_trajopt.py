@@ -10,7 +10,8 @@ from quadruped_gui import srbd
 from quadruped_gui.check import check_result
 from quadruped_gui.errors import InputError
 from quadruped_gui.results import result_to_dict, validate_result
-from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, exp_step, exp_step_hessian, solve
+from quadruped_gui.srbd import FEET, exp_step, exp_step_hessian
+from quadruped_gui.trajopt import INF, QuadrupedNLP, SolveOptions, solve
 
 
 @pytest.mark.parametrize("scale", [0.0, 1e-9, 1e-4, 0.05, 0.3, 1.0, 3.0, 30.0])
@@ -38,15 +39,21 @@ def dense_jacobian(nlp, z):
     return sparse.coo_matrix((nlp.jacobian(z), nlp.jacobianstructure()), shape=(nlp.m, nlp.n)).toarray()
 
 
-@pytest.mark.parametrize("seed, unit_q, objective", [(0, False, "regularised"), (1, True, "regularised"),
-                                                     (2, False, "zero")])
-def test_whole_problem_jacobian_and_hessian_match_finite_differences(seed, unit_q, objective):
+@pytest.mark.parametrize("seed, unit_q, objective, transcription", [
+    (0, False, "regularised", "euler"), (1, True, "regularised", "euler"), (2, False, "zero", "euler"),
+    (4, False, "regularised", "accurate")])
+def test_whole_problem_jacobian_and_hessian_match_finite_differences(seed, unit_q, objective, transcription):
     scn = make_scenario(total_time=0.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot"],
                         goal=(1.2, 1.1, 0.45), goal_euler=(30.0, 5.0, -5.0))
-    nlp = QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=unit_q, objective=objective))
+    nlp = QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=unit_q, objective=objective,
+                                         transcription=transcription))
     rng = np.random.default_rng(seed)
     z = nlp.initial_guess() + 0.2 * rng.standard_normal(nlp.n)
-    z[nlp.lay.n_x:] *= 50.0  # forces of realistic size
+    z[nlp.lay.n_x:nlp.lay.n_xu] *= 50.0  # forces of realistic size
+    free = np.ones(nlp.n, bool)
+    if transcription == "accurate":  # its blocks of swing legs' fixed forces are not declared
+        free = nlp.lb < nlp.ub
+        z[~free] = nlp.lb[~free]
     lam = rng.standard_normal(nlp.m)
     sigma = 0.7
     eps = 1e-6
@@ -70,11 +77,110 @@ def test_whole_problem_jacobian_and_hessian_match_finite_differences(seed, unit_
         gfd[j] = (nlp.objective(z + d) - nlp.objective(z - d)) / (2 * eps)
     np.testing.assert_allclose(nlp.gradient(z), gfd, atol=1e-6 * max(1.0, np.abs(gfd).max()))
     # the dense comparison covers the entries outside the declared structures too
-    np.testing.assert_allclose(jac, jfd, atol=1e-6 * max(1.0, np.abs(jfd).max()))
-    np.testing.assert_allclose(h, hfd, atol=1e-6 * max(1.0, np.abs(hfd).max()))
+    both = free[:, None] & free[None, :]
+    np.testing.assert_allclose(jac[:, free], jfd[:, free], atol=1e-6 * max(1.0, np.abs(jfd).max()))
+    np.testing.assert_allclose(h[both], hfd[both], atol=1e-6 * max(1.0, np.abs(hfd).max()))
     mask = np.zeros_like(jac, dtype=bool)
     mask[nlp.jac.rows, nlp.jac.cols] = True
-    assert np.abs(jfd[~mask]).max(initial=0.0) < 1e-7
+    assert np.abs(jfd[~mask & free[None, :]]).max(initial=0.0) < 1e-7
+
+
+GROUPS = [("euler", "dynamics"), ("accurate", "dynamics"), ("euler", "final_orientation"),
+          ("euler", "no_slip"), ("euler", "friction"), ("euler", "kinematics"), ("euler", "unit_quaternion")]
+
+
+def _group_problem(transcription="euler"):
+    scn = make_scenario(total_time=0.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot"],
+                        goal=(1.2, 1.1, 0.45), goal_euler=(30.0, 5.0, -5.0))
+    return QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=True, transcription=transcription))
+
+
+def _dense(blocks, raw, shape):
+    rows = np.concatenate([b.rows() for b in blocks.values()])
+    cols = np.concatenate([b.cols() for b in blocks.values()])
+    return sparse.coo_matrix((np.concatenate(raw), (rows, cols)), shape=shape).toarray()
+
+
+def _worst_block(blocks, err):
+    """Name of the declared block holding the largest entry of ``err`` (for messages)."""
+    r, c = np.unravel_index(np.argmax(np.abs(err)), err.shape)
+    for name, b in blocks.items():
+        hit = (b.rows() == r) & (b.cols() == c)
+        if hit.any() or ((b.rows() == c) & (b.cols() == r)).any():
+            return f"block {name!r} (entry {r}, {c})"
+    return f"undeclared entry ({r}, {c})"
+
+
+@pytest.mark.parametrize("transcription, name", GROUPS, ids=[f"{t}-{n}" for t, n in GROUPS])
+def test_group_derivatives_match_finite_differences(transcription, name):
+    nlp = _group_problem(transcription)
+    gi = next(i for i, g in enumerate(nlp.groups) if g.name == name)
+    g = nlp.groups[gi]
+    assert g.n > 0
+    rng = np.random.default_rng(3)
+    z = nlp.initial_guess() + 0.2 * rng.standard_normal(nlp.n)
+    z[nlp.lay.n_x:nlp.lay.n_xu] *= 50.0  # forces of realistic size
+    # Variables fixed by their bounds (swing forces, the start) are parameters to IPOPT:
+    # they sit at their value, and derivatives are compared in the free variables.
+    free = nlp.lb < nlp.ub
+    z[~free] = nlp.lb[~free]
+    lam = rng.standard_normal(g.n)
+    eps = 1e-6
+
+    def args(z):
+        return nlp._args(z)[gi]
+
+    def jac(z):
+        return _dense(g.jac, g.jac_values(*args(z)), (g.n, nlp.n))
+
+    j = jac(z)
+    jfd = np.zeros_like(j)
+    hfd = np.zeros((nlp.n, nlp.n))
+    for k in range(nlp.n):
+        d = np.zeros(nlp.n)
+        d[k] = eps
+        jfd[:, k] = (g.values(*args(z + d)) - g.values(*args(z - d))) / (2 * eps)
+        if g.hess:
+            hfd[:, k] = (jac(z + d).T @ lam - jac(z - d).T @ lam) / (2 * eps)
+    tol = 1e-6 * max(1.0, np.abs(jfd).max())
+    err = (j - jfd) * free[None, :]
+    assert np.abs(err).max() <= tol, f"{name} Jacobian: {_worst_block(g.jac, err)} off by {np.abs(err).max():.3g}"
+    if g.hess:
+        a = _dense(g.hess, g.hess_values(*args(z), lam), (nlp.n, nlp.n))
+        h = a + a.T - np.diag(np.diag(a))
+    else:
+        h = np.zeros_like(hfd)
+    err = (h - hfd) * (free[:, None] & free[None, :])
+    tol = 1e-6 * max(1.0, np.abs(hfd).max())
+    assert np.abs(err).max() <= tol, f"{name} Hessian: {_worst_block(g.hess, err)} off by {np.abs(err).max():.3g}"
+
+
+def test_regulariser_derivatives_match_finite_differences():
+    nlp = _group_problem()
+    rng = np.random.default_rng(5)
+    z = nlp.initial_guess() + 0.2 * rng.standard_normal(nlp.n)
+    z[nlp.lay.n_x:] *= 50.0
+    reg, eps = nlp.reg, 1e-6
+    gfd, hfd = np.zeros(nlp.n), np.zeros((nlp.n, nlp.n))
+    for k in range(nlp.n):
+        d = np.zeros(nlp.n)
+        d[k] = eps
+        gfd[k] = (reg.value(z + d) - reg.value(z - d)) / (2 * eps)
+        hfd[:, k] = (reg.gradient(z + d) - reg.gradient(z - d)) / (2 * eps)
+    np.testing.assert_allclose(reg.gradient(z), gfd, atol=1e-6 * max(1.0, np.abs(gfd).max()))
+    a = sparse.coo_matrix((reg.h_vals, (reg.h_rows, reg.h_cols)), shape=(nlp.n, nlp.n)).toarray()
+    np.testing.assert_allclose(a + np.tril(a, -1).T, hfd, atol=1e-6 * max(1.0, np.abs(hfd).max()))
+
+
+def test_block_values_are_paired_by_name():
+    nlp = _group_problem()
+    g = nlp.groups[0]
+    xs, us = nlp.lay.split(nlp.initial_guess())
+    parts = g.jac_parts(xs, us)
+    parts.pop("q/w0")
+    from quadruped_gui.nlp.sparse import take_blocks
+    with pytest.raises(ValueError, match="q/w0"):
+        take_blocks(g.jac, parts, g.name)
 
 
 def test_structure_is_fixed_and_declared():
@@ -100,8 +206,14 @@ def test_bounds_fix_start_goal_and_contacts():
     np.testing.assert_array_equal(xl[-1, 0:6], xu[-1, 0:6])
     assert (xl[-1, 10:13] < -1e19).all()  # final ω free
     assert nlp.q_goal @ nlp.q_start >= 0.0  # goal sign nearest the start
-    feet_z = xu[:, 13:].reshape(K, 4, 3)[:, :, 2]
-    assert ((feet_z == 0.0) == nlp.contact).all() or (feet_z[nlp.contact] == 0).all()
+    feet_zl = xl[:, FEET].reshape(K, 4, 3)[:, :, 2]
+    feet_zu = xu[:, FEET].reshape(K, 4, 3)[:, :, 2]
+    assert nlp.contact.any() and (~nlp.contact).any()
+    assert (feet_zl == 0.0).all()  # no foot below the ground
+    assert (feet_zu[nlp.contact] == 0.0).all()  # feet in contact on it
+    inner = ~nlp.contact[1:-1]  # (start and goal feet are fixed on the ground)
+    assert inner.any() and (feet_zu[1:-1][inner] >= INF).all()  # swing feet free to lift
+    assert (feet_zu[[0, -1]] == 0.0).all()
     ul = nlp.lb[25 * K:].reshape(K - 1, 4, 3)
     uu = nlp.ub[25 * K:].reshape(K - 1, 4, 3)
     swing = ~nlp.contact[:-1]
@@ -215,6 +327,8 @@ def test_infeasible_gait_is_reported_with_the_violated_group():
 def test_solve_options_validation():
     with pytest.raises(InputError, match="hessian"):
         SolveOptions(hessian="bfgs")
+    with pytest.raises(InputError, match="transcription"):
+        SolveOptions(transcription="trapezoid")
     with pytest.raises(InputError, match="max iterations"):
         SolveOptions(max_iter=-1)
 
@@ -231,3 +345,30 @@ def test_report_examples_solve_to_optimal_and_pass_check(name):
     rep = checked(scn, r)
     assert rep.passed, rep.lines()
     assert max(r.violations.values()) <= 1e-6
+
+
+@pytest.mark.slow
+def test_accurate_transcription_matches_rk4_and_passes_check_against_its_own_scheme():
+    scn = make_scenario(total_time=1.0, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot", "trot"],
+                        goal=(1.3, 1.1, 0.42), goal_euler=(20.0, 0.0, 0.0))
+    euler = solve(scn)
+    r = solve(scn, SolveOptions(transcription="accurate"))
+    assert r.status == "optimal", r.message
+    assert r.transcription == "accurate" and r.mid.shape == (scn.timing.n_knots - 1, 7)
+    d = json.loads(json.dumps(result_to_dict(scn, r, SolveOptions(transcription="accurate"))))
+    assert d["transcription"] == "accurate" and d["options"]["transcription"] == "accurate"
+    rep = check_result(validate_result(d))
+    assert rep.passed, rep.lines()
+    assert rep.transcription == "accurate"
+    # the target: ≤ 1 mm, 0.1° and 0.01 rad/s per step against fine RK4 (Euler is far off)
+    assert rep.pos_defect.max() <= 1e-3 and rep.rot_defect_deg.max() <= 0.1 and rep.rate_defect.max() <= 0.01
+    rep_e = checked(scn, euler)
+    assert rep_e.pos_defect.max() > 10 * max(rep.pos_defect.max(), 1e-4)
+    # checked against the other scheme, the same plan violates the dynamics
+    d["transcription"] = "euler"
+    wrong = check_result(validate_result(d))
+    assert "dynamics" in wrong.violated
+    # and a tampered midpoint is caught
+    d["transcription"] = "accurate"
+    d["mid"][3][4] += 0.01
+    assert "dynamics" in check_result(validate_result(d)).violated
