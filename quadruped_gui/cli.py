@@ -1,4 +1,4 @@
-"""Command line: ``quadruped-gui [solve|check] …``; with no arguments it opens the GUI.
+"""Command line: ``quadruped-gui [solve|check|sweep|search] …``; with no arguments it opens the GUI.
 
 Exit codes: 0 success (solve: optimal or acceptable; check: every constraint within
 tolerance), 1 not converged / infeasible / cancelled / violated, 2 bad input.
@@ -53,10 +53,16 @@ def _gui(args) -> int:
 def _commands() -> dict:
     """name -> (help, add_arguments(parser), run(args) -> exit code). A new command is
     one entry here; its code lives in its own module."""
+    from . import gait_search, sweep
+
     return {
         "solve": ("solve a scenario file", _solve_arguments, _solve),
         "check": ("re-evaluate a result file's constraints and fidelity", _check_arguments, _check),
         "gui": ("open the application window (the default)", _gui_arguments, _gui),
+        "sweep": ("solve every candidate of a study file, locally or on a Dask cluster",
+                  sweep.add_arguments, sweep.run),
+        "search": ("search the gait (move type per cycle, gait period) for the best plan",
+                   gait_search.add_arguments, gait_search.run),
     }
 
 

@@ -1,0 +1,343 @@
+"""Study files (``"format": "quadruped-gui/study@1"``): many candidates of one base scenario.
+
+A study is a base scenario and what to vary::
+
+    {"format": "quadruped-gui/study@1", "name": "walk_gaits",
+     "base": "walk.json",                         # or the scenario object inline
+     "vary": {"presets": [["walk", "walk"], "trot"],
+              "timing.gait_period": [0.1, 0.25],
+              "model.mass": [20, 30.42, 40]},
+     "solver": {"max_iter": 300},                 # optional: for every candidate
+     "timeout": 60}                               # optional: s per candidate
+
+``vary`` keys are dotted keys of the scenario format (``model.feet.leg_height``,
+``timing.dt``, ``final.position``, ``final.position.0`` for one element of a vector,
+``presets``, ``gait``, ``solver.hessian``, …).  The candidates are the cartesian
+product of the lists, in the study's key order (the last key varies fastest).  A
+``presets`` value that is one move type (a string) means that move type in every
+cycle; giving ``presets`` drops the base's ``gait`` rows and vice versa.  Every
+candidate is validated like a scenario file when it is built: an invalid combination
+is kept, with its message, and becomes an ``invalid`` row.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import InputError
+from .gait import Timing
+from .scenario import load_json, load_validated, scenario_from_dict, solver_settings
+
+STUDY_FORMAT = "quadruped-gui/study@1"
+
+# Dotted keys of the scenario format a study may vary; VECTORS also by element (".0").
+_VECTORS = {"initial.position": 3, "initial.euler_zyx_deg": 3, "final.position": 3,
+            "final.euler_zyx_deg": 3, "model.body_size": 3, "model.feet.lf_xy": 2}
+SCENARIO_KEYS = (
+    "name", "description", "presets", "gait",
+    "timing", "timing.total_time", "timing.cycle_period", "timing.gait_period", "timing.dt",
+    "initial", "initial.position", "initial.euler_zyx_deg",
+    "final", "final.position", "final.euler_zyx_deg",
+    "model", "model.mass", "model.gravity", "model.friction", "model.force_limit_factor",
+    "model.body_size", "model.inertia", *(f"model.inertia.{k}" for k in ("xx", "yy", "zz", "xy", "xz", "yz")),
+    "model.feet", "model.feet.lf_xy", "model.feet.leg_height", "model.feet.lf_to_lh", "model.feet.lf_to_rf",
+    "solver", "solver.hessian", "solver.max_iter",
+)
+
+
+def check_key(key) -> list:
+    """The path of a dotted scenario key (``"final.position.0"`` → ``["final", "position", 0]``);
+    ``InputError`` naming ``vary.<key>`` for a key that is not in the scenario format."""
+    if not isinstance(key, str) or not key:
+        raise InputError(f"vary: keys must be dotted scenario keys, got {key!r}")
+    if key in SCENARIO_KEYS:
+        return key.split(".")
+    head, _, last = key.rpartition(".")
+    if head in _VECTORS and last.isdigit() and int(last) < _VECTORS[head]:
+        return head.split(".") + [int(last)]
+    raise InputError(f"vary.{key}: not a key of the scenario format; use one of "
+                     f"{', '.join(SCENARIO_KEYS)} (or an element such as final.position.0)")
+
+
+@dataclass
+class Candidate:
+    """One point of a study: ``values`` {key: value} in study order, the scenario file's
+    dict ``scenario``, and ``error`` (the validation message) when it is invalid."""
+
+    index: int
+    values: dict
+    scenario: dict
+    error: str | None = None
+
+    @property
+    def valid(self) -> bool:
+        return self.error is None
+
+
+@dataclass
+class Study:
+    """A parsed study: ``base`` (a scenario file's dict), ``vary`` [(key, [values])]."""
+
+    name: str
+    base: dict
+    vary: list
+    solver: dict = field(default_factory=dict)
+    timeout: float | None = None
+    path: Path | None = None
+
+    @property
+    def keys(self) -> list[str]:
+        return [k for k, _ in self.vary]
+
+    def __len__(self) -> int:
+        n = 1
+        for _, values in self.vary:
+            n *= len(values)
+        return n
+
+    def candidates(self) -> list[Candidate]:
+        """Every candidate, in study order (the last ``vary`` key varies fastest)."""
+        resolved = scenario_from_dict(self.base).to_dict()
+        out = []
+        for i, combo in enumerate(itertools.product(*(v for _, v in self.vary))):
+            values = dict(zip(self.keys, combo))
+            d = build_candidate(self.base, resolved, values, self.solver)
+            d["name"] = f"{self.name}-{i:04d}"
+            error = None
+            try:
+                scenario_from_dict(d)
+            except InputError as e:
+                error = str(e)
+            out.append(Candidate(i, values, d, error))
+        return out
+
+
+def _set(d: dict, resolved: dict, path: list, value) -> None:
+    """Set ``d[path]``, copying missing parents from the resolved base scenario."""
+    node, ref = d, resolved
+    for i, part in enumerate(path[:-1]):
+        ref = ref.get(part) if isinstance(ref, dict) else None
+        if not isinstance(node.get(part), (dict, list)):
+            node[part] = copy.deepcopy(ref) if isinstance(ref, (dict, list)) else {}
+        node = node[part]
+        if isinstance(path[i + 1], int):  # the element of a vector
+            node[path[i + 1]] = value
+            return
+    node[path[-1]] = copy.deepcopy(value)
+
+
+def build_candidate(base: dict, resolved: dict, values: dict, solver: dict | None = None) -> dict:
+    """The scenario file's dict of the base with ``values`` {dotted key: value} applied."""
+    d = copy.deepcopy(base)
+    if solver:
+        d["solver"] = {**d.get("solver", {}), **solver}
+    for key, value in values.items():
+        path = check_key(key)
+        if path[0] == "presets":
+            d.pop("gait", None)
+        elif path[0] == "gait":
+            d.pop("presets", None)
+        _set(d, resolved, path, value)
+    if isinstance(d.get("presets"), str):  # one move type: every cycle
+        t = d.get("timing", {})
+        try:
+            timing = Timing(*(t[k] for k in ("total_time", "cycle_period", "gait_period", "dt")))
+            d["presets"] = [d["presets"]] * timing.n_cycles
+        except (InputError, KeyError, TypeError):
+            pass  # the timing's own message is reported by the validation
+    return d
+
+
+def _valid_scenario_dict(d) -> dict:
+    scenario_from_dict(d)
+    return copy.deepcopy(d)
+
+
+def study_from_dict(d, base_dir: str | os.PathLike = ".") -> Study:
+    """Validate a parsed study file; ``InputError`` names the study key at fault."""
+    if not isinstance(d, dict):
+        raise InputError("study: expected a JSON object")
+    if d.get("format") != STUDY_FORMAT:
+        raise InputError(f"format: expected {STUDY_FORMAT!r}, got {d.get('format')!r}")
+    name = d.get("name", "study")
+    if not isinstance(name, str) or not name:
+        raise InputError(f"name: expected a non-empty string, got {name!r}")
+    if "base" not in d:
+        raise InputError("base: missing (a scenario object, or the path of a scenario file)")
+    base = d["base"]
+    if isinstance(base, str):
+        path = Path(base_dir) / base
+        base = load_validated(path, "scenario file (base)", _valid_scenario_dict)
+    elif isinstance(base, dict):
+        try:
+            scenario_from_dict(base)
+        except InputError as e:
+            raise InputError(f"base.{e}") from None
+        base = copy.deepcopy(base)
+    else:
+        raise InputError(f"base: expected a scenario object or a file path, got {type(base).__name__}")
+    vary = d.get("vary")
+    if not isinstance(vary, dict) or not vary:
+        raise InputError("vary: expected an object of dotted scenario keys, each with a list of values")
+    items = []
+    for key, values in vary.items():
+        check_key(key)
+        if not isinstance(values, list) or not values:
+            raise InputError(f"vary.{key}: expected a non-empty list of values, got {values!r}")
+        items.append((key, values))
+    solver = {}
+    if "solver" in d:
+        try:
+            solver = solver_settings(d["solver"])
+        except InputError as e:
+            raise InputError(str(e)) from None
+    timeout = d.get("timeout")
+    if timeout is not None and (isinstance(timeout, bool) or not isinstance(timeout, (int, float))
+                                or not timeout > 0):
+        raise InputError(f"timeout: expected a positive number of seconds, got {timeout!r}")
+    known = {"format", "name", "base", "vary", "solver", "timeout", "description"}
+    unknown = sorted(set(d) - known)
+    if unknown:
+        raise InputError(f"{unknown[0]}: not a key of a study file (expected {', '.join(sorted(known))})")
+    return Study(name, base, items, solver, None if timeout is None else float(timeout))
+
+
+def load_study(path: str | os.PathLike) -> Study:
+    """Read and validate a study file; the base path is relative to the study file."""
+    path = Path(path)
+    d = load_json(path, "study file")
+    try:
+        study = study_from_dict(d, path.parent)
+    except InputError as e:
+        raise InputError(f"{path}: {e}") from None
+    study.path = path
+    return study
+
+
+def encode(value) -> str:
+    """A varied value as it appears in a CSV cell (compact JSON)."""
+    return json.dumps(value, separators=(",", ":"), ensure_ascii=False)
+
+
+# --------------------------------------------------------------------------------------
+# Running a study.
+
+#: The CSV columns after ``index`` and the varied keys.
+RESULT_COLUMNS = ("status", "iterations", "objective", "solve_seconds", "max_violation",
+                  "max_pos_defect_m", "max_rot_defect_deg", "effort", "message")
+DEFAULT_TIMEOUT = 300.0
+
+
+def run_study(study: Study, runner, time_limit: float | None = None, keep_dir: str | os.PathLike | None = None,
+              on_row=None, should_stop=None) -> tuple[list[dict], bool]:
+    """Solve every candidate of ``study`` on ``runner`` (a ``batch.Runner``).
+
+    Returns ``(rows, stopped)``: the finished rows in study order (each the candidate's
+    ``index``, ``values`` and the ``batch.ROW_FIELDS``, plus ``result_file`` with
+    ``keep_dir``), and whether ``should_stop()`` ended it early.  Invalid candidates
+    are rows at once; ``on_row(row)`` is called as each row is known.  ``time_limit``
+    (s per candidate) defaults to the study's ``timeout``, else ``DEFAULT_TIMEOUT``.
+    """
+    from .batch import Task, row as make_row
+    from .scenario import write_json_atomic
+
+    limit = time_limit if time_limit is not None else (study.timeout or DEFAULT_TIMEOUT)
+    cands = study.candidates()
+    done: dict[int, dict] = {}
+    keep = Path(keep_dir) if keep_dir is not None else None
+    if keep is not None:
+        keep.mkdir(parents=True, exist_ok=True)
+
+    def record(cand, r):
+        r = dict(r)
+        result = r.pop("result", None)
+        r["index"], r["values"] = cand.index, cand.values
+        if keep is not None and result is not None:
+            path = keep / f"{cand.scenario['name']}.result.json"
+            write_json_atomic(path, result)
+            r["result_file"] = str(path)
+        done[cand.index] = r
+        if on_row is not None:
+            on_row(r)
+
+    for c in cands:
+        if not c.valid:
+            record(c, make_row("invalid", c.error))
+    tasks = [Task(c.index, c.scenario, limit, want_result=keep is not None) for c in cands if c.valid]
+    by_index = {c.index: c for c in cands}
+    _, stopped = runner.run(tasks, on_row=lambda task, r: record(by_index[task.index], r),
+                            should_stop=should_stop)
+    return [done[i] for i in sorted(done)], stopped
+
+
+def _cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return "" if value != value else repr(value)
+    return str(value)
+
+
+def csv_header(keys: list[str], keep: bool = False) -> list[str]:
+    return ["index", *keys, *RESULT_COLUMNS] + (["result_file"] if keep else [])
+
+
+def csv_row(r: dict, keys: list[str], keep: bool = False) -> list[str]:
+    cells = [str(r["index"]), *(encode(r["values"][k]) for k in keys),
+             *(_cell(r.get(c)) for c in RESULT_COLUMNS)]
+    return cells + ([r.get("result_file", "")] if keep else [])
+
+
+def write_csv_atomic(path: str | os.PathLike, keys: list[str], rows: list[dict], keep: bool = False) -> None:
+    """The rows (in the order given) as a CSV file, written atomically."""
+    import csv
+    import io
+    import tempfile
+
+    path = Path(path)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(csv_header(keys, keep))
+    for r in rows:
+        w.writerow(csv_row(r, keys, keep))
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(buf.getvalue())
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def summary(rows: list[dict], total: int, seconds: float, where: str, stopped: bool) -> str:
+    """One line: how many rows of each status, the wall time, the best converged objective."""
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    parts = ", ".join(f"{n} {s}" for s, n in sorted(counts.items(), key=lambda kv: -kv[1]))
+    conv = [r for r in rows if r["status"] in ("optimal", "acceptable")]
+    best = ""
+    if conv:
+        b = min(conv, key=lambda r: r["objective"])
+        best = f"; lowest objective {b['objective']:.6g} (index {b['index']})"
+    head = (f"stopped: {len(rows)} of {total} candidates finished" if stopped
+            else f"{total} candidates")
+    return f"{head}: {parts or 'none'} in {seconds:.1f} s on {where}{best}"
