@@ -31,6 +31,7 @@ import pickle
 import select
 import signal
 import sys
+import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -147,7 +148,8 @@ def run_isolated(fn: Callable[[Task], dict], task: Task) -> dict:
     ``failed`` row if the child dies (signal, exit without an answer)."""
     global _current_child
     rfd, wfd = os.pipe()
-    pid = os.fork()
+    with _fork_lock:
+        pid = os.fork()
     if pid == 0:  # the child: answer through the pipe, never return
         code = 0
         try:
@@ -160,7 +162,7 @@ def run_isolated(fn: Callable[[Task], dict], task: Task) -> dict:
             except BaseException as e:  # noqa: BLE001 - reported as the row
                 out = row("failed", f"{type(e).__name__}: {e}")
             data = pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
-            view = memoryview(data)
+            view = memoryview(len(data).to_bytes(8, "little") + data)
             while view:
                 n = os.write(wfd, view)
                 view = view[n:]
@@ -170,24 +172,39 @@ def run_isolated(fn: Callable[[Task], dict], task: Task) -> dict:
             os._exit(code)
     _current_child = pid
     os.close(wfd)
-    chunks = []
+    buf = bytearray()
+    need = None
+    status = None  # the child's wait status once it has ended
     limit = None if task.time_limit is None else task.time_limit + KILL_GRACE
     t0 = time.monotonic()
     timed_out = False
     try:
         while True:
-            wait = None
+            wait = 0.1
             if limit is not None:
-                wait = limit - (time.monotonic() - t0)
-                if wait <= 0:
+                left = limit - (time.monotonic() - t0)
+                if left <= 0:
                     timed_out = True
                     break
+                wait = min(wait, left)
             ready, _, _ = select.select([rfd], [], [], wait)
-            if ready:
-                chunk = os.read(rfd, 1 << 16)
-                if not chunk:
-                    break
-                chunks.append(chunk)
+            chunk = os.read(rfd, 1 << 16) if ready else None
+            if chunk:
+                buf += chunk
+                if need is None and len(buf) >= 8:
+                    need = 8 + int.from_bytes(buf[:8], "little")
+            # Complete, or the child has ended: do not wait for EOF (a child forked by
+            # another thread of this worker may hold a copy of the pipe's write end).
+            if need is not None and len(buf) >= need:
+                break
+            if chunk == b"":
+                break
+            if status is None:
+                done_pid, st = os.waitpid(pid, os.WNOHANG)
+                if done_pid == pid:
+                    status = st
+            elif not ready:
+                break  # ended and nothing more to read
     finally:
         os.close(rfd)
         if timed_out:
@@ -195,7 +212,8 @@ def run_isolated(fn: Callable[[Task], dict], task: Task) -> dict:
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:  # pragma: no cover - just ended
                 pass
-        _, status = os.waitpid(pid, 0)
+        if status is None:
+            _, status = os.waitpid(pid, 0)
         _current_child = None
     if timed_out:
         return row("timeout", f"killed: still running {limit:g} s after it started "
@@ -208,16 +226,24 @@ def run_isolated(fn: Callable[[Task], dict], task: Task) -> dict:
             name = str(sig)
         return row("failed", f"the process solving this candidate died ({name})")
     try:
-        return pickle.loads(b"".join(chunks))
+        if need is None or len(buf) < need:
+            raise EOFError
+        return pickle.loads(bytes(buf[8:need]))
     except Exception:  # noqa: BLE001 - a truncated answer
         return row("failed", f"the process solving this candidate exited with code "
                              f"{os.WEXITSTATUS(status)} without an answer")
 
 
+_fork_lock = threading.Lock()
+
+
 def _preload() -> None:
-    """Import the solver once per worker, so that forked children start solving at once."""
-    from . import check, results, trajopt  # noqa: F401
-    import cyipopt  # noqa: F401
+    """Import the solver once per worker, so that forked children start solving at once.
+    Under ``_fork_lock``: a child forked while another thread of a (Dask) worker holds an
+    import lock would deadlock on that module."""
+    with _fork_lock:
+        from . import check, results, trajopt  # noqa: F401
+        import cyipopt  # noqa: F401
 
 
 def execute(fn: Callable[[Task], dict], task: Task) -> dict:
