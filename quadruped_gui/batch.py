@@ -300,7 +300,10 @@ class LocalPool(cf.ProcessPoolExecutor):
         self.shutdown(wait=True, cancel_futures=True)
 
 
-def dask_client(address: str, timeout: float = 10.0):
+CONNECT_TIMEOUT = 10.0  # s to reach a Dask scheduler
+
+
+def dask_client(address: str, timeout: float | None = None):
     """A ``distributed.Client`` connected to the scheduler at ``address`` (``tcp://host:port``);
     ``InputError`` naming ``--scheduler`` when none answers."""
     try:
@@ -308,7 +311,7 @@ def dask_client(address: str, timeout: float = 10.0):
     except ImportError:  # pragma: no cover - a dependency
         raise InputError("--scheduler: the 'distributed' package is not installed") from None
     try:
-        return Client(address, timeout=f"{timeout}s")
+        return Client(address, timeout=f"{timeout or CONNECT_TIMEOUT}s")
     except (OSError, TimeoutError, ValueError) as e:
         raise InputError(f"--scheduler: cannot connect to {address!r} ({e})") from None
 
