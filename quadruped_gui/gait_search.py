@@ -155,6 +155,7 @@ def search(scenario: Scenario, budget: int = 48, executor=None, workers: int | N
     rounds: list = []
     stopped = False
     next_index = [0]
+    file_dicts: dict = {}  # id(Ranked) -> the scenario file's dict (with its presets)
 
     def new_task(d: dict, item: Ranked) -> Task:
         i = next_index[0]
@@ -194,7 +195,9 @@ def search(scenario: Scenario, budget: int = 48, executor=None, workers: int | N
             return None
         if not _can_rest(scn):
             return None
-        return Ranked(scn, names, periods[gidx], None, {})
+        item = Ranked(scn, names, periods[gidx], None, {})
+        file_dicts[id(item)] = d
+        return item
 
     def log_prob(k):
         pidx, gidx = k
@@ -242,7 +245,7 @@ def search(scenario: Scenario, budget: int = 48, executor=None, workers: int | N
             items = sample(min(batch, budget - len(solved)))
             if not items:
                 break  # the whole space is solved
-            tasks = [new_task(it.scenario.to_dict(), it) for _, it in items]
+            tasks = [new_task(file_dicts.pop(id(it)), it) for _, it in items]
             _, stopped = runner.run(tasks, on_row=on_row, should_stop=stop)
             rounds.append((len(solved), None if best[0] is None else best[0].score))
             conv = sorted((s for s in solved if s.score is not None and s.presets is not None),
