@@ -346,10 +346,13 @@ class Runner:
     """Runs tasks on an executor and collects their rows as they finish.
 
     ``executor``: one you own (it is kept open), or None to have ``make_executor()``
-    (default: a ``LocalPool`` of ``workers``) build one, replaced if it breaks and shut
-    down by ``close``.  ``fn(task) -> row`` is the candidate function (picklable, e.g. a
-    module-level function).  At most ``slots_of(executor)`` tasks are outstanding, so a
-    stop loses no more than the candidates running.
+    (default: a ``LocalPool`` of ``workers``) build one, replaced if it breaks, stopped
+    at once by a stop (local: running candidates are killed; Dask: they are cancelled
+    and end within their time limit) and shut down by ``close``.  With an executor of
+    your own, a stop only cancels what has not started.  ``fn(task) -> row`` is the
+    candidate function (picklable: a module-level function).  At most
+    ``slots_of(executor)`` tasks are outstanding, so that a stop or a dead worker loses
+    no more than the candidates running.
     """
 
     def __init__(self, executor=None, workers: int | None = None, fn: Callable[[Task], dict] = solve_candidate,
@@ -371,8 +374,6 @@ class Runner:
         self.close()
 
     def _renew(self) -> None:
-        if not self.own:
-            raise RuntimeError("the executor broke (a worker process died) and is not ours to replace")
         try:
             self.executor.shutdown(wait=False)
         except Exception:  # noqa: BLE001 - already broken
@@ -437,6 +438,10 @@ class Runner:
                     else:
                         broken.append(task)
                 outstanding.clear()
+                if not self.own:  # not ours to replace: the rest cannot run
+                    for task in [*broken, *suspects, *pending]:
+                        finish(task, row("failed", "a worker process died and broke the executor"))
+                    return rows, False
                 for task in broken:
                     if len(broken) == 1 or task.index in alone:
                         finish(task, row("failed", "the worker process solving this candidate died"))
