@@ -4,7 +4,8 @@
     python benchmarks/bench_study.py --part sweep --repeats 1
     python benchmarks/bench_study.py --part search --budget 48
 
-Part 1, a 48-candidate study (trot_run with 4 move types × 4 gait periods × 3 goals):
+Part 1, a 48-candidate study (walk.json with 2 move types × 2 gait periods × 3 goals × 4
+masses):
 the candidates solved one after another in this process with ``trajopt.solve`` alone
 (the reference), then by the study runner on a local pool of 1 and of 2 worker
 processes and on a local Dask cluster of 2 worker processes (``distributed.LocalCluster``,
@@ -36,9 +37,9 @@ from quadruped_gui.scenario import load_scenario, scenario_from_dict  # noqa: E4
 from quadruped_gui.study import study_from_dict, run_study  # noqa: E402
 from quadruped_gui.trajopt import SolveOptions, solve  # noqa: E402
 
-STUDY = {"format": "quadruped-gui/study@1", "name": "bench48", "base": "trot_run.json",
-         "vary": {"presets": ["walk", "trot", "pace", "jump"], "timing.gait_period": [0.1, 0.2, 0.25, 0.5],
-                  "final.position.0": [5.5, 6.0, 6.5]},
+STUDY = {"format": "quadruped-gui/study@1", "name": "bench48", "base": "walk.json",
+         "vary": {"presets": ["walk", "trot"], "timing.gait_period": [0.1, 0.3],
+                  "final.position.0": [2.5, 3.0, 3.5], "model.mass": [25, 30.42, 35, 40]},
          "timeout": 120}
 
 
@@ -53,7 +54,7 @@ def timed(study, make_executor, warm=True):
     runner = Runner(make_executor=make_executor)
     try:
         if warm:  # start the workers (and their imports) before the clock
-            run_study(study_from_dict({**STUDY, "vary": {"timing.gait_period": [0.5]}}, ROOT / "examples"), runner)
+            run_study(study_from_dict({**STUDY, "vary": {"presets": ["trot", "trot"]}}, ROOT / "examples"), runner)
         t0 = time.perf_counter()
         rows, _ = run_study(study, runner)
         wall = time.perf_counter() - t0
@@ -68,9 +69,8 @@ def part_sweep(repeats: int) -> None:
     study = study_from_dict(STUDY, ROOT / "examples")
     n = len(study)
     print(f"### A {n}-candidate study\n")
-    print(f"Study: trot_run.json × presets {STUDY['vary']['presets']} × gait period "
-          f"{STUDY['vary']['timing.gait_period']} × goal x {STUDY['vary']['final.position.0']}; "
-          f"{repeats} repeat(s), median wall time; {os.cpu_count()} cores.\n")
+    print(f"Study: {STUDY['base']} × " + " × ".join(f"{k} {v}" for k, v in STUDY["vary"].items())
+          + f"; {repeats} repeat(s), median wall time; {os.cpu_count()} cores.\n")
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     client = Client(cluster)
     setups = [("in-process loop of solve() (reference)", 1, None),

@@ -273,6 +273,15 @@ def search(scenario: Scenario, budget: int = 48, executor=None, workers: int | N
                         time.perf_counter() - t0, rounds)
 
 
+def suggest(scenario: Scenario, n: int = 5, budget: int = 48, **kw) -> list[Ranked]:
+    """The best ``n`` converged gaits for ``scenario`` (``search``'s ``ranked``, cut to
+    ``n``), the scenario as given among them if it ranks; ``kw`` as for ``search``
+    (``workers``, ``executor``, ``score``, ``progress``, ``should_stop`` …).  Each
+    ``Ranked.scenario`` is the whole scenario with that gait (grid and timing), ready
+    to apply; ``Ranked.result`` its result file's dict."""
+    return search(scenario, budget=budget, keep_results=n, **kw).ranked[:n]
+
+
 def _presets_of(scenario: Scenario) -> list[str]:
     """The preset of every cycle of the scenario's grid, or [] if a cycle is none of them."""
     n = scenario.timing.slots_per_cycle

@@ -117,6 +117,11 @@ def run(args) -> int:
     if not out.parent.is_dir():
         raise InputError(f"--out: no such directory {str(out.parent)!r}")
     keep = args.keep_results is not None
+    if keep:
+        try:
+            Path(args.keep_results).mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise InputError(f"--keep-results: cannot use {args.keep_results!r} as a directory ({e.strerror})") from None
     keys = study.keys
     total = len(study)
     partial = out.with_name(out.name + ".partial")

@@ -8,7 +8,7 @@ from builders import make_scenario
 from quadruped_gui.batch import Runner, row
 from quadruped_gui.cli import main
 from quadruped_gui.errors import InputError
-from quadruped_gui.gait_search import gait_scenario_dict, gait_space, result_path, score_of, search
+from quadruped_gui.gait_search import gait_scenario_dict, gait_space, result_path, score_of, search, suggest
 from quadruped_gui.results import load_result
 from quadruped_gui.scenario import load_scenario, save_scenario, scenario_from_dict
 from quadruped_gui.trajopt import solve
@@ -79,6 +79,17 @@ def test_search_stops_when_asked_and_keeps_what_is_solved():
         res = search(scn, budget=100, runner=runner, progress=lambda n, b, best: seen.append(n),
                      should_stop=lambda: len(seen) >= 10)
     assert res.stopped and 10 <= res.evaluated < 100 and res.ranked
+
+
+def test_suggest_gives_the_best_few_ready_to_apply():
+    scn = three_cycles()
+    with Runner(workers=2, fn=toy) as runner:
+        best = suggest(scn, n=3, budget=30, runner=runner)
+    assert len(best) == 3 and best[0].score <= best[1].score <= best[2].score
+    for r in best:
+        assert r.scenario.timing.gait_period == r.gait_period
+        assert r.scenario.grid.to_strings() == scenario_from_dict(
+            gait_scenario_dict(scn, r.presets, r.gait_period)).grid.to_strings()
 
 
 def test_search_enumerates_a_small_space():

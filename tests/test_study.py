@@ -131,6 +131,9 @@ def test_sweep_arguments_are_checked(tmp_path, capsys):
     assert "--out: no such directory" in capsys.readouterr().err
     assert main(["sweep", str(st), "--out", str(tmp_path / "r.csv"), "--scheduler", "localhost"]) == 2
     assert "--scheduler: expected an address" in capsys.readouterr().err
+    (tmp_path / "file").write_text("")
+    assert main(["sweep", str(st), "--out", str(tmp_path / "r.csv"), "--keep-results", str(tmp_path / "file")]) == 2
+    assert "--keep-results: cannot use" in capsys.readouterr().err
 
 
 def test_the_example_study_is_valid():
