@@ -14,6 +14,9 @@ reference; overhead per candidate is ``(wall · workers − Σ solve_seconds) / 
 the runner adds to IPOPT's time per candidate (forking, the RK4 check, transfers, idle
 workers at the end).
 
+Part 1b, the runner's own cost per candidate, measured step by step in one process:
+``solve`` alone, the RK4 check, a whole candidate in a forked child, an empty task.
+
 Part 2, the gait search on the five examples: the objective of the example as given,
 the best the search finds within ``--budget`` solves, and after how many solves it
 first beat the given gait.
@@ -80,13 +83,16 @@ def part_sweep(repeats: int) -> None:
     walls = {name: [] for name, _, _ in setups}
     sums = {name: [] for name, _, _ in setups}
     statuses = None
+    loads = []
     for _ in range(repeats):
         for name, workers, make in setups:
             if make is None:
                 walls[name].append(reference(study))
+                loads.append(os.getloadavg()[0])
                 continue
             wall, rows = timed(study, make)
             walls[name].append(wall)
+            loads.append(os.getloadavg()[0])
             sums[name].append(sum(r["solve_seconds"] for r in rows if r["solve_seconds"] == r["solve_seconds"]))
             counts = {}
             for r in rows:
@@ -107,7 +113,50 @@ def part_sweep(repeats: int) -> None:
         s = statistics.median(sums[name])
         over = (w * workers - s) / n
         print(f"| {name} | {workers} | {w:.1f} | {runs} | {ref / w:.2f} | {s:.1f} | {over:.2f} |")
-    print(f"\nRow statuses: {', '.join(f'{k} {v}' for k, v in sorted(statuses.items()))}.\n", flush=True)
+    print(f"\nRow statuses: {', '.join(f'{k} {v}' for k, v in sorted(statuses.items()))}. "
+          f"Load average (1 min) after each measurement: {min(loads):.1f} to {max(loads):.1f} "
+          f"on {os.cpu_count()} cores.\n", flush=True)
+
+
+def part_overhead(repeats: int) -> None:
+    """What the runner adds to one candidate, measured directly (robust to a busy machine:
+    each figure is a median of single-core steps)."""
+    from quadruped_gui.batch import Task, execute, solve_candidate
+    from quadruped_gui.check import check_result
+    from quadruped_gui.results import result_to_dict, validate_result
+
+    study = study_from_dict(STUDY, ROOT / "examples")
+    cands = study.candidates()[: max(6, repeats * 2)]
+    t_solve, t_check, t_cand, t_fork = [], [], [], []
+    for c in cands:
+        scn = scenario_from_dict(c.scenario)
+        t0 = time.perf_counter()
+        r = solve(scn)
+        t_solve.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        check_result(validate_result(result_to_dict(scn, r)))
+        t_check.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        execute(solve_candidate, Task(c.index, c.scenario, 120))
+        t_cand.append(time.perf_counter() - t0)
+    for _ in range(20):
+        t0 = time.perf_counter()
+        execute(_noop, Task(0, {}, 10))
+        t_fork.append(time.perf_counter() - t0)
+    med = statistics.median
+    print("### What the runner adds per candidate\n")
+    print(f"Medians over {len(cands)} candidates of the study (20 for the empty task), one process:\n")
+    print("| step | median s |")
+    print("|---|---|")
+    print(f"| solve() alone | {med(t_solve):.3f} |")
+    print(f"| RK4 check of the result (for the CSV's defect columns) | {med(t_check):.3f} |")
+    print(f"| a whole candidate in a forked child (solve, check, answer) | {med(t_cand):.3f} |")
+    print(f"| an empty task in a forked child (fork, pipe, wait) | {med(t_fork):.4f} |\n", flush=True)
+
+
+def _noop(task):
+    from quadruped_gui.batch import row
+    return row("optimal")
 
 
 def part_search(budget: int, workers: int) -> None:
@@ -141,13 +190,15 @@ def part_search(budget: int, workers: int) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--part", choices=("sweep", "search", "all"), default="all")
+    ap.add_argument("--part", choices=("sweep", "overhead", "search", "all"), default="all")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--budget", type=int, default=48)
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()
     if a.part in ("sweep", "all"):
         part_sweep(a.repeats)
+    if a.part in ("overhead", "all"):
+        part_overhead(a.repeats)
     if a.part in ("search", "all"):
         part_search(a.budget, a.workers)
 
