@@ -5,7 +5,7 @@
 
 Reads the sweep's CSV (columns ``presets`` and ``timing.gait_period``); converged rows
 are filled markers joined by lines, other solver outcomes hollow markers at the top
-edge, invalid rows are left out (they are listed on stdout).
+edge (one row per move type), invalid rows are left out (they are listed on stdout).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def main(src: str, dst: str) -> None:
         if ok:
             ax.plot(*zip(*ok), "o-", color=color, label=name)
         if bad:
-            ax.plot(bad, [top] * len(bad), "o", mfc="none", color=color,
+            ax.plot(bad, [top * 1.25 ** i] * len(bad), "o", mfc="none", mew=1.5, color=color,
                     label=None if ok else f"{name} (none converged)")
         for r in rs:
             if r["status"] == "invalid":

@@ -3,7 +3,10 @@
 The search space of a scenario with ``n`` cycles: a preset of ``gait.PRESETS`` per cycle
 and a gait period among ``gait.offered_gait_periods(cycle_period)`` that ``dt`` divides
 (``gait_space``).  Gaits that can never come to rest (no contact at all, or every foot
-in the air in the last slot) are skipped without a solve.
+in the air in the last slot) are skipped without a solve, and so are gaits whose knot
+contact schedule equals one already solved (the same problem: a preset's phases land
+on the same knots for several gait periods, e.g. a trot at 0.1, 0.25 and 0.5 s slots of
+a 1 s cycle).
 
 The search is the cross-entropy method (Rubinstein; as used for gait sequences over
 trajectory optimisation): independent categorical distributions, one per cycle over
@@ -114,6 +117,12 @@ class SearchResult:
         return self.ranked[0] if self.ranked else None
 
 
+def _schedule(scenario: Scenario) -> bytes:
+    """The knot contact schedule (K × 4): two gaits with the same one are the same NLP
+    (e.g. a trot at 0.1, 0.25 and 0.5 s slots of a 1 s cycle)."""
+    return scenario.grid.knot_contacts().tobytes()
+
+
 def _can_rest(scenario: Scenario) -> bool:
     cells = scenario.grid.cells
     return bool(cells.any() and cells[:, -1].any())
@@ -156,6 +165,7 @@ def search(scenario: Scenario, budget: int = 48, executor=None, workers: int | N
     stopped = False
     next_index = [0]
     file_dicts: dict = {}  # id(Ranked) -> the scenario file's dict (with its presets)
+    schedules: set = {_schedule(scenario)}  # contact schedules (K × 4) solved or queued
 
     def new_task(d: dict, item: Ranked) -> Task:
         i = next_index[0]
@@ -195,6 +205,10 @@ def search(scenario: Scenario, budget: int = 48, executor=None, workers: int | N
             return None
         if not _can_rest(scn):
             return None
+        sig = _schedule(scn)
+        if sig in schedules:  # the same contact schedule as one solved: the same problem
+            return None
+        schedules.add(sig)
         item = Ranked(scn, names, periods[gidx], None, {})
         file_dicts[id(item)] = d
         return item

@@ -96,9 +96,13 @@ def test_search_enumerates_a_small_space():
     scn = make_scenario(total_time=0.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["jump"])
     with Runner(workers=1, fn=toy) as runner:
         res = search(scn, budget=100, runner=runner)
-    # 7 presets × 3 periods = 21, less those that end in a flight (all S, and run at 2 slots per
-    # cycle: stance, flight): 17 gaits, the given jump @ 0.25 s among them, 3 of them pace
-    assert res.evaluated == 17 and len(res.ranked) == 14 and res.space == 21
+    # 7 presets × 3 periods = 21, less those that end in a flight (all S; run and jump at 2 slots
+    # per cycle: stance, flight) and those with the contact schedule of one already solved ("all C"
+    # at every period = jump at 1 slot): 13 gaits, plus the given one (jump @ 0.25 s, which ends
+    # in a flight: the toy does not mind); 3 of them pace, which the toy does not converge
+    assert res.evaluated == 14 and len(res.ranked) == 11 and res.space == 21
+    schedules = [r.scenario.grid.knot_contacts().tobytes() for r in res.ranked]
+    assert len(set(schedules)) == len(schedules)
 
 
 def test_search_scores_by_effort_and_fidelity():
