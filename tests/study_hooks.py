@@ -10,8 +10,12 @@ from quadruped_gui.batch import row, solve_candidate
 def fake(task):
     """A quick row without a solve, or a misbehaving candidate (``task.payload["hook"]``):
     ``hang`` sleeps for ever, ``die`` kills its own process, ``kill_worker`` kills the
-    worker process that runs it, ``slow`` takes 0.3 s."""
+    worker process that runs it, ``slow`` takes 0.3 s; with ``pid_file`` it first writes
+    its process id there."""
     hook = task.payload.get("hook")
+    if "pid_file" in task.payload:
+        with open(task.payload["pid_file"], "w") as fh:
+            fh.write(str(os.getpid()))
     if hook == "hang":
         time.sleep(1000)
     elif hook == "die":

@@ -149,7 +149,6 @@ def test_a_dying_candidate_a_killed_worker_and_a_hang_give_their_statuses_and_th
     hooks = [None, "die", None, "hang", None, "kill_worker", None, "slow", None]
     tasks = [Task(i, {}, time_limit=0.5, payload={"hook": h}) for i, h in enumerate(hooks)]
     seen = []
-    t0 = time.monotonic()
     with Runner(workers=2, fn=fake) as runner:
         rows, stopped = runner.run(tasks, on_row=lambda t, r: seen.append(t.index))
     assert not stopped and sorted(rows) == list(range(len(hooks))) and sorted(seen) == sorted(rows)
@@ -159,18 +158,36 @@ def test_a_dying_candidate_a_killed_worker_and_a_hang_give_their_statuses_and_th
     assert status[5] == "failed" and "worker process" in rows[5]["message"]
     for i in (0, 2, 4, 6, 7, 8):
         assert status[i] == "optimal" and rows[i]["objective"] == float(i)
-    assert time.monotonic() - t0 < 60  # a hung candidate does not hold the study
 
 
-def test_stop_keeps_finished_rows_and_kills_running_candidates():
-    tasks = [Task(i, {}, time_limit=100, payload={"hook": "hang" if i >= 2 else None}) for i in range(6)]
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/status") as fh:
+            return not any(line.startswith("State:") and "Z" in line.split()[1] for line in fh)
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_stop_keeps_finished_rows_and_kills_running_candidates(tmp_path):
+    pid_files = [tmp_path / f"{i}.pid" for i in range(6)]
+    tasks = [Task(i, {}, time_limit=1000, payload={"hook": "hang" if i >= 2 else None, "pid_file": str(pid_files[i])})
+             for i in range(6)]
     rows_seen = []
+
+    def stop():  # once both hanging candidates run
+        return len(rows_seen) >= 2 and pid_files[2].exists() and pid_files[3].exists()
+
     with Runner(workers=2, fn=fake) as runner:
-        t0 = time.monotonic()
-        rows, stopped = runner.run(tasks, should_stop=lambda: len(rows_seen) >= 2 and time.monotonic() - t0 > 0.5,
-                                   on_row=lambda t, r: rows_seen.append(t.index))
+        rows, stopped = runner.run(tasks, should_stop=stop, on_row=lambda t, r: rows_seen.append(t.index))
         assert stopped and sorted(rows) == [0, 1]
-        assert time.monotonic() - t0 < 30
+        hung = [int(pid_files[i].read_text()) for i in (2, 3)]
+        for _ in range(100):
+            if not any(_alive(p) for p in hung):
+                break
+            time.sleep(0.05)
+        assert not any(_alive(p) for p in hung)  # the running candidates were killed
+        assert not pid_files[4].exists() and not pid_files[5].exists()  # the queued ones never started
         # A new pool serves the next run.
         rows2, stopped2 = runner.run([Task(9, {}, payload={})])
         assert not stopped2 and rows2[9]["status"] == "optimal"
