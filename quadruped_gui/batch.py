@@ -53,12 +53,15 @@ KILL_GRACE = 1.0
 @dataclass
 class Task:
     """One candidate: ``scenario`` a scenario file's dict (``quadruped-gui/scenario@1``),
-    ``time_limit`` in s (None: none), ``want_result``: also return the result file's dict."""
+    ``time_limit`` in s (None: none), ``want_result``: also return the result file's dict,
+    ``check``: fill the RK4 defect columns (``check.check_result``, as costly as a small
+    solve; NaN without it)."""
 
     index: int
     scenario: dict
     time_limit: float | None = None
     want_result: bool = False
+    check: bool = True
     isolate: bool = True
     payload: dict = field(default_factory=dict)  # free use by custom candidate functions
 
@@ -112,11 +115,13 @@ def solve_candidate(task: Task, should_stop: Callable[[], bool] | None = None) -
         status = "timeout"
         message = f"stopped at the time limit of {task.time_limit:g} s after {result.iterations} iterations"
     rdict = result_to_dict(scenario, result, options)
-    try:
-        report = check_result(validate_result(rdict))
-        pos, rot = float(np.max(report.pos_defect)), float(np.max(report.rot_defect_deg))
-    except (InputError, ValueError, FloatingPointError):
-        pos = rot = math.nan
+    pos = rot = math.nan
+    if task.check:
+        try:
+            report = check_result(validate_result(rdict))
+            pos, rot = float(np.max(report.pos_defect)), float(np.max(report.rot_defect_deg))
+        except (InputError, ValueError, FloatingPointError):
+            pass
     out = row(status, message, iterations=int(result.iterations), objective=float(result.objective),
               solve_seconds=float(result.solve_seconds), max_violation=float(result.max_violation),
               max_pos_defect_m=pos, max_rot_defect_deg=rot,

@@ -24,7 +24,9 @@ Scores (lower is better; only converged plans have one):
 * ``objective``: the solver's objective (the regulariser of ``trajopt``);
 * ``effort``: ``dt Σ |f / m g|² / t_f``, the mean squared contact force in weights;
 * ``fidelity``: the worst RK4 position defect per step in cm plus the worst rotation
-  defect per step in degrees (``check``), i.e. how far the plan is from physics.
+  defect per step in degrees (``check``), i.e. how far the plan is from physics.  Only
+  this score runs the RK4 check on every candidate (it costs about as much as a small
+  solve); the others leave the defect fields NaN.
 """
 
 from __future__ import annotations
@@ -171,7 +173,7 @@ def search(scenario: Scenario, budget: int = 48, executor=None, workers: int | N
         i = next_index[0]
         next_index[0] += 1
         pending[i] = item
-        return Task(i, d, time_limit, want_result=True)
+        return Task(i, d, time_limit, want_result=True, check=score == "fidelity")
 
     def on_row(task, r):
         item = pending.pop(task.index)

@@ -26,7 +26,7 @@ def toy(task):
         return row("infeasible", "", iterations=3)
     want = ("walk", "trot", "walk")
     cost = sum(3.0 * (p != w) for p, w in zip(presets, want)) + 10.0 * abs(d["timing"]["gait_period"] - 0.25)
-    return row("optimal", "", iterations=1, objective=1.0 + cost, max_pos_defect_m=0.01 * cost,
+    return row("optimal", f"check {task.check}", iterations=1, objective=1.0 + cost, max_pos_defect_m=0.01 * cost,
                max_rot_defect_deg=cost, effort=2.0 + cost, solve_seconds=0.0, max_violation=0.0)
 
 
@@ -114,6 +114,8 @@ def test_search_scores_by_effort_and_fidelity():
     assert fid.best.score == pytest.approx(100 * fid.best.summary["max_pos_defect_m"]
                                            + fid.best.summary["max_rot_defect_deg"])
     assert fid.given.score == 0.0 and fid.best.given  # the given gait is the most faithful here
+    # only the fidelity score pays for the RK4 check of every candidate
+    assert eff.ranked[1].summary["message"] == "check False" and fid.ranked[1].summary["message"] == "check True"
 
 
 def test_search_command_rejects_bad_arguments(tmp_path, capsys):
