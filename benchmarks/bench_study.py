@@ -165,8 +165,6 @@ def part_search(budget: int, workers: int) -> None:
           "| solves to beat the given | solves | wall s |")
     print("|---|---|---|---|---|---|---|---|---|")
     for path in sorted((ROOT / "examples").glob("*.json")):
-        if path.name.startswith("study"):
-            continue
         scn = load_scenario(path)
         order = []
 

@@ -1,6 +1,6 @@
 """Figure of a gait study: objective against gait period, one line per move type.
 
-    python -m quadruped_gui sweep examples/study_gaits.json --out gaits.csv
+    python -m quadruped_gui sweep examples/studies/trot_run_gaits.json --out gaits.csv
     python benchmarks/plot_study.py gaits.csv docs/study_gaits.png
 
 Reads the sweep's CSV (columns ``presets`` and ``timing.gait_period``); converged rows

@@ -124,7 +124,7 @@ def test_malformed_study_files_name_the_key_and_exit_2(tmp_path, capsys, study, 
 
 
 def test_sweep_arguments_are_checked(tmp_path, capsys):
-    st = ROOT / "examples" / "study_gaits.json"
+    st = ROOT / "examples" / "studies" / "trot_run_gaits.json"
     assert main(["sweep", str(st), "--out", str(tmp_path / "r.csv"), "--workers", "0"]) == 2
     assert "--workers: must be ≥ 1" in capsys.readouterr().err
     assert main(["sweep", str(st), "--out", str(tmp_path / "no" / "r.csv")]) == 2
@@ -137,7 +137,7 @@ def test_sweep_arguments_are_checked(tmp_path, capsys):
 
 
 def test_the_example_study_is_valid():
-    st = load_study(ROOT / "examples" / "study_gaits.json")
+    st = load_study(ROOT / "examples" / "studies" / "trot_run_gaits.json")
     assert len(st) >= 12 and sum(c.valid for c in st.candidates()) >= 12
 
 
@@ -323,7 +323,7 @@ def test_sweep_command_on_a_dask_scheduler(dask_cluster, tmp_path, capsys):
 
 def test_unreachable_scheduler_is_bad_input(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr("quadruped_gui.batch.CONNECT_TIMEOUT", 1.0)
-    st = ROOT / "examples" / "study_gaits.json"
+    st = ROOT / "examples" / "studies" / "trot_run_gaits.json"
     assert main(["sweep", str(st), "--out", str(tmp_path / "r.csv"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     err = capsys.readouterr().err
     assert "--scheduler: cannot connect to 'tcp://127.0.0.1:9'" in err and "Traceback" not in err
