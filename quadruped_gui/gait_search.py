@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -368,6 +369,13 @@ def run(args) -> int:
             res = search(scenario, args.budget, runner=runner, score=args.score, progress=progress,
                          should_stop=stop.is_set, seed=args.seed,
                          time_limit=args.timeout if args.timeout is not None else 120.0)
+        except KeyboardInterrupt:  # the second Ctrl-C: quit at once
+            from .batch import stop_executor
+            if runner.executor is not None:
+                stop_executor(runner.executor)
+                runner.executor = None
+            print("interrupted; nothing written", file=sys.stderr)
+            return 1
         finally:
             bar.close()
     print(f"{'rank':>4}  {'score':>11}  {'objective':>11}  {'iter':>4}  {'solve s':>7}  gait")
