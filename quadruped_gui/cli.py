@@ -1,4 +1,4 @@
-"""Command line: ``quadruped-gui [solve|check] …``; with no arguments it opens the GUI.
+"""Command line: ``quadruped-gui [solve|check|sweep|search] …``; with no arguments it opens the GUI.
 
 Exit codes: 0 success (solve: optimal or acceptable; check: every constraint within
 tolerance), 1 not converged / infeasible / cancelled / violated, 2 bad input.
@@ -10,7 +10,7 @@ import argparse
 import sys
 import time
 
-from . import __version__, animate, export, solver_settings, timeline
+from . import __version__, animate, export, gait_search, solver_settings, sweep, timeline
 from .check import DEFAULT_TOL, check_result
 from .errors import InputError
 from .results import load_result, save_result
@@ -66,6 +66,10 @@ def _commands() -> dict:
                  timeline.add_arguments, timeline.run),
         "animate": ("render a result's replay to an animated GIF, no display needed",
                     animate.add_arguments, animate.run),
+        "sweep": ("solve every candidate of a study file, locally or on a Dask cluster",
+                  sweep.add_arguments, sweep.run),
+        "search": ("search the gait (move type per cycle, gait period) for the best plan",
+                   gait_search.add_arguments, gait_search.run),
     }
 
 
