@@ -1,0 +1,195 @@
+"""Warm starts: a previous plan, and its multipliers, mapped onto a new problem's knots.
+
+A plan is mapped in normalised time ``s = t / t_f``, so the start stays at the start and
+the goal at the end when the total time changes:
+
+* p, v, ω and the forces are interpolated linearly (v and ω scaled by ``t_f,old / t_f,new``);
+* the quaternion by slerp between neighbouring knots;
+* each foot in contact on the new grid sits on the ground and is held still through
+  each contact run (at its value at the run's start, middle or end, as the initial
+  guess does), swing feet stay above the ground;
+* swing legs get zero force; a leg in contact that had (almost) none gets its share of
+  the weight.
+
+Where a new knot time equals an old one and the contacts are the same, the mapping is
+the identity (bit for bit), so a re-solve of an unchanged problem starts at its optimum.
+
+Multipliers are mapped row by row: every constraint row has a key (its group, a local
+index inside the knot such as the leg and axis) and a time; for each key the old
+values are interpolated onto the new rows with that key (rows with a key the old
+problem did not have get 0).  Bound multipliers are mapped like the plan (linearly),
+and set to 0 where the new problem has no bound.  Numpy only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import srbd
+from .srbd import FEET0, NU, NX, N_LEGS, Q0, V0, W0
+
+#: normalised times that agree to this count as the same knot
+SAME_TIME = 1e-12
+
+
+@dataclass
+class WarmStart:
+    """A starting point for a solve.  ``x`` (K, 25), ``u`` (K−1, 12); optional
+    multipliers: ``lam`` (m,) constraint multipliers, ``z_l``, ``z_u`` (n,) bound
+    multipliers (IPOPT's sign convention: both ≥ 0)."""
+
+    x: np.ndarray
+    u: np.ndarray
+    lam: np.ndarray | None = None
+    z_l: np.ndarray | None = None
+    z_u: np.ndarray | None = None
+
+    @property
+    def z(self) -> np.ndarray:
+        return np.concatenate([self.x.ravel(), self.u.ravel()])
+
+    @property
+    def has_multipliers(self) -> bool:
+        return self.lam is not None and self.z_l is not None and self.z_u is not None
+
+
+def _normalised(t) -> np.ndarray:
+    t = np.asarray(t, dtype=float)
+    return (t - t[0]) / (t[-1] - t[0])
+
+
+def _locate(s_old: np.ndarray, s_new: np.ndarray):
+    """Interval index j (N,) and fraction (N,) of each new time in the old grid, and
+    the old index of new times that coincide with an old one (−1 where none)."""
+    j = np.clip(np.searchsorted(s_old, s_new, side="right") - 1, 0, len(s_old) - 2)
+    frac = np.clip((s_new - s_old[j]) / (s_old[j + 1] - s_old[j]), 0.0, 1.0)
+    nearest = np.clip(np.searchsorted(s_old, s_new), 0, len(s_old) - 1)
+    left = np.clip(nearest - 1, 0, len(s_old) - 1)
+    pick = np.where(np.abs(s_old[left] - s_new) < np.abs(s_old[nearest] - s_new), left, nearest)
+    hit = np.where(np.abs(s_old[pick] - s_new) <= SAME_TIME, pick, -1)
+    return j, frac, hit
+
+
+def interpolate(s_old: np.ndarray, values: np.ndarray, s_new: np.ndarray) -> np.ndarray:
+    """Linear interpolation of ``values`` (N_old, ...) from times ``s_old`` onto ``s_new``;
+    exact old values where the times coincide."""
+    values = np.asarray(values, dtype=float)
+    if len(s_old) == 1:
+        return np.repeat(values, len(s_new), axis=0)
+    j, frac, hit = _locate(s_old, s_new)
+    f = frac.reshape((-1,) + (1,) * (values.ndim - 1))
+    out = (1.0 - f) * values[j] + f * values[j + 1]
+    out[hit >= 0] = values[hit[hit >= 0]]
+    return out
+
+
+def slerp_pairs(a: np.ndarray, b: np.ndarray, frac: np.ndarray) -> np.ndarray:
+    """Slerp from each unit quaternion ``a[n]`` to ``b[n]`` (N, 4) at fractions (N,)."""
+    a = np.asarray(a, dtype=float)
+    b = np.where((np.einsum("ni,ni->n", a, b) < 0.0)[:, None], -b, b)
+    phi = srbd.quat_log(srbd.quat_mul(srbd.quat_conj(a), b))
+    return srbd.quat_mul(a, srbd.quat_exp(frac[:, None] * phi))
+
+
+def interpolate_quaternions(s_old: np.ndarray, q: np.ndarray, s_new: np.ndarray) -> np.ndarray:
+    """Unit quaternions (N_old, 4) at ``s_old`` onto ``s_new`` by slerp of neighbours."""
+    j, frac, hit = _locate(s_old, s_new)
+    out = slerp_pairs(q[j], q[j + 1], frac)
+    out[hit >= 0] = q[hit[hit >= 0]]
+    return out
+
+
+def contact_runs(c: np.ndarray):
+    """``(first, last)`` knot of every run of True in a (K,) bool array."""
+    c = np.asarray(c, dtype=bool)
+    edges = np.diff(np.concatenate([[0], c.astype(np.int8), [0]]))
+    return list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1))
+
+
+def map_plan(t_old, x_old, u_old, t_new, contact_new, weight: float,
+             contact_old=None) -> tuple[np.ndarray, np.ndarray]:
+    """A plan ``x_old`` (K_o, 25), ``u_old`` (K_o−1, 12) at knot times ``t_old`` (K_o,)
+    onto the knots ``t_new`` (K,) with contacts ``contact_new`` (K, 4): returns
+    ``x`` (K, 25), ``u`` (K−1, 12).  ``weight`` is m g (N)."""
+    x_old = np.asarray(x_old, dtype=float)
+    u_old = np.asarray(u_old, dtype=float)
+    contact_new = np.asarray(contact_new, dtype=bool)
+    t_old = np.asarray(t_old, dtype=float)
+    t_new = np.asarray(t_new, dtype=float)
+    s_old, s_new = _normalised(t_old), _normalised(t_new)
+    K = len(t_new)
+    scale = (t_old[-1] - t_old[0]) / (t_new[-1] - t_new[0])
+    x = interpolate(s_old, x_old, s_new)
+    if scale != 1.0:
+        x[:, V0:V0 + 3] *= scale
+        x[:, W0:W0 + 3] *= scale
+    x[:, Q0:Q0 + 4] = interpolate_quaternions(s_old, x_old[:, Q0:Q0 + 4], s_new)
+    feet = x[:, FEET0:].reshape(K, N_LEGS, 3)
+    for i in range(N_LEGS):
+        for a, b in contact_runs(contact_new[:, i]):
+            anchor = 0 if a == 0 else (K - 1 if b == K - 1 else (a + b) // 2)
+            feet[a:b + 1, i] = feet[anchor, i]
+            feet[a:b + 1, i, 2] = 0.0
+    feet[:, :, 2] = np.maximum(feet[:, :, 2], 0.0)
+    # forces per interval, at the interval's start time
+    u = interpolate(s_old[:-1], u_old, s_new[:-1]) if len(u_old) > 1 else np.repeat(u_old, K - 1, axis=0)
+    f = u.reshape(K - 1, N_LEGS, 3)
+    c = contact_new[:-1]
+    f[~c] = 0.0
+    n_c = np.maximum(c.sum(axis=1), 1)
+    weak = c & (f[:, :, 2] < 1e-3 * weight)
+    f[:, :, 2] = np.where(weak, weight / n_c[:, None], f[:, :, 2])
+    if contact_old is not None and scale == 1.0:  # the identity on what did not change
+        contact_old = np.asarray(contact_old, dtype=bool)
+        _, _, hit = _locate(s_old, s_new)
+        on = hit >= 0
+        x[on, :FEET0] = x_old[hit[on], :FEET0]
+        if len(t_old) == K and np.array_equal(s_old, s_new):
+            for i in range(N_LEGS):
+                if np.array_equal(contact_old[:, i], contact_new[:, i]):
+                    x[:, FEET0 + 3 * i:FEET0 + 3 * i + 3] = x_old[:, FEET0 + 3 * i:FEET0 + 3 * i + 3]
+            keep = contact_old[:-1] == contact_new[:-1]
+            f[keep] = u_old.reshape(K - 1, N_LEGS, 3)[keep]
+    return x, u.reshape(K - 1, NU)
+
+
+def map_rows(keys_old: np.ndarray, s_old: np.ndarray, values_old: np.ndarray,
+             keys_new: np.ndarray, s_new: np.ndarray) -> np.ndarray:
+    """Values of rows (``keys`` (N,) int, times ``s`` (N,) normalised) onto new rows:
+    per key, linear interpolation in time over the old rows with that key (held
+    constant beyond them), 0 for a key the old rows do not have."""
+    keys_old = np.asarray(keys_old)
+    keys_new = np.asarray(keys_new)
+    values_old = np.asarray(values_old, dtype=float)
+    out = np.zeros(len(keys_new))
+    for key in np.unique(keys_new):
+        new = np.nonzero(keys_new == key)[0]
+        old = np.nonzero(keys_old == key)[0]
+        if len(old) == 0:
+            continue
+        order = np.argsort(s_old[old], kind="stable")
+        so, vo = s_old[old][order], values_old[old][order]
+        out[new] = np.interp(s_new[new], so, vo)
+        # exact values where the times coincide (np.interp is exact at its nodes, but
+        # keep it explicit for repeated times)
+        pos = np.clip(np.searchsorted(so, s_new[new]), 0, len(so) - 1)
+        exact = np.abs(so[pos] - s_new[new]) <= SAME_TIME
+        out[new[exact]] = vo[pos[exact]]
+    return out
+
+
+def map_bound_multipliers(t_old, z_old: np.ndarray, t_new, bound: np.ndarray, inf: float = 1e19) -> np.ndarray:
+    """Bound multipliers (n_old,) = [(K_o, 25) per knot, (K_o−1, 12) per interval] onto the
+    new knots, 0 where the new problem's bound ``bound`` (n,) is infinite (|b| ≥ inf)."""
+    t_old, t_new = np.asarray(t_old, float), np.asarray(t_new, float)
+    ko, k = len(t_old), len(t_new)
+    s_old, s_new = _normalised(t_old), _normalised(t_new)
+    zx = np.asarray(z_old[:NX * ko], float).reshape(ko, NX)
+    zu = np.asarray(z_old[NX * ko:], float).reshape(ko - 1, NU)
+    out = np.concatenate([interpolate(s_old, zx, s_new).ravel(),
+                          interpolate(s_old[:-1], zu, s_new[:-1]).ravel() if ko > 2
+                          else np.repeat(zu, k - 1, axis=0).ravel()])
+    out[np.abs(np.asarray(bound, float)) >= inf] = 0.0
+    return np.maximum(out, 0.0)
