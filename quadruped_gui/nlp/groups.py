@@ -94,8 +94,8 @@ class Dynamics(Group):
             "q0p0": B(x0 + Q0, x0 + P0, 4, 3),
             **{f"q0foot{i}": B(x0 + Q0, x0 + FEET0 + 3 * i, 4, 3) for i in legs},
             **{f"q0f{i}": B(x0 + Q0, u0 + 3 * i, 4, 3) for i in legs},
-            **{f"foot{i}f{i}": B(x0 + FEET0 + 3 * i, u0 + 3 * i, 3, 3) for i in legs},
-            **{f"p0f{i}": B(x0 + P0, u0 + 3 * i, 3, 3) for i in legs},
+            **{f"foot{i}f{i}": B(x0 + FEET0 + 3 * i, u0 + 3 * i, 3, 3, "offdiag") for i in legs},  # skew
+            **{f"p0f{i}": B(x0 + P0, u0 + 3 * i, 3, 3, "offdiag") for i in legs},
             "w0w0": B(x0 + W0, x0 + W0, 3, 3, "lower"),                                 # ω rows and q rows
             "q0w0": B(x0 + Q0, x0 + W0, 4, 3),                                          # q rows
         }
@@ -177,7 +177,7 @@ class FinalOrientation(Group):
         super().__init__()
         self.M = srbd.quat_left(srbd.quat_conj(q_goal))[1:, :]  # (3, 4)
         self.col = lay.x(lay.K - 1, Q0)
-        self.jac = {"q": Block(np.array([0]), np.array([self.col]), 3, 4)}
+        self.jac = {"q": Block(np.array([0]), np.array([self.col]), 3, 4, "mask", self.M != 0.0)}
 
     def values(self, xs, us):
         return self.M @ xs[-1, Q]
@@ -222,7 +222,7 @@ class Friction(Group):
         self.k, self.i = k, i
         self.n = 4 * len(k)
         self.M = np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu]])
-        self.jac = {"f": Block(4 * np.arange(len(k)), lay.u(k, 3 * i), 4, 3)}
+        self.jac = {"f": Block(4 * np.arange(len(k)), lay.u(k, 3 * i), 4, 3, "mask", self.M != 0.0)}
 
     def bounds(self):
         return np.full(self.n, -INF), np.zeros(self.n)
@@ -353,9 +353,10 @@ class Regulariser:
                 rows += [a, b, b]
                 cols += [a, b, a]
                 vals += [np.full(a.size, 2.0 * cb), np.full(a.size, 2.0 * cb), np.full(a.size, -2.0 * cb)]
-        self.h_rows = np.concatenate(rows)
-        self.h_cols = np.concatenate(cols)
-        self.h_vals = np.concatenate(vals)
+        keep = np.concatenate(vals) != 0.0  # no explicit zeros (a weight of 0) in the KKT matrix
+        self.h_rows = np.concatenate(rows)[keep]
+        self.h_cols = np.concatenate(cols)[keep]
+        self.h_vals = np.concatenate(vals)[keep]
 
     def value(self, z) -> float:
         if not self.active:

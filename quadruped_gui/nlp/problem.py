@@ -28,6 +28,7 @@ from ..scenario import HESSIANS, Scenario, check_gait
 from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
 from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser,
                      UnitQuaternion)
+from . import ipopt_c
 from .sparse import INF, Assembler, Layout
 
 log = logging.getLogger(__name__)
@@ -264,16 +265,24 @@ class QuadrupedNLP:
         return out
 
 
+def ipopt_problem(nlp: QuadrupedNLP):
+    """The IPOPT problem of ``nlp``: through IPOPT's C interface (``ipopt_c``) where its
+    library is found, else through cyipopt (same IPOPT, slower callbacks)."""
+    if ipopt_c.available():
+        return ipopt_c.CProblem(n=nlp.n, m=nlp.m, problem_obj=nlp, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
+    import cyipopt
+    return cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=nlp, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
+
+
 def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: Callable | None = None,
           should_stop: Callable[[], bool] | None = None, x0: np.ndarray | None = None) -> SolveResult:
     """Solve a scenario.  ``progress(iteration, inf_pr, inf_du)`` is called every
     iteration; ``should_stop()`` returning True cancels (IPOPT User_Requested_Stop)."""
-    import cyipopt
-
+    ipopt_c.available()  # loads IPOPT's library once per process (not part of a solve's time)
     t_start = time.perf_counter()
     nlp = QuadrupedNLP(scenario, options)
     nlp.progress, nlp.should_stop = progress, should_stop
-    problem = cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=nlp, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
+    problem = ipopt_problem(nlp)
     opts = {"sb": "yes", "print_level": options.print_level, "max_iter": options.max_iter,
             "tol": options.tol, "constr_viol_tol": options.constr_viol_tol,
             "hessian_approximation": options.hessian, "mu_strategy": options.mu_strategy,

@@ -18,9 +18,15 @@ from ..srbd import NU, NX
 INF = 1e20  # IPOPT's "no bound"
 
 
-def pattern(m: int, n: int, kind: str):
-    """Row and column indices (each (nnz,)) of an m × n ``"dense"``, ``"diag"`` or ``"lower"`` pattern."""
-    if kind == "dense":
+def pattern(m: int, n: int, kind: str, mask=None):
+    """Row and column indices (each (nnz,)) of an m × n ``"dense"``, ``"diag"``, ``"lower"``,
+    ``"offdiag"`` (dense less the diagonal: skew matrices) or ``"mask"`` (the non-zeros of
+    the constant (m, n) ``mask``) pattern."""
+    if kind == "mask":
+        i, j = np.nonzero(np.broadcast_to(np.asarray(mask), (m, n)))
+    elif kind == "offdiag":
+        i, j = np.nonzero(~np.eye(m, n, dtype=bool))
+    elif kind == "dense":
         i, j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
     elif kind == "diag":
         i = j = np.arange(min(m, n))
@@ -34,16 +40,19 @@ def pattern(m: int, n: int, kind: str):
 @dataclass
 class Block:
     """A block repeated N times: ``rows0`` (N,) + pattern rows, ``cols0`` (N,) + pattern
-    columns.  ``take(values)`` picks the pattern's entries from (N, m, n) values."""
+    columns.  ``take(values)`` picks the pattern's entries from (N, m, n) values.
+    Declare structural zeros out of the pattern (``"offdiag"``, ``"mask"``): IPOPT's KKT
+    matrix then carries no explicit zeros."""
 
     rows0: np.ndarray
     cols0: np.ndarray
     m: int
     n: int
     kind: str = "dense"
+    mask: np.ndarray | None = None
 
     def __post_init__(self):
-        self.pi, self.pj = pattern(self.m, self.n, self.kind)
+        self.pi, self.pj = pattern(self.m, self.n, self.kind, self.mask)
 
     def rows(self) -> np.ndarray:
         return (np.asarray(self.rows0)[:, None] + self.pi[None, :]).ravel()

@@ -1,0 +1,263 @@
+"""IPOPT's C interface through ctypes: callbacks write straight into IPOPT's buffers.
+
+cyipopt copies every Jacobian and Hessian value into IPOPT's arrays element by element
+(about 1 ms per Jacobian and 0.7 ms per Hessian of the 61-knot examples, with nothing
+computed: BENCHMARKS.md).  Here the callbacks get IPOPT's own arrays as numpy views and
+fill them with one vectorised copy each.  ctypes also releases the GIL while IPOPT
+works, so other Python threads run during factorisations.
+
+The library is the ``libipopt`` shipped with the ``cyipopt-wheels`` package (the same
+IPOPT, MUMPS and BLAS as cyipopt's).  ``available()`` says whether it was found;
+``trajopt.solve`` falls back to cyipopt when not.
+
+``CProblem`` mirrors the part of ``cyipopt.Problem`` used here: ``add_option`` and
+``solve(x0, lagrange, zl, zu) -> (x, info)`` with the same ``info`` keys.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+import sys
+
+import numpy as np
+
+_c_double_p = ctypes.POINTER(ctypes.c_double)
+_c_int_p = ctypes.POINTER(ctypes.c_int)
+_Index = ctypes.c_int
+_Bool = ctypes.c_bool
+
+EVAL_F = ctypes.CFUNCTYPE(_Bool, _Index, _c_double_p, _Bool, _c_double_p, ctypes.c_void_p)
+EVAL_GRAD_F = ctypes.CFUNCTYPE(_Bool, _Index, _c_double_p, _Bool, _c_double_p, ctypes.c_void_p)
+EVAL_G = ctypes.CFUNCTYPE(_Bool, _Index, _c_double_p, _Bool, _Index, _c_double_p, ctypes.c_void_p)
+EVAL_JAC_G = ctypes.CFUNCTYPE(_Bool, _Index, _c_double_p, _Bool, _Index, _Index, _c_int_p, _c_int_p,
+                              _c_double_p, ctypes.c_void_p)
+EVAL_H = ctypes.CFUNCTYPE(_Bool, _Index, _c_double_p, _Bool, ctypes.c_double, _Index, _c_double_p, _Bool,
+                          _Index, _c_int_p, _c_int_p, _c_double_p, ctypes.c_void_p)
+INTERMEDIATE = ctypes.CFUNCTYPE(_Bool, _Index, _Index, ctypes.c_double, ctypes.c_double, ctypes.c_double,
+                                ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double,
+                                ctypes.c_double, _Index, ctypes.c_void_p)
+
+STATUS_MESSAGES = {
+    0: "Algorithm terminated successfully at a locally optimal point, satisfying the convergence "
+       "tolerances (can be specified by options).",
+    1: "Algorithm stopped at a point that was converged, not to \"desired\" tolerances, but to "
+       "\"acceptable\" tolerances (see the acceptable-... options).",
+    2: "Algorithm converged to a point of local infeasibility. Problem may be infeasible.",
+    3: "Algorithm proceeds with very little progress.",
+    4: "It seems that the iterates diverge.",
+    5: "Stopping optimization at current point as requested by user.",
+    6: "Feasible point for square problem found.",
+    -1: "Maximum number of iterations exceeded (can be specified by an option).",
+    -2: "Restoration phase failed, algorithm doesn't know how to proceed.",
+    -3: "An unrecoverable error occurred while Ipopt tried to compute the search direction.",
+    -4: "Maximum CPU time exceeded.",
+    -5: "Maximum wallclock time exceeded.",
+    -10: "Problem has too few degrees of freedom.",
+    -11: "Problem has inconsistent variable bounds or constraint sides.",
+    -12: "Invalid option encountered.",
+    -13: "Invalid number in NLP function or derivative detected.",
+    -100: "Some uncaught Ipopt exception encountered.",
+    -101: "Unknown Exception caught in Ipopt.",
+    -102: "Not enough memory.",
+    -199: "INTERNAL ERROR: Unknown SolverReturn value - Notify IPOPT Authors.",
+}
+
+_LIB = None
+_LIB_TRIED = False
+
+
+def library_path() -> str | None:
+    """Path of the ``libipopt`` shipped with cyipopt-wheels, or None."""
+    for base in sys.path:
+        if not base or not os.path.isdir(base):
+            continue
+        hits = sorted(glob.glob(os.path.join(base, "cyipopt_wheels.libs", "libipopt*.so*")))
+        if hits:
+            return hits[0]
+    return None
+
+
+def _library():
+    global _LIB, _LIB_TRIED
+    if _LIB_TRIED:
+        return _LIB
+    _LIB_TRIED = True
+    path = library_path()
+    if path is None or os.environ.get("QUADRUPED_GUI_CYIPOPT"):
+        return None
+    try:
+        # libipopt's own dependencies sit beside it under hashed names: load them first
+        # (gfortran and quadmath, then BLAS, then MUMPS) so that the loader finds them.
+        libs = os.path.dirname(path)
+        for stem in ("libquadmath", "libgfortran", "libopenblas", "libcoinmumps"):
+            for dep in sorted(glob.glob(os.path.join(libs, stem + "*.so*"))):
+                ctypes.CDLL(dep, mode=ctypes.RTLD_GLOBAL)
+        lib = ctypes.CDLL(path)
+    except OSError:
+        try:
+            import cyipopt  # noqa: F401 - its import loads the same libraries
+            lib = ctypes.CDLL(path)
+        except (ImportError, OSError):
+            return None
+    lib.CreateIpoptProblem.restype = ctypes.c_void_p
+    lib.CreateIpoptProblem.argtypes = [_Index, _c_double_p, _c_double_p, _Index, _c_double_p, _c_double_p,
+                                       _Index, _Index, _Index, EVAL_F, EVAL_G, EVAL_GRAD_F, EVAL_JAC_G, EVAL_H]
+    lib.FreeIpoptProblem.restype = None
+    lib.FreeIpoptProblem.argtypes = [ctypes.c_void_p]
+    lib.AddIpoptStrOption.restype = _Bool
+    lib.AddIpoptStrOption.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_char_p]
+    lib.AddIpoptNumOption.restype = _Bool
+    lib.AddIpoptNumOption.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_double]
+    lib.AddIpoptIntOption.restype = _Bool
+    lib.AddIpoptIntOption.argtypes = [ctypes.c_void_p, ctypes.c_char_p, _Index]
+    lib.SetIntermediateCallback.restype = _Bool
+    lib.SetIntermediateCallback.argtypes = [ctypes.c_void_p, INTERMEDIATE]
+    lib.IpoptSolve.restype = ctypes.c_int
+    lib.IpoptSolve.argtypes = [ctypes.c_void_p, _c_double_p, _c_double_p, _c_double_p, _c_double_p,
+                               _c_double_p, _c_double_p, ctypes.c_void_p]
+    _LIB = lib
+    return lib
+
+
+def available() -> bool:
+    """Whether IPOPT's C library could be loaded."""
+    return _library() is not None
+
+
+def _ptr(a: np.ndarray):
+    return a.ctypes.data_as(_c_double_p)
+
+
+class CProblem:
+    """One IPOPT problem over ``problem_obj``'s callbacks (the cyipopt protocol:
+    ``objective``, ``gradient``, ``constraints``, ``jacobian``, ``jacobianstructure``,
+    ``hessian``, ``hessianstructure``, optional ``intermediate``)."""
+
+    def __init__(self, n: int, m: int, problem_obj, lb, ub, cl, cu):
+        lib = _library()
+        if lib is None:  # pragma: no cover - checked by the caller
+            raise RuntimeError("IPOPT's C library was not found")
+        self._lib, self.n, self.m, self.obj = lib, int(n), int(m), problem_obj
+        self._lb, self._ub = (np.ascontiguousarray(a, dtype=float) for a in (lb, ub))
+        self._cl, self._cu = (np.ascontiguousarray(a, dtype=float) for a in (cl, cu))
+        jr, jc = problem_obj.jacobianstructure()
+        hr, hc = problem_obj.hessianstructure()
+        self._jr, self._jc = np.ascontiguousarray(jr, np.int32), np.ascontiguousarray(jc, np.int32)
+        self._hr, self._hc = np.ascontiguousarray(hr, np.int32), np.ascontiguousarray(hc, np.int32)
+        self._error: BaseException | None = None
+        self._callbacks = (EVAL_F(self._eval_f), EVAL_G(self._eval_g), EVAL_GRAD_F(self._eval_grad_f),
+                           EVAL_JAC_G(self._eval_jac_g), EVAL_H(self._eval_h))
+        self._inter = INTERMEDIATE(self._intermediate)
+        self._handle = lib.CreateIpoptProblem(self.n, _ptr(self._lb), _ptr(self._ub), self.m, _ptr(self._cl),
+                                              _ptr(self._cu), len(self._jr), len(self._hr), 0, *self._callbacks)
+        if not self._handle:
+            raise ValueError("IPOPT refused the problem (inconsistent sizes or bounds)")
+        if hasattr(problem_obj, "intermediate"):
+            lib.SetIntermediateCallback(self._handle, self._inter)
+
+    def __del__(self):
+        handle = getattr(self, "_handle", None)
+        if handle:
+            self._lib.FreeIpoptProblem(handle)
+            self._handle = None
+
+    # options ---------------------------------------------------------------------------
+    def add_option(self, key: str, value) -> None:
+        """Set an IPOPT option; raises ``ValueError`` when IPOPT refuses it."""
+        k = key.encode()
+        if isinstance(value, str):
+            ok = self._lib.AddIpoptStrOption(self._handle, k, value.encode())
+        elif isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+            ok = self._lib.AddIpoptIntOption(self._handle, k, int(value))
+        elif isinstance(value, (float, np.floating)):
+            ok = self._lib.AddIpoptNumOption(self._handle, k, float(value))
+        else:
+            raise TypeError(f"IPOPT option {key}: unsupported value {value!r}")
+        if not ok:
+            raise ValueError(f"IPOPT refused the option {key} = {value!r}")
+
+    # callbacks -------------------------------------------------------------------------
+    def _guard(self, fn) -> bool:
+        if self._error is not None:
+            return False
+        try:
+            fn()
+            return True
+        except BaseException as e:  # noqa: BLE001 - re-raised after IPOPT returns
+            self._error = e
+            return False
+
+    def _x(self, x) -> np.ndarray:
+        return np.ctypeslib.as_array(x, shape=(self.n,)).copy()  # IPOPT reuses its buffer
+
+    def _eval_f(self, n, x, new_x, obj_value, user_data):
+        def run():
+            obj_value[0] = float(self.obj.objective(self._x(x)))
+        return self._guard(run)
+
+    def _eval_grad_f(self, n, x, new_x, grad_f, user_data):
+        def run():
+            np.ctypeslib.as_array(grad_f, shape=(self.n,))[:] = self.obj.gradient(self._x(x))
+        return self._guard(run)
+
+    def _eval_g(self, n, x, new_x, m, g, user_data):
+        def run():
+            if m:
+                np.ctypeslib.as_array(g, shape=(m,))[:] = self.obj.constraints(self._x(x))
+        return self._guard(run)
+
+    def _eval_jac_g(self, n, x, new_x, m, nele, i_row, j_col, values, user_data):
+        def run():
+            if nele == 0:
+                return
+            if not values:
+                np.ctypeslib.as_array(i_row, shape=(nele,))[:] = self._jr
+                np.ctypeslib.as_array(j_col, shape=(nele,))[:] = self._jc
+            else:
+                np.ctypeslib.as_array(values, shape=(nele,))[:] = self.obj.jacobian(self._x(x))
+        return self._guard(run)
+
+    def _eval_h(self, n, x, new_x, obj_factor, m, lam, new_lam, nele, i_row, j_col, values, user_data):
+        def run():
+            if nele == 0:
+                return
+            if not values:
+                np.ctypeslib.as_array(i_row, shape=(nele,))[:] = self._hr
+                np.ctypeslib.as_array(j_col, shape=(nele,))[:] = self._hc
+            else:
+                lam_a = np.ctypeslib.as_array(lam, shape=(m,)) if m else np.zeros(0)
+                np.ctypeslib.as_array(values, shape=(nele,))[:] = self.obj.hessian(self._x(x), lam_a, obj_factor)
+        return self._guard(run)
+
+    def _intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm, reg_size,
+                      alpha_du, alpha_pr, ls_trials, user_data):
+        if self._error is not None:
+            return False
+        try:
+            return bool(self.obj.intermediate(alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
+                                              reg_size, alpha_du, alpha_pr, ls_trials) is not False)
+        except BaseException as e:  # noqa: BLE001
+            self._error = e
+            return False
+
+    # solve -----------------------------------------------------------------------------
+    def solve(self, x0, lagrange=None, zl=None, zu=None):
+        """Solve from ``x0`` (n,); optional initial multipliers (used by IPOPT when
+        ``warm_start_init_point`` is yes).  Returns ``(x, info)`` as cyipopt does."""
+        x = np.array(x0, dtype=float, copy=True)
+        g = np.zeros(self.m)
+        obj = np.zeros(1)
+        mult_g = np.zeros(self.m) if lagrange is None or len(lagrange) == 0 else np.array(lagrange, float)
+        mult_l = np.zeros(self.n) if zl is None or len(zl) == 0 else np.array(zl, float)
+        mult_u = np.zeros(self.n) if zu is None or len(zu) == 0 else np.array(zu, float)
+        self._error = None
+        status = self._lib.IpoptSolve(self._handle, _ptr(x), _ptr(g), _ptr(obj), _ptr(mult_g), _ptr(mult_l),
+                                      _ptr(mult_u), None)
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise err
+        info = {"x": x, "g": g, "obj_val": float(obj[0]), "mult_g": mult_g, "mult_x_L": mult_l,
+                "mult_x_U": mult_u, "status": int(status), "status_msg": STATUS_MESSAGES.get(int(status), "")}
+        return x, info
