@@ -63,6 +63,11 @@ def result_to_dict(scenario: Scenario, result, options=None) -> dict:
          "violations": {k: float(v) for k, v in result.violations.items()},
          "problem": {"variables": result.n_variables, "constraints": result.n_constraints,
                      "jacobian_nonzeros": result.jac_nnz, "hessian_nonzeros": result.hess_nnz}}
+    mult = getattr(result, "multipliers", None)
+    if mult:
+        d["multipliers"] = {"constraints": {k: np.asarray(v, float).tolist() for k, v in mult["constraints"].items()},
+                            "lower": np.asarray(mult["lower"], float).tolist(),
+                            "upper": np.asarray(mult["upper"], float).tolist()}
     if options is not None:
         d["options"] = {"hessian": options.hessian, "max_iter": options.max_iter,
                         "objective": options.objective}
@@ -117,7 +122,27 @@ def validate_result(d) -> dict:
     out = dict(d)
     out["arrays"] = arrays
     out["scenario_obj"] = scn
+    out["multipliers_arrays"] = _multipliers(d.get("multipliers"), NX * k + NU * (k - 1))
     return out
+
+
+def _multipliers(m, n: int) -> dict | None:
+    """The optional ``multipliers`` object (IPOPT's at the plan, for warm starts):
+    ``constraints`` {group: [rows]}, ``lower`` and ``upper`` (n,) bound multipliers."""
+    if m is None:
+        return None
+    if not isinstance(m, dict) or not isinstance(m.get("constraints"), dict):
+        raise InputError("multipliers: expected an object with constraints, lower and upper")
+    cons = {}
+    for name, v in m["constraints"].items():
+        key = f"multipliers.constraints.{name}"
+        if not isinstance(v, list):
+            raise InputError(f"{key}: expected a list of numbers")
+        cons[name] = _array({key: v}, key, (len(v),))
+    try:
+        return {"constraints": cons, "lower": _array(m, "lower", (n,)), "upper": _array(m, "upper", (n,))}
+    except InputError as e:
+        raise InputError(f"multipliers.{e}") from None
 
 
 def load_result(path: str | os.PathLike) -> dict:

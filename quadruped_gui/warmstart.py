@@ -193,3 +193,75 @@ def map_bound_multipliers(t_old, z_old: np.ndarray, t_new, bound: np.ndarray, in
                           else np.repeat(zu, k - 1, axis=0).ravel()])
     out[np.abs(np.asarray(bound, float)) >= inf] = 0.0
     return np.maximum(out, 0.0)
+
+
+# --------------------------------------------------------------------------------------
+# From a previous solve or result file onto a problem.
+
+
+def _source(previous) -> dict:
+    """t, x, u, contact, the multipliers (or None) and the rows' keys (or None) of a
+    ``SolveResult`` or a result file's dict."""
+    if isinstance(previous, dict):
+        from .results import validate_result
+        d = previous if "arrays" in previous else validate_result(previous)
+        a = d["arrays"]
+        mult = d.get("multipliers_arrays")
+        return {"t": a["t"], "x": a["x"], "u": a["u"], "contact": a["contact"], "multipliers": mult,
+                "row_keys": None, "scenario": d["scenario_obj"]}
+    return {"t": np.asarray(previous.t, float), "x": np.asarray(previous.x, float),
+            "u": np.asarray(previous.u, float), "contact": np.asarray(previous.contact, bool),
+            "multipliers": getattr(previous, "multipliers", None),
+            "row_keys": (previous.multipliers or {}).get("row_keys") if getattr(previous, "multipliers", None)
+            else None, "scenario": None}
+
+
+def _old_row_keys(src: dict) -> dict:
+    if src["row_keys"] is not None:
+        return src["row_keys"]
+    from .nlp.problem import QuadrupedNLP, SolveOptions
+    names = src["multipliers"]["constraints"].keys()
+    old = QuadrupedNLP(src["scenario"], SolveOptions(unit_quaternion_constraint="unit_quaternion" in names))
+    return old.row_keys()
+
+
+def prepare(previous, nlp) -> WarmStart:
+    """The warm start of ``nlp`` (a ``QuadrupedNLP``) from ``previous``: a ``WarmStart``
+    already on its knots, a ``SolveResult`` or a result file's dict.  The plan is mapped
+    by ``map_plan``; the multipliers, when ``previous`` has them, by ``map_rows`` (each
+    group by name) and ``map_bound_multipliers``, or copied as they are when the knots
+    and contacts are the same."""
+    if isinstance(previous, WarmStart):
+        if previous.x.shape != (nlp.K, NX) or previous.u.shape != (nlp.K - 1, NU):
+            raise ValueError(f"warm start: expected a plan of {nlp.K} knots, got {len(previous.x)}")
+        return previous
+    src = _source(previous)
+    t_new = nlp.scenario.timing.times
+    x, u = map_plan(src["t"], src["x"], src["u"], t_new, nlp.contact, nlp.model.weight,
+                    contact_old=src["contact"])
+    start = WarmStart(x, u)
+    mult = src["multipliers"]
+    if not mult:
+        return start
+    same = (len(src["t"]) == nlp.K and np.allclose(_normalised(src["t"]), _normalised(t_new), atol=SAME_TIME)
+            and np.array_equal(src["contact"], nlp.contact))
+    lam = np.zeros(nlp.m)
+    old_keys = None if same else _old_row_keys(src)
+    new_keys = nlp.row_keys()
+    for off, g in zip(nlp.offsets, nlp.groups):
+        old = mult["constraints"].get(g.name)
+        if old is None:
+            continue
+        old = np.asarray(old, float)
+        if same and len(old) == g.n:
+            lam[off:off + g.n] = old
+        elif old_keys is not None and g.name in old_keys and g.name in new_keys and len(old):
+            (ko, keyo), (kn, keyn) = old_keys[g.name], new_keys[g.name]
+            lam[off:off + g.n] = map_rows(keyo, ko / (len(src["t"]) - 1), old, keyn, kn / (nlp.K - 1))
+    if same:
+        z_l, z_u = np.asarray(mult["lower"], float).copy(), np.asarray(mult["upper"], float).copy()
+    else:
+        z_l = map_bound_multipliers(src["t"], mult["lower"], t_new, nlp.lb)
+        z_u = map_bound_multipliers(src["t"], mult["upper"], t_new, nlp.ub)
+    start.lam, start.z_l, start.z_u = lam, z_l, z_u
+    return start

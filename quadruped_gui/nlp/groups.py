@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import srbd
-from ..srbd import FEET, FEET0, N_LEGS, NB, NU, P, P0, Q, Q0, V, V0, W, W0, Model, foot_slice
+from ..srbd import FEET, FEET0, N_LEGS, NB, NU, NX, P, P0, Q, Q0, V, V0, W, W0, Model, foot_slice
 from .sparse import INF, Block, Layout, take_blocks
 
 
@@ -54,6 +54,12 @@ class Group:
 
     def hess_values(self, xs, us, lam) -> list[np.ndarray]:
         return take_blocks(self.hess, self.hess_parts(xs, us, lam), self.name)
+
+    def row_keys(self):
+        """``(knot, key)`` (each (n,) int) of the rows: the knot (or interval start) each
+        row belongs to, and its index inside that knot (leg, axis, …), so that warm
+        starts can map multipliers onto other knots.  None: not mappable."""
+        return None
 
 
 class Dynamics(Group):
@@ -99,6 +105,9 @@ class Dynamics(Group):
             "w0w0": B(x0 + W0, x0 + W0, 3, 3, "lower"),                                 # ω rows and q rows
             "q0w0": B(x0 + Q0, x0 + W0, 4, 3),                                          # q rows
         }
+
+    def row_keys(self):
+        return np.repeat(np.arange(self.N), NB), np.tile(np.arange(NB), self.N)
 
     def values(self, xs, us):
         dt, m = self.dt, self.model
@@ -179,6 +188,9 @@ class FinalOrientation(Group):
         self.col = lay.x(lay.K - 1, Q0)
         self.jac = {"q": Block(np.array([0]), np.array([self.col]), 3, 4, "mask", self.M != 0.0)}
 
+    def row_keys(self):
+        return np.full(3, self.col // NX), np.arange(3)
+
     def values(self, xs, us):
         return self.M @ xs[-1, Q]
 
@@ -199,6 +211,9 @@ class NoSlip(Group):
         r = 2 * np.arange(len(k))
         self.jac = {"foot1": Block(r, lay.x(k + 1, FEET0) + 3 * i, 2, 2, "diag"),
                     "foot0": Block(r, lay.x(k, FEET0) + 3 * i, 2, 2, "diag")}
+
+    def row_keys(self):
+        return np.repeat(self.k, 2), (2 * self.i[:, None] + np.arange(2)).ravel()
 
     def values(self, xs, us):
         feet = xs[:, FEET].reshape(-1, N_LEGS, 3)
@@ -226,6 +241,9 @@ class Friction(Group):
 
     def bounds(self):
         return np.full(self.n, -INF), np.zeros(self.n)
+
+    def row_keys(self):
+        return np.repeat(self.k, 4), (4 * self.i[:, None] + np.arange(4)).ravel()
 
     def values(self, xs, us):
         f = us.reshape(-1, N_LEGS, 3)[self.k, self.i]
@@ -264,6 +282,9 @@ class Kinematics(Group):
     def _rel(self, xs):
         return xs[:, FEET].reshape(self.K, N_LEGS, 3) - xs[:, None, P]
 
+    def row_keys(self):
+        return np.repeat(np.arange(self.K), 3 * N_LEGS), np.tile(np.arange(3 * N_LEGS), self.K)
+
     def values(self, xs, us):
         rel = self._rel(xs)
         rot = srbd.quat_to_rot(xs[:, Q])
@@ -301,6 +322,9 @@ class UnitQuaternion(Group):
         self.n = len(self.k)
         self.jac = {"q": Block(np.arange(self.n), lay.x(self.k, Q0), 1, 4)}
         self.hess = {"qq": Block(lay.x(self.k, Q0), lay.x(self.k, Q0), 4, 4, "diag")}
+
+    def row_keys(self):
+        return self.k.copy(), np.zeros(self.n, dtype=int)
 
     def values(self, xs, us):
         q = xs[self.k, Q]

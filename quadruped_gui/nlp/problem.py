@@ -94,6 +94,11 @@ class SolveResult:
     n_constraints: int = 0
     jac_nnz: int = 0
     hess_nnz: int = 0
+    #: IPOPT's multipliers at the returned point, for warm starts: ``constraints`` maps
+    #: each group's name to its (rows,) multipliers, ``lower`` / ``upper`` are the (n,)
+    #: bound multipliers z_L, z_U (≥ 0); ``row_keys`` maps each group to its rows'
+    #: ``(knot, key)`` (see ``Group.row_keys``).  None when the solve did not run.
+    multipliers: dict | None = None
 
     @property
     def converged(self) -> bool:
@@ -252,6 +257,24 @@ class QuadrupedNLP:
             return False
         return True
 
+    # Multipliers ----------------------------------------------------------------------
+    def row_keys(self) -> dict:
+        """Each group's rows ``(knot, key)`` (``Group.row_keys``; groups without are left out)."""
+        out = {}
+        for g in self.groups:
+            keys = g.row_keys()
+            if keys is not None:
+                out[g.name] = keys
+        return out
+
+    def multipliers(self, info: dict) -> dict:
+        """IPOPT's multipliers of a solve's ``info``, split by group (see ``SolveResult``)."""
+        lam = np.asarray(info["mult_g"], dtype=float)
+        return {"constraints": {g.name: lam[off:off + g.n].copy() for off, g in zip(self.offsets, self.groups)},
+                "lower": np.asarray(info["mult_x_L"], dtype=float).copy(),
+                "upper": np.asarray(info["mult_x_U"], dtype=float).copy(),
+                "row_keys": self.row_keys()}
+
     # Evaluation -----------------------------------------------------------------------
     def violations(self, z) -> dict:
         """Largest unscaled violation of each constraint group and of the variable bounds."""
@@ -274,10 +297,28 @@ def ipopt_problem(nlp: QuadrupedNLP):
     return cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=nlp, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
 
 
+#: IPOPT options of a warm start from a previous plan and its multipliers: start at the
+#: given point (pushed inside its bounds by very little) with a small barrier parameter.
+#: Measured in BENCHMARKS.md ("Warm start").
+WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
+                      "warm_start_bound_frac": 1e-9, "warm_start_slack_bound_push": 1e-9,
+                      "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9,
+                      "mu_init": 1e-9}
+
+
 def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: Callable | None = None,
-          should_stop: Callable[[], bool] | None = None, x0: np.ndarray | None = None) -> SolveResult:
+          should_stop: Callable[[], bool] | None = None, x0: np.ndarray | None = None,
+          warm_start=None) -> SolveResult:
     """Solve a scenario.  ``progress(iteration, inf_pr, inf_du)`` is called every
-    iteration; ``should_stop()`` returning True cancels (IPOPT User_Requested_Stop)."""
+    iteration; ``should_stop()`` returning True cancels (IPOPT User_Requested_Stop).
+
+    ``warm_start``: a previous plan to start from, a ``SolveResult``, a result file's
+    dict (as loaded, validated or not) or a ``warmstart.WarmStart``; it is mapped onto
+    this scenario's knots (``warmstart.prepare``).  With its multipliers the solve uses
+    IPOPT's warm start (``WARM_START_OPTIONS``); without, only the primal point.
+    ``x0`` (n,) is a raw starting point (ignored when ``warm_start`` is given).
+    """
+    from .. import warmstart as _ws
     ipopt_c.available()  # loads IPOPT's library once per process (not part of a solve's time)
     t_start = time.perf_counter()
     nlp = QuadrupedNLP(scenario, options)
@@ -293,8 +334,18 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
         problem.add_option(k, v)
-    z0 = nlp.initial_guess() if x0 is None else np.clip(x0, nlp.lb, nlp.ub)
-    z, info = problem.solve(z0)
+    mult = {}
+    if warm_start is not None:
+        start = _ws.prepare(warm_start, nlp)
+        z0 = np.clip(start.z, nlp.lb, nlp.ub)
+        if start.has_multipliers:
+            for k, v in WARM_START_OPTIONS.items():
+                if k not in options.extra_ipopt:
+                    problem.add_option(k, v)
+            mult = {"lagrange": start.lam, "zl": start.z_l, "zu": start.z_u}
+    else:
+        z0 = nlp.initial_guess() if x0 is None else np.clip(x0, nlp.lb, nlp.ub)
+    z, info = problem.solve(z0, **mult)
     seconds = time.perf_counter() - t_start
     code = int(info["status"])
     raw_msg = info["status_msg"]
@@ -308,4 +359,4 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
                        iterations=nlp.iterations, solve_seconds=seconds, t=scenario.timing.times,
                        x=xs.copy(), u=us.copy(), contact=nlp.contact.copy(), violations=viol,
                        objective=float(info["obj_val"]), n_variables=nlp.n, n_constraints=nlp.m,
-                       jac_nnz=nlp.jac.nnz, hess_nnz=nlp.hess.nnz)
+                       jac_nnz=nlp.jac.nnz, hess_nnz=nlp.hess.nnz, multipliers=nlp.multipliers(info))
