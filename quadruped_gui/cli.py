@@ -12,7 +12,7 @@ import threading
 import time
 
 from .errors import InputError
-from .scenario import HESSIANS
+from .scenario import HESSIANS, LINEAR_SOLVERS
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -33,6 +33,10 @@ def _solve_arguments(s: argparse.ArgumentParser) -> None:
                    help="IPOPT iteration limit (default: the file's solver.max_iter, else 500)")
     s.add_argument("--objective", choices=("regularised", "zero"), default="regularised",
                    help="regularised (default) or the seed's zero objective")
+    s.add_argument("--linear-solver", choices=LINEAR_SOLVERS, default=None,
+                   help="IPOPT's linear solver (default: the file's solver.linear_solver, else mumps)")
+    s.add_argument("--warm-start", metavar="RESULT.json", default=None,
+                   help="start from a previous result's plan and multipliers, mapped onto this scenario's knots")
     s.add_argument("--quiet", action="store_true", help="print only the summary line")
 
 
@@ -82,10 +86,18 @@ def _solve(args) -> int:
         if args.max_iter < 0:
             raise InputError(f"--max-iter: must be ≥ 0, got {args.max_iter}")
         kw["max_iter"] = args.max_iter
+    if args.linear_solver is not None:
+        kw["linear_solver"] = args.linear_solver
     options = SolveOptions(**kw)
+    previous = None
+    if args.warm_start:
+        from .results import load_result
+        previous = load_result(args.warm_start)
     t = scenario.timing
     print(f"{scenario.name}: {t.n_knots} knots, dt {t.dt:g} s, {t.n_cycles} cycles × "
-          f"{t.slots_per_cycle} slots; hessian {options.hessian}", flush=True)
+          f"{t.slots_per_cycle} slots; hessian {options.hessian}"
+          + (f", linear solver {options.linear_solver}" if options.linear_solver != "mumps" else "")
+          + (f"; warm start from {args.warm_start}" if args.warm_start else ""), flush=True)
     stop = threading.Event()
     t0 = time.perf_counter()
 
@@ -95,7 +107,7 @@ def _solve(args) -> int:
                   f"{time.perf_counter() - t0:7.2f} s", flush=True)
 
     try:
-        result = solve(scenario, options, progress=progress, should_stop=stop.is_set)
+        result = solve(scenario, options, progress=progress, should_stop=stop.is_set, warm_start=previous)
     except KeyboardInterrupt:  # pragma: no cover - interactive
         print("cancelled", file=sys.stderr)
         return EXIT_FAIL

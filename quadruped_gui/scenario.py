@@ -146,10 +146,14 @@ def _pose(d, key: str) -> Pose:
 
 
 HESSIANS = ("exact", "limited-memory")
+#: IPOPT's linear solvers: MUMPS (built in, the default); HSL's MA27/MA57/MA77/MA86/MA97
+#: and Pardiso (loaded at run time from a library the user installs); SPRAL (only in
+#: IPOPT builds that include it).  ``trajopt.linear_solver_available`` tells which work.
+LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso", "spral")
 
 
 def solver_settings(d) -> dict:
-    """The optional ``solver`` object of a scenario: ``{"hessian", "max_iter"}``, validated."""
+    """The optional ``solver`` object of a scenario: ``{"hessian", "max_iter", "linear_solver"}``, validated."""
     d = _obj("solver", d)
     out = {}
     if "hessian" in d:
@@ -161,6 +165,11 @@ def solver_settings(d) -> dict:
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
             raise InputError(f"solver.max_iter: expected a whole number ≥ 0, got {v!r}")
         out["max_iter"] = v
+    if "linear_solver" in d:
+        if d["linear_solver"] not in LINEAR_SOLVERS:
+            raise InputError(f"solver.linear_solver: expected one of {', '.join(LINEAR_SOLVERS)}, "
+                             f"got {d['linear_solver']!r}")
+        out["linear_solver"] = d["linear_solver"]
     return out
 
 

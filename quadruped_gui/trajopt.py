@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from .nlp.groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip,  # noqa: F401
                          Regulariser, UnitQuaternion)
-from .nlp.problem import STATUS_OF_IPOPT, QuadrupedNLP, SolveOptions, SolveResult, solve  # noqa: F401
+from .nlp.problem import (STATUS_OF_IPOPT, WARM_START_OPTIONS, QuadrupedNLP, SolveOptions, SolveResult,  # noqa: F401
+                          check_linear_solver, linear_solver_available, solve)
 from .nlp.sparse import INF, Assembler, Block, Layout  # noqa: F401
 from .results import summary_message  # noqa: F401
 from .scenario import check_gait  # noqa: F401
@@ -19,4 +20,4 @@ from .srbd import exp_step, exp_step_hessian  # noqa: F401
 __all__ = ["solve", "SolveOptions", "SolveResult", "QuadrupedNLP", "summary_message", "check_gait",
            "STATUS_OF_IPOPT", "exp_step", "exp_step_hessian", "Layout", "Block", "Assembler", "INF",
            "Group", "Dynamics", "FinalOrientation", "NoSlip", "Friction", "Kinematics", "UnitQuaternion",
-           "Regulariser"]
+           "Regulariser", "WARM_START_OPTIONS", "check_linear_solver", "linear_solver_available"]

@@ -3,7 +3,9 @@
 A plan is mapped in normalised time ``s = t / t_f``, so the start stays at the start and
 the goal at the end when the total time changes:
 
-* p, v, ω and the forces are interpolated linearly (v and ω scaled by ``t_f,old / t_f,new``);
+* p, v and ω are interpolated linearly (v and ω scaled by ``t_f,old / t_f,new``); forces
+  are held through each interval, as the Euler step does: a new interval takes the
+  force of the old interval its start falls in;
 * the quaternion by slerp between neighbouring knots;
 * each foot in contact on the new grid sits on the ground and is held still through
   each contact run (at its value at the run's start, middle or end, as the initial
@@ -133,8 +135,10 @@ def map_plan(t_old, x_old, u_old, t_new, contact_new, weight: float,
             feet[a:b + 1, i] = feet[anchor, i]
             feet[a:b + 1, i, 2] = 0.0
     feet[:, :, 2] = np.maximum(feet[:, :, 2], 0.0)
-    # forces per interval, at the interval's start time
-    u = interpolate(s_old[:-1], u_old, s_new[:-1]) if len(u_old) > 1 else np.repeat(u_old, K - 1, axis=0)
+    # forces are held through each interval (explicit Euler): each new interval takes the
+    # force of the old interval its start falls in
+    j = np.clip(np.searchsorted(s_old[:-1], s_new[:-1] + SAME_TIME, side="right") - 1, 0, len(u_old) - 1)
+    u = u_old[j].copy()
     f = u.reshape(K - 1, N_LEGS, 3)
     c = contact_new[:-1]
     f[~c] = 0.0

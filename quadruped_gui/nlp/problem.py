@@ -14,6 +14,7 @@ declared once; values are computed for all knots in one numpy call per block.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from dataclasses import dataclass, field
@@ -24,7 +25,7 @@ import numpy as np
 from .. import srbd
 from ..errors import InputError
 from ..results import summary_message
-from ..scenario import HESSIANS, Scenario, check_gait
+from ..scenario import HESSIANS, LINEAR_SOLVERS, Scenario, check_gait
 from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
 from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser,
                      UnitQuaternion)
@@ -56,6 +57,7 @@ class SolveOptions:
     tol: float = 1e-6
     constr_viol_tol: float = 1e-8
     mu_strategy: str = "adaptive"
+    linear_solver: str = "mumps"
     print_level: int = 0
     extra_ipopt: dict = field(default_factory=dict)
 
@@ -64,6 +66,8 @@ class SolveOptions:
             raise InputError(f"hessian: expected 'exact' or 'limited-memory', got {self.hessian!r}")
         if self.objective not in ("regularised", "zero"):
             raise InputError(f"objective: expected 'regularised' or 'zero', got {self.objective!r}")
+        if self.linear_solver not in LINEAR_SOLVERS:
+            raise InputError(f"linear solver: expected one of {', '.join(LINEAR_SOLVERS)}, got {self.linear_solver!r}")
         if not isinstance(self.max_iter, int) or self.max_iter < 0:
             raise InputError(f"max iterations: expected a whole number ≥ 0, got {self.max_iter!r}")
 
@@ -297,6 +301,88 @@ def ipopt_problem(nlp: QuadrupedNLP):
     return cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=nlp, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
 
 
+class _Probe:
+    """min (x − 1)² over one variable in [−10, 10]: the smallest problem IPOPT factors."""
+
+    def objective(self, x):
+        return float((x[0] - 1.0) ** 2)
+
+    def gradient(self, x):
+        return np.array([2.0 * (x[0] - 1.0)])
+
+    def constraints(self, x):
+        return np.zeros(0)
+
+    def jacobian(self, x):
+        return np.zeros(0)
+
+    def jacobianstructure(self):
+        return np.zeros(0, np.int32), np.zeros(0, np.int32)
+
+    def hessianstructure(self):
+        return np.array([0], np.int32), np.array([0], np.int32)
+
+    def hessian(self, x, lam, obj_factor):
+        return np.array([2.0 * obj_factor])
+
+
+_LINEAR_SOLVER_OK: dict = {}
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Send what C code prints on file descriptor 1 to /dev/null for a while."""
+    import os
+    import sys
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no real stdout (embedded): nothing to hide
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def linear_solver_available(name: str) -> bool:
+    """Whether this IPOPT build can use the linear solver ``name`` (one of
+    ``scenario.LINEAR_SOLVERS``): a one-variable probe solve with it, once per process."""
+    if name not in _LINEAR_SOLVER_OK:
+        ipopt_c.available()
+        if ipopt_c.available():
+            problem = ipopt_c.CProblem(1, 0, _Probe(), [-10.0], [10.0], [], [])
+        else:
+            import cyipopt
+            problem = cyipopt.Problem(n=1, m=0, problem_obj=_Probe(), lb=[-10.0], ub=[10.0], cl=[], cu=[])
+        with _quiet_stdout():  # IPOPT prints its option documentation for an unknown name
+            try:
+                for k, v in (("sb", "yes"), ("print_level", 0), ("linear_solver", name)):
+                    problem.add_option(k, v)
+                _, info = problem.solve(np.array([0.0]))
+                _LINEAR_SOLVER_OK[name] = int(info["status"]) == 0
+            except (ValueError, TypeError):  # the build does not know the name at all
+                _LINEAR_SOLVER_OK[name] = False
+    return _LINEAR_SOLVER_OK[name]
+
+
+def check_linear_solver(name: str) -> None:
+    """``InputError`` naming the problem when the linear solver ``name`` cannot be used."""
+    if name == "mumps" or linear_solver_available(name):
+        return
+    if name == "spral":
+        why = "this IPOPT build does not include SPRAL"
+    else:
+        why = (f"IPOPT loads {'Pardiso' if name == 'pardiso' else 'HSL ' + name.upper()} at run time and did not "
+               f"find its library ({'libpardiso.so' if name == 'pardiso' else 'libhsl.so, e.g. from HSL'}"
+               " on the library path)")
+    raise InputError(f"linear solver {name!r} is not available: {why}; use 'mumps' (built in)")
+
+
 #: IPOPT options of a warm start from a previous plan and its multipliers: start at the
 #: given point (pushed inside its bounds by very little) with a small barrier parameter.
 #: Measured in BENCHMARKS.md ("Warm start").
@@ -320,6 +406,7 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     """
     from .. import warmstart as _ws
     ipopt_c.available()  # loads IPOPT's library once per process (not part of a solve's time)
+    check_linear_solver(options.linear_solver)
     t_start = time.perf_counter()
     nlp = QuadrupedNLP(scenario, options)
     nlp.progress, nlp.should_stop = progress, should_stop
@@ -327,6 +414,7 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     opts = {"sb": "yes", "print_level": options.print_level, "max_iter": options.max_iter,
             "tol": options.tol, "constr_viol_tol": options.constr_viol_tol,
             "hessian_approximation": options.hessian, "mu_strategy": options.mu_strategy,
+            "linear_solver": options.linear_solver,
             # MUMPS's row/column scaling on top of its permuting scaling (IPOPT's default
             # 77) doubled the iterations on long horizons; the permuting scaling alone is
             # the fastest on every benchmark problem (BENCHMARKS.md).
