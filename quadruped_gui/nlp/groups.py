@@ -27,6 +27,34 @@ from ..srbd import FEET, FEET0, N_LEGS, NB, NU, NX, P, P0, Q, Q0, V, V0, W, W0, 
 from .sparse import INF, Block, Layout, take_blocks
 
 
+# The quadratic form R(q)_ij = qᵀ C_ij q (srbd.ROT_C, (3, 3, 4, 4)) contracted as matrix
+# products over all knots at once (einsum with three operands loops in Python-speed C).
+_C_IJ_AB = srbd.ROT_C.reshape(9, 16)                        # (i j) × (a b)
+_C_JB_AI = srbd.ROT_C.transpose(1, 3, 2, 0).reshape(12, 12)  # (j b) × (a i)
+_C_IB_JA = srbd.ROT_C.transpose(0, 3, 1, 2).reshape(12, 12)  # (i b) × (j a)
+_L_J_AI = srbd.QUAT_BASIS_LEFT.transpose(1, 0, 2).reshape(4, 16)  # j × (a i)
+
+
+def _outer(a, b):
+    """Σ-ready outer products: (..., p), (..., r) → (..., p·r)."""
+    return (a[..., :, None] * b[..., None, :]).reshape(a.shape[:-1] + (a.shape[-1] * b.shape[-1],))
+
+
+def rot_qq(u, w):
+    """``Σ_ij u_i w_j C_ij`` (..., 4, 4): the Hessian in q of ``uᵀ R(q) w`` over 2; u, w (..., 3)."""
+    return (_outer(u, w) @ _C_IJ_AB).reshape(u.shape[:-1] + (4, 4))
+
+
+def rot_wq(w, q):
+    """``[a, i] = Σ_jb C_ijab w_j q_b`` (..., 4, 3): ∂²(τᵀR(q)w)/∂q∂τ over 2; w (..., 3), q (..., 4)."""
+    return (_outer(w, q) @ _C_JB_AI).reshape(w.shape[:-1] + (4, 3))
+
+
+def rot_t_dq(w, q):
+    """``∂(R(q)ᵀ w)/∂q`` (..., 3, 4) (as ``srbd.rot_t_apply_dq``); w (..., 3), q (..., 4)."""
+    return 2.0 * (_outer(w, q) @ _C_IB_JA).reshape(w.shape[:-1] + (3, 4))
+
+
 class Group:
     """One constraint group: rows, bounds, values, Jacobian and Hessian blocks by name."""
 
@@ -151,8 +179,8 @@ class Dynamics(Group):
         # ω rows: λᵀ(−dt I⁻¹(Rᵀτ − ω×Iω)) = μᵀ(Rᵀτ − ω×Iω), μ = −dt I⁻¹ λ_ω
         mu = -dt * lam[:, W] @ model.inertia_inv.T
         tau = srbd.torque(x0, us)
-        h_qq = 2.0 * np.einsum("ijab,ki,kj->kab", srbd.ROT_C, tau, mu)
-        g_qt = 2.0 * np.einsum("ijab,kj,kb->kai", srbd.ROT_C, mu, q)  # ∂²/∂q∂τ (N, 4, 3)
+        h_qq = 2.0 * rot_qq(tau, mu)
+        g_qt = 2.0 * rot_wq(mu, q)  # ∂²/∂q∂τ (N, 4, 3)
         fh = srbd.hat(f)
         rh = srbd.hat(feet - p[:, None, :])
         nu = np.einsum("kij,kj->ki", srbd.quat_to_rot(q), mu)  # R μ
@@ -164,7 +192,7 @@ class Dynamics(Group):
         e, je = srbd.exp_step(w, dt)
         wts = np.einsum("kji,kj->ki", srbd.quat_left(q), lq)  # L(q)ᵀ λ_q
         h_ww = h_ww - srbd.exp_step_hessian(w, dt, wts)
-        h_qw = -np.einsum("aji,kj,kil->kal", srbd.QUAT_BASIS_LEFT, lq, je)
+        h_qw = -(lq @ _L_J_AI).reshape(self.N, 4, 4) @ je  # −Σ_j λ_q,j L(e_a)_ji ∂e_i/∂ω
         legs = range(N_LEGS)
         return {
             "q0q0": h_qq, "q0p0": g_qt @ fh.sum(axis=1),
@@ -294,20 +322,21 @@ class Kinematics(Group):
         rel = self._rel(xs)
         q = xs[:, Q]
         rt = np.swapaxes(srbd.quat_to_rot(q), -1, -2)
+        dq = rot_t_dq(rel, q[:, None, :])  # (K, 4, 3, 4)
         out = {}
         for i in range(N_LEGS):
-            out.update({f"{i}/q": srbd.rot_t_apply_dq(q, rel[:, i]), f"{i}/p": -rt, f"{i}/foot": rt})
+            out.update({f"{i}/q": dq[:, i], f"{i}/p": -rt, f"{i}/foot": rt})
         return out
 
     def hess_parts(self, xs, us, lam):
         rel = self._rel(xs)
         q = xs[:, Q]
         lam = lam.reshape(self.K, N_LEGS, 3)
+        h_qq = 2.0 * rot_qq(rel, lam)  # (K, 4, 4, 4), per leg
+        g = 2.0 * rot_wq(lam, q[:, None, :])  # (K, 4, 4, 3)
         out = {}
         for i in range(N_LEGS):
-            h_qq = 2.0 * np.einsum("ijab,ki,kj->kab", srbd.ROT_C, rel[:, i], lam[:, i])
-            g = 2.0 * np.einsum("ijab,kj,kb->kai", srbd.ROT_C, lam[:, i], q)
-            out.update({f"{i}/qq": h_qq, f"{i}/qfoot": g, f"{i}/qp": -g})
+            out.update({f"{i}/qq": h_qq[:, i], f"{i}/qfoot": g[:, i], f"{i}/qp": -g[:, i]})
         return out
 
 

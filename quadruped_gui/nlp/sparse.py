@@ -53,6 +53,8 @@ class Block:
 
     def __post_init__(self):
         self.pi, self.pj = pattern(self.m, self.n, self.kind, self.mask)
+        self.flat = self.pi * self.n + self.pj  # the pattern in a row-major (m, n) block
+        self.full = len(self.flat) == self.m * self.n
 
     def rows(self) -> np.ndarray:
         return (np.asarray(self.rows0)[:, None] + self.pi[None, :]).ravel()
@@ -64,7 +66,11 @@ class Block:
         values = np.asarray(values, dtype=float)
         if values.ndim == 0:
             return np.full(len(self.rows0) * len(self.pi), float(values))
-        values = np.broadcast_to(values, (len(self.rows0), self.m, self.n))
+        N = len(self.rows0)
+        if values.shape == (N, self.m, self.n):  # one value block per position: no broadcast
+            flat = values.reshape(N, self.m * self.n)
+            return flat.ravel() if self.full else flat[:, self.flat].ravel()
+        values = np.broadcast_to(values, (N, self.m, self.n))
         return values[:, self.pi, self.pj].ravel()
 
 
