@@ -1,0 +1,85 @@
+"""Warm start benchmark: re-solve after a small edit, cold vs warm from the previous plan.
+
+    python benchmarks/bench_warmstart.py              # the five examples, median of 3
+    python benchmarks/bench_warmstart.py --repeats 1 --only jump
+
+For each example: solve it (the "previous plan", written to and read back from a
+result file, so the multipliers make the round trip), then apply one edit — the goal
+moved 0.1 m along x, the goal turned 10° in yaw, or one grid cell flipped (the LF
+leg's middle slot) — and solve the edited scenario cold (from the initial guess) and
+warm (``solve(..., warm_start=previous)``).  Times are medians of the repeats; "check"
+is ``quadruped-gui check`` on the warm result.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import statistics
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from quadruped_gui.check import check_result  # noqa: E402
+from quadruped_gui.results import result_to_dict, validate_result  # noqa: E402
+from quadruped_gui.scenario import scenario_from_dict  # noqa: E402
+from quadruped_gui.trajopt import solve  # noqa: E402
+
+
+def edits(d: dict) -> dict:
+    """The three edits of a scenario file's dict."""
+    goal = copy.deepcopy(d)
+    goal["final"]["position"][0] += 0.1
+    turn = copy.deepcopy(d)
+    turn["final"]["euler_zyx_deg"][0] += 10.0
+    cell = copy.deepcopy(d)
+    rows = scenario_from_dict(d).grid.to_strings()
+    r = list(rows[0])
+    j = len(r) // 2
+    r[j] = "S" if r[j] == "C" else "C"
+    cell.pop("presets", None)
+    cell["gait"] = ["".join(r)] + rows[1:]
+    return {"goal moved 0.1 m": goal, "goal turned 10°": turn, "one grid cell": cell}
+
+
+def passed(scn, r) -> bool:
+    return check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, r))))).passed
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--only", nargs="*")
+    args = ap.parse_args()
+    print("| example | edit | cold: status, iterations, median s | warm: status, iterations, median s "
+          "| warm / cold time | warm check |")
+    print("|---|---|---|---|---|---|")
+    ratios = []
+    for path in sorted((ROOT / "examples").glob("*.json")):
+        d = json.loads(path.read_text())
+        if args.only and d["name"] not in args.only:
+            continue
+        base = scenario_from_dict(d)
+        previous = json.loads(json.dumps(result_to_dict(base, solve(base))))  # as read from a file
+        for name, e in edits(d).items():
+            scn = scenario_from_dict(e)
+            cold_t, warm_t = [], []
+            for _ in range(args.repeats):  # interleaved
+                cold = solve(scn)
+                warm = solve(scn, warm_start=previous)
+                cold_t.append(cold.solve_seconds)
+                warm_t.append(warm.solve_seconds)
+            tc, tw = statistics.median(cold_t), statistics.median(warm_t)
+            ratios.append(tw / tc)
+            print(f"| {d['name']} | {name} | {cold.status}, {cold.iterations}, {tc:.3f} | "
+                  f"{warm.status}, {warm.iterations}, {tw:.3f} | {tw / tc:.2f} | "
+                  f"{'pass' if passed(scn, warm) else 'FAIL'} |", flush=True)
+    if ratios:
+        print(f"\nwarm / cold: median {statistics.median(ratios):.2f}, largest {max(ratios):.2f}")
+
+
+if __name__ == "__main__":
+    main()
