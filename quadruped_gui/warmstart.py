@@ -10,8 +10,9 @@ the goal at the end when the total time changes:
 * each foot in contact on the new grid sits on the ground and is held still through
   each contact run (at its value at the run's start, middle or end, as the initial
   guess does), swing feet stay above the ground;
-* swing legs get zero force; a leg in contact that had (almost) none gets its share of
-  the weight.
+* swing legs get zero force; where the legs in contact changed, the old net force is
+  shared over the legs now down (the momentum step still holds); where there was none
+  (a flight before), each leg down gets its share of the weight.
 
 Where a new knot time equals an old one and the contacts are the same, the mapping is
 the identity (bit for bit), so a re-solve of an unchanged problem starts at its optimum.
@@ -141,21 +142,26 @@ def map_plan(t_old, x_old, u_old, t_new, contact_new, weight: float,
     u = u_old[j].copy()
     f = u.reshape(K - 1, N_LEGS, 3)
     c = contact_new[:-1]
-    f[~c] = 0.0
+    total = f.sum(axis=1)  # (K−1, 3): the old plan's net force, kept where a leg changes
     n_c = np.maximum(c.sum(axis=1), 1)
     weak = c & (f[:, :, 2] < 1e-3 * weight)
+    changed = (weak | (~c & np.any(f != 0.0, axis=2))).any(axis=1) & c.any(axis=1)
+    f[~c] = 0.0
+    share = total[changed] / n_c[changed, None]  # the same net force over the legs now down
+    f[changed] = np.where(c[changed][:, :, None], share[:, None, :], 0.0)
+    weak = c & (f[:, :, 2] < 1e-3 * weight)  # no net force to share (a flight before)
     f[:, :, 2] = np.where(weak, weight / n_c[:, None], f[:, :, 2])
     if contact_old is not None and scale == 1.0:  # the identity on what did not change
         contact_old = np.asarray(contact_old, dtype=bool)
         _, _, hit = _locate(s_old, s_new)
         on = hit >= 0
         x[on, :FEET0] = x_old[hit[on], :FEET0]
-        if len(t_old) == K and np.array_equal(s_old, s_new):
+        if len(t_old) == K and np.allclose(s_old, s_new, rtol=0.0, atol=SAME_TIME):
             for i in range(N_LEGS):
                 if np.array_equal(contact_old[:, i], contact_new[:, i]):
                     x[:, FEET0 + 3 * i:FEET0 + 3 * i + 3] = x_old[:, FEET0 + 3 * i:FEET0 + 3 * i + 3]
-            keep = contact_old[:-1] == contact_new[:-1]
-            f[keep] = u_old.reshape(K - 1, N_LEGS, 3)[keep]
+            keep = np.all(contact_old[:-1] == contact_new[:-1], axis=1)  # intervals with the same legs down
+            u[keep] = u_old[keep]
     return x, u.reshape(K - 1, NU)
 
 
