@@ -235,12 +235,33 @@ def _old_row_keys(src: dict) -> dict:
     return old.row_keys()
 
 
+#: a mapped plan that violates the new problem by more than this gets its idle contact
+#: forces lifted (``lift_weak_forces``); one that still fits is left as it is
+LIFT_ABOVE = 1e-6
+#: the lift, as a fraction of each leg's share of the weight
+LIFT_FRACTION = 0.1
+
+
+def lift_weak_forces(u: np.ndarray, contact: np.ndarray, weight: float) -> None:
+    """In place on ``u`` (K−1, 12): a leg in contact that pushes with less than 1e-3 m g
+    gets ``LIFT_FRACTION`` of its share of the weight.  Such a force sits on its bound
+    f_z ≥ 0, where IPOPT's warm start can release it only slowly; after an edit it is
+    better started inside (the walk example: 50 → 27 iterations after a 0.1 m goal
+    move, BENCHMARKS.md)."""
+    f = u.reshape(len(u), N_LEGS, 3)
+    c = np.asarray(contact, bool)[:-1]
+    n_c = np.maximum(c.sum(axis=1), 1)
+    weak = c & (f[:, :, 2] < 1e-3 * weight)
+    f[:, :, 2] = np.where(weak, LIFT_FRACTION * weight / n_c[:, None], f[:, :, 2])
+
+
 def prepare(previous, nlp) -> WarmStart:
     """The warm start of ``nlp`` (a ``QuadrupedNLP``) from ``previous``: a ``WarmStart``
     already on its knots, a ``SolveResult`` or a result file's dict.  The plan is mapped
     by ``map_plan``; the multipliers, when ``previous`` has them, by ``map_rows`` (each
     group by name) and ``map_bound_multipliers``, or copied as they are when the knots
-    and contacts are the same."""
+    and contacts are the same.  When the mapped plan does not fit the new problem (an
+    edit), idle contact forces are lifted off their bound (``lift_weak_forces``)."""
     if isinstance(previous, WarmStart):
         if previous.x.shape != (nlp.K, NX) or previous.u.shape != (nlp.K - 1, NU):
             raise ValueError(f"warm start: expected a plan of {nlp.K} knots, got {len(previous.x)}")
@@ -249,6 +270,9 @@ def prepare(previous, nlp) -> WarmStart:
     t_new = nlp.scenario.timing.times
     x, u = map_plan(src["t"], src["x"], src["u"], t_new, nlp.contact, nlp.model.weight,
                     contact_old=src["contact"])
+    z = np.clip(np.concatenate([x.ravel(), u.ravel()]), nlp.lb, nlp.ub)
+    if max(nlp.violations(z).values()) > LIFT_ABOVE:
+        lift_weak_forces(u, nlp.contact, nlp.model.weight)
     start = WarmStart(x, u)
     mult = src["multipliers"]
     if not mult:
