@@ -256,3 +256,29 @@ def test_missing_linear_solver_is_refused_with_a_message(tmp_path, capsys):
     path = tmp_path / "s.json"
     path.write_text(json.dumps(d))
     assert cli.main(["solve", str(path)]) == 2
+
+
+@pytest.mark.slow
+def test_unchanged_problem_restarts_at_its_optimum():
+    scn = make_scenario(presets=["trot", "trot"], goal=(1.2, 1.05, 0.42), goal_euler=(15.0, 0, 0))
+    base = solve(scn)
+    start = warmstart.prepare(base, QuadrupedNLP(scn))
+    np.testing.assert_array_equal(start.z, np.concatenate([base.x.ravel(), base.u.ravel()]))
+    warm = solve(scn, warm_start=base)
+    assert warm.status == "optimal" and warm.iterations <= 3 < base.iterations
+
+
+def test_lift_touches_only_idle_contact_forces():
+    scn = make_scenario(presets=["trot", "trot"])
+    nlp, xs, us = _plan(scn)
+    u = us.copy()
+    f = u.reshape(-1, N_LEGS, 3)
+    c = nlp.contact[:-1]
+    k, i = np.argwhere(c)[3]
+    f[k, i, 2] = 0.0
+    warmstart.lift_weak_forces(u, nlp.contact, scn.model.weight)
+    assert f[k, i, 2] > 0.0
+    f[k, i, 2] = 0.0
+    g = us.reshape(-1, N_LEGS, 3).copy()
+    g[k, i, 2] = 0.0
+    np.testing.assert_array_equal(f, g)  # nothing else moved
