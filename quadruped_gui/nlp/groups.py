@@ -32,7 +32,6 @@ from .sparse import INF, Block, Layout, take_blocks
 _C_IJ_AB = srbd.ROT_C.reshape(9, 16)                        # (i j) × (a b)
 _C_JB_AI = srbd.ROT_C.transpose(1, 3, 2, 0).reshape(12, 12)  # (j b) × (a i)
 _C_IB_JA = srbd.ROT_C.transpose(0, 3, 1, 2).reshape(12, 12)  # (i b) × (j a)
-_L_J_AI = srbd.QUAT_BASIS_LEFT.transpose(1, 0, 2).reshape(4, 16)  # j × (a i)
 
 
 def _outer(a, b):
@@ -192,7 +191,7 @@ class Dynamics(Group):
         e, je = srbd.exp_step(w, dt)
         wts = np.einsum("kji,kj->ki", srbd.quat_left(q), lq)  # L(q)ᵀ λ_q
         h_ww = h_ww - srbd.exp_step_hessian(w, dt, wts)
-        h_qw = -(lq @ _L_J_AI).reshape(self.N, 4, 4) @ je  # −Σ_j λ_q,j L(e_a)_ji ∂e_i/∂ω
+        h_qw = -np.einsum("aji,kj,kil->kal", srbd.QUAT_BASIS_LEFT, lq, je)
         legs = range(N_LEGS)
         return {
             "q0q0": h_qq, "q0p0": g_qt @ fh.sum(axis=1),
