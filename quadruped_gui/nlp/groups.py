@@ -213,7 +213,7 @@ class FinalOrientation(Group):
         super().__init__()
         self.M = srbd.quat_left(srbd.quat_conj(q_goal))[1:, :]  # (3, 4)
         self.col = lay.x(lay.K - 1, Q0)
-        self.jac = {"q": Block(np.array([0]), np.array([self.col]), 3, 4, "mask", self.M != 0.0)}
+        self.jac = {"q": Block(np.array([0]), np.array([self.col]), 3, 4)}
 
     def row_keys(self):
         return np.full(3, self.col // NX), np.arange(3)
@@ -264,7 +264,9 @@ class Friction(Group):
         self.k, self.i = k, i
         self.n = 4 * len(k)
         self.M = np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu]])
-        self.jac = {"f": Block(4 * np.arange(len(k)), lay.u(k, 3 * i), 4, 3, "mask", self.M != 0.0)}
+        # (M's zeros stay declared: leaving them out changed MUMPS's pivoting enough that the
+        # limited-memory solve of pace no longer converged in 500 iterations)
+        self.jac = {"f": Block(4 * np.arange(len(k)), lay.u(k, 3 * i), 4, 3)}
 
     def bounds(self):
         return np.full(self.n, -INF), np.zeros(self.n)

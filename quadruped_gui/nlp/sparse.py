@@ -18,13 +18,10 @@ from ..srbd import NU, NX
 INF = 1e20  # IPOPT's "no bound"
 
 
-def pattern(m: int, n: int, kind: str, mask=None):
-    """Row and column indices (each (nnz,)) of an m × n ``"dense"``, ``"diag"``, ``"lower"``,
-    ``"offdiag"`` (dense less the diagonal: skew matrices) or ``"mask"`` (the non-zeros of
-    the constant (m, n) ``mask``) pattern."""
-    if kind == "mask":
-        i, j = np.nonzero(np.broadcast_to(np.asarray(mask), (m, n)))
-    elif kind == "offdiag":
+def pattern(m: int, n: int, kind: str):
+    """Row and column indices (each (nnz,)) of an m × n ``"dense"``, ``"diag"``, ``"lower"``
+    or ``"offdiag"`` (dense less the diagonal: skew matrices) pattern."""
+    if kind == "offdiag":
         i, j = np.nonzero(~np.eye(m, n, dtype=bool))
     elif kind == "dense":
         i, j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
@@ -41,18 +38,17 @@ def pattern(m: int, n: int, kind: str, mask=None):
 class Block:
     """A block repeated N times: ``rows0`` (N,) + pattern rows, ``cols0`` (N,) + pattern
     columns.  ``take(values)`` picks the pattern's entries from (N, m, n) values.
-    Declare structural zeros out of the pattern (``"offdiag"``, ``"mask"``): IPOPT's KKT
-    matrix then carries no explicit zeros."""
+    Declare structural zeros out of the pattern (``"offdiag"``), so that IPOPT's KKT
+    matrix carries no explicit zeros."""
 
     rows0: np.ndarray
     cols0: np.ndarray
     m: int
     n: int
     kind: str = "dense"
-    mask: np.ndarray | None = None
 
     def __post_init__(self):
-        self.pi, self.pj = pattern(self.m, self.n, self.kind, self.mask)
+        self.pi, self.pj = pattern(self.m, self.n, self.kind)
         self.flat = self.pi * self.n + self.pj  # the pattern in a row-major (m, n) block
         self.full = len(self.flat) == self.m * self.n
 
