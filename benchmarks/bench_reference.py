@@ -2,6 +2,7 @@
 
     python benchmarks/bench_reference.py              # the five examples, median of 3 each
     python benchmarks/bench_reference.py --repeats 1 --only pace
+    python benchmarks/bench_reference.py --long      # the 20 s trot at dt 0.01, one solve each
 
 CasADi is a benchmark-only extra (``pip install -e ".[bench]"``), never a runtime
 dependency.  For each scenario file in examples/ the reference builds, from the same
@@ -202,11 +203,37 @@ def agreement(nlp: QuadrupedNLP, ref: ReferenceNLP) -> float:
     return worst
 
 
+def long_trot(log: str) -> None:
+    """One solve each of the 20 s trot at dt 0.01 (K = 2001) of ``bench_solver.py``."""
+    from bench_solver import trot
+    from quadruped_gui.scenario import scenario_from_dict
+    scn = scenario_from_dict(trot(20.0, 0.01))
+    options = SolveOptions()
+    nlp = QuadrupedNLP(scn, options)
+    t = time.perf_counter()
+    ref = ReferenceNLP(nlp, options)
+    build = time.perf_counter() - t
+    b = reference(ref, nlp, options, log)
+    r, (own, fun) = ours(scn, options, log)
+    print("| K = 2001 trot | ours s / iterations | reference s / iterations | ours IPOPT / callbacks s per it. "
+          "| reference IPOPT / callbacks s per it. |")
+    print("|---|---|---|---|---|")
+    print(f"| {scn.name} | {r.solve_seconds:.1f} / {r.iterations} | {b['seconds']:.1f} / {b['iterations']} | "
+          f"{own / r.iterations:.3f} / {fun / r.iterations:.3f} | {b['split'][0] / b['iterations']:.3f} / "
+          f"{b['split'][1] / b['iterations']:.3f} |")
+    print(f"\n(reference graph built in {build:.1f} s, not counted)")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--only", nargs="*", help="example names (default: all in examples/)")
+    ap.add_argument("--long", action="store_true", help="the 20 s trot at dt 0.01 instead of the examples")
     args = ap.parse_args()
+    if args.long:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        long_trot(os.path.join(tempfile.mkdtemp(prefix="bench_ref."), "ipopt.log"))
+        return
     options = SolveOptions()
     rows = []
     tmp = tempfile.mkdtemp(prefix="bench_ref.")
