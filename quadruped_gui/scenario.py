@@ -102,6 +102,8 @@ def model_to_dict(model: Model) -> dict:
          "friction": model.friction}
     if model.force_limit_factor != Model().force_limit_factor:
         d["force_limit_factor"] = model.force_limit_factor
+    if model.swing_height != Model().swing_height:
+        d["swing_height"] = model.swing_height
     return d
 
 
@@ -132,6 +134,8 @@ def model_from_dict(d) -> Model:
         kw["friction"] = _num("model.friction", d["friction"])
     if "force_limit_factor" in d:
         kw["force_limit_factor"] = _num("model.force_limit_factor", d["force_limit_factor"])
+    if "swing_height" in d:
+        kw["swing_height"] = _num("model.swing_height", d["swing_height"])
     try:
         return Model(**kw)
     except InputError as e:
@@ -146,6 +150,9 @@ def _pose(d, key: str) -> Pose:
 
 
 HESSIANS = ("exact", "limited-memory")
+TRANSCRIPTIONS = ("euler", "accurate")  # how the dynamics are discretised (see nlp/accurate.py)
+
+
 #: IPOPT's linear solvers: MUMPS (built in, the default); HSL's MA27/MA57/MA77/MA86/MA97
 #: and Pardiso (loaded at run time from a library the user installs); SPRAL (only in
 #: IPOPT builds that include it).  ``trajopt.linear_solver_available`` tells which work.
@@ -153,7 +160,7 @@ LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso", "s
 
 
 def solver_settings(d) -> dict:
-    """The optional ``solver`` object of a scenario: ``{"hessian", "max_iter", "linear_solver"}``, validated."""
+    """The optional ``solver`` object of a scenario: ``{"hessian", "max_iter", "transcription", "linear_solver"}``, validated."""
     d = _obj("solver", d)
     out = {}
     if "hessian" in d:
@@ -165,6 +172,11 @@ def solver_settings(d) -> dict:
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
             raise InputError(f"solver.max_iter: expected a whole number ≥ 0, got {v!r}")
         out["max_iter"] = v
+    if "transcription" in d:
+        if d["transcription"] not in TRANSCRIPTIONS:
+            raise InputError(f"solver.transcription: expected one of {', '.join(TRANSCRIPTIONS)}, "
+                             f"got {d['transcription']!r}")
+        out["transcription"] = d["transcription"]
     if "linear_solver" in d:
         if d["linear_solver"] not in LINEAR_SOLVERS:
             raise InputError(f"solver.linear_solver: expected one of {', '.join(LINEAR_SOLVERS)}, "

@@ -48,10 +48,12 @@ class WarmStart:
     lam: np.ndarray | None = None
     z_l: np.ndarray | None = None
     z_u: np.ndarray | None = None
+    mid: np.ndarray | None = None  # (K−1, 7) midpoints of the accurate transcription, if it has them
 
     @property
     def z(self) -> np.ndarray:
-        return np.concatenate([self.x.ravel(), self.u.ravel()])
+        parts = [self.x.ravel(), self.u.ravel()] + ([] if self.mid is None else [self.mid.ravel()])
+        return np.concatenate(parts)
 
     @property
     def has_multipliers(self) -> bool:
@@ -218,12 +220,13 @@ def _source(previous) -> dict:
         a = d["arrays"]
         mult = d.get("multipliers_arrays")
         return {"t": a["t"], "x": a["x"], "u": a["u"], "contact": a["contact"], "multipliers": mult,
-                "row_keys": None, "scenario": d["scenario_obj"]}
+                "row_keys": None, "scenario": d["scenario_obj"], "mid": a.get("mid"),
+                "transcription": d.get("transcription", "euler")}
+    mult = getattr(previous, "multipliers", None)
     return {"t": np.asarray(previous.t, float), "x": np.asarray(previous.x, float),
             "u": np.asarray(previous.u, float), "contact": np.asarray(previous.contact, bool),
-            "multipliers": getattr(previous, "multipliers", None),
-            "row_keys": (previous.multipliers or {}).get("row_keys") if getattr(previous, "multipliers", None)
-            else None, "scenario": None}
+            "multipliers": mult, "row_keys": mult.get("row_keys") if mult else None, "scenario": None,
+            "mid": getattr(previous, "mid", None), "transcription": getattr(previous, "transcription", "euler")}
 
 
 def _old_row_keys(src: dict) -> dict:
@@ -231,7 +234,8 @@ def _old_row_keys(src: dict) -> dict:
         return src["row_keys"]
     from .nlp.problem import QuadrupedNLP, SolveOptions
     names = src["multipliers"]["constraints"].keys()
-    old = QuadrupedNLP(src["scenario"], SolveOptions(unit_quaternion_constraint="unit_quaternion" in names))
+    old = QuadrupedNLP(src["scenario"], SolveOptions(unit_quaternion_constraint="unit_quaternion" in names,
+                                                     transcription=src["transcription"]))
     return old.row_keys()
 
 
@@ -265,20 +269,34 @@ def prepare(previous, nlp) -> WarmStart:
     if isinstance(previous, WarmStart):
         if previous.x.shape != (nlp.K, NX) or previous.u.shape != (nlp.K - 1, NU):
             raise ValueError(f"warm start: expected a plan of {nlp.K} knots, got {len(previous.x)}")
+        if nlp.lay.n_mid and previous.mid is None:
+            from .nlp.accurate import mid_guess
+            previous.mid = mid_guess(previous.x)
         return previous
     src = _source(previous)
     t_new = nlp.scenario.timing.times
     x, u = map_plan(src["t"], src["x"], src["u"], t_new, nlp.contact, nlp.model.weight,
                     contact_old=src["contact"])
-    z = np.clip(np.concatenate([x.ravel(), u.ravel()]), nlp.lb, nlp.ub)
-    if max(nlp.violations(z).values()) > LIFT_ABOVE:
+    z = np.concatenate([x.ravel(), u.ravel()])
+    if nlp.lay.n_mid:
+        from .nlp.accurate import mid_guess
+        z = np.concatenate([z, mid_guess(x).ravel()])
+    if max(nlp.violations(np.clip(z, nlp.lb, nlp.ub)).values()) > LIFT_ABOVE:
         lift_weak_forces(u, nlp.contact, nlp.model.weight)
-    start = WarmStart(x, u)
+    same = (len(src["t"]) == nlp.K and np.allclose(_normalised(src["t"]), _normalised(t_new), atol=SAME_TIME)
+            and np.array_equal(src["contact"], nlp.contact))
+    n_mid = nlp.lay.n_mid
+    mid = None
+    if n_mid:  # the accurate transcription's midpoints: the old ones if they fit, else from the states
+        from .nlp.accurate import mid_guess
+        old_mid = src["mid"]
+        mid = (np.asarray(old_mid, float).copy() if old_mid is not None and len(src["t"]) == nlp.K
+               and np.shape(old_mid) == (nlp.K - 1, n_mid) else mid_guess(x))
+    start = WarmStart(x, u, mid=mid)
     mult = src["multipliers"]
     if not mult:
         return start
-    same = (len(src["t"]) == nlp.K and np.allclose(_normalised(src["t"]), _normalised(t_new), atol=SAME_TIME)
-            and np.array_equal(src["contact"], nlp.contact))
+    same_vars = same and src["transcription"] == nlp.options.transcription
     lam = np.zeros(nlp.m)
     old_keys = None if same else _old_row_keys(src)
     new_keys = nlp.row_keys()
@@ -289,13 +307,17 @@ def prepare(previous, nlp) -> WarmStart:
         old = np.asarray(old, float)
         if same and len(old) == g.n:
             lam[off:off + g.n] = old
-        elif old_keys is not None and g.name in old_keys and g.name in new_keys and len(old):
+        elif (old_keys is not None and g.name in old_keys and g.name in new_keys and len(old)
+              and len(old_keys[g.name][0]) == len(old)):  # (the same rows as in that problem)
             (ko, keyo), (kn, keyn) = old_keys[g.name], new_keys[g.name]
             lam[off:off + g.n] = map_rows(keyo, ko / (len(src["t"]) - 1), old, keyn, kn / (nlp.K - 1))
-    if same:
-        z_l, z_u = np.asarray(mult["lower"], float).copy(), np.asarray(mult["upper"], float).copy()
-    else:
-        z_l = map_bound_multipliers(src["t"], mult["lower"], t_new, nlp.lb)
-        z_u = map_bound_multipliers(src["t"], mult["upper"], t_new, nlp.ub)
+    lower, upper = np.asarray(mult["lower"], float), np.asarray(mult["upper"], float)
+    if same_vars and len(lower) == nlp.n:
+        z_l, z_u = lower.copy(), upper.copy()
+    else:  # states and forces mapped; midpoint variables (if any) start without
+        n_xu_old = NX * len(src["t"]) + NU * (len(src["t"]) - 1)
+        pad = np.zeros(nlp.n - nlp.lay.n_xu)
+        z_l = np.concatenate([map_bound_multipliers(src["t"], lower[:n_xu_old], t_new, nlp.lb[:nlp.lay.n_xu]), pad])
+        z_u = np.concatenate([map_bound_multipliers(src["t"], upper[:n_xu_old], t_new, nlp.ub[:nlp.lay.n_xu]), pad])
     start.lam, start.z_l, start.z_u = lam, z_l, z_u
     return start

@@ -285,3 +285,19 @@ def test_lift_touches_only_idle_contact_forces():
     g = us.reshape(-1, N_LEGS, 3).copy()
     g[k, i, 2] = 0.0
     np.testing.assert_array_equal(f, g)  # nothing else moved
+
+
+@pytest.mark.slow
+def test_warm_start_with_the_accurate_transcription(tmp_path):
+    scn = make_scenario(presets=["trot", "trot"], goal=(1.2, 1.0, 0.42))
+    opts = SolveOptions(transcription="accurate")
+    base = solve(scn, opts)
+    assert base.converged and base.mid is not None
+    d = validate_result(json.loads(json.dumps(result_to_dict(scn, base))))
+    assert len(d["multipliers_arrays"]["lower"]) == base.n_variables
+    moved = make_scenario(presets=["trot", "trot"], goal=(1.25, 1.0, 0.42))
+    cold = solve(moved, opts)
+    warm = solve(moved, opts, warm_start=d)
+    assert warm.status == "optimal" and warm.iterations < cold.iterations
+    euler = solve(moved, warm_start=d)  # an accurate plan as the start of an Euler solve
+    assert euler.status == "optimal"
