@@ -221,13 +221,16 @@ def test_c_interface_reraises_a_callback_error():
         p.add_option("no_such_option", 1)
 
 
-def test_declared_hessian_holds_no_explicit_zeros():
+def test_declared_zeros_are_only_the_known_structural_ones():
     scn = make_scenario(presets=["trot", "trot"], goal_euler=(25.0, 5.0, -3.0))
     nlp = QuadrupedNLP(scn)
+    assert (nlp.reg.h_vals != 0.0).all()  # no zero-weight couplings in the regulariser
+    assert len(QuadrupedNLP(scn, SolveOptions(objective="zero")).reg.h_rows) == 0
     rng = np.random.default_rng(3)
     z = nlp.initial_guess() + 0.1 * rng.standard_normal(nlp.n)
-    assert np.count_nonzero(nlp.hessian(z, rng.standard_normal(nlp.m), 1.0) == 0.0) == 0
-    # the Jacobian's only zeros are those of the constant friction and goal matrices
+    # Hessian: only the zero diagonals of the skew (cross-product) blocks, 2 × 4 legs × 3 per step
+    assert np.count_nonzero(nlp.hessian(z, rng.standard_normal(nlp.m), 1.0) == 0.0) == 24 * (nlp.K - 1)
+    # Jacobian: only the zeros of the constant friction and goal matrices
     fric, final = nlp.groups[3], nlp.groups[1]
     expected = np.count_nonzero(fric.M == 0.0) * len(fric.k) + np.count_nonzero(final.M == 0.0)
     assert np.count_nonzero(nlp.jacobian(z) == 0.0) == expected

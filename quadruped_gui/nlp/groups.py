@@ -132,8 +132,10 @@ class Dynamics(Group):
             "q0p0": B(x0 + Q0, x0 + P0, 4, 3),
             **{f"q0foot{i}": B(x0 + Q0, x0 + FEET0 + 3 * i, 4, 3) for i in legs},
             **{f"q0f{i}": B(x0 + Q0, u0 + 3 * i, 4, 3) for i in legs},
-            **{f"foot{i}f{i}": B(x0 + FEET0 + 3 * i, u0 + 3 * i, 3, 3, "offdiag") for i in legs},  # skew
-            **{f"p0f{i}": B(x0 + P0, u0 + 3 * i, 3, 3, "offdiag") for i in legs},
+            # (skew blocks: their zero diagonals stay declared; leaving them out changed
+            # MUMPS's pivoting enough that pace with the unit-norm rows took 131 iterations, not 95)
+            **{f"foot{i}f{i}": B(x0 + FEET0 + 3 * i, u0 + 3 * i, 3, 3) for i in legs},
+            **{f"p0f{i}": B(x0 + P0, u0 + 3 * i, 3, 3) for i in legs},
             "w0w0": B(x0 + W0, x0 + W0, 3, 3, "lower"),                                 # ω rows and q rows
             "q0w0": B(x0 + Q0, x0 + W0, 4, 3),                                          # q rows
         }

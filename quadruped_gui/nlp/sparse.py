@@ -19,11 +19,8 @@ INF = 1e20  # IPOPT's "no bound"
 
 
 def pattern(m: int, n: int, kind: str):
-    """Row and column indices (each (nnz,)) of an m × n ``"dense"``, ``"diag"``, ``"lower"``
-    or ``"offdiag"`` (dense less the diagonal: skew matrices) pattern."""
-    if kind == "offdiag":
-        i, j = np.nonzero(~np.eye(m, n, dtype=bool))
-    elif kind == "dense":
+    """Row and column indices (each (nnz,)) of an m × n ``"dense"``, ``"diag"`` or ``"lower"`` pattern."""
+    if kind == "dense":
         i, j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
     elif kind == "diag":
         i = j = np.arange(min(m, n))
@@ -37,9 +34,7 @@ def pattern(m: int, n: int, kind: str):
 @dataclass
 class Block:
     """A block repeated N times: ``rows0`` (N,) + pattern rows, ``cols0`` (N,) + pattern
-    columns.  ``take(values)`` picks the pattern's entries from (N, m, n) values.
-    Declare structural zeros out of the pattern (``"offdiag"``), so that IPOPT's KKT
-    matrix carries no explicit zeros."""
+    columns.  ``take(values)`` picks the pattern's entries from (N, m, n) values."""
 
     rows0: np.ndarray
     cols0: np.ndarray
