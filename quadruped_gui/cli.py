@@ -33,6 +33,8 @@ def _solve_arguments(s: argparse.ArgumentParser) -> None:
     solver_settings.add_arguments(s)  # --hessian, --max-iter, … (one per solver setting)
     s.add_argument("--objective", choices=("regularised", "zero"), default="regularised",
                    help="regularised (default) or the seed's zero objective")
+    s.add_argument("--warm-start", metavar="RESULT.json", default=None,
+                   help="start from a previous result's plan and multipliers, mapped onto this scenario's knots")
     s.add_argument("--quiet", action="store_true", help="print only the summary line")
 
 
@@ -86,9 +88,12 @@ def _solve(args) -> int:
     scenario = load_scenario(args.scenario)
     settings = solver_settings.settings_from_arguments(args, scenario.extra.get("solver"))
     options = solve_options(settings, objective=args.objective)
+    previous = load_result(args.warm_start) if args.warm_start else None
     t = scenario.timing
     print(f"{scenario.name}: {t.n_knots} knots, dt {t.dt:g} s, {t.n_cycles} cycles × "
-          f"{t.slots_per_cycle} slots; hessian {options.hessian}, transcription {options.transcription}", flush=True)
+          f"{t.slots_per_cycle} slots; hessian {options.hessian}, transcription {options.transcription}"
+          + (f", linear solver {options.linear_solver}" if options.linear_solver != "mumps" else "")
+          + (f"; warm start from {args.warm_start}" if args.warm_start else ""), flush=True)
     t0 = time.perf_counter()
 
     def progress(k, inf_pr, inf_du):
@@ -97,7 +102,7 @@ def _solve(args) -> int:
                   f"{time.perf_counter() - t0:7.2f} s", flush=True)
 
     try:
-        result = solve(scenario, options, progress=progress)
+        result = solve(scenario, options, progress=progress, warm_start=previous)
     except KeyboardInterrupt:  # pragma: no cover - interactive
         print("cancelled", file=sys.stderr)
         return EXIT_FAIL

@@ -14,6 +14,10 @@ from .errors import InputError
 
 HESSIANS = ("exact", "limited-memory")
 TRANSCRIPTIONS = ("euler", "accurate")  # how the dynamics are discretised (see nlp/accurate.py)
+#: IPOPT's linear solvers: MUMPS (built in, the default); HSL's MA27/MA57/MA77/MA86/MA97
+#: and Pardiso (loaded at run time from a library the user installs); SPRAL (only in
+#: IPOPT builds that include it).  ``trajopt.linear_solver_available`` tells which work.
+LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso", "spral")
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,9 @@ SOLVER_SETTINGS: tuple[Setting, ...] = (
     Setting("transcription", "transcription", "euler",
             "dynamics scheme: euler (the seed's) or accurate (exact translation, Hermite–Simpson rotation)",
             choices=TRANSCRIPTIONS),
+    Setting("linear_solver", "linear solver", "mumps",
+            "IPOPT's linear solver: mumps (built in) or one the user installed (HSL ma27/ma57/…, spral)",
+            choices=LINEAR_SOLVERS),
 )
 SETTINGS_BY_KEY = {s.key: s for s in SOLVER_SETTINGS}
 

@@ -23,8 +23,35 @@ from __future__ import annotations
 import numpy as np
 
 from .. import srbd
-from ..srbd import FEET, FEET0, N_LEGS, NB, NU, P, P0, Q, Q0, V, V0, W, W0, Model, foot_slice
+from ..srbd import FEET, FEET0, N_LEGS, NB, NU, NX, P, P0, Q, Q0, V, V0, W, W0, Model, foot_slice
 from .sparse import INF, Block, Layout, take_blocks
+
+
+# The quadratic form R(q)_ij = qᵀ C_ij q (srbd.ROT_C, (3, 3, 4, 4)) contracted as matrix
+# products over all knots at once (einsum with three operands loops in Python-speed C).
+_C_IJ_AB = srbd.ROT_C.reshape(9, 16)                        # (i j) × (a b)
+_C_JB_AI = srbd.ROT_C.transpose(1, 3, 2, 0).reshape(12, 12)  # (j b) × (a i)
+_C_IB_JA = srbd.ROT_C.transpose(0, 3, 1, 2).reshape(12, 12)  # (i b) × (j a)
+
+
+def _outer(a, b):
+    """Σ-ready outer products: (..., p), (..., r) → (..., p·r)."""
+    return (a[..., :, None] * b[..., None, :]).reshape(a.shape[:-1] + (a.shape[-1] * b.shape[-1],))
+
+
+def rot_qq(u, w):
+    """``Σ_ij u_i w_j C_ij`` (..., 4, 4): the Hessian in q of ``uᵀ R(q) w`` over 2; u, w (..., 3)."""
+    return (_outer(u, w) @ _C_IJ_AB).reshape(u.shape[:-1] + (4, 4))
+
+
+def rot_wq(w, q):
+    """``[a, i] = Σ_jb C_ijab w_j q_b`` (..., 4, 3): ∂²(τᵀR(q)w)/∂q∂τ over 2; w (..., 3), q (..., 4)."""
+    return (_outer(w, q) @ _C_JB_AI).reshape(w.shape[:-1] + (4, 3))
+
+
+def rot_t_dq(w, q):
+    """``∂(R(q)ᵀ w)/∂q`` (..., 3, 4) (as ``srbd.rot_t_apply_dq``); w (..., 3), q (..., 4)."""
+    return 2.0 * (_outer(w, q) @ _C_IB_JA).reshape(w.shape[:-1] + (3, 4))
 
 
 class Group:
@@ -59,6 +86,12 @@ class Group:
 
     def hess_values(self, xs, us, lam) -> list[np.ndarray]:
         return take_blocks(self.hess, self.hess_parts(xs, us, lam), self.name)
+
+    def row_keys(self):
+        """``(knot, key)`` (each (n,) int) of the rows: the knot (or interval start) each
+        row belongs to, and its index inside that knot (leg, axis, …), so that warm
+        starts can map multipliers onto other knots.  None: not mappable."""
+        return None
 
 
 class Dynamics(Group):
@@ -99,11 +132,16 @@ class Dynamics(Group):
             "q0p0": B(x0 + Q0, x0 + P0, 4, 3),
             **{f"q0foot{i}": B(x0 + Q0, x0 + FEET0 + 3 * i, 4, 3) for i in legs},
             **{f"q0f{i}": B(x0 + Q0, u0 + 3 * i, 4, 3) for i in legs},
+            # (skew blocks: their zero diagonals stay declared; leaving them out changed
+            # MUMPS's pivoting enough that pace with the unit-norm rows took 131 iterations, not 95)
             **{f"foot{i}f{i}": B(x0 + FEET0 + 3 * i, u0 + 3 * i, 3, 3) for i in legs},
             **{f"p0f{i}": B(x0 + P0, u0 + 3 * i, 3, 3) for i in legs},
             "w0w0": B(x0 + W0, x0 + W0, 3, 3, "lower"),                                 # ω rows and q rows
             "q0w0": B(x0 + Q0, x0 + W0, 4, 3),                                          # q rows
         }
+
+    def row_keys(self):
+        return np.repeat(np.arange(self.N), NB), np.tile(np.arange(NB), self.N)
 
     def values(self, xs, us):
         dt, m = self.dt, self.model
@@ -151,8 +189,8 @@ class Dynamics(Group):
         # ω rows: λᵀ(−dt I⁻¹(Rᵀτ − ω×Iω)) = μᵀ(Rᵀτ − ω×Iω), μ = −dt I⁻¹ λ_ω
         mu = -dt * lam[:, W] @ model.inertia_inv.T
         tau = srbd.torque(x0, us)
-        h_qq = 2.0 * np.einsum("ijab,ki,kj->kab", srbd.ROT_C, tau, mu)
-        g_qt = 2.0 * np.einsum("ijab,kj,kb->kai", srbd.ROT_C, mu, q)  # ∂²/∂q∂τ (N, 4, 3)
+        h_qq = 2.0 * rot_qq(tau, mu)
+        g_qt = 2.0 * rot_wq(mu, q)  # ∂²/∂q∂τ (N, 4, 3)
         fh = srbd.hat(f)
         rh = srbd.hat(feet - p[:, None, :])
         nu = np.einsum("kij,kj->ki", srbd.quat_to_rot(q), mu)  # R μ
@@ -189,6 +227,9 @@ class FinalOrientation(Group):
         self.last = lay.K - 1
         self.jac = {"q": Block(np.array([0]), np.array([self.col]), 3, 4)}
 
+    def row_keys(self):
+        return np.full(3, self.col // NX), np.arange(3)
+
     def values(self, xs, us):
         return self.M @ xs[-1, Q]
 
@@ -212,6 +253,9 @@ class NoSlip(Group):
         r = 2 * np.arange(len(k))
         self.jac = {"foot1": Block(r, lay.x(k + 1, FEET0) + 3 * i, 2, 2, "diag"),
                     "foot0": Block(r, lay.x(k, FEET0) + 3 * i, 2, 2, "diag")}
+
+    def row_keys(self):
+        return np.repeat(self.k, 2), (2 * self.i[:, None] + np.arange(2)).ravel()
 
     def values(self, xs, us):
         feet = xs[:, FEET].reshape(-1, N_LEGS, 3)
@@ -238,10 +282,15 @@ class Friction(Group):
         self.k, self.i = k, i
         self.n = 4 * len(k)
         self.M = np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu]])
+        # (M's zeros stay declared: leaving them out changed MUMPS's pivoting enough that the
+        # limited-memory solve of pace no longer converged in 500 iterations)
         self.jac = {"f": Block(4 * np.arange(len(k)), lay.u(k, 3 * i), 4, 3)}
 
     def bounds(self):
         return np.full(self.n, -INF), np.zeros(self.n)
+
+    def row_keys(self):
+        return np.repeat(self.k, 4), (4 * self.i[:, None] + np.arange(4)).ravel()
 
     def values(self, xs, us):
         f = us.reshape(-1, N_LEGS, 3)[self.k, self.i]
@@ -283,6 +332,9 @@ class Kinematics(Group):
     def _rel(self, xs):
         return xs[:, FEET].reshape(self.K, N_LEGS, 3) - xs[:, None, P]
 
+    def row_keys(self):
+        return np.repeat(np.arange(self.K), 3 * N_LEGS), np.tile(np.arange(3 * N_LEGS), self.K)
+
     def values(self, xs, us):
         rel = self._rel(xs)
         rot = srbd.quat_to_rot(xs[:, Q])
@@ -295,20 +347,21 @@ class Kinematics(Group):
         rel = self._rel(xs)
         q = xs[:, Q]
         rt = np.swapaxes(srbd.quat_to_rot(q), -1, -2)
+        dq = rot_t_dq(rel, q[:, None, :])  # (K, 4, 3, 4)
         out = {}
         for i in range(N_LEGS):
-            out.update({f"{i}/q": srbd.rot_t_apply_dq(q, rel[:, i]), f"{i}/p": -rt, f"{i}/foot": rt})
+            out.update({f"{i}/q": dq[:, i], f"{i}/p": -rt, f"{i}/foot": rt})
         return out
 
     def hess_parts(self, xs, us, lam):
         rel = self._rel(xs)
         q = xs[:, Q]
         lam = lam.reshape(self.K, N_LEGS, 3)
+        h_qq = 2.0 * rot_qq(rel, lam)  # (K, 4, 4, 4), per leg
+        g = 2.0 * rot_wq(lam, q[:, None, :])  # (K, 4, 4, 3)
         out = {}
         for i in range(N_LEGS):
-            h_qq = 2.0 * np.einsum("ijab,ki,kj->kab", srbd.ROT_C, rel[:, i], lam[:, i])
-            g = 2.0 * np.einsum("ijab,kj,kb->kai", srbd.ROT_C, lam[:, i], q)
-            out.update({f"{i}/qq": h_qq, f"{i}/qfoot": g, f"{i}/qp": -g})
+            out.update({f"{i}/qq": h_qq[:, i], f"{i}/qfoot": g[:, i], f"{i}/qp": -g[:, i]})
         return out
 
 
@@ -323,6 +376,9 @@ class UnitQuaternion(Group):
         self.n = len(self.k)
         self.jac = {"q": Block(np.arange(self.n), lay.x(self.k, Q0), 1, 4)}
         self.hess = {"qq": Block(lay.x(self.k, Q0), lay.x(self.k, Q0), 4, 4, "diag")}
+
+    def row_keys(self):
+        return self.k.copy(), np.zeros(self.n, dtype=int)
 
     def values(self, xs, us):
         q = xs[self.k, Q]
@@ -378,9 +434,10 @@ class Regulariser:
                 rows += [a, b, b]
                 cols += [a, b, a]
                 vals += [np.full(a.size, 2.0 * cb), np.full(a.size, 2.0 * cb), np.full(a.size, -2.0 * cb)]
-        self.h_rows = np.concatenate(rows)
-        self.h_cols = np.concatenate(cols)
-        self.h_vals = np.concatenate(vals)
+        keep = np.concatenate(vals) != 0.0  # no explicit zeros (a weight of 0) in the KKT matrix
+        self.h_rows = np.concatenate(rows)[keep]
+        self.h_cols = np.concatenate(cols)[keep]
+        self.h_vals = np.concatenate(vals)[keep]
 
     def value(self, z) -> float:
         if not self.active:

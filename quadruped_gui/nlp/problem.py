@@ -14,6 +14,7 @@ declared once; values are computed for all knots in one numpy call per block.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from dataclasses import dataclass, field
@@ -27,10 +28,11 @@ from ..reach import check_reach
 from ..solver_settings import validate_settings
 from ..results import summary_message
 from ..swing import swing_mid_knots, swing_runs
-from ..scenario import HESSIANS, TRANSCRIPTIONS, Scenario, check_gait
+from ..scenario import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, Scenario, check_gait
 from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
 from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser,
                      UnitQuaternion)
+from . import ipopt_c
 from .accurate import N_MID, AccurateDynamics, mid_guess
 from .diagnose import hints, locate_failure
 from .sparse import INF, Assembler, Layout
@@ -61,6 +63,7 @@ class SolveOptions:
     tol: float = 1e-6
     constr_viol_tol: float = 1e-8
     mu_strategy: str = "adaptive"
+    linear_solver: str = "mumps"
     print_level: int = 0
     extra_ipopt: dict = field(default_factory=dict)
 
@@ -72,6 +75,8 @@ class SolveOptions:
                              f"got {self.transcription!r}")
         if self.objective not in ("regularised", "zero"):
             raise InputError(f"objective: expected 'regularised' or 'zero', got {self.objective!r}")
+        if self.linear_solver not in LINEAR_SOLVERS:
+            raise InputError(f"linear solver: expected one of {', '.join(LINEAR_SOLVERS)}, got {self.linear_solver!r}")
         if not isinstance(self.max_iter, int) or self.max_iter < 0:
             raise InputError(f"max iterations: expected a whole number ≥ 0, got {self.max_iter!r}")
 
@@ -116,6 +121,11 @@ class SolveResult:
     # Not converged: where the largest violation is, {"group", "t" (s), "knot", "leg"
     # ("LF"… or None), "value", "unit", "hint"}; None when converged.
     failure: dict | None = None
+    #: IPOPT's multipliers at the returned point, for warm starts: ``constraints`` maps
+    #: each group's name to its (rows,) multipliers, ``lower`` / ``upper`` are the (n,)
+    #: bound multipliers z_L, z_U (≥ 0); ``row_keys`` maps each group to its rows'
+    #: ``(knot, key)`` (see ``Group.row_keys``).  None when the solve did not run.
+    multipliers: dict | None = None
 
     @property
     def converged(self) -> bool:
@@ -293,6 +303,24 @@ class QuadrupedNLP:
             return False
         return True
 
+    # Multipliers ----------------------------------------------------------------------
+    def row_keys(self) -> dict:
+        """Each group's rows ``(knot, key)`` (``Group.row_keys``; groups without are left out)."""
+        out = {}
+        for g in self.groups:
+            keys = g.row_keys()
+            if keys is not None:
+                out[g.name] = keys
+        return out
+
+    def multipliers(self, info: dict) -> dict:
+        """IPOPT's multipliers of a solve's ``info``, split by group (see ``SolveResult``)."""
+        lam = np.asarray(info["mult_g"], dtype=float)
+        return {"constraints": {g.name: lam[off:off + g.n].copy() for off, g in zip(self.offsets, self.groups)},
+                "lower": np.asarray(info["mult_x_L"], dtype=float).copy(),
+                "upper": np.asarray(info["mult_x_U"], dtype=float).copy(),
+                "row_keys": self.row_keys()}
+
     # Evaluation -----------------------------------------------------------------------
     def violations(self, z) -> dict:
         """Largest unscaled violation of each constraint group and of the variable bounds."""
@@ -305,19 +333,129 @@ class QuadrupedNLP:
         return out
 
 
-def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: Callable | None = None,
-          should_stop: Callable[[], bool] | None = None, x0: np.ndarray | None = None) -> SolveResult:
-    """Solve a scenario.  ``progress(iteration, inf_pr, inf_du)`` is called every
-    iteration; ``should_stop()`` returning True cancels (IPOPT User_Requested_Stop)."""
+def ipopt_problem(nlp: QuadrupedNLP):
+    """The IPOPT problem of ``nlp``: through IPOPT's C interface (``ipopt_c``) where its
+    library is found, else through cyipopt (same IPOPT, slower callbacks)."""
+    if ipopt_c.available():
+        return ipopt_c.CProblem(n=nlp.n, m=nlp.m, problem_obj=nlp, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
     import cyipopt
+    return cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=nlp, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
 
+
+class _Probe:
+    """min (x − 1)² over one variable in [−10, 10]: the smallest problem IPOPT factors."""
+
+    def objective(self, x):
+        return float((x[0] - 1.0) ** 2)
+
+    def gradient(self, x):
+        return np.array([2.0 * (x[0] - 1.0)])
+
+    def constraints(self, x):
+        return np.zeros(0)
+
+    def jacobian(self, x):
+        return np.zeros(0)
+
+    def jacobianstructure(self):
+        return np.zeros(0, np.int32), np.zeros(0, np.int32)
+
+    def hessianstructure(self):
+        return np.array([0], np.int32), np.array([0], np.int32)
+
+    def hessian(self, x, lam, obj_factor):
+        return np.array([2.0 * obj_factor])
+
+
+_LINEAR_SOLVER_OK: dict = {}
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Send what C code prints on file descriptor 1 to /dev/null for a while."""
+    import os
+    import sys
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no real stdout (embedded): nothing to hide
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def linear_solver_available(name: str) -> bool:
+    """Whether this IPOPT build can use the linear solver ``name`` (one of
+    ``scenario.LINEAR_SOLVERS``): a one-variable probe solve with it, once per process."""
+    if name not in _LINEAR_SOLVER_OK:
+        ipopt_c.available()
+        if ipopt_c.available():
+            problem = ipopt_c.CProblem(1, 0, _Probe(), [-10.0], [10.0], [], [])
+        else:
+            import cyipopt
+            problem = cyipopt.Problem(n=1, m=0, problem_obj=_Probe(), lb=[-10.0], ub=[10.0], cl=[], cu=[])
+        with _quiet_stdout():  # IPOPT prints its option documentation for an unknown name
+            try:
+                for k, v in (("sb", "yes"), ("print_level", 0), ("linear_solver", name)):
+                    problem.add_option(k, v)
+                _, info = problem.solve(np.array([0.0]))
+                _LINEAR_SOLVER_OK[name] = int(info["status"]) == 0
+            except (ValueError, TypeError):  # the build does not know the name at all
+                _LINEAR_SOLVER_OK[name] = False
+    return _LINEAR_SOLVER_OK[name]
+
+
+def check_linear_solver(name: str) -> None:
+    """``InputError`` naming the problem when the linear solver ``name`` cannot be used."""
+    if name == "mumps" or linear_solver_available(name):
+        return
+    if name == "spral":
+        why = "this IPOPT build does not include SPRAL"
+    else:
+        why = (f"IPOPT loads {'Pardiso' if name == 'pardiso' else 'HSL ' + name.upper()} at run time and did not "
+               f"find its library ({'libpardiso.so' if name == 'pardiso' else 'libhsl.so, e.g. from HSL'}"
+               " on the library path)")
+    raise InputError(f"linear solver {name!r} is not available: {why}; use 'mumps' (built in)")
+
+
+#: IPOPT options of a warm start from a previous plan and its multipliers: start at the
+#: given point (pushed inside its bounds by very little) with a small barrier parameter.
+#: Measured in BENCHMARKS.md ("Warm start").
+WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
+                      "warm_start_bound_frac": 1e-9, "warm_start_slack_bound_push": 1e-9,
+                      "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9,
+                      "mu_init": 1e-9}
+
+
+def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: Callable | None = None,
+          should_stop: Callable[[], bool] | None = None, x0: np.ndarray | None = None,
+          warm_start=None) -> SolveResult:
+    """Solve a scenario.  ``progress(iteration, inf_pr, inf_du)`` is called every
+    iteration; ``should_stop()`` returning True cancels (IPOPT User_Requested_Stop).
+
+    ``warm_start``: a previous plan to start from, a ``SolveResult``, a result file's
+    dict (as loaded, validated or not) or a ``warmstart.WarmStart``; it is mapped onto
+    this scenario's knots (``warmstart.prepare``).  With its multipliers the solve uses
+    IPOPT's warm start (``WARM_START_OPTIONS``); without, only the primal point.
+    ``x0`` (n,) is a raw starting point (ignored when ``warm_start`` is given).
+    """
+    from .. import warmstart as _ws
+    ipopt_c.available()  # loads IPOPT's library once per process (not part of a solve's time)
+    check_linear_solver(options.linear_solver)
     t_start = time.perf_counter()
     nlp = QuadrupedNLP(scenario, options)
     nlp.progress, nlp.should_stop = progress, should_stop
-    problem = cyipopt.Problem(n=nlp.n, m=nlp.m, problem_obj=nlp, lb=nlp.lb, ub=nlp.ub, cl=nlp.cl, cu=nlp.cu)
+    problem = ipopt_problem(nlp)
     opts = {"sb": "yes", "print_level": options.print_level, "max_iter": options.max_iter,
             "tol": options.tol, "constr_viol_tol": options.constr_viol_tol,
             "hessian_approximation": options.hessian, "mu_strategy": options.mu_strategy,
+            "linear_solver": options.linear_solver,
             # MUMPS's row/column scaling on top of its permuting scaling (IPOPT's default
             # 77) doubled the iterations on long horizons; the permuting scaling alone is
             # the fastest on every benchmark problem (BENCHMARKS.md).
@@ -330,10 +468,20 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
         problem.add_option(k, v)
-    if x0 is not None and nlp.lay.n_mid and len(x0) == nlp.lay.n_xu:  # a start without midpoints
-        x0 = np.concatenate([x0, mid_guess(nlp.lay.split(np.asarray(x0, float))[0]).ravel()])
-    z0 = nlp.initial_guess() if x0 is None else np.clip(x0, nlp.lb, nlp.ub)
-    z, info = problem.solve(z0)
+    mult = {}
+    if warm_start is not None:
+        start = _ws.prepare(warm_start, nlp)
+        z0 = np.clip(start.z, nlp.lb, nlp.ub)
+        if start.has_multipliers:
+            for k, v in WARM_START_OPTIONS.items():
+                if k not in options.extra_ipopt:
+                    problem.add_option(k, v)
+            mult = {"lagrange": start.lam, "zl": start.z_l, "zu": start.z_u}
+    else:
+        if x0 is not None and nlp.lay.n_mid and len(x0) == nlp.lay.n_xu:  # a start without midpoints
+            x0 = np.concatenate([x0, mid_guess(nlp.lay.split(np.asarray(x0, float))[0]).ravel()])
+        z0 = nlp.initial_guess() if x0 is None else np.clip(x0, nlp.lb, nlp.ub)
+    z, info = problem.solve(z0, **mult)
     seconds = time.perf_counter() - t_start
     code = int(info["status"])
     raw_msg = info["status_msg"]
@@ -352,4 +500,5 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
                        x=xs.copy(), u=us.copy(), contact=nlp.contact.copy(), violations=viol,
                        objective=float(info["obj_val"]), n_variables=nlp.n, n_constraints=nlp.m,
                        jac_nnz=nlp.jac.nnz, hess_nnz=nlp.hess.nnz, transcription=options.transcription,
-                       mid=nlp.lay.split_mid(z).copy() if nlp.lay.n_mid else None, failure=failure)
+                       mid=nlp.lay.split_mid(z).copy() if nlp.lay.n_mid else None, failure=failure,
+                       multipliers=nlp.multipliers(info))

@@ -607,7 +607,7 @@ def test_solver_settings_are_opened_and_saved_with_the_scenario(app, tmp_path):
     pump(app.root)
     assert app.doc.modified and app.root.title().startswith("s.json *")
     assert app.save()
-    assert json.loads(p.read_text())["solver"] == {"hessian": "exact", "max_iter": 80, "transcription": "euler"}
+    assert json.loads(p.read_text())["solver"] == {"hessian": "exact", "max_iter": 80, "transcription": "euler", "linear_solver": "mumps"}
 
 
 def test_quit_with_unsaved_changes_asks(app):
