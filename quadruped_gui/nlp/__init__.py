@@ -2,7 +2,11 @@
 
 * ``sparse``: the variable layout and the sparse block machinery (``Block``,
   ``Assembler``, ``take_blocks``), structures declared once, values by block name;
-* ``groups``: the constraint groups (one class each) and the regulariser objective;
+* ``groups``: the constraint groups (one class each, the Euler dynamics among them)
+  and the regulariser objective;
+* ``accurate``: the dynamics group of the accurate transcription (exact translation,
+  Hermite–Simpson rotation with midpoint variables);
+* ``diagnose``: where the largest violation of an unconverged solve is, and hints;
 * ``problem``: ``QuadrupedNLP`` wiring them together, ``SolveOptions``, ``SolveResult``
   and ``solve`` (IPOPT through cyipopt).
 """
