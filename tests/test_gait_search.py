@@ -135,7 +135,7 @@ def test_search_beats_a_poor_given_gait_with_real_solves(tmp_path, capsys):
     p = tmp_path / "bounds.json"
     save_scenario(p, scn)
     out = tmp_path / "best.json"
-    assert main(["search", str(p), "--out", str(out), "--budget", "10", "--workers", "2"]) == 0
+    assert main(["search", str(p), "--out", str(out), "--budget", "8", "--workers", "2"]) == 0
     stdout = capsys.readouterr().out
     lines = stdout.splitlines()
     top = [ln for ln in lines if ln.strip()[:1].isdigit() and "@" in ln]

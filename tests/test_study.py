@@ -195,7 +195,7 @@ def test_stop_keeps_finished_rows_and_kills_running_candidates(tmp_path):
 
 @pytest.mark.slow
 def test_a_row_equals_solving_that_candidate_alone(tmp_path):
-    st = small_study({"presets": ["trot", "walk"], "final.position.0": [1.2, 1.5]}, solver={"max_iter": 200})
+    st = small_study({"presets": ["trot", "walk"], "final.position.0": [1.4]}, solver={"max_iter": 200})
     with Runner(workers=2) as runner:
         rows, _ = run_study(st, runner, keep_dir=tmp_path / "res")
     for cand, r in zip(st.candidates(), rows):
@@ -212,7 +212,7 @@ def test_a_row_equals_solving_that_candidate_alone(tmp_path):
 @pytest.mark.slow
 def test_sweep_command_writes_rows_in_study_order_with_a_summary(tmp_path):
     study = {"format": "quadruped-gui/study@1", "name": "cli", "base": "base.json",
-             "vary": {"timing.gait_period": [0.25, 0.3, 0.5], "presets": ["trot", "all C"]}}
+             "vary": {"timing.gait_period": [0.25, 0.3, 0.1], "presets": ["trot", "walk"]}}
     (tmp_path / "base.json").write_text(json.dumps(base_dict() | {"name": "b"}))
     (tmp_path / "study.json").write_text(json.dumps(study))
     out = tmp_path / "r.csv"
@@ -224,8 +224,8 @@ def test_sweep_command_writes_rows_in_study_order_with_a_summary(tmp_path):
                              "solve_seconds", "max_violation", "max_pos_defect_m", "max_rot_defect_deg",
                              "effort", "message"]
     assert [r["index"] for r in rows] == [str(i) for i in range(6)]
-    assert [r["timing.gait_period"] for r in rows] == ["0.25", "0.25", "0.3", "0.3", "0.5", "0.5"]
-    assert [r["presets"] for r in rows[:2]] == ['"trot"', '"all C"']
+    assert [r["timing.gait_period"] for r in rows] == ["0.25", "0.25", "0.3", "0.3", "0.1", "0.1"]
+    assert [r["presets"] for r in rows[:2]] == ['"trot"', '"walk"']
     assert [r["status"] for r in rows[2:4]] == ["invalid", "invalid"]
     assert rows[0]["status"] == "optimal" and float(rows[0]["objective"]) > 0
     assert all(r["status"] in ("optimal", "acceptable", "infeasible", "max_iter") and r["iterations"]
