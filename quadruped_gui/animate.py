@@ -265,11 +265,20 @@ def _palette(sample: Image.Image) -> Image.Image:
     return pal
 
 
-def write_gif(replay: Replay, path: str | os.PathLike, fps: float = DEFAULT_FPS, speed: float = 1.0) -> int:
-    """Render every frame and write the GIF atomically (looping); returns the frame count."""
+class Cancelled(Exception):
+    """``write_gif``'s ``progress`` asked to stop (nothing was written)."""
+
+
+def write_gif(replay: Replay, path: str | os.PathLike, fps: float = DEFAULT_FPS, speed: float = 1.0,
+              progress=None) -> int:
+    """Render every frame and write the GIF atomically (looping); returns the frame count.
+    ``progress(done, total)`` is called after each frame (from the thread running this);
+    when it returns False, ``Cancelled`` is raised and no file is written."""
     from .atomic import write_atomic
 
     times = frame_times(replay.t_final, fps, speed)
+    if progress is not None and progress(0, len(times)) is False:
+        raise Cancelled("cancelled")
     # One palette for all frames (from six frames spread over the motion), so that each
     # frame stores only what changed since the one before; frames are kept quantised
     # (a third of the memory of RGB).
@@ -278,7 +287,11 @@ def write_gif(replay: Replay, path: str | os.PathLike, fps: float = DEFAULT_FPS,
     for i, im in enumerate(picks):
         sheet.paste(im, (0, i * im.height))
     palette = _palette(sheet)
-    frames = [replay.frame(t).quantize(palette=palette, dither=Image.Dither.NONE) for t in times]
+    frames = []
+    for t in times:
+        frames.append(replay.frame(t).quantize(palette=palette, dither=Image.Dither.NONE))
+        if progress is not None and progress(len(frames), len(times)) is False:
+            raise Cancelled("cancelled")
     duration = int(round(1000.0 / fps))
 
     def write(tmp):

@@ -12,7 +12,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .scene3d import (BACKGROUND, Primitive, RobotPose, View, fitted_view, paint_order, project, robot_scene, static_scene)
+from .scene3d import (BACKGROUND, OverlayState, Primitive, RobotPose, View, fitted_view, overlay_scene, paint_order,
+                      project, robot_scene, static_scene)
 from .srbd import Model
 
 log = logging.getLogger(__name__)
@@ -54,6 +55,13 @@ class Canvas3D:
         self.robots: list[RobotPose] = []
         self.path: np.ndarray | None = None
         self.path_current = True
+        # Overlays (scene3d.overlay_scene) drawn over the robots: which, at what state.
+        self.overlays: tuple[str, ...] = ()
+        self.overlay_state: OverlayState | None = None
+        self.overlay_mu = 1.0
+        self.force_scale: float | None = None
+        self.legend = ""  # text in the canvas's lower left corner (the force arrows' scale)
+        self._legend_item = None
         self.view: View | None = None  # fitted at the first draw
         self._auto_view = True  # refit on resize until the user moves the view
         self._items: dict[tuple, int] = {}
@@ -78,6 +86,17 @@ class Canvas3D:
         self.robots = list(robots)
         self.path = path
         self.path_current = path_current
+        self.request_redraw()
+
+    def set_overlays(self, overlays: Sequence[str], state: OverlayState | None, mu: float = 1.0,
+                     force_scale: float | None = None, legend: str = "") -> None:
+        """Draw ``overlays`` (``scene3d.OVERLAYS`` names) of ``state`` (None: none) at the
+        next draw, with ``legend`` in the lower left corner."""
+        self.overlays = tuple(overlays)
+        self.overlay_state = state
+        self.overlay_mu = float(mu)
+        self.force_scale = force_scale
+        self.legend = legend
         self.request_redraw()
 
     def set_ranges(self, ranges: Sequence[float]) -> None:
@@ -187,6 +206,12 @@ class Canvas3D:
                                    self.path, start=len(spts), path_current=self.path_current)
         pts = np.vstack([spts, rpts]) if len(rpts) else spts
         prims = sprims + rprims
+        if self.overlays and self.overlay_state is not None:
+            opts, oprims = overlay_scene(self.model, self.overlay_state, self.overlays, self.overlay_mu,
+                                         self.force_scale, start=len(pts))
+            if len(opts):
+                pts = np.vstack([pts, opts])
+                prims = prims + oprims
         if len(pts):
             uv, depth = project(self.view.matrix(w, h), pts)
         else:
@@ -197,6 +222,7 @@ class Canvas3D:
                      for p in prims]
         order = paint_order(prims, depth, above)
         self._sync(prims, uv, depth, order)
+        self._draw_legend(h)
         hover = [(uv[pr.idx[0]], pts[pr.idx[0]], pr.label) for pr in prims if pr.label]
         self._hover_pts = hover
         dt = time.perf_counter() - t0
@@ -241,6 +267,21 @@ class Canvas3D:
             for item in ids[first:]:
                 c.tag_raise(item)
             self._order = ids
+
+    def _draw_legend(self, h: int) -> None:
+        c = self.canvas
+        if not self.legend:
+            if self._legend_item is not None:
+                c.delete(self._legend_item)
+                self._legend_item = None
+            return
+        if self._legend_item is None:
+            self._legend_item = c.create_text(8, h - 6, anchor="sw", text=self.legend, fill="#263238",
+                                              font=("TkDefaultFont", 9))
+        else:
+            c.coords(self._legend_item, 8, h - 6)
+            c.itemconfigure(self._legend_item, text=self.legend)
+        c.tag_raise(self._legend_item)
 
     def _geometry(self, pr: Primitive, uv, depth) -> tuple[tuple, dict]:
         pts = uv[list(pr.idx)]

@@ -154,9 +154,16 @@ class Timeline:
         self._cursor_px: float | None = None
         self._background = None
         self._saving = False
-        self.figure.canvas.mpl_connect("draw_event", self._on_draw)
+        self._cid = self.figure.canvas.mpl_connect("draw_event", self._on_draw)
         self.strips: tuple[str, ...] = ()
         self.set_strips(strips)
+
+    def close(self) -> None:
+        """Stop listening to the figure's draws (before another timeline takes the figure)."""
+        if self._cid is not None:
+            self.figure.canvas.mpl_disconnect(self._cid)
+            self._cid = None
+        self._background = None
 
     # Strips ---------------------------------------------------------------------------
     @staticmethod

@@ -11,13 +11,19 @@ State
   only while that scenario equals the edited one (``plan_current``); otherwise panels
   show it as out of date and never replay it as if it were current. Opening a
   scenario or starting a new one clears it; opening a result file restores its scenario.
+* ``previous_plan``: the plan a new solve replaced (for a ghost to compare against);
+  cleared with the plan when another scenario is opened.
+* ``attempt``: the last solve that ended without converging but with a motion
+  (``set_attempt``); the plan stays, and ``view_attempt()`` makes the attempt the
+  plan, so a plan that did not converge can still be looked at (its result says so).
 
 Listeners
 ---------
 ``subscribe(fn)`` registers ``fn(changes)``; ``changes`` is a frozenset of aspect names
 (``ASPECTS``) saying what changed: ``"model"``, ``"timing"``, ``"grid"``, ``"poses"``,
 ``"settings"``, ``"name"``, ``"file"`` (path or saved snapshot, so the title),
-``"plan"`` (the plan or whether it is current), ``"history"`` (undo/redo labels),
+``"plan"`` (the plan or whether it is current), ``"attempt"`` (a solve ended
+without converging), ``"history"`` (undo/redo labels),
 ``"loaded"`` (a new scenario replaced the old one).
 
 Edits and undo
@@ -47,7 +53,8 @@ from ..srbd import Model
 
 log = logging.getLogger(__name__)
 
-ASPECTS = ("model", "timing", "grid", "poses", "settings", "name", "file", "plan", "history", "loaded")
+ASPECTS = ("model", "timing", "grid", "poses", "settings", "name", "file", "plan", "attempt", "history",
+           "loaded")
 UNDO_LIMIT = 200
 
 
@@ -133,6 +140,8 @@ class Document:
         self._redo: list[_Step] = []
         self._open_merge = None
         self.plan: Plan | None = None
+        self.previous_plan: Plan | None = None
+        self.attempt: Plan | None = None
         self._load(scenario or default_scenario(), path)
 
     # Listening -------------------------------------------------------------------------
@@ -219,6 +228,8 @@ class Document:
         self._redo.clear()
         self._open_merge = None
         self.plan = None
+        self.previous_plan = None
+        self.attempt = None
         self._saved = self.to_dict()
 
     def load(self, scenario: Scenario, path: str | None = None) -> None:
@@ -357,9 +368,38 @@ class Document:
     def set_plan(self, result: dict, solved: dict, source: str = "solve") -> Plan:
         """The result of a solve of the scenario ``solved`` (the dict that was sent)."""
         plan = Plan(result, Trajectory.from_result(result), solve_key(solved), source)
+        if self.plan is not None:
+            self.previous_plan = self.plan
         self.plan = plan
-        self._notify({"plan"})
+        changes = {"plan"}
+        if self.attempt is not None:
+            self.attempt = None
+            changes.add("attempt")
+        self._notify(changes)
         return plan
+
+    def set_attempt(self, result: dict, solved: dict) -> Plan | None:
+        """A solve of ``solved`` ended without converging but with a motion (``result``
+        has its knots): kept as ``attempt`` beside the plan. None (nothing kept) when the
+        result has no trajectory."""
+        try:
+            attempt = Plan(result, Trajectory.from_result(result), solve_key(solved), "attempt")
+        except InputError:
+            return None
+        self.attempt = attempt
+        self._notify({"attempt"})
+        return attempt
+
+    def view_attempt(self) -> Plan | None:
+        """Make the attempt (a solve that did not converge) the plan, to look at it."""
+        attempt = self.attempt
+        if attempt is None:
+            return None
+        if self.plan is not None:
+            self.previous_plan = self.plan
+        self.plan, self.attempt = attempt, None
+        self._notify({"plan", "attempt"})
+        return attempt
 
     def clear_plan(self) -> None:
         if self.plan is not None:

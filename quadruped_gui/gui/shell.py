@@ -6,7 +6,8 @@ Layout (a new panel is one file plus a few lines in ``_build``)::
     ┌ menus: File Edit Solve Replay View Help ─────────────────────────────────┐
     │ view column (PanedWindow, vertical)      │ side panel (scrolls)          │
     │   3D view: strip + canvas                │   solve panel                 │
-    │   (room for a timeline pane)             │   notebook: Motion │ Model    │
+    │   timeline (collapsible pane)            │   notebook: Motion │ Model    │
+    │                                          │   solve report                │
     │ replay bar (always visible)              │                               │
     ├──────────────────────────────────────────┴───────────────────────────────┤
     │ (packed first, at the bottom: always its full height)                     │
@@ -32,12 +33,15 @@ from ..results import load_result
 from ..scenario import Scenario, load_scenario, save_scenario, write_json_atomic
 from ..worker import make_solver
 from .document import Document
+from .export_menu import ExportActions
 from .grid_panel import GridPanel
 from .model_form import ModelForm
 from .motion_form import MotionForm
 from .recent import RecentFiles
 from .replay_bar import ReplayBar
+from .report_panel import ReportPanel
 from .solve_panel import SolvePanel
+from .timeline_panel import TimelinePanel
 from .view_panel import ViewPanel
 from .widgets import ScrollFrame
 
@@ -136,6 +140,8 @@ class App:
         self.replay_bar.frame.pack(side="bottom", fill="x", pady=(2, 2))
         self.view_column.pack(side="top", fill="both", expand=True)
         self.view_column.add(self.view.frame, weight=3)
+        self.timeline_panel = TimelinePanel(self.view_column, doc, on_seek=self._seek)
+        self.view_column.add(self.timeline_panel.frame, weight=1)
 
         self.side = ScrollFrame(self.upper, width=440)
         self.upper.add(self.side.frame, weight=0)
@@ -149,6 +155,11 @@ class App:
         self.model_form = ModelForm(self.notebook, doc, on_preview=self.view.preview_model)
         self.notebook.add(self.motion_form.frame, text="Motion (timing, poses)")
         self.notebook.add(self.model_form.frame, text="Quadruped model")
+        self.report_panel = ReportPanel(inner, doc)
+        self.report_panel.frame.pack(fill="x", pady=(4, 0))
+        self.exports = ExportActions(root, doc, show_error=lambda t, x: self.show_error(t, x),
+                                     show_info=lambda text: self.solve_panel.show_message(text),
+                                     overlays=lambda: self.view.overlays_on, cursor_time=self._replay_time)
 
         self.grid_panel = GridPanel(grid_frame, doc, on_seek=self._seek)
         self.grid_panel.frame.pack(fill="both", expand=True)
@@ -165,6 +176,8 @@ class App:
         m.add_separator()
         m.add_command(label="Open result…", command=self.open_result_dialog)
         m.add_command(label="Save result…", accelerator="Ctrl+R", command=self.save_result_dialog)
+        m.add_separator()
+        self.exports.add_to_menu(m)  # Export CSV…, Save timeline plot…, Export GIF…
         m.add_separator()
         m.add_command(label="Quit", accelerator="Ctrl+Q", command=self.quit)
         bar.add_cascade(label="File", menu=m)
@@ -194,6 +207,9 @@ class App:
             m.add_command(label=f"View: {name}", command=lambda n=name: self.view.look_from(n))
         m.add_command(label="Fit the robot and path", command=self.view.fit)
         m.add_checkbutton(label="Follow the robot", variable=self.view.follow_var)
+        self.overlays_menu = tk.Menu(m, tearoff=False)
+        self.view.fill_overlay_menu(self.overlays_menu)
+        m.add_cascade(label="Overlays", menu=self.overlays_menu)
         bar.add_cascade(label="View", menu=m)
 
         m = self.help_menu = tk.Menu(bar, tearoff=False)
@@ -281,9 +297,15 @@ class App:
     def _draw_frame(self, t: float) -> None:
         self.view.show_frame(t)
         self.grid_panel.set_playhead(t)
+        self.timeline_panel.set_time(t)
+
+    def _replay_time(self) -> float | None:
+        rb = self.replay_bar
+        return rb.clock.time() if rb.active and rb.clock is not None else None
 
     def _replay_stopped(self) -> None:
         self.grid_panel.set_playhead(None)
+        self.timeline_panel.set_time(None)
         self.view.show_preview()
 
     def _seek(self, t: float) -> None:
@@ -483,6 +505,8 @@ class App:
                     pass
         self.solve_panel.close()
         self.replay_bar.close()
+        for panel in (self.timeline_panel, self.report_panel, self.exports):
+            panel.close()
         self.view.canvas3d.cancel_pending()
         try:
             self.worker.close()

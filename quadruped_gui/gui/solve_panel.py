@@ -208,6 +208,8 @@ class SolvePanel:
                 self.session.outcome += f" (cannot replay it: {e})"
         elif verdict == "rejected" and had_plan and "previous" not in self.session.outcome:
             self.session.outcome += " The previous plan is kept."
+        if verdict == "rejected" and msg[0] == "done" and self._started_at_load == self._loads:
+            self.doc.set_attempt(msg[1], self._sent or self.doc.to_dict())  # can be viewed, marked
         if verdict is not None:
             self._show_outcome()
 

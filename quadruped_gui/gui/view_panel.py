@@ -3,7 +3,11 @@ fit, follow) over the ``canvas3d.Canvas3D`` widget.
 
 Before a replay it previews the edited scenario: the start pose (solid), the goal
 (grey), and the plan's CoM path, orange while the plan is current and grey when it
-is for earlier edits. During a replay ``show_frame(trajectory, t)`` draws the plan.
+is for earlier edits. During a replay ``show_frame(t)`` draws the plan at time t, with the overlays chosen
+in the strip's "overlays" menu (``overlay_vars``, names of ``scene3d.OVERLAYS``): force
+arrows (their scale in the canvas's corner), friction pyramids, support polygon, CoM
+ground projection, swing-foot paths, and a ghost of the plan the last solve replaced
+(``doc.previous_plan``).
 """
 
 from __future__ import annotations
@@ -17,11 +21,16 @@ from ..app_logic import parse_number
 from ..canvas3d import AXIS_RANGE, PRESETS, Canvas3D
 from ..errors import InputError
 from ..scenario import Pose
-from ..scene3d import RobotPose
+from ..export import overlay_state_at
+from ..scene3d import DEFAULT_FORCE_SCALE_BW, OVERLAYS, RobotPose, force_scale_text
 from ..srbd import Model
+from .background import plan_validated
 from .document import Document
 from .widgets import ERROR_COLOUR, Tooltip
 
+OVERLAY_LABELS = {"forces": "force arrows", "pyramids": "friction pyramids", "support": "support polygon",
+                  "com": "CoM ground projection", "swing": "swing-foot paths",
+                  "ghost": "ghost of the previous plan"}
 HINT = ("left-drag rotates · right-drag pans · wheel zooms · double right-click resets · "
         "hover a point for its coordinates")
 
@@ -88,6 +97,14 @@ class ViewPanel:
         Tooltip(cb, "How far the view turns, pans and zooms per pixel of drag or wheel notch")
         self.overlays = ttk.Frame(self.strip)  # toggles of what is drawn over the robot
         self.overlays.pack(side="left", padx=(6, 0))
+        self.overlay_vars = {name: tk.BooleanVar(value=False) for name in OVERLAYS}
+        self.overlay_button = ttk.Menubutton(self.overlays, text="overlays ▾")
+        menu = self.overlay_menu = tk.Menu(self.overlay_button, tearoff=False)
+        self.fill_overlay_menu(menu)
+        self.overlay_button["menu"] = menu
+        self.overlay_button.pack(side="left")
+        Tooltip(self.overlay_button, "Draw over the replayed robot: forces, friction pyramids, support "
+                                     "polygon, CoM projection, swing paths, the previous plan")
         self.range_error = tk.StringVar()  # shown in the line under the canvas
 
         self.canvas3d = Canvas3D(self.frame, doc.model, width=width, height=height)
@@ -95,6 +112,7 @@ class ViewPanel:
         self.canvas3d.ranges = (5.0, 5.0, 5.0)
         self.canvas3d.set_hint(HINT)
         self.replaying = False
+        self._t: float | None = None  # the time of the frame shown
         self._preview = {"initial": doc.initial, "final": doc.final}
         self._preview_model: Model | None = None
         doc.subscribe(self._changed)
@@ -129,6 +147,8 @@ class ViewPanel:
     def show_preview(self) -> None:
         """The edited scenario: goal (ghost), start, and the plan's path."""
         self.replaying = False
+        self._t = None
+        self.canvas3d.set_overlays((), None)
         model = self._preview_model or self.doc.model
         a, b = self._preview["initial"], self._preview["final"]
         robots = [RobotPose.standing(model, b.position, b.quat, ghost=True),
@@ -148,10 +168,64 @@ class ViewPanel:
         cv.robots = [RobotPose(tuple(pos), tuple(quat), tuple(map(tuple, feet)), tuple(bool(c) for c in contact))]
         cv.path = plan.trajectory.com_path()
         cv.path_current = self.doc.plan_current
+        self._t = float(t)
+        self._set_overlays(plan, t)
         if self.follow_var.get():
             cv.follow(pos)
         cv.cancel_pending()
         cv.draw()
+
+    # Overlays --------------------------------------------------------------------------
+    def fill_overlay_menu(self, menu: tk.Menu) -> None:
+        """One checkbutton per overlay (the strip's menu; the View menu can hold the same)."""
+        for name in OVERLAYS:
+            menu.add_checkbutton(label=OVERLAY_LABELS[name], variable=self.overlay_vars[name],
+                                 command=self.overlays_changed)
+
+    @property
+    def overlays_on(self) -> tuple[str, ...]:
+        return tuple(n for n in OVERLAYS if self.overlay_vars[n].get())
+
+    def set_overlay(self, name: str, on: bool) -> None:
+        self.overlay_vars[name].set(bool(on))
+        self.overlays_changed()
+
+    def overlays_changed(self) -> None:
+        """A toggle changed: the frame shown is drawn again with the overlays chosen."""
+        on = self.overlays_on
+        self.overlay_button.configure(text=f"overlays ({len(on)}) ▾" if on else "overlays ▾")
+        if self.replaying and self._t is not None:
+            self.show_frame(self._t)
+
+    def _set_overlays(self, plan, t: float) -> None:
+        cv = self.canvas3d
+        on = self.overlays_on
+        if not on:
+            if cv.overlays or cv.legend:
+                cv.set_overlays((), None)
+            return
+        try:
+            d = plan_validated(plan)
+        except Exception:  # not a full result (no model, forces): nothing to draw over it
+            cv.set_overlays((), None, legend="overlays: this plan has no forces to show")
+            return
+        prev = self.doc.previous_plan
+        ghost = None
+        if "ghost" in on and prev is not None:
+            try:
+                ghost = plan_validated(prev)
+            except Exception:
+                ghost = None
+        model = cv.model
+        weight = model.weight
+        scale = DEFAULT_FORCE_SCALE_BW / weight
+        legend = []
+        if "forces" in on:
+            legend.append(force_scale_text(scale, weight))
+        if "ghost" in on and ghost is None:
+            legend.append("ghost: no previous plan yet (it is the plan a new START replaces)")
+        cv.set_overlays(on, overlay_state_at(d, t, ghost), float(d["model"]["friction"]), scale,
+                        " · ".join(legend))
 
     # Strip -----------------------------------------------------------------------------
     def fit_ranges(self, shrink: bool) -> None:

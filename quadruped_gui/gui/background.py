@@ -1,0 +1,156 @@
+"""Work on a plan that is too slow for the Tk thread, and what it found, kept with the plan.
+
+``Background(widget)`` runs a function in a daemon thread and calls ``on_done(value)``
+(or ``on_error(exception)``) back on the Tk thread, from an ``after()`` loop that runs
+only while jobs are pending. Worker threads never touch widgets.
+
+``plan_validated(plan)`` (the result with its numpy arrays) and ``plan_check(plan)``
+(``check.check_result``: every constraint group re-evaluated and the RK4 fidelity per
+step, the slow part: seconds for thousands of knots) are computed once per plan and
+kept in ``plan.extra``, so the timeline, the solve report and the exports share them.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import tkinter as tk
+from typing import Callable
+
+from ..check import CheckReport, check_result
+from ..export import validated
+
+log = logging.getLogger(__name__)
+
+POLL_MS = 40
+_locks_guard = threading.Lock()
+
+
+def _lock_of(plan) -> threading.Lock:
+    with _locks_guard:
+        lock = plan.extra.get("_lock")
+        if lock is None:
+            lock = plan.extra["_lock"] = threading.Lock()
+        return lock
+
+
+def plan_validated(plan) -> dict:
+    """The plan's result validated (``results.validate_result``: arrays, scenario);
+    ``InputError`` when it is not a full result (kept, so it is raised again)."""
+    with _lock_of(plan):
+        if "validated" not in plan.extra:
+            try:
+                plan.extra["validated"] = validated(plan.result)
+            except Exception as e:  # InputError, or a malformed dict
+                plan.extra["validated"] = e
+        v = plan.extra["validated"]
+    if isinstance(v, Exception):
+        raise v
+    return v
+
+
+def plan_check(plan) -> CheckReport:
+    """``check.check_result`` of the plan (the same figures ``quadruped-gui check`` prints)."""
+    d = plan_validated(plan)
+    with _lock_of(plan):
+        if "check" not in plan.extra:
+            plan.extra["check"] = check_result(d)
+        return plan.extra["check"]
+
+
+def fidelity_of(report: CheckReport) -> dict:
+    """``check.step_defects``'s dict from a check report."""
+    return {"position": report.pos_defect, "rotation_deg": report.rot_defect_deg, "rate": report.rate_defect}
+
+
+class Job:
+    def __init__(self, on_done, on_error):
+        self.on_done, self.on_error = on_done, on_error
+        self.cancelled = False
+        self.finished = False
+
+    def cancel(self) -> None:
+        self.cancelled = True
+
+
+class Background:
+    """Daemon-thread jobs whose results are delivered on the Tk thread of ``widget``."""
+
+    def __init__(self, widget, poll_ms: int = POLL_MS):
+        self.widget = widget
+        self.poll_ms = poll_ms
+        self._queue: queue.Queue = queue.Queue()
+        self._pending = 0
+        self._job = None
+        self._closed = False
+
+    def run(self, fn: Callable[[], object], on_done: Callable[[object], None],
+            on_error: Callable[[BaseException], None] | None = None) -> Job:
+        job = Job(on_done, on_error)
+
+        def work():
+            try:
+                value, ok = fn(), True
+            except BaseException as e:  # delivered to on_error on the Tk thread
+                value, ok = e, False
+            self._queue.put((job, ok, value))
+
+        self._pending += 1
+        threading.Thread(target=work, daemon=True, name="quadruped-gui background").start()
+        self._arm()
+        return job
+
+    @property
+    def busy(self) -> bool:
+        return self._pending > 0
+
+    def _arm(self) -> None:
+        if self._job is None and not self._closed:
+            try:
+                self._job = self.widget.after(self.poll_ms, self._poll)
+            except tk.TclError:  # the widget is gone
+                self._closed = True
+
+    def _poll(self) -> None:
+        self._job = None
+        while True:
+            try:
+                job, ok, value = self._queue.get_nowait()
+            except queue.Empty:
+                break
+            self._pending -= 1
+            job.finished = True
+            if job.cancelled:
+                continue
+            try:
+                if ok:
+                    job.on_done(value)
+                elif job.on_error is not None:
+                    job.on_error(value)
+                else:
+                    log.error("background job failed: %r", value)
+            except Exception:
+                log.exception("a background job's callback failed")
+        if self._pending > 0:
+            self._arm()
+
+    def wait(self, timeout: float = 60.0) -> bool:
+        """Run the Tk loop until no job is pending (tests, benchmarks); False on timeout."""
+        import time
+
+        end = time.monotonic() + timeout
+        while self._pending > 0 and time.monotonic() < end:
+            self.widget.update()
+            time.sleep(0.005)
+        self.widget.update()
+        return self._pending == 0
+
+    def close(self) -> None:
+        self._closed = True
+        if self._job is not None:
+            try:
+                self.widget.after_cancel(self._job)
+            except tk.TclError:
+                pass
+            self._job = None
