@@ -6,7 +6,8 @@ from pathlib import Path
 import pytest
 
 GUI = Path(__file__).resolve().parents[1] / "quadruped_gui" / "gui"
-PANELS = ["model_form", "motion_form", "solve_panel", "replay_bar", "grid_panel", "view_panel"]
+PANELS = ["model_form", "motion_form", "solve_panel", "replay_bar", "grid_panel", "view_panel", "timeline_panel",
+          "report_panel", "export_menu"]
 
 
 def imports(module: str) -> set[str]:

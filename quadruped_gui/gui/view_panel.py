@@ -56,7 +56,7 @@ class ViewPanel:
         for axis in "XYZ":
             ttk.Label(strip, text=axis).pack(side="left")
             var = tk.StringVar(value="5")
-            sp = ttk.Spinbox(strip, from_=AXIS_RANGE[0], to=AXIS_RANGE[1], increment=5, width=4,
+            sp = ttk.Spinbox(strip, from_=AXIS_RANGE[0], to=AXIS_RANGE[1], increment=5, width=3,
                              textvariable=var, command=self.ranges_changed)
             sp.pack(side="left", padx=(1, 3))
             sp.bind("<Return>", lambda e: self.ranges_changed())
@@ -98,7 +98,10 @@ class ViewPanel:
         self.overlays = ttk.Frame(self.strip)  # toggles of what is drawn over the robot
         self.overlays.pack(side="left", padx=(6, 0))
         self.overlay_vars = {name: tk.BooleanVar(value=False) for name in OVERLAYS}
-        self.overlay_button = ttk.Menubutton(self.overlays, text="overlays ▾")
+        # A plain menubutton: narrower than ttk's (the strip must fit a 1024 px window).
+        self.overlay_button = tk.Menubutton(self.overlays, text="overlays ▾", relief="raised", borderwidth=1,
+                                            padx=3, pady=1, font=("TkDefaultFont", 9), indicatoron=False,
+                                            background="#dcdad5", activebackground="#eeebe7", highlightthickness=0)
         menu = self.overlay_menu = tk.Menu(self.overlay_button, tearoff=False)
         self.fill_overlay_menu(menu)
         self.overlay_button["menu"] = menu
@@ -193,7 +196,8 @@ class ViewPanel:
     def overlays_changed(self) -> None:
         """A toggle changed: the frame shown is drawn again with the overlays chosen."""
         on = self.overlays_on
-        self.overlay_button.configure(text=f"overlays ({len(on)}) ▾" if on else "overlays ▾")
+        # The text stays (its width is counted on); a tint says some are on.
+        self.overlay_button.configure(background="#b9d3ee" if on else "#dcdad5")
         if self.replaying and self._t is not None:
             self.show_frame(self._t)
 
