@@ -7,8 +7,10 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
 
 Targets: Tk latency p99 < 50 ms while the 20 s, dt 0.01
-trot solves; Cancel within 1 s; a frame in < 5 ms (median); replay ≥ 30 fps and within
-2 % of real time at 1×; the window up within 1.5 s of the command.
+trot solves; Cancel within 1 s; a frame in < 5 ms (median) with the overlays off; replay
+≥ 30 fps with the timeline visible and within 2 % of real time at 1×; the window up within
+1.5 s of the command. The replay is measured with the timeline hidden and shown, and
+the 3D overlays off and on, in the same run.
 """
 
 from __future__ import annotations
@@ -174,6 +176,36 @@ def replay_timing(app, speed: str = "normal"):
     return st["frames"] / wall, (wall - expected) / expected, wall, expected
 
 
+def panel_configurations(app):
+    """Frame time and replay fps with the timeline hidden / shown and the overlays off /
+    on (forces, pyramids, support, CoM, swing paths and the ghost of the previous plan),
+    and the full timeline redraws counted meanwhile (0 expected: only the cursor moves)."""
+    from quadruped_gui.scene3d import OVERLAYS
+
+    tp, view = app.timeline_panel, app.view
+    rows = []
+    for timeline_on, overlays_on in ((False, False), (True, False), (False, True), (True, True)):
+        tp.set_collapsed(not timeline_on)
+        for name in OVERLAYS:
+            view.overlay_vars[name].set(overlays_on)
+        view.overlays_changed()
+        run_until(app.root, lambda: False, 0.5)  # the layout settles, the figure is drawn
+        draws = tp.full_draws
+        ft = frame_times(app)
+        fps, err, wall, expected = replay_timing(app, "normal")
+        label = (f"timeline {'shown' if timeline_on else 'hidden'}, overlays {'on' if overlays_on else 'off'}")
+        rows.append((f"{label}: frame draw median / p95", f"{percentile(ft, 50):.2f} / {percentile(ft, 95):.2f} ms",
+                     "< 5 ms median" if not overlays_on else ""))
+        rows.append((f"{label}: replay at 1× fps, real-time error, full timeline draws",
+                     f"{fps:.0f} fps, {100 * err:+.2f} %, {tp.full_draws - draws}",
+                     "≥ 30 fps" if timeline_on else ""))
+    for name in OVERLAYS:
+        view.overlay_vars[name].set(False)
+    view.overlays_changed()
+    tp.set_collapsed(False)
+    return rows
+
+
 def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
     """For each screen size: idle-WxH.png (a new window), grid-WxH.png (a painted grid,
     a goal being typed), replay-WxH.png (mid-replay), each of the whole screen with the
@@ -239,6 +271,25 @@ def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
             app.replay_bar.seek(app.doc.plan.trajectory.duration * 0.42)
             gp.hover_var.set("")
             shot("replay")
+            # The plan's panels: overlays on, the timeline's values under the pointer, the
+            # solve report scrolled into view.
+            for name in ("forces", "pyramids", "support", "com", "swing"):
+                app.view.overlay_vars[name].set(True)
+            app.view.overlays_changed()
+            tp = app.timeline_panel
+            if sh >= 1000:
+                tp.set_strips(["contact", "force", "friction", "angles"])
+            app.timeline_panel.bg.wait(60)
+            app.report_panel.bg.wait(60)
+            run_until(root, lambda: False, 0.5)
+            t_shot = app.doc.plan.trajectory.duration * 0.42
+            app.replay_bar.seek(t_shot)
+            ax = next(iter(tp.timeline.axes.values()))
+            bb = ax.get_window_extent()
+            x = ax.transData.transform((t_shot + 0.01, 0.0))[0]
+            tp.widget.event_generate("<Motion>", x=int(x), y=int(tp.figure.bbox.height - (bb.y0 + bb.y1) / 2))
+            app.side.see(app.report_panel.frame)
+            shot("overlays")
             app.close()
         finally:
             vd.stop()
@@ -300,6 +351,12 @@ def main(argv=None) -> int:
                      f"{100 * err:+.2f} % ({wall:.3f} s)", "within 2 %"))
         fps5, err5, wall5, exp5 = replay_timing(app, "very fast")
         rows.append(("replay at 5×: fps / real-time error", f"{fps5:.0f} fps / {100 * err5:+.2f} %", ""))
+        from quadruped_gui.app_logic import AppState
+        assert app.start_solve()  # a second solve of it: the first plan is the ghost
+        run_until(app.root, lambda: app.state is AppState.DONE, 120)
+        assert app.doc.previous_plan is not None
+        app.timeline_panel.bg.wait(60)
+        rows += panel_configurations(app)
 
         if not args.no_long:
             late, secs, outcome, _ = long_solve_latency(app)

@@ -173,3 +173,32 @@ def test_a_broken_listener_does_not_stop_the_others():
     rec = Recorder(doc)
     doc.set_name("x")
     assert rec.seen
+
+
+def test_a_new_plan_keeps_the_one_it_replaced_until_another_scenario_is_opened():
+    doc = Document()
+    sent = doc.to_dict()
+    first = doc.set_plan(fake_result(sent), sent)
+    assert doc.previous_plan is None
+    second = doc.set_plan(fake_result(sent, 7), sent)
+    assert doc.previous_plan is first and doc.plan is second
+    doc.load(default_scenario())
+    assert doc.plan is None and doc.previous_plan is None
+
+
+def test_a_solve_that_did_not_converge_is_kept_aside_and_can_be_viewed():
+    doc = Document()
+    rec = Recorder(doc)
+    sent = doc.to_dict()
+    plan = doc.set_plan(fake_result(sent), sent)
+    bad = dict(fake_result(sent, 6), status="max_iter")
+    attempt = doc.set_attempt(bad, sent)
+    assert "attempt" in rec.seen[-1] and doc.attempt is attempt and doc.plan is plan
+    assert doc.set_attempt({"status": "failed"}, sent) is None  # no motion: nothing kept
+    assert doc.attempt is attempt
+    assert doc.view_attempt() is attempt
+    assert doc.plan is attempt and doc.previous_plan is plan and doc.attempt is None
+    assert {"plan", "attempt"} <= rec.seen[-1] and doc.plan_current
+    doc.set_attempt(bad, sent)
+    doc.set_plan(fake_result(sent), sent)  # a converged solve: the attempt is stale
+    assert doc.attempt is None
