@@ -278,7 +278,7 @@ def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
             app.view.overlays_changed()
             tp = app.timeline_panel
             if sh >= 1000:
-                tp.set_strips(["contact", "force", "friction", "angles"])
+                tp.set_strips(["force", "friction", "height", "angles"])
             app.timeline_panel.bg.wait(60)
             app.report_panel.bg.wait(60)
             run_until(root, lambda: False, 0.5)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import tkinter as tk
+import tkinter.font as tkfont
 from tkinter import ttk
 
 from ..report import NOT_CONVERGED_MARK, solve_report
@@ -42,14 +43,21 @@ class ReportPanel:
         Tooltip(self.view_button, "Replay the motion of the solve that did not converge (marked as such)")
         body = ttk.Frame(self.frame)
         body.pack(fill="both", expand=True)
+        # A real monospace family (a ("TkFixedFont", 9) tuple would name no family), so
+        # check's table keeps its columns.
+        mono = tkfont.nametofont("TkFixedFont").copy()
+        mono.configure(size=9)
+        bold = mono.copy()
+        bold.configure(weight="bold")
+        self._fonts = (mono, bold)
         self.text_widget = tk.Text(body, width=width_chars, height=height_lines, wrap="word",
-                                   font=("TkFixedFont", 9), relief="flat", background="#fbfbfb",
+                                   font=mono, relief="flat", background="#fbfbfb",
                                    highlightthickness=1, highlightbackground="#cfd8dc")
         scroll = ttk.Scrollbar(body, orient="vertical", command=self.text_widget.yview)
         self.text_widget.configure(yscrollcommand=scroll.set)
         self.text_widget.pack(side="left", fill="both", expand=True)
         scroll.pack(side="right", fill="y")
-        self.text_widget.tag_configure("mark", foreground=ERROR_COLOUR, font=("TkFixedFont", 9, "bold"))
+        self.text_widget.tag_configure("mark", foreground=ERROR_COLOUR, font=bold)
         self.text_widget.tag_configure("bad", foreground=ERROR_COLOUR)
         self.text_widget.tag_configure("dim", foreground="#607080")
         self._set_text([(EMPTY_TEXT, "dim")])

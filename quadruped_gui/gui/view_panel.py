@@ -204,14 +204,16 @@ class ViewPanel:
     def _set_overlays(self, plan, t: float) -> None:
         cv = self.canvas3d
         on = self.overlays_on
+        status = str(plan.result.get("status", "optimal"))
+        mark = [] if status in ("optimal", "acceptable") else [f"DID NOT CONVERGE ({status})"]
         if not on:
-            if cv.overlays or cv.legend:
-                cv.set_overlays((), None)
+            if cv.overlays or cv.legend != " · ".join(mark):
+                cv.set_overlays((), None, legend=" · ".join(mark))
             return
         try:
             d = plan_validated(plan)
         except Exception:  # not a full result (no model, forces): nothing to draw over it
-            cv.set_overlays((), None, legend="overlays: this plan has no forces to show")
+            cv.set_overlays((), None, legend=" · ".join(mark + ["overlays: this plan has no forces to show"]))
             return
         prev = self.doc.previous_plan
         ghost = None
@@ -223,7 +225,7 @@ class ViewPanel:
         model = cv.model
         weight = model.weight
         scale = DEFAULT_FORCE_SCALE_BW / weight
-        legend = []
+        legend = mark
         if "forces" in on:
             legend.append(force_scale_text(scale, weight))
         if "ghost" in on and ghost is None:

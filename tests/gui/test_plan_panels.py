@@ -297,6 +297,7 @@ def test_a_solve_that_did_not_converge_can_be_viewed_marked(app):
     rb = app.replay_bar
     rb.seek(0.5)
     assert rb.clock.time() == pytest.approx(0.5)  # it can be replayed
+    assert app.view.canvas3d.legend.startswith(f"{NOT_CONVERGED_MARK} (max_iter)")  # marked in 3D too
 
 
 # Export from the File menu ---------------------------------------------------------------
