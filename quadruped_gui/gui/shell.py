@@ -76,6 +76,8 @@ MOUSE = (
     ("grid: middle click", "switch painting between contact and swing"),
     ("grid: click on the ruler", "replay from that time"),
     ("grid: wheel / Ctrl+wheel", "scroll / zoom the grid"),
+    ("timeline: click or drag", "move the replay to that time"),
+    ("timeline: hover", "the values under the pointer"),
 )
 
 
