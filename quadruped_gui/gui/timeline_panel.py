@@ -100,7 +100,9 @@ class TimelinePanel:
         if isinstance(parent, ttk.Panedwindow):
             parent.bind("<Configure>", self._first_split, add="+")
         doc.subscribe(self._changed)
-        self._changed(frozenset({"plan"}))
+        self._plan = doc.plan
+        self._current = doc.plan_current
+        self._build()
 
     # State -----------------------------------------------------------------------------
     @property

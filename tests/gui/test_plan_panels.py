@@ -17,7 +17,8 @@ from PIL import Image  # noqa: E402
 from plans import raw, stepped_plan  # noqa: E402
 from quadruped_gui.check import check_result  # noqa: E402
 from quadruped_gui.export import CSV_COLUMNS  # noqa: E402
-from quadruped_gui.gui.timeline_panel import STALE_FACE, UNCONVERGED_FACE  # noqa: E402
+from quadruped_gui.gui.report_panel import EMPTY_TEXT as REPORT_EMPTY  # noqa: E402
+from quadruped_gui.gui.timeline_panel import EMPTY_TEXT, STALE_FACE, UNCONVERGED_FACE  # noqa: E402
 from quadruped_gui.report import NOT_CONVERGED_MARK  # noqa: E402
 from quadruped_gui.scene3d import OVERLAYS  # noqa: E402
 from quadruped_gui.timeline import STRIPS  # noqa: E402
@@ -73,6 +74,16 @@ def widget_xy(panel, t, strip=None):
 
 
 # The timeline ----------------------------------------------------------------------------
+
+def test_without_a_plan_the_timeline_says_what_it_will_show(app):
+    texts = [t.get_text() for t in app.timeline_panel.figure.texts]
+    assert texts == [EMPTY_TEXT]
+    open_plan(app)
+    assert not app.timeline_panel.figure.texts and app.timeline_panel.timeline is not None
+    app.new_scenario()
+    assert [t.get_text() for t in app.timeline_panel.figure.texts] == [EMPTY_TEXT]
+    assert app.report_panel.text() == REPORT_EMPTY
+
 
 def test_the_timeline_cursor_follows_the_replay_by_blitting(app):
     open_plan(app)
