@@ -110,6 +110,18 @@ def step_rates(result: dict) -> dict:
     return {"a": rate[:, V], "wdot": rate[:, W], "wbar": wbar, "h": h}
 
 
+def _step_rates_of(result: dict) -> dict:
+    """``step_rates`` of a validated result, kept in its ``arrays`` while ``x`` and ``u``
+    are the same arrays (a replay samples one plan at every frame)."""
+    a = result["arrays"]
+    cached = a.get("_step_rates")
+    if cached is not None and cached[0] is a["x"] and cached[1] is a["u"]:
+        return cached[2]
+    r = step_rates(result)
+    a["_step_rates"] = (a["x"], a["u"], r)
+    return r
+
+
 def _unwrap_like(raw: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """``raw`` angles (deg) shifted by whole turns to lie nearest ``ref``."""
     return raw + 360.0 * np.round((ref - raw) / 360.0)
@@ -130,7 +142,7 @@ def sample_plan(result: dict, times) -> PlanSamples:
     tau = np.where(on_knot, 0.0, tau)
     iv = np.minimum(k, K - 2)  # the step each sample is in (the final knot: the last one)
     nxt = np.minimum(k + 1, K - 1)
-    r = step_rates(result)
+    r = _step_rates_of(result)
     ta = tau[:, None]
     xk = x[k]
     acc = r["a"][iv]

@@ -259,3 +259,17 @@ def test_overlay_state_and_robot_pose_follow_the_samples(plan):
     np.testing.assert_array_equal(st.ghost.position, export.sample_plan(other, [t]).p[0])
     np.testing.assert_array_equal(st.ghost_path, other["arrays"]["x"][:, 0:3])
     assert export.overlay_state_at(plan, t).ghost is None
+
+
+def test_the_step_rule_constants_are_kept_only_while_the_plan_is_the_same():
+    d = stepped_plan()
+    a = d["arrays"]
+    t = [0.512]
+    before = export.sample_plan(d, t).v.copy()
+    assert export.sample_plan(d, t).v == pytest.approx(before)  # from the kept constants
+    u = a["u"].copy()
+    u[:, 2::3] *= 1.5  # other forces: another acceleration in every step
+    a["u"] = u
+    after = export.sample_plan(d, t).v
+    assert not np.allclose(after, before)
+    assert after == pytest.approx(export.sample_plan(dict(d, arrays=dict(a, _step_rates=None)), t).v)
