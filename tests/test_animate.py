@@ -143,3 +143,16 @@ def test_parse_overlays():
     assert animate.parse_overlays("swing, forces", False) == ("forces", "swing")
     assert animate.parse_overlays("all", False) == tuple(o for o in OVERLAYS if o != "ghost")
     assert animate.parse_overlays("all", True) == OVERLAYS
+
+
+def test_write_gif_reports_progress_and_can_be_cancelled(tmp_path):
+    replay = Replay(stepped_plan(), size=(160, 120))
+    seen = []
+    out = tmp_path / "a.gif"
+    n = animate.write_gif(replay, out, fps=10, progress=lambda done, total: seen.append((done, total)))
+    assert n == 11 and seen[0] == (0, 11) and seen[-1] == (11, 11)
+    assert [d for d, _ in seen] == list(range(12))
+    stop = tmp_path / "b.gif"
+    with pytest.raises(animate.Cancelled):
+        animate.write_gif(replay, stop, fps=10, progress=lambda done, total: done < 3)
+    assert not stop.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["a.gif"]
