@@ -203,6 +203,18 @@ def panel_configurations(app):
         view.overlay_vars[name].set(False)
     view.overlays_changed()
     tp.set_collapsed(False)
+    run_until(app.root, lambda: False, 0.5)
+    # The timeline's own share of a frame: its cursor alone, then the 3D view alone.
+    duration = app.doc.plan.trajectory.duration
+    for name, fn in (("timeline cursor alone (set_time + Tk repaint)", tp.set_time),
+                     ("3D view frame alone (overlays off)", view.show_frame)):
+        out = []
+        for t in np.linspace(0.0, duration, 300):
+            t0 = time.perf_counter()
+            fn(float(t))
+            app.root.update_idletasks()
+            out.append(time.perf_counter() - t0)
+        rows.append((f"{name}: median / p95", f"{percentile(out, 50):.2f} / {percentile(out, 95):.2f} ms", ""))
     return rows
 
 
