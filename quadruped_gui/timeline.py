@@ -340,6 +340,15 @@ class Timeline:
             if line.get_visible():
                 ax.draw_artist(line)
 
+    @property
+    def cursor_on_screen(self) -> bool:
+        """True when a blit would change nothing: the background is kept and the cursor is
+        drawn in the same pixel column as the last time (a slow replay of a long plan)."""
+        new = self._cursor_x_px()
+        old = self._cursor_px
+        return (self._background is not None and new is not None and old is not None
+                and round(new) == round(old))
+
     def blit(self) -> None:
         """Show the cursor where ``set_cursor`` put it: restore the background, draw the
         cursor lines, and copy to the screen only the columns around the old and new

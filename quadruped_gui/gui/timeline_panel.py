@@ -53,6 +53,7 @@ class TimelinePanel:
         self.frame = ttk.Frame(parent)
         self.timeline: Timeline | None = None
         self.full_draws = 0  # full figure draws so far (the benchmark and tests read it)
+        self.blits = 0  # cursor blits so far
         self._plan = None
         self._current = None
         self._t: float | None = None
@@ -248,8 +249,9 @@ class TimelinePanel:
         if tl is None:
             return
         tl.set_cursor(self._t)
-        if not self.collapsed and self.widget.winfo_ismapped():
+        if not self.collapsed and not tl.cursor_on_screen and self.widget.winfo_ismapped():
             tl.blit()
+            self.blits += 1
 
     # Pointer ---------------------------------------------------------------------------
     def _time_of(self, event) -> float | None:

@@ -98,6 +98,10 @@ def test_the_timeline_cursor_follows_the_replay_by_blitting(app):
         app.root.update()
         assert cursor_time(panel) == pytest.approx(t)
     assert panel.full_draws == draws  # replay frames move only the cursor
+    blits = panel.blits
+    rb.seek(0.5)
+    rb.seek(0.5 + 1e-5)  # the same pixel column: nothing to draw
+    assert panel.blits == blits + 1 and cursor_time(panel) == pytest.approx(0.5 + 1e-5)
     rb.set_speed("very fast")
     rb.play(from_start=True)
     assert pump(app.root, until=lambda: not rb.playing, timeout=20)
