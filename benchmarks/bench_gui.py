@@ -302,6 +302,20 @@ def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
             tp.widget.event_generate("<Motion>", x=int(x), y=int(tp.figure.bbox.height - (bb.y0 + bb.y1) / 2))
             app.side.see(app.report_panel.frame)
             shot("overlays")
+            # A solve stopped after 5 iterations, viewed anyway: marked as not converged.
+            for name in ("forces", "pyramids", "support", "com", "swing"):
+                app.view.overlay_vars[name].set(False)
+            app.view.overlays_changed()
+            app.doc.set_setting("max_iter", 5)
+            app.start_solve()
+            run_until(root, lambda: app.state is AppState.DONE, 120)
+            app.report_panel.view_attempt()
+            app.timeline_panel.bg.wait(60)
+            app.report_panel.bg.wait(60)
+            app.replay_bar.seek(1.0)
+            app.side.see(app.report_panel.frame)
+            tp.hover_var.set("")
+            shot("unconverged")
             app.close()
         finally:
             vd.stop()
