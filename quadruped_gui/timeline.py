@@ -154,9 +154,16 @@ class Timeline:
         self._cursor_px: float | None = None
         self._background = None
         self._saving = False
-        self.figure.canvas.mpl_connect("draw_event", self._on_draw)
+        self._cid = self.figure.canvas.mpl_connect("draw_event", self._on_draw)
         self.strips: tuple[str, ...] = ()
         self.set_strips(strips)
+
+    def close(self) -> None:
+        """Stop listening to the figure's draws (before another timeline takes the figure)."""
+        if self._cid is not None:
+            self.figure.canvas.mpl_disconnect(self._cid)
+            self._cid = None
+        self._background = None
 
     # Strips ---------------------------------------------------------------------------
     @staticmethod
@@ -332,6 +339,15 @@ class Timeline:
         for ax, line in zip(self.axes.values(), self._cursors):
             if line.get_visible():
                 ax.draw_artist(line)
+
+    @property
+    def cursor_on_screen(self) -> bool:
+        """True when a blit would change nothing: the background is kept and the cursor is
+        drawn in the same pixel column as the last time (a slow replay of a long plan)."""
+        new = self._cursor_x_px()
+        old = self._cursor_px
+        return (self._background is not None and new is not None and old is not None
+                and round(new) == round(old))
 
     def blit(self) -> None:
         """Show the cursor where ``set_cursor`` put it: restore the background, draw the

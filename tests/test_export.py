@@ -269,3 +269,17 @@ def test_accurate_sample_at_mid_step_is_the_plans_midpoint():
     mid = a["mid"]
     np.testing.assert_allclose(np.abs(np.einsum("ij,ij->i", s.q, mid[:, 0:4])), 1.0, atol=1e-12)
     np.testing.assert_allclose(s.w, mid[:, 4:7], atol=1e-12)
+
+
+def test_the_step_rule_constants_are_kept_only_while_the_plan_is_the_same():
+    d = stepped_plan()
+    a = d["arrays"]
+    t = [0.512]
+    before = export.sample_plan(d, t).v.copy()
+    assert export.sample_plan(d, t).v == pytest.approx(before)  # from the kept constants
+    u = a["u"].copy()
+    u[:, 2::3] *= 1.5  # other forces: another acceleration in every step
+    a["u"] = u
+    after = export.sample_plan(d, t).v
+    assert not np.allclose(after, before)
+    assert after == pytest.approx(export.sample_plan(dict(d, arrays=dict(a, _step_rates=None)), t).v)
