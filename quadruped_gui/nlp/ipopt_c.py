@@ -8,7 +8,8 @@ works, so other Python threads run during factorisations.
 
 The library is the ``libipopt`` shipped with the ``cyipopt-wheels`` package (the same
 IPOPT, MUMPS and BLAS as cyipopt's).  ``available()`` says whether it was found;
-``trajopt.solve`` falls back to cyipopt when not.
+``trajopt.solve`` falls back to cyipopt when not, or when the environment variable
+``QUADRUPED_GUI_CYIPOPT`` is set (to compare the two).
 
 ``CProblem`` mirrors the part of ``cyipopt.Problem`` used here: ``add_option`` and
 ``solve(x0, lagrange, zl, zu) -> (x, info)`` with the same ``info`` keys.
