@@ -8,5 +8,6 @@
   Hermite–Simpson rotation with midpoint variables);
 * ``diagnose``: where the largest violation of an unconverged solve is, and hints;
 * ``problem``: ``QuadrupedNLP`` wiring them together, ``SolveOptions``, ``SolveResult``
-  and ``solve`` (IPOPT through cyipopt).
+  and ``solve`` (IPOPT through ``ipopt_c``, or cyipopt where its library is not found);
+* ``ipopt_c``: IPOPT's C interface through ctypes (callbacks fill IPOPT's buffers).
 """
