@@ -33,8 +33,8 @@ from .widgets import ERROR_COLOUR, STALE_COLOUR, Tooltip
 log = logging.getLogger(__name__)
 
 WINDOW_STRIPS = ("force", "friction")  # shown at first (the grid below shows the contacts); the menu adds more
-MIN_VIEW = 230  # px the 3D view above keeps (strip rows, a 150 px canvas, its hover line)
-MIN_FIGURE = 110  # px: below this the timeline opens collapsed (its header stays)
+MIN_VIEW = 330  # px the 3D view above keeps (strip rows, a 250 px canvas, its hover line)
+MIN_FIGURE = 150  # px: below this the timeline opens collapsed (its header stays)
 MAX_FIGURE = 300  # px the figure takes at first on a large screen
 STALE_FACE = "#e6e6e6"
 UNCONVERGED_FACE = "#fdecea"

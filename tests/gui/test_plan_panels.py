@@ -420,3 +420,11 @@ def test_an_export_that_fails_while_writing_is_a_message(app, tmp_path, monkeypa
     settle(app)
     assert app.errors and "No space left on device" in app.errors[-1][1]
     assert "Traceback" not in app.errors[-1][1]
+
+
+def test_a_laptop_screen_keeps_the_3d_view_large():
+    # At 1366×768 the timeline opens folded rather than squeezing the 3D view to a strip.
+    with running_app("thread", "1366x710+0+0") as app:
+        pump(app.root, 0.3)
+        assert app.view.canvas3d.canvas.winfo_height() >= 250
+        assert app.timeline_panel.collapse_button.winfo_ismapped()
