@@ -118,6 +118,15 @@ def test_search_scores_by_effort_and_fidelity():
     assert eff.ranked[1].summary["message"] == "check False" and fid.ranked[1].summary["message"] == "check True"
 
 
+def test_search_runs_on_a_dask_cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cl, \
+            distributed.Client(cl) as client:
+        with Runner(fn=toy, make_executor=lambda: client.get_executor(pure=False)) as runner:
+            res = search(three_cycles(), budget=24, runner=runner)
+    assert res.evaluated == 24 and res.best.score < res.given.score
+
+
 def test_search_command_rejects_bad_arguments(tmp_path, capsys):
     p = tmp_path / "s.json"
     save_scenario(p, three_cycles())
