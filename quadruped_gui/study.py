@@ -234,7 +234,7 @@ DEFAULT_TIMEOUT = 300.0
 
 
 def run_study(study: Study, runner, time_limit: float | None = None, keep_dir: str | os.PathLike | None = None,
-              on_row=None, should_stop=None) -> tuple[list[dict], bool]:
+              on_row=None, should_stop=None, check: bool = True) -> tuple[list[dict], bool]:
     """Solve every candidate of ``study`` on ``runner`` (a ``batch.Runner``).
 
     Returns ``(rows, stopped)``: the finished rows in study order (each the candidate's
@@ -242,6 +242,7 @@ def run_study(study: Study, runner, time_limit: float | None = None, keep_dir: s
     ``keep_dir``), and whether ``should_stop()`` ended it early.  Invalid candidates
     are rows at once; ``on_row(row)`` is called as each row is known.  ``time_limit``
     (s per candidate) defaults to the study's ``timeout``, else ``DEFAULT_TIMEOUT``.
+    ``check=False`` skips the RK4 check (the defect columns stay empty).
     """
     from .batch import Task, row as make_row
     from .scenario import write_json_atomic
@@ -268,7 +269,8 @@ def run_study(study: Study, runner, time_limit: float | None = None, keep_dir: s
     for c in cands:
         if not c.valid:
             record(c, make_row("invalid", c.error))
-    tasks = [Task(c.index, c.scenario, limit, want_result=keep is not None) for c in cands if c.valid]
+    tasks = [Task(c.index, c.scenario, limit, want_result=keep is not None, check=check)
+             for c in cands if c.valid]
     by_index = {c.index: c for c in cands}
     _, stopped = runner.run(tasks, on_row=lambda task, r: record(by_index[task.index], r),
                             should_stop=should_stop)

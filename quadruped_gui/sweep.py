@@ -40,6 +40,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_executor_arguments(p)
     p.add_argument("--keep-results", default=None, metavar="DIR",
                    help="also write every candidate's result file into DIR")
+    p.add_argument("--no-check", action="store_true",
+                   help="skip the RK4 check of each result (faster; the defect columns stay empty)")
 
 
 def check_executor_arguments(args) -> None:
@@ -147,7 +149,7 @@ def run(args) -> int:
 
         try:
             rows, stopped = run_study(study, runner, time_limit=args.timeout, keep_dir=args.keep_results,
-                                      on_row=on_row, should_stop=stop.is_set)
+                                      on_row=on_row, should_stop=stop.is_set, check=not args.no_check)
         except KeyboardInterrupt:  # the second Ctrl-C: stop at once, keep what is finished
             from .batch import stop_executor
             if runner.executor is not None:

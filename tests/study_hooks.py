@@ -25,7 +25,7 @@ def fake(task):
         time.sleep(1000)
     elif hook == "slow":
         time.sleep(0.3)
-    return row("optimal", "fake", iterations=1, objective=float(task.index), solve_seconds=0.0,
+    return row("optimal", f"fake, check {task.check}", iterations=1, objective=float(task.index), solve_seconds=0.0,
                max_violation=0.0, max_pos_defect_m=0.0, max_rot_defect_deg=0.0, effort=math.nan)
 
 

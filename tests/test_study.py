@@ -71,6 +71,10 @@ def test_invalid_combinations_are_rows_with_their_message():
     assert not stopped and [r["index"] for r in rows] == [0, 1, 2, 3]
     assert [r["status"] for r in rows] == ["optimal", "invalid", "invalid", "invalid"]
     assert rows[1]["message"] == cands[1].error
+    assert rows[0]["message"] == "fake, check True"
+    with Runner(workers=1, fn=fake) as runner:
+        rows, _ = run_study(st, runner, check=False)
+    assert rows[0]["message"] == "fake, check False"
 
 
 def test_presets_and_gait_replace_each_other():
