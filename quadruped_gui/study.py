@@ -261,6 +261,7 @@ def run_study(study: Study, runner, time_limit: float | None = None, keep_dir: s
         if keep is not None and result is not None:
             path = keep / f"{cand.scenario['name']}.result.json"
             write_json_atomic(path, result)
+            normal_permissions(path)
             r["result_file"] = str(path)
         done[cand.index] = r
         if on_row is not None:
@@ -321,6 +322,11 @@ def write_csv_atomic(path: str | os.PathLike, keys: list[str], rows: list[dict],
         except OSError:
             pass
         raise
+
+
+def normal_permissions(path: str | os.PathLike) -> None:
+    """Give a file written through a temporary file the usual mode (0644 under umask 022)."""
+    os.chmod(path, 0o666 & ~_umask())
 
 
 def _umask() -> int:

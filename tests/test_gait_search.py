@@ -1,6 +1,7 @@
 """Gait search (cross-entropy method over batched solves)."""
 import json
 import math
+import os
 
 import pytest
 
@@ -157,3 +158,6 @@ def test_search_beats_a_poor_given_gait_with_real_solves(tmp_path, capsys):
     assert alone.status == "optimal" and math.isclose(alone.objective, res["objective"], rel_tol=1e-6)
     assert alone.objective < given.objective  # a better gait than two bounds
     assert json.loads(out.read_text())["presets"]  # saved as presets per cycle
+    mask = os.umask(0)
+    os.umask(mask)
+    assert all((os.stat(f).st_mode & 0o777) == 0o666 & ~mask for f in (out, result_path(out)))

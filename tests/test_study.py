@@ -210,6 +210,7 @@ def test_a_row_equals_solving_that_candidate_alone(tmp_path):
         assert math.isclose(r["max_violation"], alone.max_violation, rel_tol=1e-3, abs_tol=1e-12)
         assert r["max_pos_defect_m"] > 0 and r["max_rot_defect_deg"] > 0
         saved = json.loads(open(r["result_file"]).read())
+        assert (os.stat(r["result_file"]).st_mode & 0o777) == 0o666 & ~_umask()
         assert saved["status"] == alone.status and saved["scenario"]["name"] == cand.scenario["name"]
 
 
