@@ -1,6 +1,7 @@
 """Gait search (cross-entropy method over batched solves)."""
 import json
 import math
+import os
 
 import pytest
 
@@ -118,6 +119,15 @@ def test_search_scores_by_effort_and_fidelity():
     assert eff.ranked[1].summary["message"] == "check False" and fid.ranked[1].summary["message"] == "check True"
 
 
+def test_search_runs_on_a_dask_cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cl, \
+            distributed.Client(cl) as client:
+        with Runner(fn=toy, make_executor=lambda: client.get_executor(pure=False)) as runner:
+            res = search(three_cycles(), budget=24, runner=runner)
+    assert res.evaluated == 24 and res.best.score < res.given.score
+
+
 def test_search_command_rejects_bad_arguments(tmp_path, capsys):
     p = tmp_path / "s.json"
     save_scenario(p, three_cycles())
@@ -148,3 +158,6 @@ def test_search_beats_a_poor_given_gait_with_real_solves(tmp_path, capsys):
     assert alone.status == "optimal" and math.isclose(alone.objective, res["objective"], rel_tol=1e-6)
     assert alone.objective < given.objective  # a better gait than two bounds
     assert json.loads(out.read_text())["presets"]  # saved as presets per cycle
+    mask = os.umask(0)
+    os.umask(mask)
+    assert all((os.stat(f).st_mode & 0o777) == 0o666 & ~mask for f in (out, result_path(out)))

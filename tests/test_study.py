@@ -71,6 +71,10 @@ def test_invalid_combinations_are_rows_with_their_message():
     assert not stopped and [r["index"] for r in rows] == [0, 1, 2, 3]
     assert [r["status"] for r in rows] == ["optimal", "invalid", "invalid", "invalid"]
     assert rows[1]["message"] == cands[1].error
+    assert rows[0]["message"] == "fake, check True"
+    with Runner(workers=1, fn=fake) as runner:
+        rows, _ = run_study(st, runner, check=False)
+    assert rows[0]["message"] == "fake, check False"
 
 
 def test_presets_and_gait_replace_each_other():
@@ -206,6 +210,7 @@ def test_a_row_equals_solving_that_candidate_alone(tmp_path):
         assert math.isclose(r["max_violation"], alone.max_violation, rel_tol=1e-3, abs_tol=1e-12)
         assert r["max_pos_defect_m"] > 0 and r["max_rot_defect_deg"] > 0
         saved = json.loads(open(r["result_file"]).read())
+        assert (os.stat(r["result_file"]).st_mode & 0o777) == 0o666 & ~_umask()
         assert saved["status"] == alone.status and saved["scenario"]["name"] == cand.scenario["name"]
 
 
