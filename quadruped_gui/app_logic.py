@@ -23,6 +23,7 @@ import numpy as np
 from .errors import InputError
 from .gait import Timing, offered_cycle_periods, offered_dts, offered_gait_periods
 from .srbd import FEET, P, Q, slerp
+from .swing import swing_arc
 from .trajopt import summary_message
 
 SPEEDS = {"very slow": 0.1, "slow": 0.5, "normal": 1.0, "fast": 2.0, "very fast": 5.0}
@@ -179,6 +180,17 @@ def fmt(x: float) -> str:
 # Trajectories and replay.
 
 
+def swing_height_of(result: dict | None) -> float:
+    """The swing height (m) a result was solved with: its resolved ``model`` or its
+    scenario's model; 0 when it says none."""
+    if not isinstance(result, dict):
+        return 0.0
+    for model in (result.get("model"), (result.get("scenario") or {}).get("model")):
+        if isinstance(model, dict) and isinstance(model.get("swing_height"), (int, float)):
+            return float(model["swing_height"])
+    return 0.0
+
+
 class Trajectory:
     """A solved motion to replay: knot times ``t`` (K,) s, states ``x`` (K, 25), contacts
     ``contact`` (K, 4) bool, from a result dict (``"quadruped-gui/result@1"``)."""
@@ -193,6 +205,9 @@ class Trajectory:
                              f"{self.t.shape}, {self.x.shape}, {self.contact.shape}")
         if len(self.t) < 2:
             raise InputError("result: a trajectory needs at least two knots")
+        #: Feet between knots along smooth arcs (``swing.swing_arc``) when the plan was
+        #: solved with a swing height; else straight lines.
+        self.swing_arcs = swing_height_of(result) > 0.0
 
     @classmethod
     def from_result(cls, result: dict) -> "Trajectory":
@@ -211,7 +226,8 @@ class Trajectory:
         """State at ``time_s`` (clamped): position (3,), quat (4,), feet (4, 3) world, and
         contacts (4,): at a knot, that knot's; between two knots, a foot is in contact
         only when it is at both (at lift-off and touch-down it is in the air in between).
-        Positions and feet are interpolated linearly, the orientation by slerp."""
+        Positions are interpolated linearly, the orientation by slerp, the feet linearly
+        or, when the plan has a swing height (``swing_arcs``), along ``swing.swing_arc``."""
         t = self.t
         time_s = min(max(float(time_s), t[0]), t[-1])
         k = int(np.searchsorted(t, time_s, side="right") - 1)
@@ -221,7 +237,10 @@ class Trajectory:
         pos = (1 - a) * x0[P] + a * x1[P]
         q0, q1 = x0[Q], x1[Q]
         quat = slerp(q0 / np.linalg.norm(q0), q1 / np.linalg.norm(q1), np.array([a]))[0]
-        feet = ((1 - a) * x0[FEET] + a * x1[FEET]).reshape(4, 3)
+        if self.swing_arcs:
+            feet = swing_arc(self, time_s)
+        else:
+            feet = ((1 - a) * x0[FEET] + a * x1[FEET]).reshape(4, 3)
         if a <= 1e-9:
             contact = self.contact[k]
         elif a >= 1.0 - 1e-9:

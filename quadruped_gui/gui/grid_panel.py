@@ -71,6 +71,7 @@ class GridPanel:
         self._cell_w = 20.0
         self._shape = None
         self._playhead_t: float | None = None
+        self.decorations: list[Callable[[], None]] = []  # drawn again after every rebuild
 
         top = ttk.Frame(self.frame)
         top.grid(row=0, column=0, sticky="we")
@@ -321,6 +322,8 @@ class GridPanel:
             c.create_line(x, RULER_HEIGHT - 2, x, RULER_HEIGHT + 4 * CELL_HEIGHT, fill="#ffffff", width=3)
         self._playhead = c.create_line(0, 0, 0, 0, fill=PLAYHEAD, width=3, state="hidden")
         self.set_playhead(self._playhead_t)
+        for fn in self.decorations:
+            fn()
 
     def refresh(self) -> None:
         """Recolour the cells that differ from the document."""

@@ -32,12 +32,15 @@ from ..results import load_result
 from ..scenario import Scenario, load_scenario, save_scenario, write_json_atomic
 from ..worker import make_solver
 from .document import Document
+from .failure_mark import FailureMark
 from .grid_panel import GridPanel
 from .model_form import ModelForm
 from .motion_form import MotionForm
+from .reach_marks import ReachMarks
 from .recent import RecentFiles
 from .replay_bar import ReplayBar
 from .solve_panel import SolvePanel
+from .suggest_gaits import SuggestDialog
 from .view_panel import ViewPanel
 from .widgets import ScrollFrame
 
@@ -85,6 +88,8 @@ class App:
         self.worker = worker if worker is not None else make_solver(worker_kind)
         self.recent = recent if recent is not None else RecentFiles()
         self._closing = False
+        self.suggest_search = None  # Tools › Suggest gaits: gait_search.suggest (tests replace it)
+        self.suggest_dialog: SuggestDialog | None = None
         self._jobs: dict[str, str | None] = {}
         # Dialogs (tests replace these).
         self.ask_open_path = lambda title, filetypes: filedialog.askopenfilename(
@@ -152,6 +157,9 @@ class App:
 
         self.grid_panel = GridPanel(grid_frame, doc, on_seek=self._seek)
         self.grid_panel.frame.pack(fill="both", expand=True)
+        self.reach_marks = ReachMarks(doc, self.motion_form)  # reach problems at the pose fields
+        self.failure_mark = FailureMark(doc, self.grid_panel)  # where a failed solve failed
+        self.solve_panel.result_listeners.append(self.failure_mark.on_result)
 
     def _build_menus(self) -> None:
         bar = tk.Menu(self.root)
@@ -195,6 +203,10 @@ class App:
         m.add_command(label="Fit the robot and path", command=self.view.fit)
         m.add_checkbutton(label="Follow the robot", variable=self.view.follow_var)
         bar.add_cascade(label="View", menu=m)
+
+        m = self.tools_menu = tk.Menu(bar, tearoff=False)
+        m.add_command(label="Suggest gaits…", command=self.suggest_gaits)
+        bar.add_cascade(label="Tools", menu=m)
 
         m = self.help_menu = tk.Menu(bar, tearoff=False)
         m.add_command(label="Keys and mouse…", accelerator="F1", command=self.show_help)
@@ -460,6 +472,15 @@ class App:
     def outcome(self) -> str:
         return self.solve_panel.outcome_text
 
+    def suggest_gaits(self) -> SuggestDialog:
+        """Tools › Suggest gaits: the dialog (one at a time) that searches in the background."""
+        d = self.suggest_dialog
+        if d is not None and d.top.winfo_exists():
+            d.top.lift()
+            return d
+        self.suggest_dialog = SuggestDialog(self.root, self.doc, self.suggest_search, before_start=self.commit_all)
+        return self.suggest_dialog
+
     # Closing ---------------------------------------------------------------------------
     def _tick(self) -> None:
         """A periodic no-op: Python runs pending signal handlers between Tk events only
@@ -482,6 +503,8 @@ class App:
                 except tk.TclError:
                     pass
         self.solve_panel.close()
+        if self.suggest_dialog is not None:
+            self.suggest_dialog.close()
         self.replay_bar.close()
         self.view.canvas3d.cancel_pending()
         try:

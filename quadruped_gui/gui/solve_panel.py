@@ -18,6 +18,7 @@ import numpy as np
 
 from ..app_logic import AppState, SolveSession, controls_for
 from ..errors import InputError
+from ..reach import check_reach
 from ..solver_settings import SOLVER_SETTINGS
 from ..trajopt import check_gait
 from .document import Document
@@ -44,6 +45,7 @@ class SolvePanel:
         self._started_at_load = 0
         self._poll_job = None
         self._closed = False
+        self.result_listeners: list[Callable[[dict], None]] = []  # fn(result) for every ended solve
         self.frame = f = ttk.Frame(parent, padding=(6, 4))
         buttons = ttk.Frame(f)
         buttons.grid(row=0, column=0, sticky="w")
@@ -155,6 +157,7 @@ class SolvePanel:
         scenario = self.doc.scenario()
         try:
             check_gait(scenario)
+            check_reach(scenario)  # the legs must reach the ground at the start and goal
         except InputError as e:
             self.show_message(f"Cannot solve: {e}")
             return False
@@ -198,6 +201,9 @@ class SolvePanel:
         """One worker message (tests feed them here)."""
         had_plan = self.doc.plan is not None
         verdict = self.session.handle(msg)
+        if verdict is not None and msg[0] == "done":
+            for fn in self.result_listeners:
+                fn(msg[1])
         if verdict == "accepted" and self._started_at_load != self._loads:
             # Another scenario was opened meanwhile: this plan is not for it.
             self.session.outcome += " It was for the scenario open before, so it is not kept."
