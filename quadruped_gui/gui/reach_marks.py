@@ -2,7 +2,7 @@
 
 After every edit of the poses or the model, ``reach.reach_problems`` is asked (the same
 check ``solve`` runs before solving, so the messages are the command line's); each
-problem is shown in a box under the poses, and the field it names turns pink:
+problem is shown in a box right under the pose fields, and the field it names turns pink:
 ``initial.position`` / ``final.position`` mark the CoM height (z) entry,
 ``….euler_zyx_deg`` the two tilt entries (about y and x).  A fixed problem clears at
 the next edit.  START asks ``problems()`` too and refuses with the message.
@@ -32,9 +32,11 @@ class ReachMarks:
     """Shows the reach problems of the document's scenario on ``form`` (its own message
     box, placed under the poses at ``form.frame`` row ``row``)."""
 
-    def __init__(self, doc: Document, form: MotionForm, row: int = 3):
+    def __init__(self, doc: Document, form: MotionForm, row: int = 2):
         self.doc, self.form = doc, form
         self.messages = MessageLine(form.frame, lines=4, width=420)
+        # Right under the pose fields; the form's own message box goes below it.
+        form.messages.frame.grid_configure(row=row + 1)
         self.messages.frame.grid(row=row, column=0, sticky="we", pady=(2, 0))
         self.current: list[tuple[str, str]] = []
         self._job = None

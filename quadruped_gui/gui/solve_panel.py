@@ -27,6 +27,7 @@ from .widgets import STALE_COLOUR, Field, MessageLine, Tooltip
 log = logging.getLogger(__name__)
 
 POLL_MS = 40
+SETTINGS_PER_LINE = 2  # the solver settings, so that they fit the side panel at 1366 × 768
 STALE_TEXT = "The plan is for the previous edits — START to update it."
 
 
@@ -58,23 +59,28 @@ class SolvePanel:
         self.messages = MessageLine(f, lines=2, width=420)
         self.setting_vars: dict[str, tk.StringVar] = {}
         self.setting_fields: dict[str, Field] = {}
+        self.setting_boxes: dict[str, ttk.Combobox] = {}
         self.settings_row = buttons = ttk.Frame(f)  # room for more settings (a new row of the table)
         buttons.grid(row=1, column=0, sticky="w", pady=(3, 0))
-        for s in SOLVER_SETTINGS:  # one widget per setting
-            ttk.Label(buttons, text=s.label).pack(side="left", padx=(0, 2))
+        line = None
+        for i, s in enumerate(SOLVER_SETTINGS):  # one widget per setting, two a line
+            if i % SETTINGS_PER_LINE == 0:
+                line = ttk.Frame(buttons)
+                line.pack(side="top", anchor="w", pady=1)
+            ttk.Label(line, text=s.label).pack(side="left", padx=(0, 2))
             if s.choices is not None:
                 var = tk.StringVar(value=str(doc.settings[s.key]))
-                box = ttk.Combobox(buttons, values=s.choices, textvariable=var, state="readonly",
+                box = ttk.Combobox(line, values=s.choices, textvariable=var, state="readonly",
                                    width=max(len(c) for c in s.choices) + 1)
                 box.pack(side="left", padx=(0, 8))
                 box.bind("<<ComboboxSelected>>", lambda e, k=s.key: self._choice(k))
-                self.setting_vars[s.key] = var
+                self.setting_vars[s.key], self.setting_boxes[s.key] = var, box
             else:
-                field = Field(buttons, s.key, lambda text, st=s: self._typed(st, text), self.messages, width=6)
+                field = Field(line, s.key, lambda text, st=s: self._typed(st, text), self.messages, width=6)
                 field.entry.pack(side="left", padx=(0, 8))
                 field.set(str(doc.settings[s.key]))
                 self.setting_fields[s.key] = field
-            Tooltip(buttons.winfo_children()[-1], s.help)
+            Tooltip(line.winfo_children()[-1], s.help)
         self.messages.frame.grid(row=2, column=0, sticky="we")
         self.progress_var = tk.StringVar(value="")
         ttk.Label(f, textvariable=self.progress_var, foreground="#1565c0").grid(row=3, column=0, sticky="w")

@@ -170,16 +170,18 @@ def test_solver_settings_and_swing_height_have_their_widgets(app):
     assert app.doc.model.swing_height == 0.06
 
 
-def test_settings_row_fits_the_side_panel_at_1366x768():
+def test_every_solver_setting_shows_inside_the_side_panel_at_1366x768():
     with running_app("thread", geometry="1366x768+0+0") as a:
         pump(a.root, 0.3)
-        row = a.solve_panel.settings_row
         side = a.side.canvas
-        assert row.winfo_ismapped()
-        right = row.winfo_rootx() + row.winfo_width()
-        assert right <= side.winfo_rootx() + side.winfo_width() + 1
-        for w in row.winfo_children():
-            assert w.winfo_rootx() + w.winfo_width() <= side.winfo_rootx() + side.winfo_width() + 1, w
+        right = side.winfo_rootx() + side.winfo_width() + 1
+        sp = a.solve_panel
+        widgets = [sp.setting_fields[k].entry for k in sp.setting_fields]
+        widgets += list(sp.setting_boxes.values())
+        assert len(widgets) == len(SOLVER_SETTINGS)
+        for w in widgets:
+            assert w.winfo_ismapped() and w.winfo_width() > 20, w
+            assert w.winfo_rootx() + w.winfo_width() <= right, w
 
 
 def ranked(presets, period, score, base):

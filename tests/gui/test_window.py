@@ -603,7 +603,7 @@ def test_solver_settings_are_opened_and_saved_with_the_scenario(app, tmp_path):
     assert sp.setting_vars["hessian"].get() == "limited-memory"
     assert sp.setting_fields["max_iter"].committed == "80"
     assert not app.doc.modified
-    choose(sp.settings_row.winfo_children()[1], "exact")
+    choose(sp.setting_boxes["hessian"], "exact")
     pump(app.root)
     assert app.doc.modified and app.root.title().startswith("s.json *")
     assert app.save()
