@@ -103,7 +103,7 @@ class SuggestDialog:
         cols = ("rank", "gait", "period", "score", "iterations")
         self.table = ttk.Treeview(f, columns=cols, show="headings", height=shown, selectmode="browse")
         for col, head, width in zip(cols, ("#", "move type per cycle", "gait T (s)", "objective", "iterations"),
-                                    (30, 270, 70, 90, 70), strict=True):
+                                    (30, 250, 80, 90, 80), strict=True):
             self.table.heading(col, text=head)
             self.table.column(col, width=width, anchor="w" if col == "gait" else "e", stretch=col == "gait")
         self.table.grid(row=4, column=0, columnspan=4, sticky="nsew", pady=(6, 0))
@@ -187,6 +187,8 @@ class SuggestDialog:
             _, found, stopped = msg
             self.running, self.stopped = False, bool(stopped)
             self.suggestions = found[: self.shown]
+            if not stopped:
+                self.progress.configure(value=self.progress["maximum"])
             self._fill_table()
             head = "Cancelled; the best of the gaits solved so far" if stopped else "The best gaits found"
             if not found:

@@ -12,6 +12,7 @@ tk = pytest.importorskip("tkinter")
 
 from test_window import SilentWorker, matching_plan, pump, running_app, type_in  # noqa: E402
 
+from quadruped_gui.app_logic import AppState  # noqa: E402
 from quadruped_gui.gait import GaitGrid, Timing  # noqa: E402
 from quadruped_gui.gait_search import Ranked  # noqa: E402
 from quadruped_gui.gui.failure_mark import FailureMark  # noqa: E402
@@ -299,3 +300,16 @@ def test_suggest_gaits_with_the_real_search_on_a_small_budget(app):
     assert all(s.score is not None for s in d.suggestions)
     assert d.apply_selected() and app.doc.undo_label == "suggested gait"
     d.close()
+
+
+@pytest.mark.slow
+def test_a_real_solve_stopped_by_the_iteration_limit_marks_its_failure_on_the_grid():
+    with running_app("thread") as a:
+        type_in(a.solve_panel.setting_fields["max_iter"], "3")
+        assert a.start_solve()
+        assert pump(a.root, until=lambda: a.state not in (AppState.SOLVING, AppState.CANCELLING), timeout=300)
+        assert "Not converged after 3 iterations" in a.outcome and "at t = " in a.outcome
+        f = a.failure_mark.failure
+        assert f is not None and f"at t = {f['t']:.2f} s" in a.outcome
+        x0, _, x1, _ = a.failure_mark.line_coords()
+        assert x0 == x1 == pytest.approx(a.grid_panel.x_of_time(f["t"]))
