@@ -63,6 +63,7 @@ class FailureMark:
         x = self.grid.x_of_time(t)
         first, last = self.rows()
         y0, y1 = RULER_HEIGHT + first * CELL_HEIGHT, RULER_HEIGHT + (last + 1) * CELL_HEIGHT
+        c.create_line(x, y0, x, y1, fill="#ffffff", width=7, tags=(TAG,))  # stands out from cell borders
         c.create_line(x, y0, x, y1, fill=MARK_COLOUR, width=3, dash=(4, 2), tags=(TAG, f"{TAG}-line"))
         c.create_polygon(x - 5, 0, x + 5, 0, x, 8, fill=MARK_COLOUR, outline="", tags=(TAG,))
         c.create_text(x + 6, 9, text=f"fails here: t = {t:.2f} s", anchor="nw", fill=MARK_COLOUR,

@@ -95,7 +95,9 @@ class SuggestDialog:
         self.search_button.grid(row=1, column=2, sticky="w", padx=6, pady=(6, 0))
         self.cancel_button = ttk.Button(f, text="Cancel", command=self.cancel)
         self.cancel_button.grid(row=1, column=3, sticky="w", pady=(6, 0))
-        self.progress = ttk.Progressbar(f, mode="determinate", length=520, maximum=budget)
+        ttk.Style(top).configure("Search.Horizontal.TProgressbar", background="#1565c0")
+        self.progress = ttk.Progressbar(f, mode="determinate", length=520, maximum=budget,
+                                        style="Search.Horizontal.TProgressbar")
         self.progress.grid(row=2, column=0, columnspan=4, sticky="we", pady=(6, 0))
         self.status_var = tk.StringVar(value="")
         self.status = ttk.Label(f, textvariable=self.status_var, wraplength=520, justify="left")
