@@ -53,7 +53,7 @@ def pose_problems(model: Model, key: str, position, euler_zyx_deg, quat) -> list
     rng = height_range(model, quat)
     legs = f"with leg height {model.leg_height:g} m"
     tilted = abs(euler_zyx_deg[1]) > 1e-9 or abs(euler_zyx_deg[2]) > 1e-9
-    if rng is None:
+    if rng is None or rng[1] <= 0.0:  # no height above the ground works either
         return [(f"{key}.euler_zyx_deg",
                  f"{key}.euler_zyx_deg: {_tilt_words(euler_zyx_deg)} is out of the legs' reach: {legs}, at no "
                  f"CoM height can every foot reach the ground inside its kinematic box")]

@@ -32,6 +32,13 @@ def test_tilt_beyond_reach_names_the_orientation_key():
     assert "40° about y" in msg and "at no CoM height" in msg
 
 
+@pytest.mark.parametrize("roll", [120.0, 170.0, -150.0])
+def test_a_tilt_whose_heights_are_all_below_the_ground_names_the_orientation_key(roll):
+    scn = make_scenario(goal_euler=(0.0, 0.0, roll))
+    (key, msg), = reach_problems(scn)
+    assert key == "final.euler_zyx_deg" and "at no CoM height" in msg and "–-" not in msg
+
+
 def test_tilt_within_reach_gives_the_height_range_at_that_tilt():
     scn = make_scenario(goal=(1.3, 1.0, 0.42), goal_euler=(0.0, 20.0, 0.0))
     (key, msg), = reach_problems(scn)
