@@ -23,6 +23,7 @@ from tkinter import ttk
 from typing import Callable
 
 from ..errors import InputError
+from ..reach import check_reach
 from ..scenario import Scenario
 from .document import Document, _frozen
 from .widgets import ERROR_COLOUR, INFO_COLOUR
@@ -136,6 +137,11 @@ class SuggestDialog:
             return False
         self.budget = budget
         scenario = self.doc.scenario()
+        try:
+            check_reach(scenario)  # no gait can help a start or goal the legs cannot stand in
+        except InputError as e:
+            self._say(f"Cannot search: {e}", error=True)
+            return False
         self._searched_key = self.doc.key()
         self.suggestions = []
         self._fill_table()

@@ -273,6 +273,10 @@ def test_suggest_gaits_reports_a_failed_search(app):
     assert "no workers" in d.status_var.get() and d.suggestions == []
     d.budget_var.set("0")
     assert not d.start() and "budget" in d.status_var.get()
+    d.budget_var.set("4")
+    type_in(app.motion_form.fields["final.pz"], "2")
+    assert not d.start() and "Cannot search: final.position: CoM height 2 m" in d.status_var.get()
+    assert not d.running
     d.close()
 
 
