@@ -1,6 +1,7 @@
 """Reach checks in the motion form: whether the legs can stand at the start and goal.
 
-After every edit of the poses or the model, ``reach.reach_problems`` is asked (the same
+While a pose is typed (on every keystroke) and after every edit of the poses or the
+model, ``reach.reach_problems`` is asked (the same
 check ``solve`` runs before solving, so the messages are the command line's); each
 problem is shown in a box right under the pose fields, and the field it names turns pink:
 ``initial.position`` / ``final.position`` mark the CoM height (z) entry,
@@ -11,6 +12,7 @@ the next edit.  START asks ``problems()`` too and refuses with the message.
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 
 from ..reach import reach_problems
 from .document import Document
@@ -41,7 +43,17 @@ class ReachMarks:
         self.current: list[tuple[str, str]] = []
         self._job = None
         doc.subscribe(self._changed)
+        # While a pose is typed (the form's preview), check the pose as typed.
+        preview = form.on_preview
+        form.on_preview = lambda which, pose: (preview(which, pose), self.typed(which, pose))
         self.refresh()
+
+    def typed(self, which: str, pose) -> None:
+        """A pose being typed (not committed yet): show its problems at once."""
+        try:
+            self.show(reach_problems(replace(self.doc.scenario(), **{which: pose})))
+        except Exception:
+            log.exception("reach check failed")
 
     def _changed(self, changes) -> None:
         if {"poses", "model", "loaded"} & changes:
@@ -65,8 +77,13 @@ class ReachMarks:
         return reach_problems(self.doc.scenario())
 
     def refresh(self) -> list[tuple[str, str]]:
-        """Check now and show the result; returns the problems."""
+        """Check the document's scenario now and show the result; returns the problems."""
         problems = self.problems()
+        self.show(problems)
+        return problems
+
+    def show(self, problems: list[tuple[str, str]]) -> None:
+        """Show ``problems`` ((file key, message) pairs) and mark their fields."""
         self.current = problems
         self.messages.clear()
         marked = set()
@@ -80,7 +97,6 @@ class ReachMarks:
                     field.entry.state(["invalid"])
                 elif not field.error:  # the field's own error keeps its mark
                     field.entry.state(["!invalid"])
-        return problems
 
     def message_for(self, key: str) -> str:
         """The message shown for a file key ("" when none)."""

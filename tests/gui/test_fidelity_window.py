@@ -50,6 +50,25 @@ def test_an_unreachable_start_height_is_shown_at_its_field_and_blocks_start(app)
     assert app.start_solve() and hasattr(worker, "job")
 
 
+def test_the_reach_message_follows_typing_before_the_value_is_committed(app):
+    rm, f = app.reach_marks, app.motion_form.fields["final.pz"]
+    f.var.set("0.9")  # typed, not committed
+    pump(app.root)
+    assert rm.message_for("final.position").startswith("final.position: CoM height 0.9 m")
+    assert rm.marked("final.pz") and app.doc.final.position[2] == 0.42
+    f.var.set("0.4")
+    pump(app.root)
+    assert rm.current == [] and not rm.marked("final.pz")
+    f.var.set("-1")  # not a pose: the committed one is checked
+    pump(app.root)
+    assert rm.current == []
+    f.var.set("3")
+    pump(app.root)
+    type_in(f, "3")
+    pump(app.root, until=lambda: rm.current, timeout=10)
+    assert rm.marked("final.pz") and app.doc.final.position[2] == 3.0
+
+
 def test_a_tilted_goal_out_of_reach_is_shown_at_the_goal_height_and_undo_clears_it(app):
     rm, mf = app.reach_marks, app.motion_form
     type_in(mf.fields["final.ex"], "30")
