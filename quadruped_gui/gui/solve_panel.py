@@ -18,6 +18,7 @@ import numpy as np
 
 from ..app_logic import AppState, SolveSession, controls_for
 from ..errors import InputError
+from ..reach import check_reach
 from ..solver_settings import SOLVER_SETTINGS
 from ..trajopt import check_gait
 from .document import Document
@@ -26,6 +27,7 @@ from .widgets import STALE_COLOUR, Field, MessageLine, Tooltip
 log = logging.getLogger(__name__)
 
 POLL_MS = 40
+SETTINGS_PER_LINE = 2  # the solver settings, so that they fit the side panel at 1366 × 768
 STALE_TEXT = "The plan is for the previous edits — START to update it."
 
 
@@ -44,6 +46,7 @@ class SolvePanel:
         self._started_at_load = 0
         self._poll_job = None
         self._closed = False
+        self.result_listeners: list[Callable[[dict], None]] = []  # fn(result) for every ended solve
         self.frame = f = ttk.Frame(parent, padding=(6, 4))
         buttons = ttk.Frame(f)
         buttons.grid(row=0, column=0, sticky="w")
@@ -56,23 +59,28 @@ class SolvePanel:
         self.messages = MessageLine(f, lines=2, width=420)
         self.setting_vars: dict[str, tk.StringVar] = {}
         self.setting_fields: dict[str, Field] = {}
+        self.setting_boxes: dict[str, ttk.Combobox] = {}
         self.settings_row = buttons = ttk.Frame(f)  # room for more settings (a new row of the table)
         buttons.grid(row=1, column=0, sticky="w", pady=(3, 0))
-        for s in SOLVER_SETTINGS:  # one widget per setting
-            ttk.Label(buttons, text=s.label).pack(side="left", padx=(0, 2))
+        line = None
+        for i, s in enumerate(SOLVER_SETTINGS):  # one widget per setting, two a line
+            if i % SETTINGS_PER_LINE == 0:
+                line = ttk.Frame(buttons)
+                line.pack(side="top", anchor="w", pady=1)
+            ttk.Label(line, text=s.label).pack(side="left", padx=(0, 2))
             if s.choices is not None:
                 var = tk.StringVar(value=str(doc.settings[s.key]))
-                box = ttk.Combobox(buttons, values=s.choices, textvariable=var, state="readonly",
+                box = ttk.Combobox(line, values=s.choices, textvariable=var, state="readonly",
                                    width=max(len(c) for c in s.choices) + 1)
                 box.pack(side="left", padx=(0, 8))
                 box.bind("<<ComboboxSelected>>", lambda e, k=s.key: self._choice(k))
-                self.setting_vars[s.key] = var
+                self.setting_vars[s.key], self.setting_boxes[s.key] = var, box
             else:
-                field = Field(buttons, s.key, lambda text, st=s: self._typed(st, text), self.messages, width=6)
+                field = Field(line, s.key, lambda text, st=s: self._typed(st, text), self.messages, width=6)
                 field.entry.pack(side="left", padx=(0, 8))
                 field.set(str(doc.settings[s.key]))
                 self.setting_fields[s.key] = field
-            Tooltip(buttons.winfo_children()[-1], s.help)
+            Tooltip(line.winfo_children()[-1], s.help)
         self.messages.frame.grid(row=2, column=0, sticky="we")
         self.progress_var = tk.StringVar(value="")
         ttk.Label(f, textvariable=self.progress_var, foreground="#1565c0").grid(row=3, column=0, sticky="w")
@@ -155,6 +163,7 @@ class SolvePanel:
         scenario = self.doc.scenario()
         try:
             check_gait(scenario)
+            check_reach(scenario)  # the legs must reach the ground at the start and goal
         except InputError as e:
             self.show_message(f"Cannot solve: {e}")
             return False
@@ -198,6 +207,9 @@ class SolvePanel:
         """One worker message (tests feed them here)."""
         had_plan = self.doc.plan is not None
         verdict = self.session.handle(msg)
+        if verdict is not None and msg[0] == "done":
+            for fn in self.result_listeners:
+                fn(msg[1])
         if verdict == "accepted" and self._started_at_load != self._loads:
             # Another scenario was opened meanwhile: this plan is not for it.
             self.session.outcome += " It was for the scenario open before, so it is not kept."
