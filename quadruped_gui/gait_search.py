@@ -342,7 +342,6 @@ def result_path(out: Path) -> Path:
 
 def run(args) -> int:
     from .scenario import load_scenario, write_json_atomic
-    from .study import normal_permissions
     from .sweep import check_executor_arguments, ctrl_c_stops, progress_bar, runner_from_args
 
     check_executor_arguments(args)
@@ -403,12 +402,10 @@ def run(args) -> int:
         d["presets"] = list(best.presets)
     d["name"] = f"{scenario.name}_best"
     write_json_atomic(out, d)
-    normal_permissions(out)
     rpath = result_path(out)
     if best.result is not None:
         best.result["name"] = d["name"]
         best.result["scenario"] = d
         write_json_atomic(rpath, best.result)
-        normal_permissions(rpath)
     print(f"best: {best.label()}, score {best.score:.6g}; wrote {out} and {rpath}")
     return 1 if res.stopped else 0

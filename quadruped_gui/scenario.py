@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import write_text_atomic
 from .errors import InputError
 from .gait import GaitGrid, Timing
 from .model_fields import model_from_dict, model_to_dict  # noqa: F401  (the file's model object)
@@ -194,30 +194,7 @@ def write_json_atomic(path: str | os.PathLike, data: dict) -> None:
     The file gets the usual permissions of a new file (0666 less the umask, so 0644
     under umask 022), not the 0600 of ``mkstemp``'s temporary.
     """
-    path = Path(path)
-    text = json.dumps(data, indent=1, allow_nan=False)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        os.fchmod(fd, 0o666 & ~_umask())
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
-def _umask() -> int:
-    """The process's umask (read by setting it and setting it back)."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
+    write_text_atomic(path, json.dumps(data, indent=1, allow_nan=False) + "\n")
 
 
 def save_scenario(path: str | os.PathLike, scenario: Scenario) -> None:

@@ -29,6 +29,7 @@ from typing import Sequence
 import numpy as np
 
 from .srbd import LEGS, Model, quat_to_rot
+from .swing import swing_spans
 
 log = logging.getLogger(__name__)
 
@@ -556,21 +557,8 @@ def com_projection(position, start: int = 0) -> tuple[np.ndarray, list[Primitive
 def swing_phases(contact: np.ndarray) -> list[tuple[int, int, int]]:
     """(leg, first, last) knot ranges of each swing, ``contact`` (K, 4) bool: from the last
     contact knot before lift-off (or the first knot) to the touchdown knot (or the last)."""
-    contact = np.asarray(contact, bool)
-    K = contact.shape[0]
-    out = []
-    for i in range(contact.shape[1]):
-        k = 0
-        while k < K:
-            if contact[k, i]:
-                k += 1
-                continue
-            j = k
-            while j < K and not contact[j, i]:
-                j += 1
-            out.append((i, max(k - 1, 0), min(j, K - 1)))
-            k = j
-    return out
+    K = np.asarray(contact).shape[0]
+    return [(i, max(k - 1, 0), min(e + 1, K - 1)) for i, k, e in swing_spans(contact)]
 
 
 def swing_paths(x: np.ndarray, contact: np.ndarray, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:

@@ -23,12 +23,15 @@ is kept, with its message, and becomes an ``invalid`` row.
 from __future__ import annotations
 
 import copy
+import csv
+import io
 import itertools
 import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .atomic import write_text_atomic
 from .errors import InputError
 from .gait import Timing
 from .scenario import load_json, load_validated, scenario_from_dict, solver_settings
@@ -261,7 +264,6 @@ def run_study(study: Study, runner, time_limit: float | None = None, keep_dir: s
         if keep is not None and result is not None:
             path = keep / f"{cand.scenario['name']}.result.json"
             write_json_atomic(path, result)
-            normal_permissions(path)
             r["result_file"] = str(path)
         done[cand.index] = r
         if on_row is not None:
@@ -298,41 +300,13 @@ def csv_row(r: dict, keys: list[str], keep: bool = False) -> list[str]:
 
 def write_csv_atomic(path: str | os.PathLike, keys: list[str], rows: list[dict], keep: bool = False) -> None:
     """The rows (in the order given) as a CSV file, written atomically."""
-    import csv
-    import io
-    import tempfile
-
-    path = Path(path)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(csv_header(keys, keep))
     for r in rows:
         w.writerow(csv_row(r, keys, keep))
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(buf.getvalue())
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    write_text_atomic(path, buf.getvalue())
 
-
-def normal_permissions(path: str | os.PathLike) -> None:
-    """Give a file written through a temporary file the usual mode (0644 under umask 022)."""
-    os.chmod(path, 0o666 & ~_umask())
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def summary(rows: list[dict], total: int, seconds: float, where: str, stopped: bool) -> str:

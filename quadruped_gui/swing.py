@@ -17,9 +17,8 @@ import numpy as np
 from .srbd import FEET, N_LEGS
 
 
-def swing_runs(contact: np.ndarray) -> list[tuple[int, int, int]]:
-    """Swings as (leg, first free knot, last free knot), contact (K, 4) bool; only runs
-    with at least one free knot (not the fixed start or goal knot)."""
+def swing_spans(contact: np.ndarray) -> list[tuple[int, int, int]]:
+    """Every maximal run of swing knots as (leg, first, last), contact (K, 4) bool."""
     contact = np.asarray(contact, bool)
     K = contact.shape[0]
     out = []
@@ -32,11 +31,17 @@ def swing_runs(contact: np.ndarray) -> list[tuple[int, int, int]]:
             e = k
             while e + 1 < K and not contact[e + 1, i]:
                 e += 1
-            a, b = max(k, 1), min(e, K - 2)
-            if a <= b:
-                out.append((i, a, b))
+            out.append((i, k, e))
             k = e + 1
     return out
+
+
+def swing_runs(contact: np.ndarray) -> list[tuple[int, int, int]]:
+    """Swings as (leg, first free knot, last free knot), contact (K, 4) bool; only runs
+    with at least one free knot (not the fixed start or goal knot)."""
+    K = np.asarray(contact).shape[0]
+    runs = ((i, max(k, 1), min(e, K - 2)) for i, k, e in swing_spans(contact))
+    return [(i, a, b) for i, a, b in runs if a <= b]
 
 
 def swing_mid_knots(contact: np.ndarray) -> list[tuple[int, int]]:
