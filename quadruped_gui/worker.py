@@ -4,6 +4,7 @@ Messages (plain tuples, put on a queue, drained by the window's ``after()`` loop
 
     ("iter", k, inf_pr, inf_du)   one IPOPT iteration (from its intermediate callback)
     ("done", result_dict)          the solve ended; the "quadruped-gui/result@1" dict
+                                   (its "warm_start" key says whether it started warm)
     ("error", message)             it could not run (bad input, solver crash)
 
 ``ProcessSolver`` (the default) runs ``trajopt.solve`` in a child process started
@@ -41,25 +42,45 @@ SolveFunction = Callable  # solve(scenario, options=, progress=, should_stop=) l
 
 
 def run_job(scenario_dict: dict, settings: dict | None, emit: Callable[[tuple], None],
-            should_stop: Callable[[], bool], solve: SolveFunction | None = None) -> None:
+            should_stop: Callable[[], bool], solve: SolveFunction | None = None,
+            warm_start: dict | None = None) -> None:
     """Solve one scenario, emitting the protocol's messages; never raises.
 
     ``settings`` are the user's solver settings (``solver_settings``); ``solve`` has
     ``trajopt.solve``'s signature (default: that one). A module-level function
     pickles by reference, so it reaches a ``spawn`` child as it is. A function that
     returns a dict has it sent as the result as it is (for tests).
+
+    ``warm_start``: a previous result dict (``quadruped-gui/result@1``, with its
+    ``multipliers`` when it has them) to start from, mapped onto the new knots by
+    ``solve``; when it cannot be mapped (the solve raises before any iteration), the
+    scenario is solved cold. The result's ``"warm_start"`` key says which it was.
     """
     solve = solve or trajopt.solve
     try:
         scenario = scenario_from_dict(scenario_dict)
         options = trajopt.solve_options(settings)
+        iterations = [0]
 
         def progress(k, inf_pr, inf_du):
+            iterations[0] += 1
             emit(("iter", int(k), float(inf_pr), float(inf_du)))
 
-        result = solve(scenario, options=options, progress=progress, should_stop=should_stop)
+        warm = warm_start is not None
+        if warm:
+            try:
+                result = solve(scenario, options=options, progress=progress, should_stop=should_stop,
+                               warm_start=warm_start)
+            except (InputError, ValueError, KeyError, TypeError) as e:
+                if iterations[0]:
+                    raise
+                log.info("warm start not usable (%s); solving cold", e)
+                warm = False
+        if not warm:
+            result = solve(scenario, options=options, progress=progress, should_stop=should_stop)
         if not isinstance(result, dict):
             result = result_to_dict(scenario, result, options)
+        result["warm_start"] = warm
         emit(("done", result))
     except InputError as e:
         emit(("error", str(e)))
@@ -86,14 +107,15 @@ class ThreadSolver:
     def busy(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
 
-    def start(self, scenario_dict: dict, settings: dict | None = None) -> None:
+    def start(self, scenario_dict: dict, settings: dict | None = None, warm_start: dict | None = None) -> None:
+        """Solve ``scenario_dict``; ``warm_start`` a previous result dict (see ``run_job``)."""
         if self.busy:
             raise RuntimeError("a solve is already running")
         self._stop = threading.Event()
         self._queue = queue.Queue()
         stop = self._stop
         self._thread = threading.Thread(
-            target=run_job, args=(scenario_dict, settings, self._queue.put, stop.is_set, self.solve),
+            target=run_job, args=(scenario_dict, settings, self._queue.put, stop.is_set, self.solve, warm_start),
             name="quadruped-gui-solve", daemon=True)
         self._thread.start()
 
@@ -139,8 +161,8 @@ def _serve(jobs, out, stop, solve: SolveFunction | None) -> None:
         job = jobs.get()
         if job is None:
             break
-        job_id, scenario_dict, settings = job
-        run_job(scenario_dict, settings, lambda m, j=job_id: out.put((j, m)), stop.is_set, solve)
+        job_id, scenario_dict, settings, warm_start = job
+        run_job(scenario_dict, settings, lambda m, j=job_id: out.put((j, m)), stop.is_set, solve, warm_start)
 
 
 class ProcessSolver:
@@ -180,13 +202,14 @@ class ProcessSolver:
     def pid(self) -> int | None:
         return self._proc.pid if self._proc is not None else None
 
-    def start(self, scenario_dict: dict, settings: dict | None = None) -> None:
+    def start(self, scenario_dict: dict, settings: dict | None = None, warm_start: dict | None = None) -> None:
+        """Solve ``scenario_dict``; ``warm_start`` a previous result dict (see ``run_job``)."""
         if self._busy:
             raise RuntimeError("a solve is already running")
         self._ensure()
         self._stop.clear()
         self._job += 1
-        self._jobs.put((self._job, scenario_dict, settings))
+        self._jobs.put((self._job, scenario_dict, settings, warm_start))
         self._busy = True
         self._cancel_deadline = None
         self._iterations = 0

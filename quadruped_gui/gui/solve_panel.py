@@ -5,6 +5,10 @@ It runs the solve through a worker (``worker.make_solver``) and drains the worke
 messages in an ``after()`` loop; a converged result becomes the document's plan,
 together with the scenario that was sent. A plan that no longer matches the edited
 scenario is announced here as out of date.
+
+START solves warm from the document's plan when there is one (it is mapped onto the
+edited scenario's knots; ``warm_start_source()``), unless "cold start" is ticked. The
+"live" toggle (``gui/live.py``) re-solves by itself after pose edits.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from ..errors import InputError
 from ..solver_settings import SOLVER_SETTINGS
 from ..trajopt import check_gait
 from .document import Document
+from .live import LiveMode
 from .widgets import STALE_COLOUR, Field, MessageLine, Tooltip
 
 log = logging.getLogger(__name__)
@@ -53,6 +58,11 @@ class SolvePanel:
         self.cancel_button = ttk.Button(buttons, text="Cancel", command=self.cancel)
         self.cancel_button.pack(side="left", padx=(0, 12))
         Tooltip(self.cancel_button, "Stop the solve (Esc)")
+        self.cold_var = tk.BooleanVar(value=False)
+        b = ttk.Checkbutton(buttons, text="cold start", variable=self.cold_var)
+        b.pack(side="left", padx=(0, 6))
+        Tooltip(b, "Solve from the initial guess, not warm from the current (out-of-date) plan")
+        self.controls_row = buttons  # START, Cancel, cold start, live
         self.messages = MessageLine(f, lines=2, width=420)
         self.setting_vars: dict[str, tk.StringVar] = {}
         self.setting_fields: dict[str, Field] = {}
@@ -87,12 +97,18 @@ class SolvePanel:
         f.columnconfigure(0, weight=1)
         self.plot.bind("<Configure>", lambda e: self._draw_progress())
         doc.subscribe(self._changed)
+        self.live = LiveMode(self, buttons)
         self._update_controls()
 
     # State -----------------------------------------------------------------------------
     @property
     def state(self) -> AppState:
         return self.session.state
+
+    @property
+    def sent(self) -> dict | None:
+        """The scenario dict of the last START (the solve running or last run)."""
+        return self._sent
 
     @property
     def outcome_text(self) -> str:
@@ -160,10 +176,14 @@ class SolvePanel:
             return False
         self._sent = scenario.to_dict()
         self._started_at_load = self._loads
+        warm = self.warm_start_source()
         self.session.start()
         self.session.result = None
         try:
-            self.worker.start(self._sent, self.doc.settings)
+            if warm is None:
+                self.worker.start(self._sent, self.doc.settings)
+            else:
+                self.worker.start(self._sent, self.doc.settings, warm_start=warm)
         except Exception as e:
             log.exception("could not start the solve")
             self.session.handle(("error", f"could not start the solver: {e}"))
@@ -174,6 +194,16 @@ class SolvePanel:
         self._update_controls()
         self._poll()
         return True
+
+    def warm_start_source(self) -> dict | None:
+        """The result dict START solves warm from: the document's plan (current or for
+        earlier edits) unless "cold start" is ticked or there is none."""
+        plan = self.doc.plan
+        if self.cold_var.get() or plan is None or not isinstance(plan.result, dict):
+            return None
+        if "x" not in plan.result or "t" not in plan.result:
+            return None
+        return plan.result
 
     def cancel(self) -> None:
         if self.session.cancel():
@@ -202,6 +232,8 @@ class SolvePanel:
             # Another scenario was opened meanwhile: this plan is not for it.
             self.session.outcome += " It was for the scenario open before, so it is not kept."
         elif verdict == "accepted":
+            if self.session.result.get("warm_start"):
+                self.session.outcome += " (Warm start from the previous plan.)"
             try:
                 self.doc.set_plan(self.session.result, self._sent or self.doc.to_dict())
             except InputError as e:
@@ -246,6 +278,7 @@ class SolvePanel:
 
     def close(self) -> None:
         self._closed = True
+        self.live.close()
         if self._poll_job is not None:
             try:
                 self.frame.after_cancel(self._poll_job)

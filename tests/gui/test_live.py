@@ -1,0 +1,181 @@
+"""Warm re-solves, live mode and the goal marker, in the real window."""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+tk = pytest.importorskip("tkinter")
+
+from quadruped_gui.app import App  # noqa: E402
+from quadruped_gui.app_logic import AppState  # noqa: E402
+from quadruped_gui.srbd import Model  # noqa: E402
+from quadruped_gui.worker import ThreadSolver  # noqa: E402
+from test_window import pump, running_app, type_in  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+class FakeSolver:
+    """A solve function for a ``ThreadSolver``: ``steps`` iterations of ``pause`` s each
+    (stopping when asked), then a straight-line plan of the scenario it was given.
+    ``calls`` records (final x, warm start given, cancelled) per solve."""
+
+    def __init__(self, steps=8, pause=0.05):
+        self.steps, self.pause = steps, pause
+        self.calls: list[list] = []
+        self.lock = threading.Lock()
+
+    def __call__(self, scenario, options=None, progress=None, should_stop=None, warm_start=None):
+        call = [scenario.final.position[0], warm_start is not None, False]
+        with self.lock:
+            self.calls.append(call)
+        for k in range(self.steps):
+            if should_stop is not None and should_stop():
+                call[2] = True
+                return {"status": "cancelled", "iterations": k, "message": f"Cancelled after {k} iterations."}
+            time.sleep(self.pause)
+            if progress is not None:
+                progress(k, 10.0 ** -k, 1e-3)
+        t = scenario.timing.times
+        n = len(t)
+        x = np.zeros((n, 25))
+        s = t / t[-1]
+        a, b = np.array(scenario.initial.position), np.array(scenario.final.position)
+        x[:, :3] = a + s[:, None] * (b - a)
+        x[:, 6] = 1.0
+        x[:, 13:] = Model().stance(tuple(a), (1.0, 0.0, 0.0, 0.0)).ravel()
+        return {"format": "quadruped-gui/result@1", "name": scenario.name, "status": "optimal",
+                "message": f"Converged in {self.steps} iterations.", "iterations": self.steps,
+                "t": t.tolist(), "x": x.tolist(), "u": np.zeros((n - 1, 12)).tolist(),
+                "contact": np.ones((n, 4), bool).tolist(), "scenario": scenario.to_dict()}
+
+
+@pytest.fixture
+def fake_app():
+    solver = FakeSolver()
+    root = tk.Tk()
+    root.geometry("1500x950+0+0")
+    a = App(root, worker=ThreadSolver(solver))
+    a.ask_yes_no_cancel = lambda title, text: False
+    a.fake = solver
+    try:
+        pump(root, 0.1)
+        yield a
+    finally:
+        if not a._closing:
+            root.update_idletasks()
+            a.close()
+
+
+def idle(app) -> bool:
+    return app.state is AppState.DONE and not app.solve_panel.live.pending
+
+
+# Warm start -------------------------------------------------------------------------------
+
+def test_start_solves_warm_from_the_plan_unless_cold_is_ticked(fake_app):
+    app, sp = fake_app, fake_app.solve_panel
+    assert sp.warm_start_source() is None  # no plan yet
+    assert app.start_solve()
+    assert pump(app.root, until=lambda: app.state is AppState.DONE, timeout=30)
+    assert app.doc.plan_current and app.fake.calls[-1][1] is False
+    assert "warm" not in app.outcome.lower()
+    type_in(app.motion_form.fields["final.px"], "2.1")
+    assert not app.doc.plan_current
+    assert sp.warm_start_source() is app.doc.plan.result
+    assert app.start_solve()
+    assert pump(app.root, until=lambda: app.state is AppState.DONE, timeout=30)
+    assert app.fake.calls[-1][:2] == [2.1, True]
+    assert app.doc.plan_current and app.doc.plan.result["warm_start"] is True
+    assert "Warm start from the previous plan" in app.outcome
+    sp.cold_var.set(True)
+    type_in(app.motion_form.fields["final.px"], "2.2")
+    assert sp.warm_start_source() is None
+    assert app.start_solve()
+    assert pump(app.root, until=lambda: app.state is AppState.DONE, timeout=30)
+    assert app.fake.calls[-1][:2] == [2.2, False] and app.doc.plan.result["warm_start"] is False
+
+
+def test_a_warm_start_that_cannot_be_mapped_falls_back_to_cold():
+    from quadruped_gui.worker import run_job
+    from quadruped_gui.gui.document import default_scenario
+
+    seen = []
+
+    def solve(scenario, options=None, progress=None, should_stop=None, warm_start=None):
+        seen.append(warm_start is not None)
+        if warm_start is not None:
+            raise ValueError("warm start: expected a plan")
+        return {"status": "optimal", "iterations": 3}
+
+    msgs = []
+    run_job(default_scenario().to_dict(), None, msgs.append, lambda: False, solve, warm_start={"t": []})
+    assert seen == [True, False]
+    assert msgs[-1][0] == "done" and msgs[-1][1]["warm_start"] is False
+
+
+@pytest.mark.slow
+def test_a_small_goal_edit_re_solves_warm_in_fewer_iterations_through_the_process_worker():
+    with running_app("process") as app:
+        assert app.open_path(str(ROOT / "examples" / "jump.json"))
+        x0 = app.doc.final.position[0]
+        assert app.start_solve()
+        assert pump(app.root, until=lambda: app.state is AppState.DONE, timeout=120)
+        cold = app.doc.plan.result
+        assert cold["status"] == "optimal" and cold["warm_start"] is False, app.outcome
+        type_in(app.motion_form.fields["final.px"], f"{x0 + 0.1:g}")
+        assert app.start_solve()
+        assert pump(app.root, until=lambda: app.state is AppState.DONE, timeout=120)
+        warm = app.doc.plan.result
+        assert warm["warm_start"] is True and warm["status"] in ("optimal", "acceptable"), app.outcome
+        assert app.doc.plan_current
+        assert warm["iterations"] < cold["iterations"]
+        assert "Warm start" in app.outcome
+
+
+# Live mode --------------------------------------------------------------------------------
+
+def test_live_mode_two_quick_edits_make_one_current_plan_for_the_last(fake_app):
+    app, live = fake_app, fake_app.solve_panel.live
+    live.button.invoke()
+    assert live.on
+    type_in(app.motion_form.fields["final.px"], "2.3")
+    type_in(app.motion_form.fields["final.px"], "2.6")
+    assert pump(app.root, until=lambda: idle(app) and app.doc.plan_current, timeout=30)
+    calls = app.fake.calls
+    assert calls[-1][0] == 2.6 and not calls[-1][2]
+    # Normally one solve; on a stalled machine the first may have started, then it was cancelled.
+    assert all(c[2] for c in calls[:-1]), calls
+    assert app.doc.plan.result["scenario"]["final"]["position"][0] == 2.6
+    # The next edit re-solves warm from that plan; the orientation fields count too.
+    n = len(calls)
+    type_in(app.motion_form.fields["final.ez"], "10")
+    assert pump(app.root, until=lambda: len(calls) > n and idle(app) and app.doc.plan_current, timeout=30)
+    assert calls[-1][1] is True and app.doc.plan.result["warm_start"] is True
+
+
+def test_live_mode_cancels_a_stale_solve_and_keeps_only_the_current_plan(fake_app):
+    app, live = fake_app, fake_app.solve_panel.live
+    app.fake.steps, app.fake.pause = 400, 0.05  # 20 s unless cancelled
+    live.set(True)
+    type_in(app.motion_form.fields["final.px"], "2.3")
+    assert pump(app.root, until=lambda: app.state is AppState.SOLVING, timeout=30)
+    app.fake.steps = 4
+    type_in(app.motion_form.fields["final.px"], "2.7")
+    assert app.state is AppState.CANCELLING  # cancelled at once, not at the end of the quiet time
+    assert pump(app.root, until=lambda: idle(app) and app.doc.plan_current, timeout=30)
+    assert [c[0] for c in app.fake.calls] == [2.3, 2.7]
+    assert app.fake.calls[0][2] is True and app.fake.calls[1][2] is False
+    assert live.starts == 2
+
+
+def test_live_mode_off_does_not_solve(fake_app):
+    app = fake_app
+    type_in(app.motion_form.fields["final.px"], "2.3")
+    pump(app.root, 0.8)
+    assert app.fake.calls == [] and app.state is not AppState.SOLVING
