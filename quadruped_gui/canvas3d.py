@@ -66,6 +66,7 @@ class Canvas3D:
         self._drag = None
         self._size = (width, height)
         self.frame_times: list[float] = []
+        self.after_draw: list = []  # fn(width, height) px, run after each draw (overlays of canvas items)
         self._bind()
 
     # Public API ------------------------------------------------------------------------
@@ -197,6 +198,8 @@ class Canvas3D:
                      for p in prims]
         order = paint_order(prims, depth, above)
         self._sync(prims, uv, depth, order)
+        for fn in self.after_draw:
+            fn(w, h)
         hover = [(uv[pr.idx[0]], pts[pr.idx[0]], pr.label) for pr in prims if pr.label]
         self._hover_pts = hover
         dt = time.perf_counter() - t0

@@ -264,10 +264,12 @@ class Document:
     def set_model(self, model: Model, label: str = "model") -> bool:
         return self._edit(label, replace(self._state, model=model))
 
-    def set_pose(self, which: str, pose: Pose) -> bool:
+    def set_pose(self, which: str, pose: Pose, merge=None, label: str | None = None) -> bool:
+        """A new initial or final pose; edits with the same ``merge`` key join one step
+        (one goal drag in the 3D view)."""
         if which not in ("initial", "final"):
             raise ValueError(which)
-        return self._edit(f"{which} pose", replace(self._state, **{which: pose}))
+        return self._edit(label or f"{which} pose", replace(self._state, **{which: pose}), merge)
 
     def set_setting(self, key: str, value) -> bool:
         setting = SETTINGS_BY_KEY[key]

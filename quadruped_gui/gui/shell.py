@@ -67,6 +67,7 @@ MOUSE = (
     ("3D view: wheel", "zoom about the pointer"),
     ("3D view: double right-click", "reset the view"),
     ("3D view: hover a point", "its world coordinates"),
+    ("3D view: drag the goal marker, or Shift+left drag", "move the goal on the ground (live mode re-solves)"),
     ("grid: left click", "toggle a cell"),
     ("grid: right drag", "paint contact (or swing) on every cell crossed"),
     ("grid: middle click", "switch painting between contact and swing"),

@@ -20,10 +20,11 @@ from ..scenario import Pose
 from ..scene3d import RobotPose
 from ..srbd import Model
 from .document import Document
+from .goal_marker import GoalMarker
 from .widgets import ERROR_COLOUR, Tooltip
 
 HINT = ("left-drag rotates · right-drag pans · wheel zooms · double right-click resets · "
-        "hover a point for its coordinates")
+        "drag the goal marker (or Shift+drag) to move the goal · hover a point for its coordinates")
 
 
 def fitted_ranges(points: np.ndarray) -> tuple[float, float, float]:
@@ -97,6 +98,8 @@ class ViewPanel:
         self.replaying = False
         self._preview = {"initial": doc.initial, "final": doc.final}
         self._preview_model: Model | None = None
+        self.goal_marker = GoalMarker(self.canvas3d, doc, goal=lambda: self._preview["final"],
+                                      toggles=self.overlays)
         doc.subscribe(self._changed)
         self.fit_ranges(shrink=True)
         self.show_preview()

@@ -179,3 +179,80 @@ def test_live_mode_off_does_not_solve(fake_app):
     type_in(app.motion_form.fields["final.px"], "2.3")
     pump(app.root, 0.8)
     assert app.fake.calls == [] and app.state is not AppState.SOLVING
+
+
+# Goal marker ------------------------------------------------------------------------------
+
+BUTTON1_MASK, SHIFT_MASK = 0x100, 0x0001
+
+
+def left_drag(canvas, a, b, shift=False, steps=4):
+    extra = SHIFT_MASK if shift else 0
+    canvas.event_generate("<ButtonPress-1>", x=int(round(a[0])), y=int(round(a[1])), state=extra)
+    for s in np.linspace(0.0, 1.0, steps + 1)[1:]:
+        p = (1 - s) * np.asarray(a, float) + s * np.asarray(b, float)
+        canvas.event_generate("<Motion>", x=int(round(p[0])), y=int(round(p[1])), state=BUTTON1_MASK | extra)
+    canvas.event_generate("<ButtonRelease-1>", x=int(round(b[0])), y=int(round(b[1])), state=BUTTON1_MASK | extra)
+
+
+def ground_tolerance(cv, at) -> float:
+    """Metres per screen pixel near ``at`` on the ground (rounding of event coordinates)."""
+    u0 = np.array(cv.screen_of(at))
+    du = np.array(cv.screen_of(np.asarray(at) + [0.01, 0.0, 0.0])) - u0
+    dv = np.array(cv.screen_of(np.asarray(at) + [0.0, 0.01, 0.0])) - u0
+    return 0.01 / min(np.linalg.norm(du), np.linalg.norm(dv)) + 1e-3
+
+
+def test_dragging_the_goal_marker_moves_the_goal_on_the_ground_as_one_undo_step(fake_app):
+    app, doc = fake_app, fake_app.doc
+    cv = app.view.canvas3d
+    cv.draw()
+    before = doc.final
+    view_before = cv.view
+    x, y, z = before.position
+    start = cv.screen_of((x, y, 0.0))
+    goal = (x + 0.5, y + 0.3, 0.0)
+    end = cv.screen_of(goal)
+    left_drag(cv.canvas, start, end)
+    pump(app.root)
+    tol = 2 * ground_tolerance(cv, goal)  # both ends rounded to whole pixels
+    assert abs(doc.final.position[0] - goal[0]) < tol and abs(doc.final.position[1] - goal[1]) < tol
+    assert doc.final.position[2] == z and doc.final.euler_zyx_deg == before.euler_zyx_deg
+    assert cv.view == view_before  # the drag moved the goal, not the view
+    assert app.edit_menu.entrycget(0, "label") == "Undo goal position"
+    assert app.motion_form.fields["final.px"].var.get() == f"{doc.final.position[0]:g}"
+    # The marker is drawn where the goal now is.
+    ring = app.view.goal_marker._ring_uv
+    assert np.allclose(ring.mean(axis=0)[:2], cv.screen_of((doc.final.position[0], doc.final.position[1], 0)),
+                       atol=8)
+    app.undo()  # the whole drag at once
+    assert doc.final == before and doc.undo_label is None
+    # Shift+drag from anywhere on the ground moves the goal by the pointer's ground motion.
+    a, b = (3.0, 2.0, 0.0), (2.8, 2.4, 0.0)
+    left_drag(cv.canvas, cv.screen_of(a), cv.screen_of(b), shift=True)
+    pump(app.root)
+    tol = 2 * ground_tolerance(cv, b)
+    assert abs(doc.final.position[0] - (x - 0.2)) < tol and abs(doc.final.position[1] - (y + 0.4)) < tol
+    assert app.edit_menu.entrycget(0, "label") == "Undo goal position"
+    app.undo()
+    assert doc.final == before
+    # A plain left drag elsewhere still rotates the view.
+    left_drag(cv.canvas, cv.screen_of(a), cv.screen_of(b))
+    pump(app.root)
+    assert doc.final == before and cv.view != view_before
+
+
+def test_a_goal_drag_in_live_mode_re_solves_once_for_where_it_ends(fake_app):
+    app, doc = fake_app, fake_app.doc
+    cv = app.view.canvas3d
+    cv.draw()
+    app.solve_panel.live.set(True)
+    x, y, _ = doc.final.position
+    left_drag(cv.canvas, cv.screen_of((x, y, 0.0)), cv.screen_of((x + 0.4, y - 0.2, 0.0)), steps=8)
+    assert pump(app.root, until=lambda: idle(app) and doc.plan_current, timeout=30)
+    calls = app.fake.calls
+    assert abs(calls[-1][0] - doc.final.position[0]) < 1e-12 and not calls[-1][2]
+    assert all(c[2] for c in calls[:-1])
+    # Both ends of the drag are rounded to whole pixels.
+    tol = 2 * ground_tolerance(cv, (x + 0.4, y - 0.2, 0.0))
+    assert abs(doc.plan.result["scenario"]["final"]["position"][0] - (x + 0.4)) < tol
