@@ -80,8 +80,8 @@ def _inside(poly: np.ndarray, u: float, v: float) -> bool:
 
 class GoalMarker:
     """The marker on ``canvas3d`` (a ``Canvas3D``) for ``doc``'s goal; ``goal()`` gives
-    the pose to draw (the one being typed, else the document's). A "goal" toggle goes
-    in ``toggles`` (a frame) when given."""
+    the pose to draw (the one being typed, else the document's). It shows with the
+    robots; a "goal" toggle of its own goes in ``toggles`` (a frame) when given."""
 
     def __init__(self, canvas3d, doc: Document, goal: Callable[[], Pose] | None = None, toggles=None):
         self.cv, self.doc = canvas3d, doc
@@ -106,6 +106,11 @@ class GoalMarker:
         c.bind_class(self._tag, "<ButtonRelease-1>", self._release)
 
     @property
+    def visible(self) -> bool:
+        """Shown with the robots (the view's "robot" toggle) unless its own toggle is off."""
+        return bool(self.visible_var.get()) and bool(self.cv.show_robot)
+
+    @property
     def dragging(self) -> bool:
         return self._drag is not None
 
@@ -113,9 +118,10 @@ class GoalMarker:
     def draw(self, width: int, height: int) -> None:
         """Draw (or move) the marker for the current view; raised over the scene."""
         c = self.cv.canvas
-        if not self.visible_var.get() or self.cv.view is None:
+        if not self.visible or self.cv.view is None:
             for item in self._items.values():
-                c.itemconfigure(item, state="hidden")
+                c.delete(item)
+            self._items.clear()
             self._ring_uv = self._centre_uv = None
             return
         pts = marker_points(self.goal().position)
@@ -161,7 +167,7 @@ class GoalMarker:
         return ground_point(self.cv.view.matrix(w, h), u, v, 0.0)
 
     def _press(self, event):
-        if not self.visible_var.get() or not (event.state & SHIFT_MASK or self.hit(event.x, event.y)):
+        if not self.visible or not (event.state & SHIFT_MASK or self.hit(event.x, event.y)):
             return None  # the view's own left-drag (rotate)
         p0 = self._ground(event.x, event.y)
         if p0 is None:

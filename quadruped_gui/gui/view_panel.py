@@ -98,8 +98,7 @@ class ViewPanel:
         self.replaying = False
         self._preview = {"initial": doc.initial, "final": doc.final}
         self._preview_model: Model | None = None
-        self.goal_marker = GoalMarker(self.canvas3d, doc, goal=lambda: self._preview["final"],
-                                      toggles=self.overlays)
+        self.goal_marker = GoalMarker(self.canvas3d, doc, goal=lambda: self._preview["final"])
         doc.subscribe(self._changed)
         self.fit_ranges(shrink=True)
         self.show_preview()
