@@ -3,7 +3,7 @@ or orientation field, a goal drag in the 3D view, an undo of one) re-solves by i
 
 The solve starts ``DEBOUNCE_MS`` after the last such edit (a run of quick edits makes
 one solve, for the last of them), warm from the latest plan (the solve panel's START
-does that unless "cold start" is ticked). A solve still running for an older edit is
+does that unless "cold" is ticked). A solve still running for an older edit is
 cancelled at once; the new one starts when the worker has stopped. A plan that
 arrives for an older edit is kept only as out of date (the document compares its
 scenario with the edited one), so the replay shows a plan as current only when it is

@@ -7,7 +7,7 @@ together with the scenario that was sent. A plan that no longer matches the edit
 scenario is announced here as out of date.
 
 START solves warm from the document's plan when there is one (it is mapped onto the
-edited scenario's knots; ``warm_start_source()``), unless "cold start" is ticked. The
+edited scenario's knots; ``warm_start_source()``), unless "cold" is ticked. The
 "live" toggle (``gui/live.py``) re-solves by itself after pose edits.
 """
 
@@ -56,13 +56,14 @@ class SolvePanel:
         self.start_button.pack(side="left", padx=(0, 4))
         Tooltip(self.start_button, "Solve the scenario as it stands (F5)")
         self.cancel_button = ttk.Button(buttons, text="Cancel", command=self.cancel)
-        self.cancel_button.pack(side="left", padx=(0, 12))
+        self.cancel_button.pack(side="left", padx=(0, 8))
         Tooltip(self.cancel_button, "Stop the solve (Esc)")
+        self.live = LiveMode(self, buttons)
         self.cold_var = tk.BooleanVar(value=False)
-        b = ttk.Checkbutton(buttons, text="cold start", variable=self.cold_var)
+        b = ttk.Checkbutton(buttons, text="cold", variable=self.cold_var)
         b.pack(side="left", padx=(0, 6))
         Tooltip(b, "Solve from the initial guess, not warm from the current (out-of-date) plan")
-        self.controls_row = buttons  # START, Cancel, cold start, live
+        self.controls_row = buttons  # START, Cancel, live, cold
         self.messages = MessageLine(f, lines=2, width=420)
         self.setting_vars: dict[str, tk.StringVar] = {}
         self.setting_fields: dict[str, Field] = {}
@@ -97,7 +98,6 @@ class SolvePanel:
         f.columnconfigure(0, weight=1)
         self.plot.bind("<Configure>", lambda e: self._draw_progress())
         doc.subscribe(self._changed)
-        self.live = LiveMode(self, buttons)
         self._update_controls()
 
     # State -----------------------------------------------------------------------------
@@ -197,7 +197,7 @@ class SolvePanel:
 
     def warm_start_source(self) -> dict | None:
         """The result dict START solves warm from: the document's plan (current or for
-        earlier edits) unless "cold start" is ticked or there is none."""
+        earlier edits) unless "cold" is ticked or there is none."""
         plan = self.doc.plan
         if self.cold_var.get() or plan is None or not isinstance(plan.result, dict):
             return None

@@ -24,7 +24,7 @@ from .goal_marker import GoalMarker
 from .widgets import ERROR_COLOUR, Tooltip
 
 HINT = ("left-drag rotates · right-drag pans · wheel zooms · double right-click resets · "
-        "drag the goal marker (or Shift+drag) to move the goal · hover a point for its coordinates")
+        "drag the goal ring to move it")
 
 
 def fitted_ranges(points: np.ndarray) -> tuple[float, float, float]:
