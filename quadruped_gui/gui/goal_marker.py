@@ -93,6 +93,7 @@ class GoalMarker:
             b.pack(side="left", padx=(0, 3))
             Tooltip(b, "The goal marker: drag it (or Shift+drag anywhere) to move the goal on the ground")
         self._items: dict[str, int] = {}
+        self._drawn: dict[int, tuple | None] = {}  # item → (coords, style) last set
         self._ring_uv: np.ndarray | None = None
         self._centre_uv: tuple | None = None
         self._drag: dict | None = None
@@ -122,29 +123,36 @@ class GoalMarker:
             for item in self._items.values():
                 c.delete(item)
             self._items.clear()
+            self._drawn.clear()
             self._ring_uv = self._centre_uv = None
             return
         pts = marker_points(self.goal().position)
-        matrix = self.cv.view.matrix(width, height)
         width_px = 3 if self._drag is not None else 2
-        shapes = {"ring": (pts["ring"], {"fill": COLOUR, "width": width_px}),
-                  "cross1": (pts["cross"][:2], {"fill": COLOUR, "width": 1}),
-                  "cross2": (pts["cross"][2:], {"fill": COLOUR, "width": 1}),
-                  "stem": (pts["stem"], {"fill": COLOUR, "width": 1, "dash": (3, 3)})}
+        shapes = (("ring", 0, len(pts["ring"]), {"fill": COLOUR, "width": width_px}),
+                  ("cross1", 0, 2, {"fill": COLOUR, "width": 1}),
+                  ("cross2", 2, 4, {"fill": COLOUR, "width": 1}),
+                  ("stem", 0, 2, {"fill": COLOUR, "width": 1, "dash": (3, 3)}))
+        world = np.vstack([pts["ring"], pts["cross"], pts["stem"]])  # one projection for all
+        offsets = {"ring": 0, "cross1": len(pts["ring"]), "cross2": len(pts["ring"]),
+                   "stem": len(pts["ring"]) + 4}
+        uv_all, _ = project(self.cv.view.matrix(width, height), world)
         self._ring_uv = self._centre_uv = None
-        for name, (world, style) in shapes.items():
-            uv, _ = project(matrix, world)
+        for name, a, b, style in shapes:
+            uv = uv_all[offsets[name] + a:offsets[name] + b]
             item = self._items.get(name)
             if not np.all(np.isfinite(uv)):
                 if item is not None:
                     c.itemconfigure(item, state="hidden")
+                    self._drawn[item] = None
                 continue
-            coords = [round(float(a), 1) for a in uv.ravel()]
+            coords = tuple(round(float(v), 1) for v in uv.ravel())
             if item is None:
                 item = self._items[name] = c.create_line(*coords, tags=(TAG,), **style)
-            else:
+                self._drawn[item] = (coords, style)
+            elif self._drawn.get(item) != (coords, style):
                 c.coords(item, *coords)
                 c.itemconfigure(item, state="normal", **style)
+                self._drawn[item] = (coords, style)
             if name == "ring":
                 self._ring_uv = uv
             if name == "stem":
