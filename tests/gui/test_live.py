@@ -152,6 +152,7 @@ def test_live_mode_two_quick_edits_make_one_current_plan_for_the_last(fake_app):
     # Normally one solve; on a stalled machine the first may have started, then it was cancelled.
     assert all(c[2] for c in calls[:-1]), calls
     assert app.doc.plan.result["scenario"]["final"]["position"][0] == 2.6
+    assert app.replay_bar.can_play and app.replay_bar.active  # the replay shows the new plan
     # The next edit re-solves warm from that plan; the orientation fields count too.
     n = len(calls)
     type_in(app.motion_form.fields["final.ez"], "10")
