@@ -26,13 +26,14 @@ from ..scene3d import DEFAULT_FORCE_SCALE_BW, OVERLAYS, RobotPose, force_scale_t
 from ..srbd import Model
 from .background import plan_validated
 from .document import Document
+from .goal_marker import GoalMarker
 from .widgets import ERROR_COLOUR, Tooltip
 
 OVERLAY_LABELS = {"forces": "force arrows", "pyramids": "friction pyramids", "support": "support polygon",
                   "com": "CoM ground projection", "swing": "swing-foot paths",
                   "ghost": "ghost of the previous plan"}
 HINT = ("left-drag rotates · right-drag pans · wheel zooms · double right-click resets · "
-        "hover a point for its coordinates")
+        "drag the goal ring to move it")
 
 
 def fitted_ranges(points: np.ndarray) -> tuple[float, float, float]:
@@ -118,6 +119,7 @@ class ViewPanel:
         self._t: float | None = None  # the time of the frame shown
         self._preview = {"initial": doc.initial, "final": doc.final}
         self._preview_model: Model | None = None
+        self.goal_marker = GoalMarker(self.canvas3d, doc, goal=lambda: self._preview["final"])
         doc.subscribe(self._changed)
         self.fit_ranges(shrink=True)
         self.show_preview()
