@@ -372,3 +372,20 @@ def test_accurate_transcription_matches_rk4_and_passes_check_against_its_own_sch
     d["transcription"] = "accurate"
     d["mid"][3][4] += 0.01
     assert "dynamics" in check_result(validate_result(d)).violated
+
+
+@pytest.mark.slow
+def test_accurate_bound_between_standing_phases_converges_and_matches_rk4():
+    # A bound (hind pair, flight, front pair) between two phases on all four feet: the
+    # accurate plan converges and is physical.  (A bound that starts at rest on the hind
+    # feet alone, the CoM 0.34 m ahead of them, has no such plan: BENCHMARKS.md.)
+    scn = make_scenario(total_time=3.0, cycle_period=1.0, gait_period=0.25, dt=0.05,
+                        presets=["all C", "run", "all C"], goal=(3.0, 1.0, 0.42), name="bound")
+    opts = SolveOptions(transcription="accurate")
+    r = solve(scn, opts)
+    assert r.status == "optimal", r.message
+    d = json.loads(json.dumps(result_to_dict(scn, r, opts)))
+    rep = check_result(validate_result(d))
+    assert rep.passed and rep.transcription == "accurate", rep.lines()
+    assert rep.pos_defect.max() <= 1e-3 and rep.rot_defect_deg.max() <= 0.1 and rep.rate_defect.max() <= 0.01
+    assert not scn.grid.knot_contacts()[20:40].all(axis=1).any()  # the middle second is a real bound
