@@ -3,6 +3,7 @@
     python benchmarks/bench_fidelity.py              # examples + other scenarios, 3 repeats, + 20 s trot
     python benchmarks/bench_fidelity.py --repeats 1 --no-long
     python benchmarks/bench_fidelity.py --swing      # only: the examples with swing_height 0.06 m
+    python benchmarks/bench_fidelity.py --no-long --only bound --only "turn in place"   # the examples + those rows
 
 For every scenario both transcriptions are solved (default settings otherwise), one
 after the other in the same process, ``--repeats`` times each; times are medians and
@@ -42,6 +43,10 @@ MORE = [
     lambda: _scn("pitched and rolled goal (0°, 12°, 10°), trot", 2, 1, 0.25, 0.05, ["trot"] * 2, (1, 1, 0.42),
                  (1.3, 1, 0.40), goal_euler=(0, 12, 10)),
     lambda: _scn("bound 1.5 m at dt 0.1", 2, 1, 0.1, 0.1, ["run"] * 2, (1, 1, 0.42), (2.5, 1, 0.42)),
+    # The bounds above start at rest on the hind feet alone (and end on the front feet);
+    # this one bounds for its middle second between two seconds on all four feet.
+    lambda: _scn("bound 2 m between standing phases", 3, 1, 0.25, 0.05, ["all C", "run", "all C"],
+                 (1, 1, 0.42), (3, 1, 0.42)),
 ]
 
 
@@ -68,13 +73,14 @@ def row(scn, repeats: int) -> str:
     return f"| {scn.name} | {scn.timing.n_knots} | {scn.timing.dt:g} | " + " | ".join(cells) + f" | {ratio:.2f} |"
 
 
-def table(repeats: int):
+def table(repeats: int, only: list[str] | None = None):
     print(f"### Euler vs accurate (default settings; median of {repeats} solves each, in one run)\n")
     print("| scenario | K | dt | Euler iterations | Euler s | Euler mm | Euler ° | Euler rad/s "
           "| accurate iterations | accurate s | accurate mm | accurate ° | accurate rad/s | time ratio |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for scn, _kind in scenarios():
-        print(row(scn, repeats), flush=True)
+    for scn, kind in scenarios():
+        if only is None or kind == "example" or any(w.lower() in scn.name.lower() for w in only):
+            print(row(scn, repeats), flush=True)
     print()
 
 
@@ -135,11 +141,13 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--no-long", action="store_true")
     ap.add_argument("--swing", action="store_true")
+    ap.add_argument("--only", action="append", metavar="WORDS",
+                    help="besides the examples, only the scenarios whose name contains WORDS (repeatable)")
     args = ap.parse_args()
     if args.swing:
         table_swing()
         return
-    table(args.repeats)
+    table(args.repeats, args.only)
     if not args.no_long:
         table_long()
 
