@@ -55,6 +55,18 @@ def test_flight_hint_when_the_violation_is_in_the_air():
     assert "flight" not in hints(nlp, {"knot": 0, "group": "dynamics"})
 
 
+def test_hint_names_a_start_at_rest_on_the_hind_feet_alone():
+    # a bound from rest: 0.5 s on the hind feet only, the CoM 0.34 m ahead of them
+    bound = QuadrupedNLP(make_scenario(total_time=2.0, cycle_period=1.0, presets=["run", "run"], goal=(3, 1, 0.42)))
+    text = hints(bound, {"knot": 0, "group": "dynamics"})
+    assert "starts at rest on LH/RH alone for 0.50 s with the CoM 0.34 m from the line of those feet" in text
+    assert "'all C'" in text
+    # the same bound between standing phases, and a trot (diagonal support through the CoM): no such hint
+    for scn in (make_scenario(total_time=3.0, cycle_period=1.0, presets=["all C", "run", "all C"], goal=(3, 1, 0.42)),
+                make_scenario(total_time=1.0, presets=["trot", "trot"])):
+        assert "at rest on" not in hints(QuadrupedNLP(scn), {"knot": 0, "group": "dynamics"})
+
+
 def test_summary_names_the_place_and_the_hint():
     f = {"group": "dynamics", "t": 1.2, "knot": 24, "leg": None, "value": 0.28, "unit": "m/s",
          "hint": "the goal is far"}

@@ -4,8 +4,8 @@
 largest unscaled violation and, inside it, the row: the time (s), the leg if the row
 belongs to one, and the size with its unit.  ``hints(nlp, failure)`` adds a sentence
 where a simple bound explains the failure: the distance the feet boxes let the body
-travel against the distance asked, or a flight (no foot on the ground) around the
-failing time.
+travel against the distance asked, a flight (no foot on the ground) around the
+failing time, or a start or end at rest on one or two feet beside the CoM.
 """
 
 from __future__ import annotations
@@ -83,6 +83,43 @@ def _flights(contact: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
+def _segment_distance(c: np.ndarray, pts: np.ndarray) -> float:
+    """Horizontal distance (m) from the point ``c`` (2,) to the segment (or point) ``pts`` (1 or 2, 2)."""
+    a, b = pts[0], pts[-1]
+    ab = b - a
+    s = 0.0 if not ab.any() else float(np.clip((c - a) @ ab / (ab @ ab), 0.0, 1.0))
+    return float(np.linalg.norm(c - a - s * ab))
+
+
+def _side_stances(nlp) -> list[str]:
+    """At the start and at the end (where the body is at rest), the phrases for a support of
+    one or two feet at the nominal stance whose line passes a distance ``d`` (m) beside the
+    CoM for ``T`` (s): as an inverted pendulum of the stance height ``h`` the CoM drifts
+    ``d cosh(T / sqrt(h/g))`` off those feet, named when that exceeds 2.5 h (measured: the
+    bounds that start on the hind feet, 1.2–1.9 m, have no accurate plan; pace, 0.84 m,
+    and trot_run's end, 0.75 m, solve)."""
+    contact, model, dt, sc = nlp.contact, nlp.model, nlp.dt, nlp.scenario
+    t_tip = float(np.sqrt(model.stand_height / model.gravity))
+    out = []
+    for where, k, pos, quat, order in (("starts", 0, sc.initial.position, nlp.q_start, contact),
+                                       ("ends", len(contact) - 1, sc.final.position, nlp.q_goal, contact[::-1])):
+        on = contact[k]
+        if not 1 <= on.sum() <= 2:
+            continue
+        run = int(np.argmax(~(order == on).all(axis=1))) or len(order)  # knots with this support
+        feet = model.stance(pos, quat)[on][:, :2]
+        d = _segment_distance(np.asarray(pos, float)[:2], feet)
+        drift = d * float(np.cosh(run * dt / t_tip))
+        if drift > 2.5 * model.stand_height:
+            names = "/".join(LEGS[i] for i in np.flatnonzero(on))
+            out.append(f"the motion {where} at rest on {names} alone for {run * dt:.2f} s with the CoM "
+                       f"{d:.2f} m from the line of those feet: gravity tips the body about them (left alone "
+                       f"it would drift {drift:.1f} m off them in that time); let it "
+                       f"{'start' if where == 'starts' else 'end'} on feet around the CoM (e.g. an 'all C' "
+                       f"cycle) or on a shorter phase")
+    return out
+
+
 def hints(nlp, failure: dict) -> str:
     """A sentence (or "") on a simple bound that explains the failure."""
     sc, model, dt = nlp.scenario, nlp.model, nlp.dt
@@ -108,4 +145,5 @@ def hints(nlp, failure: dict) -> str:
                        f"t = {k0 * dt:.2f} s): in the air the body only follows its take-off momentum, so it must "
                        f"leave the ground at {model.gravity * t_air / 2:.2f} m/s upwards; a shorter flight is easier")
             break
+    out.extend(_side_stances(nlp))
     return "; ".join(out)
