@@ -91,6 +91,17 @@ def run_until(root, cond, timeout: float) -> bool:
     return result["ok"]
 
 
+def wait_for_window(name: str = "quadruped-gui", timeout: float = 20.0) -> None:
+    """Return once a visible window of that name is mapped. Polls every 20 ms: xdotool's
+    own ``--sync`` sleeps 0.5 s between tries, which rounded start-ups up by up to 0.5 s."""
+    deadline = time.perf_counter() + timeout
+    while subprocess.run(["xdotool", "search", "--onlyvisible", "--name", name],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode != 0:
+        if time.perf_counter() > deadline:
+            raise TimeoutError(f"no visible window {name!r} within {timeout:g} s")
+        time.sleep(0.02)
+
+
 def measure_startup(runs: int = 3) -> list[float]:
     """Seconds from the command to a visible window, ``python -m quadruped_gui``."""
     if shutil.which("xdotool") is None:
@@ -101,8 +112,7 @@ def measure_startup(runs: int = 3) -> list[float]:
         proc = subprocess.Popen([sys.executable, "-m", "quadruped_gui"], cwd=ROOT,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
-            subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "quadruped-gui"],
-                           timeout=20, check=True, stdout=subprocess.DEVNULL)
+            wait_for_window()
             times.append(time.perf_counter() - t0)
         finally:
             proc.terminate()

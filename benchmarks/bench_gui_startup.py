@@ -19,6 +19,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))  # xdisplay.py
+from bench_gui import wait_for_window  # noqa: E402  (this folder is first on sys.path)
 
 
 def main() -> int:
@@ -38,8 +39,7 @@ def main() -> int:
                 p = subprocess.Popen([sys.executable, "-m", "quadruped_gui"], cwd=tree,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
                 try:
-                    subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", "quadruped-gui"],
-                                   timeout=20, check=True, stdout=subprocess.DEVNULL)
+                    wait_for_window()
                     res[tree].append(time.perf_counter() - t0)
                 finally:
                     p.terminate()
