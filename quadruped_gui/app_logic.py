@@ -22,6 +22,7 @@ import numpy as np
 
 from .errors import InputError
 from .gait import Timing, offered_cycle_periods, offered_dts, offered_gait_periods
+from .model_fields import check_number, number_from_text
 from .srbd import FEET, P, Q, slerp
 from .swing import swing_arc
 from .trajopt import summary_message
@@ -153,22 +154,7 @@ def outcome_text(result: dict) -> str:
 def parse_number(label: str, text: str, *, lo: float | None = None, hi: float | None = None,
                  positive: bool = False) -> float:
     """A finite float from an entry's text, else ``InputError`` saying why."""
-    s = str(text).strip().replace(",", ".") if text is not None else ""
-    if not s:
-        raise InputError(f"{label}: enter a number")
-    try:
-        x = float(s)
-    except ValueError:
-        raise InputError(f"{label}: {text!r} is not a number") from None
-    if not math.isfinite(x):
-        raise InputError(f"{label}: must be finite")
-    if positive and x <= 0.0:
-        raise InputError(f"{label}: must be positive, got {x:g}")
-    if lo is not None and x < lo:
-        raise InputError(f"{label}: must be at least {lo:g}, got {x:g}")
-    if hi is not None and x > hi:
-        raise InputError(f"{label}: must be at most {hi:g}, got {x:g}")
-    return x
+    return check_number(label, number_from_text(label, text), lo=lo, hi=hi, positive=positive)
 
 
 def fmt(x: float) -> str:

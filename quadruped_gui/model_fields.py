@@ -24,6 +24,33 @@ from .errors import InputError
 from .srbd import Model
 
 
+def number_from_text(label: str, text) -> float:
+    """The number typed in an entry (comma or point as decimal mark), else ``InputError``
+    naming ``label``."""
+    s = str(text).strip().replace(",", ".") if text is not None else ""
+    if not s:
+        raise InputError(f"{label}: enter a number")
+    try:
+        return float(s)
+    except ValueError:
+        raise InputError(f"{label}: {text!r} is not a number") from None
+
+
+def check_number(name: str, x: float, *, lo: float | None = None, hi: float | None = None,
+                 positive: bool = False) -> float:
+    """``x`` if finite and within the bounds (``lo``/``hi`` inclusive, ``positive`` > 0),
+    else ``InputError`` naming ``name``."""
+    if not math.isfinite(x):
+        raise InputError(f"{name}: must be finite, got {x!r}")
+    if positive and x <= 0.0:
+        raise InputError(f"{name}: must be positive, got {x:g}")
+    if lo is not None and x < lo:
+        raise InputError(f"{name}: must be at least {lo:g}, got {x:g}")
+    if hi is not None and x > hi:
+        raise InputError(f"{name}: must be at most {hi:g}, got {x:g}")
+    return x
+
+
 @dataclass(frozen=True)
 class ModelField:
     """One number of the model. ``lo``/``hi`` inclusive bounds, ``positive`` means > 0;
@@ -66,27 +93,11 @@ class ModelField:
         name = self.label if name is None else name
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise InputError(f"{name}: expected a number, got {value!r}")
-        x = float(value)
-        if not math.isfinite(x):
-            raise InputError(f"{name}: must be finite, got {value!r}")
-        if self.positive and x <= 0.0:
-            raise InputError(f"{name}: must be positive, got {x:g}")
-        if self.lo is not None and x < self.lo:
-            raise InputError(f"{name}: must be at least {self.lo:g}, got {x:g}")
-        if self.hi is not None and x > self.hi:
-            raise InputError(f"{name}: must be at most {self.hi:g}, got {x:g}")
-        return x
+        return check_number(name, float(value), lo=self.lo, hi=self.hi, positive=self.positive)
 
     def parse(self, text: str) -> float:
         """A value typed in the form (comma or point as decimal mark); errors name the label."""
-        s = str(text).strip().replace(",", ".") if text is not None else ""
-        if not s:
-            raise InputError(f"{self.label}: enter a number")
-        try:
-            x = float(s)
-        except ValueError:
-            raise InputError(f"{self.label}: {text!r} is not a number") from None
-        return self.check(x)
+        return self.check(number_from_text(self.label, text))
 
     def show(self, value: float) -> str:
         """The text the form shows (rounded to ``digits`` significant digits)."""
