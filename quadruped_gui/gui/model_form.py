@@ -11,7 +11,7 @@ from ..errors import InputError
 from ..model_fields import MODEL_FIELDS, model_from_values, model_values
 from ..srbd import LEGS, Model
 from .document import Document
-from .widgets import INFO_COLOUR, Field, MessageLine
+from .widgets import INFO_COLOUR, Field, MessageLine, commit_fields
 
 
 class ModelForm:
@@ -88,11 +88,7 @@ class ModelForm:
         self.on_preview(model)
 
     def commit_all(self) -> bool:
-        ok = True
-        for f in self.fields.values():
-            if f.dirty:
-                ok = f.commit() and ok
-        return ok
+        return commit_fields(self.fields.values())
 
     def adjust_inertia(self) -> None:
         """"adjust I": the inertia of a uniform box of the current mass and size."""

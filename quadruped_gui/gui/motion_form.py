@@ -13,7 +13,7 @@ from ..errors import InputError
 from ..gait import TOTAL_TIMES, Timing
 from ..scenario import Pose
 from .document import Document
-from .widgets import INFO_COLOUR, Field, MessageLine
+from .widgets import INFO_COLOUR, Field, MessageLine, commit_fields
 
 TIMING_KEYS = (("total", "total time"), ("cycle", "cycle T"), ("gait", "gait T"), ("dt", "dt"))
 POSES = (("initial", "initial state"), ("final", "final state"))
@@ -155,8 +155,4 @@ class MotionForm:
         self.on_preview(which, pose)
 
     def commit_all(self) -> bool:
-        ok = True
-        for f in self.fields.values():
-            if f.dirty:
-                ok = f.commit() and ok
-        return ok
+        return commit_fields(self.fields.values())

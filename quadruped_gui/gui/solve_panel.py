@@ -27,7 +27,7 @@ from ..solver_settings import SOLVER_SETTINGS
 from ..trajopt import check_gait
 from .document import Document
 from .live import LiveMode
-from .widgets import STALE_COLOUR, Field, MessageLine, Tooltip
+from .widgets import STALE_COLOUR, Field, MessageLine, Tooltip, commit_fields
 
 log = logging.getLogger(__name__)
 
@@ -157,11 +157,7 @@ class SolvePanel:
         return None
 
     def commit_settings(self) -> bool:
-        ok = True
-        for f in self.setting_fields.values():
-            if f.dirty:
-                ok = f.commit() and ok
-        return ok
+        return commit_fields(self.setting_fields.values())
 
     def _update_controls(self) -> None:
         ctl = controls_for(self.session.state, self.doc.plan is not None)

@@ -111,6 +111,16 @@ class Field:
         return True
 
 
+def commit_fields(fields) -> bool:
+    """Commit every field whose text was edited; True when all were accepted (each
+    refused one keeps its error message)."""
+    ok = True
+    for f in fields:
+        if f.dirty:
+            ok = f.commit() and ok
+    return ok
+
+
 class Tooltip:
     """A small text shown while the pointer rests on a widget."""
 
