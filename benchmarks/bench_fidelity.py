@@ -18,9 +18,7 @@ process (time, iterations, peak resident memory).
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
-import subprocess
 import sys
 from pathlib import Path
 
@@ -28,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_solver import SMALL_ROBOT, VARIETY, _scn, examples, fidelity, trot  # noqa: E402
+from bench_solver import SMALL_ROBOT, VARIETY, _scn, examples, fidelity, long_table  # noqa: E402
 from quadruped_gui.trajopt import SolveOptions, solve  # noqa: E402
 
 HEAVY_ROBOT = {"mass": 60.0, "body_size": [1.2, 0.6, 0.2],
@@ -84,33 +82,9 @@ def table(repeats: int, only: list[str] | None = None):
     print()
 
 
-_CHILD = r"""
-import json, resource, sys
-sys.path.insert(0, sys.argv[1])
-from quadruped_gui.scenario import scenario_from_dict
-from quadruped_gui.trajopt import SolveOptions, solve
-scn = scenario_from_dict(json.loads(sys.argv[2]))
-r = solve(scn, SolveOptions(transcription=sys.argv[3]))
-print(json.dumps({"status": r.status, "iterations": r.iterations, "seconds": r.solve_seconds,
-                  "n": r.n_variables, "m": r.n_constraints, "viol": r.max_violation,
-                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
-"""
-
-
 def table_long():
-    print("### 20 s trot at dt = 0.01 (K = 2001), one solve each in a fresh process\n")
-    print("| transcription | variables | constraints | status | iterations | wall s | largest violation | peak memory MB |")
-    print("|---|---|---|---|---|---|---|---|")
-    for tr in ("euler", "accurate"):
-        p = subprocess.run([sys.executable, "-c", _CHILD, str(ROOT), json.dumps(trot(20.0, 0.01)), tr],
-                           capture_output=True, text=True)
-        if p.returncode != 0:
-            print(f"| {tr} | failed: {p.stderr.strip().splitlines()[-1]} |")
-            continue
-        d = json.loads(p.stdout.strip().splitlines()[-1])
-        print(f"| {tr} | {d['n']} | {d['m']} | {d['status']} | {d['iterations']} | {d['seconds']:.1f} | "
-              f"{d['viol']:.1e} | {d['peak_mb']:.0f} |", flush=True)
-    print()
+    long_table("20 s trot at dt = 0.01 (K = 2001), one solve each in a fresh process",
+               "transcription", ("euler", "accurate"))
 
 
 def table_swing(height: float = 0.06):

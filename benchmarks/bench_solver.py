@@ -204,27 +204,34 @@ sys.path.insert(0, sys.argv[1])
 from quadruped_gui.scenario import scenario_from_dict
 from quadruped_gui.trajopt import SolveOptions, solve
 scn = scenario_from_dict(json.loads(sys.argv[2]))
-r = solve(scn, SolveOptions(hessian=sys.argv[3]))
+r = solve(scn, SolveOptions(**json.loads(sys.argv[3])))
 print(json.dumps({"status": r.status, "iterations": r.iterations, "seconds": r.solve_seconds,
                   "n": r.n_variables, "m": r.n_constraints, "viol": r.max_violation,
                   "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
 
 
-def table_long():
-    print("### Scale: 20 s trot at dt = 0.01 (K = 2001), one solve each in a fresh process\n")
-    print("| hessian | variables | constraints | status | iterations | wall s | largest violation | peak memory MB |")
+def long_table(title: str, option: str, values) -> None:
+    """The 20 s trot at dt 0.01 solved once per value of one ``SolveOptions`` keyword,
+    each in a fresh process (so the peak memory is that solve's)."""
+    print(f"### {title}\n")
+    print(f"| {option} | variables | constraints | status | iterations | wall s | largest violation | peak memory MB |")
     print("|---|---|---|---|---|---|---|---|")
-    for hess in ("exact", "limited-memory"):
-        p = subprocess.run([sys.executable, "-c", _CHILD, str(ROOT), json.dumps(trot(20.0, 0.01)), hess],
-                           capture_output=True, text=True)
+    for value in values:
+        p = subprocess.run([sys.executable, "-c", _CHILD, str(ROOT), json.dumps(trot(20.0, 0.01)),
+                            json.dumps({option: value})], capture_output=True, text=True)
         if p.returncode != 0:
-            print(f"| {hess} | failed: {p.stderr.strip().splitlines()[-1]} |")
+            print(f"| {value} | failed: {p.stderr.strip().splitlines()[-1]} |")
             continue
         d = json.loads(p.stdout.strip().splitlines()[-1])
-        print(f"| {hess} | {d['n']} | {d['m']} | {d['status']} | {d['iterations']} | {d['seconds']:.1f} | "
+        print(f"| {value} | {d['n']} | {d['m']} | {d['status']} | {d['iterations']} | {d['seconds']:.1f} | "
               f"{d['viol']:.1e} | {d['peak_mb']:.0f} |", flush=True)
     print()
+
+
+def table_long():
+    long_table("Scale: 20 s trot at dt = 0.01 (K = 2001), one solve each in a fresh process",
+               "hessian", ("exact", "limited-memory"))
 
 
 def main():
