@@ -840,6 +840,10 @@ def test_start_small_solve_then_replay_and_open_the_result(process_app, tmp_path
     assert app.doc.plan is not first and np.allclose(app.doc.plan.trajectory.x, first.trajectory.x)
     assert app.doc.to_dict()["final"] == saved["scenario"]["final"]  # its scenario is in the editor
     assert app.doc.plan_current and not app.doc.modified
+    # The opened plan's RK4 check runs in a thread (timeline, report); let it end first,
+    # so the 0.4 s replay below does not share the GIL with it.
+    for bg in (app.timeline_panel.bg, app.report_panel.bg):
+        assert bg.wait(120), "a background job did not finish"
     rb = app.replay_bar
     rb.set_speed("very fast")
     rb.play(from_start=True)
