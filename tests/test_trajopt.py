@@ -389,3 +389,22 @@ def test_accurate_bound_between_standing_phases_converges_and_matches_rk4():
     assert rep.passed and rep.transcription == "accurate", rep.lines()
     assert rep.pos_defect.max() <= 1e-3 and rep.rot_defect_deg.max() <= 0.1 and rep.rate_defect.max() <= 0.01
     assert not scn.grid.knot_contacts()[20:40].all(axis=1).any()  # the middle second is a real bound
+
+
+def test_accurate_solve_skips_inertia_correction_refactorisations(tmp_path):
+    # With IPOPT's inertia test, the accurate jump refactorised the KKT matrix for an
+    # inertia correction in 13 of its 32 iterations (47 factorisations); the inertia-free
+    # curvature test takes one per iteration.  IPOPT's detailed log counts them.
+    import re
+
+    from builders import EXAMPLES
+    from quadruped_gui.scenario import load_scenario
+
+    scn = load_scenario(EXAMPLES / "jump.json")
+    log = tmp_path / "ipopt.log"
+    r = solve(scn, SolveOptions(transcription="accurate",
+                                extra_ipopt={"output_file": str(log), "file_print_level": 7}))
+    assert r.status == "optimal", r.message
+    trials = [int(n) for n in re.findall(r"trial factorizations performed: (\d+)", log.read_text())]
+    assert len(trials) >= r.iterations
+    assert sum(trials) <= r.iterations + 2, trials

@@ -465,6 +465,13 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
         # on the accurate problems that fallback cost iterations (pronk 1 m: 36 instead of
         # 21) and never saved any on the benchmark problems (BENCHMARKS.md).
         opts["adaptive_mu_globalization"] = "never-monotone-mode"
+        # The accurate rotation step's Hessian is indefinite often enough that IPOPT
+        # refactorised the KKT matrix for an inertia correction in a third of the
+        # iterations (jump: 47 factorisations in 32 iterations).  IPOPT's inertia-free
+        # curvature test (Chiang & Zavala; tolerance in its recommended range) accepts a
+        # direction of positive curvature without them: 684 → 510 factorisations over
+        # the benchmark's accurate solves, jump 26 in 26 iterations (BENCHMARKS.md).
+        opts["neg_curv_test_tol"] = 1e-12
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
         problem.add_option(k, v)
