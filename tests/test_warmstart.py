@@ -304,3 +304,59 @@ def test_warm_start_with_the_accurate_transcription(tmp_path):
     assert warm.status == "optimal" and warm.iterations < cold.iterations
     euler = solve(moved, warm_start=d)  # an accurate plan as the start of an Euler solve
     assert euler.status == "optimal"
+
+
+def _fresh_library(monkeypatch, value):
+    """Make ipopt_c look up its library again, with QUADRUPED_GUI_IPOPT_LIBRARY = value."""
+    if value is None:
+        monkeypatch.delenv(ipopt_c.LIBRARY_VARIABLE, raising=False)
+    else:
+        monkeypatch.setenv(ipopt_c.LIBRARY_VARIABLE, str(value))
+    monkeypatch.setattr(ipopt_c, "_LIB", None)
+    monkeypatch.setattr(ipopt_c, "_LIB_TRIED", False)
+    monkeypatch.setattr(ipopt_c, "_LIB_ERROR", None)
+
+
+@pytest.mark.parametrize("kind", ["missing", "not a library", "not ipopt"])
+def test_a_user_ipopt_library_that_cannot_be_used_is_an_error_naming_the_variable(monkeypatch, tmp_path, kind):
+    from quadruped_gui.errors import InputError
+
+    if kind == "missing":
+        path, why = tmp_path / "libipopt.so", "no such file"
+    elif kind == "not a library":
+        path, why = tmp_path / "libipopt.so", "cannot be loaded"
+        path.write_text("not a shared library")
+    else:  # a real shared library without IPOPT's C interface: Python's own _ctypes
+        import _ctypes
+
+        path, why = _ctypes.__file__, "not IPOPT's C library"
+    _fresh_library(monkeypatch, path)
+    scn = make_scenario(presets=["trot", "trot"])
+    with pytest.raises(InputError, match=f"QUADRUPED_GUI_IPOPT_LIBRARY={path}: .*{why}.*unset it"):
+        solve(scn)
+    monkeypatch.undo()  # the next test finds the wheel's library again
+    ipopt_c._LIB, ipopt_c._LIB_TRIED, ipopt_c._LIB_ERROR = None, False, None
+
+
+def test_a_user_ipopt_library_is_the_one_used(monkeypatch):
+    wheel = ipopt_c.library_path()
+    _fresh_library(monkeypatch, wheel)  # the wheel's own library, named explicitly
+    assert ipopt_c.user_library() == wheel and ipopt_c.available()
+    r = solve(make_scenario(presets=["trot", "trot"]))
+    assert r.status == "optimal", r.message
+    monkeypatch.undo()
+    ipopt_c._LIB, ipopt_c._LIB_TRIED, ipopt_c._LIB_ERROR = None, False, None
+
+
+def test_cli_names_a_bad_ipopt_library(tmp_path):
+    import subprocess
+    import sys
+
+    from builders import ROOT
+
+    env = {**__import__("os").environ, "QUADRUPED_GUI_IPOPT_LIBRARY": str(tmp_path / "nope.so")}
+    p = subprocess.run([sys.executable, "-m", "quadruped_gui", "solve", str(EXAMPLES / "jump.json"), "--quiet"],
+                       capture_output=True, text=True, cwd=ROOT, env=env, timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert "QUADRUPED_GUI_IPOPT_LIBRARY=" in p.stderr and "no such file" in p.stderr
+    assert "Traceback" not in p.stderr

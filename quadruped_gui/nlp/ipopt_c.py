@@ -11,6 +11,12 @@ IPOPT, MUMPS and BLAS as cyipopt's).  ``available()`` says whether it was found;
 ``trajopt.solve`` falls back to cyipopt when not, or when the environment variable
 ``QUADRUPED_GUI_CYIPOPT`` is set (to compare the two).
 
+``QUADRUPED_GUI_IPOPT_LIBRARY`` names another ``libipopt`` (3.14's C interface) to use
+instead, e.g. a build with a newer MUMPS, METIS or HSL: the same NLP spends 1.2 to 1.6
+times less in IPOPT's own work with CasADi's IPOPT build than with the wheel's
+(BENCHMARKS.md).  A library that cannot be loaded from there is an error that names the
+variable (``check_library``), never a silent fall-back.
+
 ``CProblem`` mirrors the part of ``cyipopt.Problem`` used here: ``add_option`` and
 ``solve(x0, lagrange, zl, zu) -> (x, info)`` with the same ``info`` keys.
 """
@@ -67,10 +73,25 @@ STATUS_MESSAGES = {
 
 _LIB = None
 _LIB_TRIED = False
+_LIB_ERROR: str | None = None  # why the library named by LIBRARY_VARIABLE could not be used
+
+#: The environment variable naming another libipopt to use.
+LIBRARY_VARIABLE = "QUADRUPED_GUI_IPOPT_LIBRARY"
+
+_SYMBOLS = ("CreateIpoptProblem", "FreeIpoptProblem", "AddIpoptStrOption", "AddIpoptNumOption",
+            "AddIpoptIntOption", "SetIntermediateCallback", "IpoptSolve")
+
+
+def user_library() -> str | None:
+    """The library named by ``QUADRUPED_GUI_IPOPT_LIBRARY`` (None when unset or empty)."""
+    return os.environ.get(LIBRARY_VARIABLE) or None
 
 
 def library_path() -> str | None:
-    """Path of the ``libipopt`` shipped with cyipopt-wheels, or None."""
+    """Path of the ``libipopt`` to use: the user's (``QUADRUPED_GUI_IPOPT_LIBRARY``),
+    else the one shipped with cyipopt-wheels, or None."""
+    if user_library():
+        return user_library()
     for base in sys.path:
         if not base or not os.path.isdir(base):
             continue
@@ -80,21 +101,66 @@ def library_path() -> str | None:
     return None
 
 
+def _load_siblings(path: str) -> None:
+    """Load the libraries beside ``path`` that libipopt needs (gfortran and quadmath,
+    then BLAS, then MUMPS), so that the loader finds them under hashed names."""
+    libs = os.path.dirname(path)
+    for stem in ("libquadmath", "libgfortran", "libopenblas", "libcoinmumps"):
+        for dep in sorted(glob.glob(os.path.join(libs, stem + "*.so*"))):
+            ctypes.CDLL(dep, mode=ctypes.RTLD_GLOBAL)
+
+
+def _load_user_library(path: str):
+    """The user's libipopt, or None with ``_LIB_ERROR`` saying why."""
+    global _LIB_ERROR
+    if not os.path.isfile(path):
+        _LIB_ERROR = "there is no such file"
+        return None
+    try:
+        lib = ctypes.CDLL(path)
+    except OSError as exc:
+        try:  # dependencies beside it under other names, as in the wheel
+            _load_siblings(path)
+            lib = ctypes.CDLL(path)
+        except OSError:
+            _LIB_ERROR = f"it cannot be loaded ({exc})"
+            return None
+    missing = [name for name in _SYMBOLS if not hasattr(lib, name)]
+    if missing:
+        _LIB_ERROR = f"it is not IPOPT's C library (no {', '.join(missing)})"
+        return None
+    return lib
+
+
+def check_library() -> None:
+    """``InputError`` naming ``QUADRUPED_GUI_IPOPT_LIBRARY`` when the library it names
+    cannot be used."""
+    from ..errors import InputError
+
+    _library()
+    if _LIB_ERROR is not None:
+        raise InputError(f"{LIBRARY_VARIABLE}={user_library()}: {_LIB_ERROR}; unset it to use the IPOPT "
+                         "that comes with cyipopt-wheels")
+
+
 def _library():
-    global _LIB, _LIB_TRIED
+    global _LIB, _LIB_TRIED, _LIB_ERROR
     if _LIB_TRIED:
         return _LIB
     _LIB_TRIED = True
+    _LIB_ERROR = None
     path = library_path()
+    if user_library():
+        lib = _load_user_library(path)
+        if lib is None:
+            return None
+        return _declare(lib)
     if path is None or os.environ.get("QUADRUPED_GUI_CYIPOPT"):
         return None
     try:
         # libipopt's own dependencies sit beside it under hashed names: load them first
         # (gfortran and quadmath, then BLAS, then MUMPS) so that the loader finds them.
-        libs = os.path.dirname(path)
-        for stem in ("libquadmath", "libgfortran", "libopenblas", "libcoinmumps"):
-            for dep in sorted(glob.glob(os.path.join(libs, stem + "*.so*"))):
-                ctypes.CDLL(dep, mode=ctypes.RTLD_GLOBAL)
+        _load_siblings(path)
         lib = ctypes.CDLL(path)
     except OSError:
         try:
@@ -102,6 +168,12 @@ def _library():
             lib = ctypes.CDLL(path)
         except (ImportError, OSError):
             return None
+    return _declare(lib)
+
+
+def _declare(lib):
+    """``lib`` with the C interface's argument and result types declared."""
+    global _LIB
     lib.CreateIpoptProblem.restype = ctypes.c_void_p
     lib.CreateIpoptProblem.argtypes = [_Index, _c_double_p, _c_double_p, _Index, _c_double_p, _c_double_p,
                                        _Index, _Index, _Index, EVAL_F, EVAL_G, EVAL_GRAD_F, EVAL_JAC_G, EVAL_H]

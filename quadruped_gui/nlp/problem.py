@@ -394,7 +394,7 @@ def linear_solver_available(name: str) -> bool:
     """Whether this IPOPT build can use the linear solver ``name`` (one of
     ``scenario.LINEAR_SOLVERS``): a one-variable probe solve with it, once per process."""
     if name not in _LINEAR_SOLVER_OK:
-        ipopt_c.available()
+        ipopt_c.check_library()
         if ipopt_c.available():
             problem = ipopt_c.CProblem(1, 0, _Probe(), [-10.0], [10.0], [], [])
         else:
@@ -446,7 +446,7 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     ``x0`` (n,) is a raw starting point (ignored when ``warm_start`` is given).
     """
     from .. import warmstart as _ws
-    ipopt_c.available()  # loads IPOPT's library once per process (not part of a solve's time)
+    ipopt_c.check_library()  # loads IPOPT's library once per process (not part of a solve's time)
     check_linear_solver(options.linear_solver)
     t_start = time.perf_counter()
     nlp = QuadrupedNLP(scenario, options)
