@@ -8,11 +8,19 @@ only while jobs are pending. Worker threads never touch widgets.
 (``check.check_result``: every constraint group re-evaluated and the RK4 fidelity per
 step, the slow part: seconds for thousands of knots) are computed once per plan and
 kept in ``plan.extra``, so the timeline, the solve report and the exports share them.
+
+The check itself runs in a separate process (``Checker``: one spawned child per
+window process, started on first use or by ``warm_up_checker``), not in the daemon
+thread: numpy on thousands of knots holds the GIL long enough to starve the Tk
+thread (after cancelling a 1001-knot solve, the window answered only after 1 to 6 s
+while the attempt was checked in a thread).  The thread only waits for the child.
+Where no child can be started the thread computes it as before.
 """
 
 from __future__ import annotations
 
 import logging
+import multiprocessing as mp
 import queue
 import threading
 import tkinter as tk
@@ -50,12 +58,72 @@ def plan_validated(plan) -> dict:
     return v
 
 
+def _check_of_result(result: dict) -> CheckReport:
+    """In the checker child: ``check_result`` of a result dict (as the window holds it)."""
+    return check_result(validated(result))
+
+
+class Checker:
+    """One spawned child process that runs ``check_result`` for the window's threads."""
+
+    def __init__(self):
+        self._pool = None
+        self._failed = False
+        self._guard = threading.Lock()
+
+    def _get(self):
+        with self._guard:
+            if self._pool is None and not self._failed:
+                try:
+                    self._pool = mp.get_context("spawn").Pool(1)
+                except (OSError, ValueError, RuntimeError) as e:  # no processes here: threads it is
+                    log.info("no checker process (%s); checking in a thread", e)
+                    self._failed = True
+            return self._pool
+
+    def warm_up(self) -> None:
+        """Start the child now (its imports take about a second), without waiting."""
+        pool = self._get()
+        if pool is not None:
+            pool.apply_async(int, (0,))
+
+    def call(self, fn: Callable, *args):
+        """``fn(*args)`` (a module-level function) computed in the child, the calling
+        thread waiting without holding the GIL; in this thread where there is no child."""
+        pool = self._get()
+        if pool is None:
+            return fn(*args)
+        try:
+            return pool.apply_async(fn, args).get()
+        except (OSError, EOFError, ValueError, AssertionError) as e:  # the child is gone (closing)
+            log.info("checker process failed (%s); computing in this thread", e)
+            return fn(*args)
+
+    def check(self, result: dict) -> CheckReport:
+        """``check_result`` of ``result``, in the child."""
+        return self.call(_check_of_result, result)
+
+    def close(self) -> None:
+        with self._guard:
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.terminate()
+
+
+_CHECKER = Checker()
+
+
+def warm_up_checker() -> None:
+    _CHECKER.warm_up()
+
+
 def plan_check(plan) -> CheckReport:
-    """``check.check_result`` of the plan (the same figures ``quadruped-gui check`` prints)."""
-    d = plan_validated(plan)
+    """``check.check_result`` of the plan (the same figures ``quadruped-gui check`` prints),
+    computed once (in the checker process) and kept with the plan."""
+    plan_validated(plan)  # a result that is not a full one raises here, as before
     with _lock_of(plan):
         if "check" not in plan.extra:
-            plan.extra["check"] = check_result(d)
+            plan.extra["check"] = _CHECKER.check(plan.result)
         return plan.extra["check"]
 
 

@@ -33,6 +33,9 @@ class ReplayBar:
         self.stats: dict = {}
         self.active = False  # frames of the plan are on screen (not the preview)
         self._plan = None  # the plan the clock is for
+        # The time a playing replay was at when an edit put its plan out of date: the
+        # next plan for the edited scenario (START, or live mode) plays on from there.
+        self._resume_at: float | None = None
         self._job = None
         self._quiet = False
         self.frame = f = ttk.Frame(parent)
@@ -77,19 +80,28 @@ class ReplayBar:
             return
         plan = self.doc.plan
         if plan is not None and (self.clock is None or self._plan is not plan):
+            resume = self._resume_at if "loaded" not in changes else None
+            self._resume_at = None
             self._plan = plan
             self.stop(to_preview=False)
             self.clock = ReplayClock(plan.trajectory.duration, SPEEDS[self.speed_var.get()])
             self.slider.configure(to=max(plan.trajectory.duration, 1e-6))
             if self.can_play:
                 self.active = True
-                self._draw(0.0)
+                if resume is None:
+                    self._draw(0.0)
+                else:
+                    self.play()
+                    self.seek(min(resume, plan.trajectory.duration))
         elif plan is None:
             self._plan = None
+            self._resume_at = None
             self.stop()
             self.clock = None
             self.label_var.set("t = –")
         elif not self.can_play:
+            if self.playing:
+                self._resume_at = self.clock.time()
             self.stop()
         self._update_controls()
 

@@ -32,6 +32,7 @@ from ..errors import InputError
 from ..results import load_result
 from ..scenario import Scenario, load_scenario, save_scenario, write_json_atomic
 from ..worker import make_solver
+from .background import warm_up_checker
 from .document import Document
 from .export_menu import ExportActions
 from .failure_mark import FailureMark
@@ -482,6 +483,7 @@ class App:
                 self.worker.warm_up()
             except Exception:
                 log.exception("could not start the solver process")
+            warm_up_checker()  # the process that checks plans off the Tk thread's GIL
 
     def start_solve(self) -> bool:
         return self.solve_panel.start()

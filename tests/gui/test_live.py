@@ -175,6 +175,32 @@ def test_live_mode_cancels_a_stale_solve_and_keeps_only_the_current_plan(fake_ap
     assert live.starts == 2
 
 
+def test_a_playing_replay_plays_on_with_the_new_plan_of_a_live_edit(fake_app):
+    app, rb = fake_app, fake_app.replay_bar
+    assert app.start_solve()
+    assert pump(app.root, until=lambda: idle(app) and app.doc.plan_current, timeout=30)
+    rb.loop_var.set(True)
+    rb.set_speed("slow")
+    rb.play(from_start=True)
+    pump(app.root, 0.6)
+    assert rb.playing
+    app.solve_panel.live.set(True)
+    type_in(app.motion_form.fields["final.px"], "2.4")
+    assert not rb.playing  # the plan on screen is not for the edited goal any more
+    was = rb._resume_at
+    assert was is not None and was > 0.0
+    assert pump(app.root, until=lambda: idle(app) and app.doc.plan_current, timeout=30)
+    assert app.doc.plan.result["scenario"]["final"]["position"][0] == 2.4
+    assert rb.playing and rb.active  # on with the new plan, from about where it was
+    assert rb.clock.time() >= min(was, rb.duration) - 1e-9
+    # A paused replay stays paused when the next plan comes.
+    rb.pause()
+    type_in(app.motion_form.fields["final.px"], "2.5")
+    assert rb._resume_at is None  # it was paused
+    assert pump(app.root, until=lambda: idle(app) and app.doc.plan_current, timeout=30)
+    assert not rb.playing
+
+
 def test_live_mode_off_does_not_solve(fake_app):
     app = fake_app
     type_in(app.motion_form.fields["final.px"], "2.3")

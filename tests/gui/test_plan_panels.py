@@ -428,3 +428,21 @@ def test_a_laptop_screen_keeps_the_3d_view_large():
         pump(app.root, 0.3)
         assert app.view.canvas3d.canvas.winfo_height() >= 250
         assert app.timeline_panel.collapse_button.winfo_ismapped()
+
+
+def test_the_plan_check_runs_in_another_process_and_gives_the_cli_figures(app):
+    # numpy on thousands of knots in a thread held the GIL long enough to freeze the Tk
+    # thread for seconds; the check now runs in a child process.
+    import os
+
+    from quadruped_gui.check import check_result
+    from quadruped_gui.export import validated
+    from quadruped_gui.gui import background
+
+    assert background._CHECKER.call(os.getpid) != os.getpid()
+    d = open_plan(app)
+    rep = app.doc.plan.extra["check"]
+    ref = check_result(validated(raw(d)))
+    assert rep.violations == ref.violations and rep.transcription == ref.transcription
+    np.testing.assert_array_equal(rep.pos_defect, ref.pos_defect)
+    np.testing.assert_array_equal(rep.rot_defect_deg, ref.rot_defect_deg)
