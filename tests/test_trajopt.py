@@ -408,3 +408,15 @@ def test_accurate_solve_skips_inertia_correction_refactorisations(tmp_path):
     trials = [int(n) for n in re.findall(r"trial factorizations performed: (\d+)", log.read_text())]
     assert len(trials) >= r.iterations
     assert sum(trials) <= r.iterations + 2, trials
+
+
+@pytest.mark.slow
+def test_accurate_solve_keeps_the_barrier_parameter_off_the_bounds():
+    # The adaptive barrier drove μ to 1e-10 early and the 180° turn then crept along the
+    # bounds for 51 iterations; with μ ≥ 1e-8 it converges in 15 (BENCHMARKS.md).
+    scn = make_scenario(total_time=3.0, cycle_period=1.0, gait_period=0.25, dt=0.05, presets=["trot"] * 3,
+                        goal=(1.0, 1.0, 0.42), goal_euler=(180.0, 0.0, 0.0))
+    r = solve(scn, SolveOptions(transcription="accurate"))
+    assert r.status == "optimal", r.message
+    assert r.iterations <= 25, r.iterations
+    assert checked(scn, r).passed

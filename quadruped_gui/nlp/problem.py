@@ -472,6 +472,12 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
         # direction of positive curvature without them: 684 → 510 factorisations over
         # the benchmark's accurate solves, jump 26 in 26 iterations (BENCHMARKS.md).
         opts["neg_curv_test_tol"] = 1e-12
+        # The adaptive barrier drove μ to 1e-10 within ten iterations on long horizons and
+        # then crept along the bounds with steps of a few per cent (the 20 s trot: 53
+        # iterations).  A floor of 1e-8 (below IPOPT's own monotone floor tol/11, so the
+        # tolerances are still met): the 20 s trot in 25, the 180° turn in 15 instead of
+        # 51, no other benchmark row more than one more (BENCHMARKS.md).
+        opts["mu_min"] = 1e-8
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
         problem.add_option(k, v)
