@@ -3,6 +3,7 @@
     python benchmarks/bench_fidelity.py              # examples + other scenarios, 3 repeats, + 20 s trot
     python benchmarks/bench_fidelity.py --repeats 1 --no-long
     python benchmarks/bench_fidelity.py --swing      # only: the examples with swing_height 0.06 m
+    python benchmarks/bench_fidelity.py --counts     # only: accurate iterations / factorisations per IPOPT setting
     python benchmarks/bench_fidelity.py --no-long --only bound --only "turn in place"   # the examples + those rows
 
 For every scenario both transcriptions are solved (default settings otherwise), one
@@ -110,8 +111,48 @@ def table_swing(height: float = 0.06):
     print()
 
 
+#: The accurate solves' IPOPT settings taken away one by one (IPOPT's own defaults).
+SETTINGS = [("neither", {"neg_curv_test_tol": 0.0, "mu_min": 1e-11}),
+            ("+ neg_curv_test_tol 1e-12", {"mu_min": 1e-11}),
+            ("+ mu_min 1e-8 (both, the default)", {})]
+
+
+def table_counts(with_long: bool = True):
+    """Accurate solves with and without their two IPOPT settings: iterations / KKT
+    factorisations (IPOPT's detailed log counts the trial factorisations)."""
+    import re
+    import tempfile
+
+    from quadruped_gui.scenario import scenario_from_dict
+
+    from bench_solver import trot
+
+    log = str(Path(tempfile.mkdtemp(prefix="bench_fid.")) / "ipopt.log")
+    print("### Accurate solves: iterations / KKT factorisations, one solve each\n")
+    print("| scenario | " + " | ".join(name for name, _ in SETTINGS) + " |")
+    print("|---" * (len(SETTINGS) + 1) + "|")
+    rows = [s for s, _ in scenarios()]
+    if with_long:
+        rows.append(scenario_from_dict(trot(20.0, 0.01)))
+    totals = [[0, 0] for _ in SETTINGS]
+    for scn in rows:
+        cells = []
+        for j, (_, extra) in enumerate(SETTINGS):
+            r = solve(scn, SolveOptions(transcription="accurate",
+                                        extra_ipopt={**extra, "output_file": log, "file_print_level": 7}))
+            nf = sum(int(m) for m in re.findall(r"trial factorizations performed: (\d+)", Path(log).read_text()))
+            cells.append(f"{r.iterations} / {nf}" + ("" if r.status == "optimal" else f" ({r.status})"))
+            if r.status == "optimal" and scn.timing.n_knots < 2001:
+                totals[j][0] += r.iterations
+                totals[j][1] += nf
+        print(f"| {scn.name} | " + " | ".join(cells) + " |", flush=True)
+    print("| all converged rows but the 20 s trot | " + " | ".join(f"{a} / {b}" for a, b in totals) + " |\n")
+
+
 def main():
     ap = argparse.ArgumentParser()
+    ap.add_argument("--counts", action="store_true",
+                    help="only: accurate iterations / factorisations with and without its IPOPT settings")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--no-long", action="store_true")
     ap.add_argument("--swing", action="store_true")
@@ -120,6 +161,9 @@ def main():
     args = ap.parse_args()
     if args.swing:
         table_swing()
+        return
+    if args.counts:
+        table_counts(not args.no_long)
         return
     table(args.repeats, args.only)
     if not args.no_long:

@@ -5,6 +5,7 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --no-long       # skip the 20 s trot solves
     python benchmarks/bench_gui.py --thread 20     # also measure a worker *thread* for 20 s
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
+    python benchmarks/bench_gui.py --cancel-check  # only: Cancel, the plan check in a process vs a thread
 
 Targets: Tk latency p99 < 50 ms while the 20 s, dt 0.01
 trot solves; Cancel within 1 s; a frame in < 5 ms (median) with the overlays off; replay
@@ -162,6 +163,51 @@ def cancel_latency(app, after_iterations: int = 3) -> tuple[float, str]:
     app.cancel_solve()
     run_until(app.root, lambda: app.state is AppState.DONE, 60)
     return time.perf_counter() - t0, app.outcome
+
+
+def cancel_then_check(app, trials: int = 5) -> list[tuple]:
+    """Cancel a 10 s trot at dt 0.01 (K = 1001) after its first iteration, with the plan
+    check (RK4 fidelity of the cancelled attempt) in the checker process and, for
+    comparison in the same run, in a thread of the window's process: Cancel → idle
+    and the Tk latency over the 3 s after Cancel (medians over the trials)."""
+    from quadruped_gui.app_logic import AppState
+    from quadruped_gui.gait import GaitGrid, Timing
+    from quadruped_gui.gui import background
+    from quadruped_gui.scenario import Pose, Scenario
+    from quadruped_gui.srbd import Model
+
+    timing = Timing(10.0, 1.0, 0.5, 0.01)
+    scn = Scenario("trot 10 s", Model(), timing, Pose((1, 1, 0.42)), Pose((3, 1, 0.42)),
+                   GaitGrid.from_presets(timing, ["trot"] * 10))
+    background._CHECKER.warm_up()
+    run_until(app.root, lambda: False, 2.0)
+    res = {"process": [], "thread": []}
+    for _ in range(trials):
+        for mode in res:
+            background._CHECKER._failed = mode == "thread"  # no child: the thread computes it
+            pool, background._CHECKER._pool = background._CHECKER._pool, None
+            app.load(scn, None)
+            assert app.start_solve()
+            run_until(app.root, lambda: app.solve_panel.session.iteration >= 1, 300)
+            probe = Probe(app.root)
+            probe.start()
+            t0 = time.perf_counter()
+            app.cancel_solve()
+            run_until(app.root, lambda: app.state is AppState.DONE, 60)
+            idle = time.perf_counter() - t0
+            run_until(app.root, lambda: time.perf_counter() - t0 > 3.0, 10)
+            probe.stop()
+            res[mode].append((idle, percentile(probe.late, 50), percentile(probe.late, 99),
+                              percentile(probe.late, 100)))
+            background._CHECKER._pool = pool
+            background._CHECKER._failed = False
+    rows = []
+    for mode, runs in res.items():
+        med = [statistics.median(r[i] for r in runs) for i in range(4)]
+        rows.append((f"Cancel at iteration 1 of a 1001-knot trot, check in a {mode}: Cancel → idle; "
+                     "Tk latency p50 / p99 / max over 3 s", f"{med[0] * 1000:.0f} ms; {med[1]:.1f} / {med[2]:.1f} / "
+                     f"{med[3]:.1f} ms", f"median of {trials}"))
+    return rows
 
 
 def frame_times(app, n: int = 300) -> list[float]:
@@ -331,6 +377,14 @@ def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
             vd.stop()
 
 
+def print_rows(rows) -> None:
+    w = max(len(r[0]) for r in rows)
+    print(f"{'measure':<{w}}  {'value':<26}  target / note")
+    print("-" * (w + 50))
+    for name, value, note in rows:
+        print(f"{name:<{w}}  {value:<26}  {note}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-long", action="store_true", help="skip the 20 s trot (latency, cancel)")
@@ -338,6 +392,8 @@ def main(argv=None) -> int:
                     help="also measure a worker thread for S seconds of the long solve")
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
     ap.add_argument("--size", metavar="WxH", help="with --screenshots: only this screen size")
+    ap.add_argument("--cancel-check", action="store_true",
+                    help="only: Cancel a 1001-knot solve, the plan check in a process vs a thread")
     args = ap.parse_args(argv)
     # The window remembers recent files; keep the benchmark's out of the user's list.
     os.environ.setdefault("QUADRUPED_GUI_CONFIG_DIR", tempfile.mkdtemp(prefix="bench-gui-config-"))
@@ -363,6 +419,16 @@ def main(argv=None) -> int:
         from quadruped_gui.scenario import load_scenario
 
         rows = []
+        if args.cancel_check:
+            root = tk.Tk()
+            root.geometry("1560x960+0+0")
+            app = App(root, worker_kind="process")
+            root.update()
+            run_until(root, lambda: False, 1.5)
+            rows += cancel_then_check(app)
+            app.close()
+            print_rows(rows)
+            return 0
         st = measure_startup()
         if st:
             rows.append(("start-up to visible window (median of 3)", f"{statistics.median(st):.2f} s",
@@ -419,11 +485,7 @@ def main(argv=None) -> int:
             rows.append(("thread worker: Cancel → idle", f"{cancel * 1000:.0f} ms", ""))
             app.close()
 
-        w = max(len(r[0]) for r in rows)
-        print(f"{'measure':<{w}}  {'value':<26}  target / note")
-        print("-" * (w + 50))
-        for name, value, note in rows:
-            print(f"{name:<{w}}  {value:<26}  {note}")
+        print_rows(rows)
         print(f"\nmachine: {os.cpu_count()} cores, Python {sys.version.split()[0]}, "
               f"display {os.environ.get('DISPLAY')}{' (Xvfb started here)' if vd else ''}")
     finally:

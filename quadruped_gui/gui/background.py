@@ -117,13 +117,21 @@ def warm_up_checker() -> None:
     _CHECKER.warm_up()
 
 
+def _slim(d: dict) -> dict:
+    """A validated result without its per-knot lists (``arrays`` holds them as numpy
+    arrays) and multipliers: what ``check_result`` reads, quick to pickle.  Pickling the
+    lists of a 1001-knot plan held the GIL (and the Tk thread) for about 0.1 s."""
+    return {k: v for k, v in d.items()
+            if k != "multipliers" and not (isinstance(v, list) and len(v) > 16)}
+
+
 def plan_check(plan) -> CheckReport:
     """``check.check_result`` of the plan (the same figures ``quadruped-gui check`` prints),
     computed once (in the checker process) and kept with the plan."""
-    plan_validated(plan)  # a result that is not a full one raises here, as before
+    d = plan_validated(plan)  # a result that is not a full one raises here, as before
     with _lock_of(plan):
         if "check" not in plan.extra:
-            plan.extra["check"] = _CHECKER.check(plan.result)
+            plan.extra["check"] = _CHECKER.check(_slim(d))
         return plan.extra["check"]
 
 
