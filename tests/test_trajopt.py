@@ -420,3 +420,18 @@ def test_accurate_solve_keeps_the_barrier_parameter_off_the_bounds():
     assert r.status == "optimal", r.message
     assert r.iterations <= 25, r.iterations
     assert checked(scn, r).passed
+
+
+@pytest.mark.slow
+def test_a_long_euler_horizon_keeps_the_barrier_parameter_off_the_bounds():
+    # Above LONG_HORIZON_KNOTS the Euler solve gets the barrier floor too: a 5 s trot at
+    # dt 0.01 (501 knots) took 34 iterations without it, 24 with (BENCHMARKS.md).
+    from quadruped_gui.nlp.problem import LONG_HORIZON_KNOTS
+
+    scn = make_scenario(total_time=5.0, cycle_period=1.0, gait_period=0.5, dt=0.01, presets=["trot"] * 5,
+                        goal=(1.5, 1.0, 0.42))
+    assert scn.timing.n_knots > LONG_HORIZON_KNOTS
+    r = solve(scn)
+    assert r.status == "optimal", r.message
+    assert r.iterations <= 28, r.iterations
+    assert checked(scn, r).passed

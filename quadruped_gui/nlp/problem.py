@@ -424,6 +424,11 @@ def check_linear_solver(name: str) -> None:
     raise InputError(f"linear solver {name!r} is not available: {why}; use 'mumps' (built in)")
 
 
+#: Horizons of more knots than this get the barrier parameter floor (``solve``): on
+#: every benchmark scenario above it (201 to 2001 knots) the floor took fewer or as
+#: many iterations, on the 61-knot examples it was mixed (BENCHMARKS.md).
+LONG_HORIZON_KNOTS = 100
+
 #: IPOPT options of a warm start from a previous plan and its multipliers: start at the
 #: given point (pushed inside its bounds by very little) with a small barrier parameter.
 #: Measured in BENCHMARKS.md ("Warm start").
@@ -472,11 +477,14 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
         # direction of positive curvature without them: 684 → 510 factorisations over
         # the benchmark's accurate solves, jump 26 in 26 iterations (BENCHMARKS.md).
         opts["neg_curv_test_tol"] = 1e-12
-        # The adaptive barrier drove μ to 1e-10 within ten iterations on long horizons and
-        # then crept along the bounds with steps of a few per cent (the 20 s trot: 53
-        # iterations).  A floor of 1e-8 (below IPOPT's own monotone floor tol/11, so the
-        # tolerances are still met): the 20 s trot in 25, the 180° turn in 15 instead of
-        # 51, no other benchmark row more than one more (BENCHMARKS.md).
+    if options.transcription == "accurate" or nlp.K > LONG_HORIZON_KNOTS:
+        # The adaptive barrier drove μ to 1e-10 within ten iterations and the iterates
+        # then crept along their bounds with steps of a few per cent (the 20 s trot: 53
+        # accurate, 38 Euler iterations).  A floor of 1e-8 (below IPOPT's own monotone
+        # floor tol/11, so the tolerances are met as before): the 20 s trot in 25 and 23,
+        # the accurate 180° turn in 15 instead of 51.  On the short Euler examples it
+        # was mixed (pace 56 → 60, run 71 → 73), so Euler keeps IPOPT's floor there
+        # (BENCHMARKS.md).
         opts["mu_min"] = 1e-8
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
