@@ -144,7 +144,7 @@ def check_library() -> None:
 
 
 def _library():
-    global _LIB, _LIB_TRIED, _LIB_ERROR
+    global _LIB_TRIED, _LIB_ERROR
     if _LIB_TRIED:
         return _LIB
     _LIB_TRIED = True
