@@ -2,6 +2,7 @@
 
     python benchmarks/bench_solver.py            # everything (about 10 minutes on 2 cores)
     python benchmarks/bench_solver.py --quick    # 1 repeat, no 20 s trot
+    python benchmarks/bench_solver.py --only floor   # Euler: IPOPT's barrier floor against 1e-8 (about 3 minutes)
 
 Tables: (1) every file in examples/ under three settings — the default (exact Hessian,
 regularised objective), limited-memory with the same objective, and the report's
@@ -234,17 +235,59 @@ def table_long():
                "hessian", ("exact", "limited-memory"))
 
 
+def _ex_at(name: str, dt: float):
+    d = json.loads((ROOT / "examples" / f"{name}.json").read_text())
+    d["timing"]["dt"], d["name"] = dt, f"{name} at dt {dt:g}"
+    return scenario_from_dict(d)
+
+
+#: Longer horizons for the barrier floor's table (besides the examples and VARIETY).
+LONG = [
+    lambda: _scn("5 s walk at dt 0.025, turn 30°", 5, 1, 0.25, 0.025, ["walk"] * 5, (1, 1, 0.42), (2.5, 1.3, 0.42),
+                 goal_euler=(30, 0, 0)),
+    lambda: _scn("4 s bound between stands, dt 0.025", 4, 1, 0.25, 0.025, ["all C", "run", "run", "all C"],
+                 (1, 1, 0.42), (3.5, 1, 0.42)),
+    lambda: _scn("20 s walk, turn 45°", 20, 1, 0.25, 0.05, ["walk"] * 20, (1, 1, 0.42), (6, 2, 0.42),
+                 goal_euler=(45, 0, 0)),
+    lambda: _scn("6 s trot at dt 0.025, turn 90°", 6, 1, 0.25, 0.025, ["trot"] * 6, (1, 1, 0.42), (2.5, 2.5, 0.42),
+                 goal_euler=(90, 0, 0)),
+    lambda: _ex_at("jump", 0.01), lambda: _ex_at("pace", 0.025), lambda: _ex_at("trot_run", 0.025),
+    lambda: _ex_at("walk", 0.025), lambda: _ex_at("run", 0.025),
+    lambda: scenario_from_dict(trot(5.0, 0.01)), lambda: scenario_from_dict(trot(20.0, 0.01)),
+]
+
+
+def table_floor():
+    """Euler solves with IPOPT's barrier floor (mu_min 1e-11) and with 1e-8, which
+    ``solve`` sets above ``LONG_HORIZON_KNOTS`` knots: iterations, status, seconds."""
+    from quadruped_gui.nlp.problem import LONG_HORIZON_KNOTS
+
+    print("### Euler: IPOPT's barrier floor against 1e-8, one solve each\n")
+    print("| scenario | K | mu_min 1e-11: iterations, s | mu_min 1e-8: iterations, s | the default |")
+    print("|---|---|---|---|---|")
+    rows = examples() + [make() for make in VARIETY + LONG]
+    for scn in rows:
+        cells = []
+        for floor in (1e-11, 1e-8):
+            r = solve(scn, SolveOptions(extra_ipopt={"mu_min": floor}))
+            cells.append(f"{r.iterations}{'' if r.status == 'optimal' else ' (' + r.status + ')'}, {r.solve_seconds:.2f}")
+        default = "1e-8" if scn.timing.n_knots > LONG_HORIZON_KNOTS else "1e-11"
+        print(f"| {scn.name} | {scn.timing.n_knots} | {cells[0]} | {cells[1]} | {default} |", flush=True)
+    print()
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--only", choices=("examples", "objective", "unitq", "mumps", "variety", "cost", "long"))
+    ap.add_argument("--only", choices=("examples", "objective", "unitq", "mumps", "variety", "cost", "long", "floor"))
     args = ap.parse_args()
     parts = {"examples": lambda: table_examples(1 if args.quick else 3), "objective": table_objective,
-             "unitq": table_unit_quaternion, "mumps": table_mumps_scaling, "variety": table_variety, "cost": table_eval_cost, "long": table_long}
+             "unitq": table_unit_quaternion, "mumps": table_mumps_scaling, "variety": table_variety, "cost": table_eval_cost, "long": table_long,
+             "floor": table_floor}
     for name, fn in parts.items():
         if args.only and name != args.only:
             continue
-        if args.quick and name in ("long", "mumps"):
+        if args.quick and name in ("long", "mumps", "floor"):
             continue
         fn()
 
