@@ -35,18 +35,22 @@ POLL_MS = 40
 _locks_guard = threading.Lock()
 
 
-def _lock_of(plan) -> threading.Lock:
+def _lock_of(plan, what: str) -> threading.Lock:
+    """The plan's lock for computing ``what`` ("validated", "check"): one each, so that a
+    panel asking for the (quick) validated arrays on the Tk thread never waits for the
+    check (20 s on a 2001-knot plan, which froze the window that long)."""
     with _locks_guard:
-        lock = plan.extra.get("_lock")
+        key = f"_lock_{what}"
+        lock = plan.extra.get(key)
         if lock is None:
-            lock = plan.extra["_lock"] = threading.Lock()
+            lock = plan.extra[key] = threading.Lock()
         return lock
 
 
 def plan_validated(plan) -> dict:
     """The plan's result validated (``results.validate_result``: arrays, scenario);
     ``InputError`` when it is not a full result (kept, so it is raised again)."""
-    with _lock_of(plan):
+    with _lock_of(plan, "validated"):
         if "validated" not in plan.extra:
             try:
                 plan.extra["validated"] = validated(plan.result)
@@ -129,7 +133,7 @@ def plan_check(plan) -> CheckReport:
     """``check.check_result`` of the plan (the same figures ``quadruped-gui check`` prints),
     computed once (in the checker process) and kept with the plan."""
     d = plan_validated(plan)  # a result that is not a full one raises here, as before
-    with _lock_of(plan):
+    with _lock_of(plan, "check"):
         if "check" not in plan.extra:
             plan.extra["check"] = _CHECKER.check(_slim(d))
         return plan.extra["check"]

@@ -446,3 +446,36 @@ def test_the_plan_check_runs_in_another_process_and_gives_the_cli_figures(app):
     assert rep.violations == ref.violations and rep.transcription == ref.transcription
     np.testing.assert_array_equal(rep.pos_defect, ref.pos_defect)
     np.testing.assert_array_equal(rep.rot_defect_deg, ref.rot_defect_deg)
+
+
+def test_the_validated_plan_does_not_wait_for_its_check(monkeypatch):
+    # The report panel asks for the validated arrays on the Tk thread while a background
+    # thread checks the plan; both used one lock, so a 2001-knot plan froze the window
+    # for the 20 s of its check.
+    import threading
+    import types
+
+    from quadruped_gui.gui import background
+
+    release = threading.Event()
+    entered = threading.Event()
+
+    def slow_check(result):
+        entered.set()
+        release.wait(10)
+        return "report"
+
+    monkeypatch.setattr(background._CHECKER, "check", slow_check)
+    plan = types.SimpleNamespace(result=raw(stepped_plan()), extra={})
+    checker = threading.Thread(target=lambda: background.plan_check(plan), daemon=True)
+    checker.start()
+    assert entered.wait(10)
+    got = {}
+    reader = threading.Thread(target=lambda: got.update(v=background.plan_validated(plan)), daemon=True)
+    reader.start()
+    reader.join(5)
+    done = not reader.is_alive()
+    release.set()
+    checker.join(10)
+    assert done, "plan_validated waited for the check"
+    assert "arrays" in got["v"] and plan.extra["check"] == "report"
