@@ -103,16 +103,28 @@ class CheckReport:
         return out
 
 
+def _cross(a, b):
+    """a × b of two 3-vectors (numpy's ``cross`` costs about 40 µs a call: with five
+    calls per rate, the check of a 2001-knot plan took 40 s)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _torque(feet, c, f):
+    """Σ_i (foot_i − c) × f_i for feet and forces (4, 3)."""
+    r = feet - c
+    return np.array([np.dot(r[:, 1], f[:, 2]) - np.dot(r[:, 2], f[:, 1]),
+                     np.dot(r[:, 2], f[:, 0]) - np.dot(r[:, 0], f[:, 2]),
+                     np.dot(r[:, 0], f[:, 1]) - np.dot(r[:, 1], f[:, 0])])
+
+
 def _body_rate(state, f, feet, mass, grav, inertia, inv):
     """Continuous SRBD derivative of the 13 body states [p v q ω] (feet and forces held)."""
     p, v, q, w = state[0:3], state[3:6], state[6:10], state[10:13]
     acc = f.sum(axis=0) / mass + np.array([0.0, 0.0, -grav])
     qd = 0.5 * _qmul(q, np.array([0.0, *w]))
-    tau = np.zeros(3)
-    for i in range(4):
-        tau += np.cross(feet[i] - p, f[i])
+    tau = _torque(feet, p, f)
     r = _qrot(q)
-    wd = inv @ (r.T @ tau - np.cross(w, inertia @ w))
+    wd = inv @ (r.T @ tau - _cross(w, inertia @ w))
     return np.concatenate([v, acc, qd, wd])
 
 
@@ -127,14 +139,12 @@ def _accurate_residual(xk, xn, mid, f, feet, dt, mass, grav, inertia, inv):
 
     def rate(t, qq, ww):
         c = p + v * t + 0.5 * acc * t * t
-        tau = np.zeros(3)
-        for i in range(4):
-            tau += np.cross(feet[i] - c, f[i])
+        tau = _torque(feet, c, f)
         r = _qrot(qq) * float(np.dot(qq, qq))  # the NLP's quadratic form for a non-unit q
-        return inv @ (r.T @ tau - np.cross(ww, inertia @ ww))
+        return inv @ (r.T @ tau - _cross(ww, inertia @ ww))
 
     g0, gm, g1 = rate(0.0, q, w), rate(0.5 * dt, qm, wm), rate(dt, q1, w1)
-    psi1 = (w + 4.0 * wm + w1) / 6.0 + dt / 24.0 * np.cross(w, w1)
+    psi1 = (w + 4.0 * wm + w1) / 6.0 + dt / 24.0 * _cross(w, w1)
     psim = (5.0 * w + 8.0 * wm - w1) / 24.0
     return np.concatenate([
         xn[0:3] - (p + v * dt + 0.5 * acc * dt * dt),
