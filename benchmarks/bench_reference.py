@@ -37,7 +37,7 @@ sys.path.insert(0, str(ROOT))
 
 from quadruped_gui.scenario import load_scenario  # noqa: E402
 from quadruped_gui.srbd import FEET0, NB, NU, NX, N_LEGS, Q0  # noqa: E402
-from quadruped_gui.nlp.problem import LONG_HORIZON_KNOTS  # noqa: E402
+from quadruped_gui.nlp.problem import ipopt_options  # noqa: E402
 from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
 
 try:
@@ -169,20 +169,8 @@ def ours(scn, options: SolveOptions, log_path: str):
     return r, _ipopt_split(log_path)
 
 
-def ipopt_options(options: SolveOptions, n_knots: int) -> dict:
-    """The IPOPT options ``trajopt.solve`` sets for an Euler solve of ``n_knots`` knots
-    (the same for the reference)."""
-    opts = {"sb": "yes", "print_level": 0, "max_iter": options.max_iter, "tol": options.tol,
-            "constr_viol_tol": options.constr_viol_tol, "hessian_approximation": options.hessian,
-            "mu_strategy": options.mu_strategy, "mumps_scaling": 0}
-    if n_knots > LONG_HORIZON_KNOTS:
-        opts["mu_min"] = 1e-8
-    opts.update(options.extra_ipopt)
-    return opts
-
-
 def reference(ref: ReferenceNLP, nlp: QuadrupedNLP, options: SolveOptions, log_path: str):
-    iopts = ipopt_options(options, nlp.K)
+    iopts = {**ipopt_options(options, nlp.K), **options.extra_ipopt}  # what solve() gives IPOPT
     iopts.update(_log_options(log_path))
     solver = ca.nlpsol("ref", "ipopt", {"x": ref.z, "f": ref.f, "g": ref.g},
                        {"ipopt": iopts, "print_time": False})

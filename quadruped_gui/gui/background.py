@@ -107,12 +107,6 @@ class Checker:
         """``check_result`` of ``result``, in the child."""
         return self.call(_check_of_result, result)
 
-    def close(self) -> None:
-        with self._guard:
-            pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.terminate()
-
 
 _CHECKER = Checker()
 

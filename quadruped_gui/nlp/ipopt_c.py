@@ -149,12 +149,10 @@ def _library():
         return _LIB
     _LIB_TRIED = True
     _LIB_ERROR = None
-    path = library_path()
     if user_library():
-        lib = _load_user_library(path)
-        if lib is None:
-            return None
-        return _declare(lib)
+        lib = _load_user_library(user_library())
+        return None if lib is None else _declare(lib)
+    path = library_path()
     if path is None or os.environ.get("QUADRUPED_GUI_CYIPOPT"):
         return None
     try:

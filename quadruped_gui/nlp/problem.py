@@ -438,25 +438,9 @@ WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1
                       "mu_init": 1e-9}
 
 
-def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: Callable | None = None,
-          should_stop: Callable[[], bool] | None = None, x0: np.ndarray | None = None,
-          warm_start=None) -> SolveResult:
-    """Solve a scenario.  ``progress(iteration, inf_pr, inf_du)`` is called every
-    iteration; ``should_stop()`` returning True cancels (IPOPT User_Requested_Stop).
-
-    ``warm_start``: a previous plan to start from, a ``SolveResult``, a result file's
-    dict (as loaded, validated or not) or a ``warmstart.WarmStart``; it is mapped onto
-    this scenario's knots (``warmstart.prepare``).  With its multipliers the solve uses
-    IPOPT's warm start (``WARM_START_OPTIONS``); without, only the primal point.
-    ``x0`` (n,) is a raw starting point (ignored when ``warm_start`` is given).
-    """
-    from .. import warmstart as _ws
-    ipopt_c.check_library()  # loads IPOPT's library once per process (not part of a solve's time)
-    check_linear_solver(options.linear_solver)
-    t_start = time.perf_counter()
-    nlp = QuadrupedNLP(scenario, options)
-    nlp.progress, nlp.should_stop = progress, should_stop
-    problem = ipopt_problem(nlp)
+def ipopt_options(options: SolveOptions, n_knots: int) -> dict:
+    """The IPOPT options ``solve`` sets for ``options`` on a horizon of ``n_knots``
+    (before ``options.extra_ipopt``, which overrides them)."""
     opts = {"sb": "yes", "print_level": options.print_level, "max_iter": options.max_iter,
             "tol": options.tol, "constr_viol_tol": options.constr_viol_tol,
             "hessian_approximation": options.hessian, "mu_strategy": options.mu_strategy,
@@ -477,7 +461,7 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
         # direction of positive curvature without them: 684 → 510 factorisations over
         # the benchmark's accurate solves, jump 26 in 26 iterations (BENCHMARKS.md).
         opts["neg_curv_test_tol"] = 1e-12
-    if options.transcription == "accurate" or nlp.K > LONG_HORIZON_KNOTS:
+    if options.transcription == "accurate" or n_knots > LONG_HORIZON_KNOTS:
         # The adaptive barrier drove μ to 1e-10 within ten iterations and the iterates
         # then crept along their bounds with steps of a few per cent (the 20 s trot: 53
         # accurate, 38 Euler iterations).  A floor of 1e-8 (below IPOPT's own monotone
@@ -486,6 +470,29 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
         # was mixed (pace 56 → 60, run 71 → 73), so Euler keeps IPOPT's floor there
         # (BENCHMARKS.md).
         opts["mu_min"] = 1e-8
+    return opts
+
+
+def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: Callable | None = None,
+          should_stop: Callable[[], bool] | None = None, x0: np.ndarray | None = None,
+          warm_start=None) -> SolveResult:
+    """Solve a scenario.  ``progress(iteration, inf_pr, inf_du)`` is called every
+    iteration; ``should_stop()`` returning True cancels (IPOPT User_Requested_Stop).
+
+    ``warm_start``: a previous plan to start from, a ``SolveResult``, a result file's
+    dict (as loaded, validated or not) or a ``warmstart.WarmStart``; it is mapped onto
+    this scenario's knots (``warmstart.prepare``).  With its multipliers the solve uses
+    IPOPT's warm start (``WARM_START_OPTIONS``); without, only the primal point.
+    ``x0`` (n,) is a raw starting point (ignored when ``warm_start`` is given).
+    """
+    from .. import warmstart as _ws
+    ipopt_c.check_library()  # loads IPOPT's library once per process (not part of a solve's time)
+    check_linear_solver(options.linear_solver)
+    t_start = time.perf_counter()
+    nlp = QuadrupedNLP(scenario, options)
+    nlp.progress, nlp.should_stop = progress, should_stop
+    problem = ipopt_problem(nlp)
+    opts = ipopt_options(options, nlp.K)
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
         problem.add_option(k, v)
