@@ -155,8 +155,10 @@ def _serve(jobs, out, stop, solve: SolveFunction | None) -> None:
     _exit_with_parent()
     try:
         import cyipopt  # noqa: F401  (the first solve then pays nothing for it)
+        from .nlp import kernels
+        kernels.warm_up()  # compiled or loaded from numba's cache now, not in the first solve
     except Exception:  # reported when a job runs
-        pass
+        log.exception("could not warm up the solver")
     while True:
         job = jobs.get()
         if job is None:

@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import srbd
 from ..srbd import FEET, FEET0, N_LEGS, NB, NU, NX, P, P0, Q, Q0, V, V0, W, W0, Model, foot_slice
+from . import kernels
 from .sparse import INF, Block, Layout, take_blocks
 
 
@@ -60,6 +61,11 @@ class Group:
     name = "group"
     n = 0
     needs_mid = False  # True: the methods also take the midpoint variables ys after us
+    #: True: ``fill_values`` / ``add_jacobian`` / ``add_hessian`` (compiled kernels, the
+    #: same numbers as the blocks) can stand in for the numpy methods (``kernels``)
+    has_kernels = False
+    #: True: the Jacobian's values never depend on the variables
+    constant_jacobian = False
 
     def __init__(self):
         self.jac: dict[str, Block] = {}
@@ -104,10 +110,13 @@ class Dynamics(Group):
     """
 
     name = "dynamics"
+    has_kernels = True
 
     def __init__(self, lay: Layout, model: Model, dt: float):
         super().__init__()
         self.lay, self.model, self.dt = lay, model, dt
+        self._inertia = np.ascontiguousarray(model.inertia_matrix, dtype=float)
+        self._inertia_inv = np.ascontiguousarray(model.inertia_inv, dtype=float)
         self.N = lay.K - 1
         self.n = NB * self.N
         k = np.arange(self.N)
@@ -156,6 +165,16 @@ class Dynamics(Group):
         wdot = srbd.dynamics(m, x0, us)[:, W]
         c[:, W] = x1[:, W] - x0[:, W] - dt * wdot
         return c.ravel()
+
+    def fill_values(self, xs, us, out):
+        m = self.model
+        kernels.dynamics_values(xs, us, self.dt, m.mass, m.gravity, self._inertia, self._inertia_inv, out)
+
+    def add_jacobian(self, xs, us, pos, out):
+        kernels.dynamics_jacobian(xs, us, self.dt, self.model.mass, self._inertia, self._inertia_inv, pos, out)
+
+    def add_hessian(self, xs, us, lam, pos, out):
+        kernels.dynamics_hessian(xs, us, lam, self.dt, self._inertia, self._inertia_inv, pos, out)
 
     def locate(self, row):
         j = row % NB
@@ -219,6 +238,7 @@ class FinalOrientation(Group):
 
     name = "final_orientation"
     n = 3
+    constant_jacobian = True
 
     def __init__(self, lay: Layout, q_goal: np.ndarray):
         super().__init__()
@@ -244,6 +264,7 @@ class NoSlip(Group):
     """``p̄_i,k+1 − p̄_i,k = 0`` (x, y) for every leg i in contact at knots k and k+1."""
 
     name = "no_slip"
+    constant_jacobian = True
 
     def __init__(self, lay: Layout, contact: np.ndarray):
         super().__init__()
@@ -275,6 +296,7 @@ class Friction(Group):
     """
 
     name = "friction"
+    constant_jacobian = True
 
     def __init__(self, lay: Layout, contact: np.ndarray, mu: float):
         super().__init__()
@@ -307,6 +329,7 @@ class Kinematics(Group):
     """Foot boxes in the body frame, every knot k and leg i: ``lb_i ≤ R_kᵀ(p_i,k − p_k) ≤ ub_i``."""
 
     name = "kinematics"
+    has_kernels = True
 
     def __init__(self, lay: Layout, model: Model):
         super().__init__()
@@ -339,6 +362,15 @@ class Kinematics(Group):
         rel = self._rel(xs)
         rot = srbd.quat_to_rot(xs[:, Q])
         return np.einsum("kji,klj->kli", rot, rel).ravel()
+
+    def fill_values(self, xs, us, out):
+        kernels.kinematics_values(xs, out)
+
+    def add_jacobian(self, xs, us, pos, out):
+        kernels.kinematics_jacobian(xs, pos, out)
+
+    def add_hessian(self, xs, us, lam, pos, out):
+        kernels.kinematics_hessian(xs, lam, pos, out)
 
     def locate(self, row):
         return row // (3 * N_LEGS), (row % (3 * N_LEGS)) // 3, "m"

@@ -32,7 +32,7 @@ from ..scenario import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, Scenario, check
 from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
 from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser,
                      UnitQuaternion)
-from . import ipopt_c
+from . import ipopt_c, kernels
 from .accurate import N_MID, AccurateDynamics, mid_guess
 from .diagnose import hints, locate_failure
 from .sparse import INF, Assembler, Layout
@@ -185,9 +185,47 @@ class QuadrupedNLP:
                 hc.append(b.cols())
         self.hess = Assembler(np.concatenate(hr), np.concatenate(hc), self.n, lower=True)
         self.lb, self.ub = self._variable_bounds()
+        self.kernels = kernels.enabled()
+        if self.kernels:
+            kernels.activate()
+            self._plan_kernels()
         self.iterations = 0
         self.progress: Callable | None = None
         self.should_stop: Callable | None = None
+
+    def _plan_kernels(self) -> None:
+        """For the compiled path: where each group's values go in the assembled arrays.
+        Per group a plan: ("kernel", pos) for groups with kernels, None for constant
+        Jacobians (summed once into ``_jac_base``), else ("blocks", indices) to add its
+        numpy blocks' raw values by bincount."""
+        z0 = np.zeros(self.n)
+        args = self._args(z0)
+        jinv, hinv = self.jac.inverse, self.hess.inverse
+        self._jac_base = np.zeros(self.jac.nnz)
+        self._jac_plan, off = [], 0
+        for g, a in zip(self.groups, args, strict=True):
+            size = sum(len(b.rows0) * len(b.pi) for b in g.jac.values())
+            idx = jinv[off:off + size]
+            if g.has_kernels:
+                self._jac_plan.append(("kernel", kernels.scatter_plan(g.jac, jinv, off)))
+            elif g.constant_jacobian:
+                self._jac_base += np.bincount(idx, weights=np.concatenate(g.jac_values(*a)), minlength=self.jac.nnz)
+                self._jac_plan.append(None)
+            else:
+                self._jac_plan.append(("blocks", idx))
+            off += size
+        n_reg = len(self.reg.h_vals)
+        self._hess_reg = np.bincount(hinv[:n_reg], weights=self.reg.h_vals, minlength=self.hess.nnz)
+        self._hess_plan, off = [], n_reg
+        for g in self.groups:
+            size = sum(len(b.rows0) * len(b.pi) for b in g.hess.values())
+            if not g.hess:
+                self._hess_plan.append(None)
+            elif g.has_kernels:
+                self._hess_plan.append(("kernel", kernels.scatter_plan(g.hess, hinv, off)))
+            else:
+                self._hess_plan.append(("blocks", hinv[off:off + size]))
+            off += size
 
     # Bounds and the initial guess ---------------------------------------------------
     def _variable_bounds(self):
@@ -274,20 +312,49 @@ class QuadrupedNLP:
         return [full if g.needs_mid else full[:2] for g in self.groups]
 
     def constraints(self, z):
-        return np.concatenate([g.values(*a) for g, a in zip(self.groups, self._args(z), strict=True)])
+        if not self.kernels:
+            return np.concatenate([g.values(*a) for g, a in zip(self.groups, self._args(z), strict=True)])
+        out = np.empty(self.m)
+        for off, g, a in zip(self.offsets, self.groups, self._args(z)):
+            if g.has_kernels:
+                g.fill_values(*a, out[off:off + g.n])
+            else:
+                out[off:off + g.n] = g.values(*a)
+        return out
 
     def jacobianstructure(self):
         return self.jac.rows, self.jac.cols
 
     def jacobian(self, z):
         args = self._args(z)
-        raw = np.concatenate([v for g, a in zip(self.groups, args, strict=True) for v in g.jac_values(*a)])
-        return self.jac.values(raw)
+        if not self.kernels:
+            raw = np.concatenate([v for g, a in zip(self.groups, args, strict=True) for v in g.jac_values(*a)])
+            return self.jac.values(raw)
+        out = self._jac_base.copy()
+        for g, a, plan in zip(self.groups, args, self._jac_plan):
+            if plan is None:
+                continue
+            if plan[0] == "kernel":
+                g.add_jacobian(*a, plan[1], out)
+            else:
+                out += np.bincount(plan[1], weights=np.concatenate(g.jac_values(*a)), minlength=len(out))
+        return out
 
     def hessianstructure(self):
         return self.hess.rows, self.hess.cols
 
     def hessian(self, z, lagrange, obj_factor):
+        if self.kernels:
+            out = obj_factor * self._hess_reg
+            for off, g, a, plan in zip(self.offsets, self.groups, self._args(z), self._hess_plan):
+                if plan is None:
+                    continue
+                lam = lagrange[off:off + g.n]
+                if plan[0] == "kernel":
+                    g.add_hessian(*a, np.ascontiguousarray(lam, dtype=float), plan[1], out)
+                else:
+                    out += np.bincount(plan[1], weights=np.concatenate(g.hess_values(*a, lam)), minlength=len(out))
+            return out
         parts = [obj_factor * self.reg.h_vals]
         for off, g, a in zip(self.offsets, self.groups, self._args(z)):
             if g.hess:

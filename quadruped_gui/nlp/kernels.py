@@ -1,0 +1,556 @@
+"""Compiled per-knot kernels of the Euler dynamics and the foot boxes (numba).
+
+The numpy code of ``groups`` computes each Jacobian and Hessian block for all knots in
+one array operation; on the examples' 20–60 knots that is mostly numpy's per-call
+overhead (hundreds of small operations per evaluation, 0.5–1 ms; BENCHMARKS "Compiled
+kernels").  These kernels compute the same numbers in one loop over the knots and add
+them straight into IPOPT's value buffers.
+
+The numpy blocks stay the definition: a kernel writes, per knot, the entries of its
+group's blocks in the blocks' declared order (dense blocks row by row, ``diag`` blocks
+their diagonal, ``lower`` blocks ``np.tril_indices`` order), and ``scatter_plan`` maps
+those onto the assembled structure.  ``tests/test_kernels.py`` compares every kernel
+with the numpy blocks on random points.
+
+``enabled()`` is False when numba is not installed or ``QUADRUPED_GUI_KERNELS=numpy``
+is set; the problem then uses the numpy blocks.  ``activate()`` imports numba when the
+first problem is built; kernels are compiled on first use (about 7 s, once) and cached
+on disk (numba's ``cache=True``): a later process loads them in about 0.35 s, most of
+it numba's own start-up (``warm_up`` does this ahead of the first solve).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+
+import numpy as np
+
+from ..srbd import QUAT_BASIS_LEFT, ROT_C
+
+_JITTED: list[str] = []  # the functions compiled by ``activate``, in definition order
+_active = False
+
+ENV = "QUADRUPED_GUI_KERNELS"
+# Entries per knot of each kernel's blocks (the widths of their scatter plans); a kernel
+# refuses a plan of another width (its groups' declared blocks changed without it).
+DYNAMICS_JAC, DYNAMICS_HESS = 164, 208
+KINEMATICS_JAC, KINEMATICS_HESS = 120, 136
+_SERIES_BELOW = 0.1  # as srbd.sinc_terms
+_QBL = np.ascontiguousarray(QUAT_BASIS_LEFT)  # (4, 4, 4): L(e_a)
+
+
+def enabled() -> bool:
+    """Whether the compiled kernels are used (numba installed, not switched off)."""
+    if os.environ.get(ENV, "").strip().lower() == "numpy":
+        return False
+    return _active or importlib.util.find_spec("numba") is not None
+
+
+def activate() -> None:
+    """Import numba and wrap the kernels for compilation (done once, by the first
+    problem that uses them: numba's import costs about 0.2 s, which the commands and
+    the window's own process that never solve do not pay)."""
+    global _active
+    if _active:
+        return
+    import numba
+    ns = globals()
+    for name in _JITTED:  # helpers first, so that the kernels compile against jitted helpers
+        ns[name] = numba.njit(cache=True, nogil=True)(ns[name])
+    _active = True
+
+
+def scatter_plan(blocks: dict, inverse: np.ndarray, raw_offset: int) -> np.ndarray:
+    """``pos`` (N, S): where entry ``c`` of knot ``k``'s local values goes in the
+    assembled value array, for a group whose blocks (declared order, each N positions)
+    start at ``raw_offset`` in the concatenated raw values (``Assembler.inverse``)."""
+    cols, off = [], raw_offset
+    for blk in blocks.values():
+        n_pos, s = len(blk.rows0), len(blk.pi)
+        cols.append(inverse[off:off + n_pos * s].reshape(n_pos, s))
+        off += n_pos * s
+    return np.ascontiguousarray(np.concatenate(cols, axis=1), dtype=np.int64)
+
+
+def _jit(fn):
+    """Mark ``fn`` for compilation by ``activate`` (until then it is plain Python)."""
+    _JITTED.append(fn.__name__)
+    return fn
+
+
+# --------------------------------------------------------------------------------------
+# Scalar helpers (inlined by numba).
+
+@_jit
+def _sinc_terms(th):
+    t2 = th * th
+    if th < _SERIES_BELOW:
+        return (1.0 - t2 / 6.0 + t2 * t2 / 120.0 - t2 ** 3 / 5040.0,
+                -1.0 / 3.0 + t2 / 30.0 - t2 * t2 / 840.0,
+                1.0 / 15.0 - t2 / 210.0 + t2 * t2 / 7560.0)
+    sn, cs = math.sin(th), math.cos(th)
+    return (sn / th, (th * cs - sn) / th ** 3, (3.0 * sn - 3.0 * th * cs - th * th * sn) / th ** 5)
+
+
+@_jit
+def _rot(q, r):
+    """r (3, 3) = R(q), the quadratic form of srbd.quat_to_rot."""
+    s, x, y, z = q[0], q[1], q[2], q[3]
+    d = s * s - x * x - y * y - z * z
+    r[0, 0] = d + 2.0 * x * x
+    r[0, 1] = 2.0 * x * y - 2.0 * s * z
+    r[0, 2] = 2.0 * x * z + 2.0 * s * y
+    r[1, 0] = 2.0 * y * x + 2.0 * s * z
+    r[1, 1] = d + 2.0 * y * y
+    r[1, 2] = 2.0 * y * z - 2.0 * s * x
+    r[2, 0] = 2.0 * z * x - 2.0 * s * y
+    r[2, 1] = 2.0 * z * y + 2.0 * s * x
+    r[2, 2] = d + 2.0 * z * z
+
+
+@_jit
+def _quat_left(q, out):
+    """out (4, 4) = L(q), q ⊗ r = L(q) r."""
+    s = q[0]
+    out[0, 0] = s
+    for i in range(3):
+        out[0, 1 + i] = -q[1 + i]
+        out[1 + i, 0] = q[1 + i]
+        for j in range(3):
+            out[1 + i, 1 + j] = s if i == j else 0.0
+    out[1, 2] -= q[3]
+    out[1, 3] += q[2]
+    out[2, 1] += q[3]
+    out[2, 3] -= q[1]
+    out[3, 1] -= q[2]
+    out[3, 2] += q[1]
+
+
+@_jit
+def _hat(v, out):
+    out[0, 0] = 0.0
+    out[0, 1] = -v[2]
+    out[0, 2] = v[1]
+    out[1, 0] = v[2]
+    out[1, 1] = 0.0
+    out[1, 2] = -v[0]
+    out[2, 0] = -v[1]
+    out[2, 1] = v[0]
+    out[2, 2] = 0.0
+
+
+@_jit
+def _exp_step(w, dt, e, je):
+    """e = exp(½ ω dt) (4,) and ∂e/∂ω (4, 3), as srbd.exp_step; returns (s, a, b)."""
+    c = 0.5 * dt
+    px, py, pz = c * w[0], c * w[1], c * w[2]
+    th = math.sqrt(px * px + py * py + pz * pz)
+    s, a, b = _sinc_terms(th)
+    phi = (px, py, pz)
+    e[0] = math.cos(th)
+    for i in range(3):
+        e[1 + i] = s * phi[i]
+        je[0, i] = -c * s * phi[i]
+        for j in range(3):
+            je[1 + i, j] = c * ((s if i == j else 0.0) + a * phi[i] * phi[j])
+    return s, a, b
+
+
+@_jit
+def _rot_t_dq(w, q, out, scale):
+    """out (3, 4) = scale · ∂(R(q)ᵀ w)/∂q: [j, a] = 2 Σ_ib C_ijab w_i q_b."""
+    for j in range(3):
+        for a in range(4):
+            acc = 0.0
+            for i in range(3):
+                for b in range(4):
+                    acc += ROT_C[i, j, a, b] * w[i] * q[b]
+            out[j, a] = 2.0 * scale * acc
+
+
+# --------------------------------------------------------------------------------------
+# Euler dynamics (groups.Dynamics): 13 rows per interval.
+
+@_jit
+def dynamics_values(xs, us, dt, mass, gravity, inertia, inv, out):
+    """Row values (N·13,) of ``Dynamics.values`` into ``out``."""
+    n = us.shape[0]
+    e = np.empty(4)
+    je = np.empty((4, 3))
+    r = np.empty((3, 3))
+    tau = np.empty(3)
+    tb = np.empty(3)
+    iw = np.empty(3)
+    for k in range(n):
+        x0, x1, u = xs[k], xs[k + 1], us[k]
+        o = 13 * k
+        for i in range(3):
+            out[o + i] = x1[i] - x0[i] - dt * x0[3 + i]
+            acc = (u[i] + u[3 + i] + u[6 + i] + u[9 + i]) / mass
+            if i == 2:
+                acc -= gravity
+            out[o + 3 + i] = x1[3 + i] - x0[3 + i] - dt * acc
+        _exp_step(x0[10:13], dt, e, je)
+        q = x0[6:10]
+        out[o + 6] = x1[6] - (q[0] * e[0] - q[1] * e[1] - q[2] * e[2] - q[3] * e[3])
+        out[o + 7] = x1[7] - (q[0] * e[1] + q[1] * e[0] + q[2] * e[3] - q[3] * e[2])
+        out[o + 8] = x1[8] - (q[0] * e[2] - q[1] * e[3] + q[2] * e[0] + q[3] * e[1])
+        out[o + 9] = x1[9] - (q[0] * e[3] + q[1] * e[2] - q[2] * e[1] + q[3] * e[0])
+        _torque(x0, u, tau)
+        _rot(q, r)
+        for i in range(3):
+            tb[i] = r[0, i] * tau[0] + r[1, i] * tau[1] + r[2, i] * tau[2]
+            iw[i] = inertia[i, 0] * x0[10] + inertia[i, 1] * x0[11] + inertia[i, 2] * x0[12]
+        w = x0[10:13]
+        g0 = tb[0] - (w[1] * iw[2] - w[2] * iw[1])
+        g1 = tb[1] - (w[2] * iw[0] - w[0] * iw[2])
+        g2 = tb[2] - (w[0] * iw[1] - w[1] * iw[0])
+        for i in range(3):
+            wdot = inv[i, 0] * g0 + inv[i, 1] * g1 + inv[i, 2] * g2
+            out[o + 10 + i] = x1[10 + i] - x0[10 + i] - dt * wdot
+
+
+@_jit
+def _torque(x0, u, tau):
+    """τ = Σ (p_i − p) × f_i."""
+    tau[0] = tau[1] = tau[2] = 0.0
+    for leg in range(4):
+        rx = x0[13 + 3 * leg] - x0[0]
+        ry = x0[14 + 3 * leg] - x0[1]
+        rz = x0[15 + 3 * leg] - x0[2]
+        fx, fy, fz = u[3 * leg], u[3 * leg + 1], u[3 * leg + 2]
+        tau[0] += ry * fz - rz * fy
+        tau[1] += rz * fx - rx * fz
+        tau[2] += rx * fy - ry * fx
+
+
+@_jit
+def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
+    """Add the Jacobian of ``Dynamics`` (its blocks in declared order) into ``out``."""
+    if pos.shape[1] != DYNAMICS_JAC or pos.shape[0] < us.shape[0]:
+        raise ValueError("scatter plan of the wrong shape")
+    n = us.shape[0]
+    loc = np.empty(pos.shape[1])
+    e = np.empty(4)
+    je = np.empty((4, 3))
+    lq = np.empty((4, 4))
+    r = np.empty((3, 3))
+    m3 = np.empty((3, 3))   # I⁻¹ Rᵀ
+    h = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    tau = np.empty(3)
+    iw = np.empty(3)
+    dq = np.empty((3, 4))
+    sf = np.empty(3)
+    for k in range(n):
+        x0, u = xs[k], us[k]
+        q, w = x0[6:10], x0[10:13]
+        c = 0
+        for val in (1.0, -1.0, -dt, 1.0, -1.0):           # p/p1 p/p0 p/v0 v/v1 v/v0 (diag 3)
+            for i in range(3):
+                loc[c] = val
+                c += 1
+        for i in range(12):                                # v/f0 … v/f3 (diag 3)
+            loc[c] = -dt / mass
+            c += 1
+        for i in range(4):                                 # q/q1 (diag 4)
+            loc[c] = 1.0
+            c += 1
+        _exp_step(w, dt, e, je)
+        # q/q0 = −R̄(e): [[e0, −ev], [ev, e0 I − ê]]
+        _quat_left(e, lq)
+        for i in range(4):
+            for j in range(4):
+                v = lq[i, j]
+                if i > 0 and j > 0 and i != j:
+                    v = -v
+                loc[c] = -v
+                c += 1
+        _quat_left(q, lq)                                  # q/w0 = −L(q) je
+        for i in range(4):
+            for j in range(3):
+                loc[c] = -(lq[i, 0] * je[0, j] + lq[i, 1] * je[1, j] + lq[i, 2] * je[2, j] + lq[i, 3] * je[3, j])
+                c += 1
+        for i in range(3):                                 # w/w1 (diag 3)
+            loc[c] = 1.0
+            c += 1
+        for i in range(3):
+            iw[i] = inertia[i, 0] * w[0] + inertia[i, 1] * w[1] + inertia[i, 2] * w[2]
+        # w/w0 = −I − dt I⁻¹ (hat(Iω) − hat(ω) I)
+        _hat(iw, h)
+        _hat(w, tmp)
+        for i in range(3):
+            for j in range(3):
+                m3[i, j] = h[i, j] - (tmp[i, 0] * inertia[0, j] + tmp[i, 1] * inertia[1, j] + tmp[i, 2] * inertia[2, j])
+        for i in range(3):
+            for j in range(3):
+                a = inv[i, 0] * m3[0, j] + inv[i, 1] * m3[1, j] + inv[i, 2] * m3[2, j]
+                loc[c] = (-1.0 if i == j else 0.0) - dt * a
+                c += 1
+        _torque(x0, u, tau)                                # w/q0 = −dt I⁻¹ ∂(Rᵀτ)/∂q
+        _rot_t_dq(tau, q, dq, 1.0)
+        for i in range(3):
+            for j in range(4):
+                loc[c] = -dt * (inv[i, 0] * dq[0, j] + inv[i, 1] * dq[1, j] + inv[i, 2] * dq[2, j])
+                c += 1
+        _rot(q, r)
+        for i in range(3):
+            for j in range(3):
+                m3[i, j] = inv[i, 0] * r[j, 0] + inv[i, 1] * r[j, 1] + inv[i, 2] * r[j, 2]
+        # w/p0 = −dt I⁻¹Rᵀ Σ hat(f_i)
+        for i in range(3):
+            sf[i] = u[i] + u[3 + i] + u[6 + i] + u[9 + i]
+        _hat(sf, h)
+        _block_mm(m3, h, -dt, loc, c)
+        c += 9
+        for leg in range(4):                               # w/foot_i = dt I⁻¹Rᵀ hat(f_i)
+            _hat(u[3 * leg:3 * leg + 3], h)
+            _block_mm(m3, h, dt, loc, c)
+            c += 9
+        for leg in range(4):                               # w/f_i = −dt I⁻¹Rᵀ hat(p_i − p)
+            for i in range(3):
+                tau[i] = x0[13 + 3 * leg + i] - x0[i]
+            _hat(tau, h)
+            _block_mm(m3, h, -dt, loc, c)
+            c += 9
+        for j in range(c):
+            out[pos[k, j]] += loc[j]
+
+
+@_jit
+def _block_mm(a, b, scale, loc, c):
+    """loc[c:c+9] = scale · (a @ b), row by row (3 × 3)."""
+    for i in range(3):
+        for j in range(3):
+            loc[c + 3 * i + j] = scale * (a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j])
+
+
+@_jit
+def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
+    """Add ``Σ λ ∇²c`` of ``Dynamics`` (its Hessian blocks in declared order) into ``out``."""
+    if pos.shape[1] != DYNAMICS_HESS or pos.shape[0] < us.shape[0]:
+        raise ValueError("scatter plan of the wrong shape")
+    n = us.shape[0]
+    loc = np.empty(pos.shape[1])
+    e = np.empty(4)
+    je = np.empty((4, 3))
+    lq = np.empty((4, 4))
+    r = np.empty((3, 3))
+    tau = np.empty(3)
+    mu = np.empty(3)
+    nu = np.empty(3)
+    g = np.empty((4, 3))
+    hq = np.empty((4, 4))
+    h = np.empty((3, 3))
+    mh = np.empty((3, 3))
+    hww = np.empty((3, 3))
+    rel = np.empty(3)
+    wts = np.empty(4)
+    sf = np.empty(3)
+    for k in range(n):
+        x0, u = xs[k], us[k]
+        lk = lam[13 * k:13 * k + 13]
+        q, w = x0[6:10], x0[10:13]
+        for j in range(3):   # μ = −dt I⁻¹ λ_ω (as lam @ inv.T)
+            mu[j] = -dt * (lk[10] * inv[j, 0] + lk[11] * inv[j, 1] + lk[12] * inv[j, 2])
+        _torque(x0, u, tau)
+        for a in range(4):
+            for b in range(4):
+                acc = 0.0
+                for i in range(3):
+                    for j in range(3):
+                        acc += tau[i] * mu[j] * ROT_C[i, j, a, b]
+                hq[a, b] = 2.0 * acc
+            for i in range(3):   # g[a, i] = 2 Σ_jb C_ijab μ_j q_b
+                acc = 0.0
+                for j in range(3):
+                    for b in range(4):
+                        acc += ROT_C[i, j, a, b] * mu[j] * q[b]
+                g[a, i] = 2.0 * acc
+        c = 0
+        for a in range(4):                                 # q0q0 (lower)
+            for b in range(a + 1):
+                loc[c] = hq[a, b]
+                c += 1
+        for i in range(3):                                 # q0p0 = g Σ hat(f_i)
+            sf[i] = u[i] + u[3 + i] + u[6 + i] + u[9 + i]
+        _hat(sf, h)
+        c = _gm(g, h, 1.0, loc, c)
+        for leg in range(4):                               # q0foot_i = −g hat(f_i)
+            _hat(u[3 * leg:3 * leg + 3], h)
+            c = _gm(g, h, -1.0, loc, c)
+        for leg in range(4):                               # q0f_i = g hat(p_i − p)
+            for i in range(3):
+                rel[i] = x0[13 + 3 * leg + i] - x0[i]
+            _hat(rel, h)
+            c = _gm(g, h, 1.0, loc, c)
+        _rot(q, r)                                         # ν = R μ
+        for i in range(3):
+            nu[i] = r[i, 0] * mu[0] + r[i, 1] * mu[1] + r[i, 2] * mu[2]
+        _hat(nu, h)
+        for leg in range(4):                               # foot_i f_i = −hat(ν)
+            for i in range(3):
+                for j in range(3):
+                    loc[c] = -h[i, j]
+                    c += 1
+        for leg in range(4):                               # p0 f_i = hat(ν)
+            for i in range(3):
+                for j in range(3):
+                    loc[c] = h[i, j]
+                    c += 1
+        # w0w0 = hat(μ) I − I hat(μ) − Σ_j wts_j ∂²e_j/∂ω², wts = L(q)ᵀ λ_q
+        _hat(mu, mh)
+        for i in range(3):
+            for j in range(3):
+                acc = 0.0
+                for l in range(3):
+                    acc += mh[i, l] * inertia[l, j] - inertia[i, l] * mh[l, j]
+                hww[i, j] = acc
+        _quat_left(q, lq)
+        for i in range(4):
+            wts[i] = lq[0, i] * lk[6] + lq[1, i] * lk[7] + lq[2, i] * lk[8] + lq[3, i] * lk[9]
+        s, a_, b_ = _exp_step(w, dt, e, je)
+        cc = 0.5 * dt
+        phi0, phi1, phi2 = cc * w[0], cc * w[1], cc * w[2]
+        phi = (phi0, phi1, phi2)
+        wphi = wts[1] * phi0 + wts[2] * phi1 + wts[3] * phi2
+        for i in range(3):
+            for j in range(3):
+                pp = phi[i] * phi[j]
+                eye = 1.0 if i == j else 0.0
+                hv = (wts[0] * (-s * eye - a_ * pp)
+                      + a_ * (wts[1 + i] * phi[j] + phi[i] * wts[1 + j] + wphi * eye) + b_ * wphi * pp)
+                hww[i, j] -= cc * cc * hv
+        for i in range(3):
+            for j in range(i + 1):
+                loc[c] = hww[i, j]
+                c += 1
+        for a in range(4):                                 # q0w0[a, l] = −Σ_ji L(e_a)[j, i] λ_q,j je[i, l]
+            for i in range(4):
+                wts[i] = (_QBL[a, 0, i] * lk[6] + _QBL[a, 1, i] * lk[7]
+                          + _QBL[a, 2, i] * lk[8] + _QBL[a, 3, i] * lk[9])
+            for l in range(3):
+                loc[c] = -(wts[0] * je[0, l] + wts[1] * je[1, l] + wts[2] * je[2, l] + wts[3] * je[3, l])
+                c += 1
+        for j in range(c):
+            out[pos[k, j]] += loc[j]
+
+
+
+@_jit
+def _gm(g, h, scale, loc, c):
+    """loc[c:c+12] = scale · (g @ h) row by row ((4, 3) @ (3, 3)); returns c + 12."""
+    for a in range(4):
+        for j in range(3):
+            loc[c] = scale * (g[a, 0] * h[0, j] + g[a, 1] * h[1, j] + g[a, 2] * h[2, j])
+            c += 1
+    return c
+
+
+# --------------------------------------------------------------------------------------
+# Foot boxes (groups.Kinematics): 12 rows per knot, Rᵀ (p_i − p).
+
+@_jit
+def kinematics_values(xs, out):
+    r = np.empty((3, 3))
+    for k in range(xs.shape[0]):
+        x = xs[k]
+        _rot(x[6:10], r)
+        for leg in range(4):
+            r0 = x[13 + 3 * leg] - x[0]
+            r1 = x[14 + 3 * leg] - x[1]
+            r2 = x[15 + 3 * leg] - x[2]
+            for i in range(3):
+                out[12 * k + 3 * leg + i] = r[0, i] * r0 + r[1, i] * r1 + r[2, i] * r2
+
+
+@_jit
+def kinematics_jacobian(xs, pos, out):
+    if pos.shape[1] != KINEMATICS_JAC or pos.shape[0] < xs.shape[0]:
+        raise ValueError("scatter plan of the wrong shape")
+    loc = np.empty(pos.shape[1])
+    r = np.empty((3, 3))
+    rel = np.empty(3)
+    dq = np.empty((3, 4))
+    for k in range(xs.shape[0]):
+        x = xs[k]
+        q = x[6:10]
+        _rot(q, r)
+        c = 0
+        for leg in range(4):
+            for i in range(3):
+                rel[i] = x[13 + 3 * leg + i] - x[i]
+            _rot_t_dq(rel, q, dq, 1.0)                     # {leg}/q
+            for i in range(3):
+                for a in range(4):
+                    loc[c] = dq[i, a]
+                    c += 1
+            for i in range(3):                             # {leg}/p = −Rᵀ
+                for j in range(3):
+                    loc[c] = -r[j, i]
+                    c += 1
+            for i in range(3):                             # {leg}/foot = Rᵀ
+                for j in range(3):
+                    loc[c] = r[j, i]
+                    c += 1
+        for j in range(c):
+            out[pos[k, j]] += loc[j]
+
+
+@_jit
+def kinematics_hessian(xs, lam, pos, out):
+    if pos.shape[1] != KINEMATICS_HESS or pos.shape[0] < xs.shape[0]:
+        raise ValueError("scatter plan of the wrong shape")
+    loc = np.empty(pos.shape[1])
+    rel = np.empty(3)
+    for k in range(xs.shape[0]):
+        x = xs[k]
+        q = x[6:10]
+        c = 0
+        for leg in range(4):
+            lk = lam[12 * k + 3 * leg:12 * k + 3 * leg + 3]
+            for i in range(3):
+                rel[i] = x[13 + 3 * leg + i] - x[i]
+            for a in range(4):                             # {leg}/qq (lower): 2 Σ_ij rel_i λ_j C_ijab
+                for b in range(a + 1):
+                    acc = 0.0
+                    for i in range(3):
+                        for j in range(3):
+                            acc += rel[i] * lk[j] * ROT_C[i, j, a, b]
+                    loc[c] = 2.0 * acc
+                    c += 1
+            start = c                                      # {leg}/qfoot: 2 Σ_jb C_ijab λ_j q_b
+            for a in range(4):
+                for i in range(3):
+                    acc = 0.0
+                    for j in range(3):
+                        for b in range(4):
+                            acc += ROT_C[i, j, a, b] * lk[j] * q[b]
+                    loc[c] = 2.0 * acc
+                    c += 1
+            for j in range(12):                            # {leg}/qp = −qfoot
+                loc[c] = -loc[start + j]
+                c += 1
+        for j in range(c):
+            out[pos[k, j]] += loc[j]
+
+
+def warm_up() -> None:
+    """Compile (first run) or load from the disk cache every kernel, on a two-knot
+    problem, so that the first solve does not pay for it.  Does nothing when disabled."""
+    if not enabled():
+        return
+    activate()
+    xs = np.zeros((2, 25))
+    xs[:, 6] = 1.0
+    us = np.zeros((1, 12))
+    eye = np.eye(3)
+    lam13, lam12 = np.zeros(13), np.zeros(24)
+    dynamics_values(xs, us, 0.05, 1.0, 9.81, eye, eye, np.empty(13))
+    dynamics_jacobian(xs, us, 0.05, 1.0, eye, eye, np.zeros((1, DYNAMICS_JAC), np.int64), np.zeros(1))
+    dynamics_hessian(xs, us, lam13, 0.05, eye, eye, np.zeros((1, DYNAMICS_HESS), np.int64), np.zeros(1))
+    kinematics_values(xs, np.empty(24))
+    kinematics_jacobian(xs, np.zeros((2, KINEMATICS_JAC), np.int64), np.zeros(1))
+    kinematics_hessian(xs, lam12, np.zeros((2, KINEMATICS_HESS), np.int64), np.zeros(1))

@@ -1,0 +1,115 @@
+"""The compiled kernels (nlp/kernels.py) give the numpy blocks' numbers.
+
+The numpy blocks are checked against finite differences in test_trajopt; here every
+value the kernels add to IPOPT's buffers is compared with the numpy path's, on the
+examples and on points that reach both branches of the exponential step's series.
+"""
+import numpy as np
+import pytest
+
+from quadruped_gui.nlp import kernels
+from quadruped_gui.nlp.problem import QuadrupedNLP, SolveOptions
+from quadruped_gui.scenario import load_scenario
+from quadruped_gui.srbd import W
+
+from builders import EXAMPLES, make_scenario
+
+pytestmark = pytest.mark.skipif(not kernels.enabled(), reason="numba is not installed (a dependency)")
+
+
+def _both(nlp, z, lam, sigma):
+    """(constraints, Jacobian values, Hessian values) by the kernels and by the numpy blocks."""
+    assert nlp.kernels
+    fast = (nlp.constraints(z), nlp.jacobian(z), nlp.hessian(z, lam, sigma))
+    nlp.kernels = False
+    try:
+        slow = (nlp.constraints(z), nlp.jacobian(z), nlp.hessian(z, lam, sigma))
+    finally:
+        nlp.kernels = True
+    return fast, slow
+
+
+def _assert_same(fast, slow):
+    for a, b, what in zip(fast, slow, ("constraints", "Jacobian", "Hessian")):
+        assert a.shape == b.shape, what
+        scale = max(1.0, np.abs(b).max())
+        assert np.abs(a - b).max() <= 1e-13 * scale, f"{what}: off by {np.abs(a - b).max():.3g}"
+
+
+def _point(nlp, seed, omega=None):
+    rng = np.random.default_rng(seed)
+    z = nlp.initial_guess() + 0.1 * rng.standard_normal(nlp.n)
+    z[nlp.lay.n_x:nlp.lay.n_xu] *= 100.0  # forces of realistic size
+    if omega is not None:
+        xs = z[:nlp.lay.n_x].reshape(nlp.K, -1)
+        xs[:, W] = omega * rng.standard_normal((nlp.K, 3))
+    return z, rng.standard_normal(nlp.m)
+
+
+@pytest.mark.parametrize("example", ["jump", "pace", "run", "trot_run", "walk"])
+def test_kernels_match_numpy_blocks_on_the_examples(example):
+    nlp = QuadrupedNLP(load_scenario(EXAMPLES / f"{example}.json"), SolveOptions())
+    z, lam = _point(nlp, 0)
+    _assert_same(*_both(nlp, z, lam, 0.7))
+
+
+@pytest.mark.parametrize("omega", [0.0, 1e-3, 2.0, 60.0])
+def test_kernels_match_numpy_blocks_on_both_sides_of_the_series(omega):
+    # |½ ω dt| below 0.1 takes the series of sin θ / θ and its derivatives, above it the
+    # closed forms; ω = 0 exactly is the series' own point
+    scn = make_scenario(goal_euler=(40.0, 10.0, -5.0), dt=0.05)
+    nlp = QuadrupedNLP(scn, SolveOptions())
+    z, lam = _point(nlp, 1, omega)
+    _assert_same(*_both(nlp, z, lam, 1.3))
+
+
+@pytest.mark.parametrize("options", [SolveOptions(unit_quaternion_constraint=True),
+                                     SolveOptions(transcription="accurate", objective="zero")],
+                         ids=["unit-quaternion-rows", "accurate-zero-objective"])
+def test_groups_without_kernels_are_added_from_their_blocks(options):
+    # unit-norm rows and the accurate dynamics have no kernels: their numpy blocks are
+    # summed into the same buffers as the kernels' values
+    nlp = QuadrupedNLP(make_scenario(goal_euler=(20.0, 0.0, 0.0)), options)
+    assert any(not g.has_kernels and not g.constant_jacobian for g in nlp.groups)
+    z, lam = _point(nlp, 2, 3.0)
+    _assert_same(*_both(nlp, z, lam, 0.4))
+
+
+def test_each_kernel_entry_lands_in_its_own_place():
+    # the scatter plan covers every Jacobian entry of a kernel group exactly once
+    nlp = QuadrupedNLP(load_scenario(EXAMPLES / "trot_run.json"), SolveOptions())
+    for g, plan in zip(nlp.groups, nlp._jac_plan):
+        if g.has_kernels:
+            pos = plan[1]
+            assert len(np.unique(pos)) == pos.size
+            assert pos.shape == (len(next(iter(g.jac.values())).rows0), sum(len(b.pi) for b in g.jac.values()))
+
+
+def test_the_variable_switches_the_kernels_off(monkeypatch):
+    monkeypatch.setenv(kernels.ENV, "numpy")
+    assert not kernels.enabled()
+    nlp = QuadrupedNLP(make_scenario(), SolveOptions())
+    assert not nlp.kernels
+    monkeypatch.delenv(kernels.ENV)
+    assert kernels.enabled()
+    assert QuadrupedNLP(make_scenario(), SolveOptions()).kernels
+
+
+def test_a_plan_of_another_width_is_refused_not_written_past():
+    # the kernels do not check indices as they write: a plan that does not match their
+    # blocks (declared blocks changed without the kernel) must be an error, not a crash
+    nlp = QuadrupedNLP(make_scenario(), SolveOptions())
+    dyn = nlp.groups[0]
+    xs, us = nlp.lay.split(nlp.initial_guess())
+    pos = nlp._jac_plan[0][1]
+    with pytest.raises(ValueError, match="wrong shape"):
+        dyn.add_jacobian(xs, us, pos[:, :-1].copy(), np.zeros(nlp.jac.nnz))
+    with pytest.raises(ValueError, match="wrong shape"):
+        dyn.add_jacobian(xs, us, pos[:-1].copy(), np.zeros(nlp.jac.nnz))
+
+
+def test_warm_up_runs_every_kernel():
+    kernels.warm_up()
+    for name in ("dynamics_values", "dynamics_jacobian", "dynamics_hessian",
+                 "kinematics_values", "kinematics_jacobian", "kinematics_hessian"):
+        assert getattr(kernels, name).signatures, name
