@@ -29,6 +29,9 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_solver import SMALL_ROBOT, VARIETY, _scn, examples, fidelity, long_table  # noqa: E402
 from quadruped_gui.trajopt import SolveOptions, solve  # noqa: E402
+from quadruped_gui.nlp import kernels  # noqa: E402
+
+kernels.warm_up()  # as the window's solver process and study workers: solves use the compiled kernels
 
 HEAVY_ROBOT = {"mass": 60.0, "body_size": [1.2, 0.6, 0.2],
                "inertia": {"xx": 2.0, "yy": 7.4, "zz": 8.8, "xy": 0, "xz": 0, "yz": 0},

@@ -39,6 +39,9 @@ from quadruped_gui.scenario import load_scenario  # noqa: E402
 from quadruped_gui.srbd import FEET0, NB, NU, NX, N_LEGS, Q0  # noqa: E402
 from quadruped_gui.nlp.problem import ipopt_options  # noqa: E402
 from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
+from quadruped_gui.nlp import kernels  # noqa: E402
+
+kernels.warm_up()  # as the window's solver process and study workers: solves use the compiled kernels
 
 try:
     import casadi as ca

@@ -204,6 +204,9 @@ import json, resource, sys, time
 sys.path.insert(0, sys.argv[1])
 from quadruped_gui.scenario import scenario_from_dict
 from quadruped_gui.trajopt import SolveOptions, solve
+from quadruped_gui.nlp import kernels  # noqa: E402
+
+kernels.warm_up()  # as the window's solver process and study workers: solves use the compiled kernels
 scn = scenario_from_dict(json.loads(sys.argv[2]))
 r = solve(scn, SolveOptions(**json.loads(sys.argv[3])))
 print(json.dumps({"status": r.status, "iterations": r.iterations, "seconds": r.solve_seconds,

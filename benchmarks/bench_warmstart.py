@@ -27,6 +27,9 @@ from quadruped_gui.check import check_result  # noqa: E402
 from quadruped_gui.results import result_to_dict, validate_result  # noqa: E402
 from quadruped_gui.scenario import scenario_from_dict  # noqa: E402
 from quadruped_gui.trajopt import solve  # noqa: E402
+from quadruped_gui.nlp import kernels  # noqa: E402
+
+kernels.warm_up()  # as the window's solver process and study workers: solves use the compiled kernels
 
 
 def edits(d: dict) -> dict:

@@ -249,6 +249,8 @@ def _preload() -> None:
     with _fork_lock:
         from . import check, results, trajopt  # noqa: F401
         import cyipopt  # noqa: F401
+        from .nlp import kernels
+        kernels.warm_up()  # loaded once per worker (forked children inherit them)
 
 
 def execute(fn: Callable[[Task], dict], task: Task) -> dict:

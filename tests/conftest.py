@@ -1,6 +1,15 @@
 import pytest
 
 from builders import make_scenario
+from quadruped_gui.nlp import kernels
+
+
+@pytest.fixture(autouse=True, scope="session")
+def compiled_kernels():
+    """Solves in the test process use the compiled kernels, as the window's solver
+    process and study workers do (they load them at start), whichever tests run; the
+    numpy blocks are tested on their own and against the kernels."""
+    kernels.warm_up()
 
 
 @pytest.fixture

@@ -113,3 +113,31 @@ def test_warm_up_runs_every_kernel():
     for name in ("dynamics_values", "dynamics_jacobian", "dynamics_hessian",
                  "kinematics_values", "kinematics_jacobian", "kinematics_hessian"):
         assert getattr(kernels, name).signatures, name
+
+
+_WHICH = """
+import sys
+from quadruped_gui.nlp.problem import QuadrupedNLP, SolveOptions
+from builders import make_scenario
+small = QuadrupedNLP(make_scenario(), SolveOptions()).kernels
+numba_loaded = "numba" in sys.modules
+big = QuadrupedNLP(make_scenario(total_time=20.0, cycle_period=1.0, gait_period=0.5, dt=0.01), SolveOptions())
+print(small, numba_loaded, big.K, big.kernels)
+"""
+
+
+@pytest.mark.parametrize("choice, expected", [("", "False False 2001 True"), ("numba", "True True 2001 True"),
+                                              ("numpy", "False False 2001 False")])
+def test_a_fresh_process_uses_the_kernels_only_where_they_pay(choice, expected):
+    # a single small solve (the command line's) does not pay numba's 0.5 s start-up;
+    # a long horizon does, and the variable decides either way
+    import os
+    import subprocess
+    import sys
+    from builders import ROOT
+    env = dict(os.environ, PYTHONPATH=f"{ROOT}{os.pathsep}{ROOT / 'tests'}")
+    env.pop(kernels.ENV, None)
+    if choice:
+        env[kernels.ENV] = choice
+    out = subprocess.run([sys.executable, "-c", _WHICH], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == expected.split()

@@ -12,11 +12,17 @@ their diagonal, ``lower`` blocks ``np.tril_indices`` order), and ``scatter_plan`
 those onto the assembled structure.  ``tests/test_kernels.py`` compares every kernel
 with the numpy blocks on random points.
 
-``enabled()`` is False when numba is not installed or ``QUADRUPED_GUI_KERNELS=numpy``
-is set; the problem then uses the numpy blocks.  ``activate()`` imports numba when the
-first problem is built; kernels are compiled on first use (about 7 s, once) and cached
-on disk (numba's ``cache=True``): a later process loads them in about 0.35 s, most of
-it numba's own start-up (``warm_up`` does this ahead of the first solve).
+Loading them costs a process about 0.5 s once (numba's import and start-up, the
+compiled code read from numba's disk cache; the first run after installing compiles
+them, about 7 s) and saves 1–3 ms per iteration on the examples, so they are used
+(``use_for``) in the processes that load them ahead of their solves (``warm_up``: the
+window's solver process, study workers) and for problems of ``MIN_KNOTS`` knots or more,
+where one solve repays the load; elsewhere (a single small solve from the command line)
+the numpy blocks run.  ``QUADRUPED_GUI_KERNELS=numba`` uses them always,
+``QUADRUPED_GUI_KERNELS=numpy`` never; without numba installed the numpy blocks run.
+The two paths give the same numbers to the last bits or so, and IPOPT's path can
+differ by a few iterations between them (as it does for a 1e-12 change of the start:
+BENCHMARKS "Compiled kernels").
 """
 
 from __future__ import annotations
@@ -41,11 +47,25 @@ _SERIES_BELOW = 0.1  # as srbd.sinc_terms
 _QBL = np.ascontiguousarray(QUAT_BASIS_LEFT)  # (4, 4, 4): L(e_a)
 
 
+MIN_KNOTS = 1000  # from here one solve saves more than the kernels' load costs
+
+
+def _choice() -> str:
+    return os.environ.get(ENV, "").strip().lower()
+
+
 def enabled() -> bool:
-    """Whether the compiled kernels are used (numba installed, not switched off)."""
-    if os.environ.get(ENV, "").strip().lower() == "numpy":
+    """Whether the kernels can be used: numba installed, not switched off."""
+    if _choice() == "numpy":
         return False
     return _active or importlib.util.find_spec("numba") is not None
+
+
+def use_for(n_knots: int) -> bool:
+    """Whether a problem of ``n_knots`` knots uses the kernels (see the module's text)."""
+    if not enabled():
+        return False
+    return _active or _choice() == "numba" or n_knots >= MIN_KNOTS
 
 
 def activate() -> None:

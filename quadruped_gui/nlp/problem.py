@@ -185,7 +185,7 @@ class QuadrupedNLP:
                 hc.append(b.cols())
         self.hess = Assembler(np.concatenate(hr), np.concatenate(hc), self.n, lower=True)
         self.lb, self.ub = self._variable_bounds()
-        self.kernels = kernels.enabled()
+        self.kernels = kernels.use_for(K)
         if self.kernels:
             kernels.activate()
             self._plan_kernels()
