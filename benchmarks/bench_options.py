@@ -1,0 +1,118 @@
+"""IPOPT options judged on iteration counts that rounding cannot flip.
+
+    python benchmarks/bench_options.py                  # every set below, about 15 minutes
+    python benchmarks/bench_options.py --only "sigma_max 10" --starts 6
+    python benchmarks/bench_options.py --wide "sigma_max 10"   # the defaults against one set on 48 other rows
+
+A single solve's iteration count on pace or run moves by ±10 % when the start changes
+by 1e-12 (bench_rounding.py), so each example is solved from its initial guess and from
+``--starts − 1`` copies perturbed by 1e-12, and the median count is printed per example
+(1000 for a solve that did not converge), with the total seconds of the set's solves.
+``--wide SET`` compares the defaults with one set on bench_solver's other scenarios and
+long horizons and bench_fidelity's more scenarios (Euler), and on the examples and
+those (accurate transcription): the median count of 3 starts and how many converged.
+Solves use the compiled kernels, as the window's do.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from quadruped_gui.nlp import kernels  # noqa: E402
+from quadruped_gui.scenario import load_scenario  # noqa: E402
+from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
+
+kernels.warm_up()
+
+EXAMPLES = ["jump", "pace", "run", "trot_run", "walk"]
+SETS = {
+    "(the defaults)": {},
+    "corrector_type affine": {"corrector_type": "affine"},
+    "alpha_for_y min-dual-infeas": {"alpha_for_y": "min-dual-infeas"},
+    "alpha_for_y safer-min-dual-infeas": {"alpha_for_y": "safer-min-dual-infeas"},
+    "alpha_for_y full": {"alpha_for_y": "full"},
+    "alpha_for_y bound-mult": {"alpha_for_y": "bound-mult"},
+    "recalc_y yes": {"recalc_y": "yes"},
+    "nlp_scaling_method none": {"nlp_scaling_method": "none"},
+    "bound_push, bound_frac 1e-4": {"bound_push": 1e-4, "bound_frac": 1e-4},
+    "bound_push, bound_frac 0.1": {"bound_push": 0.1, "bound_frac": 0.1},
+    "adaptive_mu_globalization kkt-error": {"adaptive_mu_globalization": "kkt-error"},
+    "adaptive_mu_globalization never-monotone-mode": {"adaptive_mu_globalization": "never-monotone-mode"},
+    "max_soc 0": {"max_soc": 0},
+    "watchdog_shortened_iter_trigger 0": {"watchdog_shortened_iter_trigger": 0},
+    "bound_mult_init_method mu-based": {"bound_mult_init_method": "mu-based"},
+    "constr_mult_init_max 0": {"constr_mult_init_max": 0.0},
+    "tau_min 0.95": {"tau_min": 0.95},
+    "mu_oracle probing": {"mu_oracle": "probing"},
+    **{f"sigma_max {v:g}": {"sigma_max": v} for v in (1.0, 3.0, 5.0, 10.0, 20.0, 40.0)},
+}
+
+
+def _perturbed(nlp, n: int):
+    z0 = nlp.initial_guess()
+    return [z0] + [np.clip(z0 * (1 + 1e-12 * np.random.default_rng(s).standard_normal(nlp.n)), nlp.lb, nlp.ub)
+                   for s in range(n - 1)]
+
+
+def wide(name: str, n_starts: int = 3) -> None:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import bench_fidelity
+    import bench_solver
+    others = [make() for make in bench_solver.VARIETY + bench_solver.LONG[:-1] + bench_fidelity.MORE]
+    fewer = [make() for make in bench_solver.VARIETY + bench_fidelity.MORE]
+    cases = [(sc, "euler") for sc in others] + [(sc, "accurate") for sc in bench_solver.examples() + fewer]
+    print(f"| scenario | transcription | K | defaults: median iterations, converged | `{name}` |")
+    print("|---|---|---|---|---|")
+    for sc, tr in cases:
+        nlp = QuadrupedNLP(sc, SolveOptions(transcription=tr))
+        cells = []
+        for extra in ({}, SETS[name]):
+            its, ok = [], 0
+            for z in _perturbed(nlp, n_starts):
+                r = solve(sc, SolveOptions(transcription=tr, extra_ipopt=dict(extra)), x0=z)
+                its.append(r.iterations)
+                ok += r.status == "optimal"
+            cells.append(f"{statistics.median(its):g}, {ok}/{n_starts}")
+        print(f"| {sc.name} | {tr} | {sc.timing.n_knots} | {cells[0]} | {cells[1]} |", flush=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--starts", type=int, default=4, help="solves per example (the first unperturbed)")
+    ap.add_argument("--only", action="append", choices=list(SETS))
+    ap.add_argument("--wide", choices=list(SETS), metavar="SET")
+    a = ap.parse_args()
+    if a.wide:
+        wide(a.wide)
+        return
+    scenarios = {ex: load_scenario(ROOT / "examples" / f"{ex}.json") for ex in EXAMPLES}
+    starts = {ex: _perturbed(QuadrupedNLP(sc, SolveOptions()), a.starts) for ex, sc in scenarios.items()}
+    print("| IPOPT option | " + " | ".join(EXAMPLES) + " | sum | seconds |")
+    print("|---" * (len(EXAMPLES) + 3) + "|")
+    for name, extra in SETS.items():
+        if a.only and name not in a.only:
+            continue
+        medians, seconds = [], 0.0
+        for ex in EXAMPLES:
+            its = []
+            for z in starts[ex]:
+                t = time.perf_counter()
+                r = solve(scenarios[ex], SolveOptions(extra_ipopt=dict(extra)), x0=z)
+                seconds += time.perf_counter() - t
+                its.append(r.iterations if r.status == "optimal" else 1000)
+            medians.append(statistics.median(its))
+        print(f"| `{name}` | " + " | ".join(f"{m:g}" for m in medians) + f" | {sum(medians):g} | {seconds:.1f} |",
+              flush=True)
+
+
+if __name__ == "__main__":
+    main()
