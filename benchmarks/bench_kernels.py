@@ -108,8 +108,8 @@ def evals() -> None:
 
 
 def solves(repeats: int) -> None:
-    print(f"| example | numpy: status, iterations, median s | kernels: status, iterations, median s | kernels / numpy time "
-          f"| callbacks ms per iteration numpy / kernels |")
+    print("| example | numpy: status, iterations, median s | kernels: status, iterations, median s | kernels / numpy time "
+          "| callbacks ms per iteration numpy / kernels |")
     print("|---|---|---|---|---|")
     ratios = []
     for ex in EXAMPLES:

@@ -30,20 +30,21 @@ from __future__ import annotations
 import importlib.util
 import math
 import os
+import threading
 
 import numpy as np
 
-from ..srbd import QUAT_BASIS_LEFT, ROT_C
+from ..srbd import _SERIES_BELOW, QUAT_BASIS_LEFT, ROT_C  # the series' switch of srbd.sinc_terms
 
 _JITTED: list[str] = []  # the functions compiled by ``activate``, in definition order
 _active = False
+_activating = threading.Lock()
 
 ENV = "QUADRUPED_GUI_KERNELS"
 # Entries per knot of each kernel's blocks (the widths of their scatter plans); a kernel
 # refuses a plan of another width (its groups' declared blocks changed without it).
 DYNAMICS_JAC, DYNAMICS_HESS = 164, 208
 KINEMATICS_JAC, KINEMATICS_HESS = 120, 136
-_SERIES_BELOW = 0.1  # as srbd.sinc_terms
 _QBL = np.ascontiguousarray(QUAT_BASIS_LEFT)  # (4, 4, 4): L(e_a)
 
 
@@ -73,13 +74,14 @@ def activate() -> None:
     problem that uses them: numba's import costs about 0.2 s, which the commands and
     the window's own process that never solve do not pay)."""
     global _active
-    if _active:
-        return
-    import numba
-    ns = globals()
-    for name in _JITTED:  # helpers first, so that the kernels compile against jitted helpers
-        ns[name] = numba.njit(cache=True, nogil=True)(ns[name])
-    _active = True
+    with _activating:
+        if _active:
+            return
+        import numba
+        ns = globals()
+        for name in _JITTED:  # helpers first, so that the kernels compile against jitted helpers
+            ns[name] = numba.njit(cache=True, nogil=True)(ns[name])
+        _active = True
 
 
 def scatter_plan(blocks: dict, inverse: np.ndarray, raw_offset: int) -> np.ndarray:
