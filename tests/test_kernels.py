@@ -141,3 +141,18 @@ def test_a_fresh_process_uses_the_kernels_only_where_they_pay(choice, expected):
         env[kernels.ENV] = choice
     out = subprocess.run([sys.executable, "-c", _WHICH], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.split() == expected.split()
+
+
+def test_study_workers_load_the_kernels_before_their_first_candidate():
+    # a worker's preload (before it forks a child per candidate) loads them, so that
+    # every candidate's small problem uses them without paying their load
+    import os
+    import subprocess
+    import sys
+    from builders import ROOT
+    code = ("from quadruped_gui import batch; from quadruped_gui.nlp import kernels; "
+            "before = kernels._active; batch._preload(); print(before, kernels._active)")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.pop(kernels.ENV, None)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "True"]
