@@ -156,3 +156,37 @@ def test_study_workers_load_the_kernels_before_their_first_candidate():
     env.pop(kernels.ENV, None)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "True"]
+
+
+_BROKEN_NUMBA = '''
+def njit(**kw):
+    def wrap(fn):
+        def fail(*a, **k):
+            raise RuntimeError("LLVM cannot compile here")
+        return fail
+    return wrap
+'''
+
+
+def test_where_numba_cannot_compile_the_numpy_blocks_solve(tmp_path):
+    # a numba that installs but fails to compile (an exotic machine) turns the kernels
+    # off with a line in the log; the solve runs on the numpy blocks, no traceback
+    import os
+    import subprocess
+    import sys
+    from builders import ROOT
+    fake = tmp_path / "numba"
+    fake.mkdir()
+    (fake / "__init__.py").write_text(_BROKEN_NUMBA)
+    code = ("import logging; logging.basicConfig(level=logging.WARNING)\n"
+            "from quadruped_gui.nlp.problem import QuadrupedNLP, SolveOptions\n"
+            "from quadruped_gui.trajopt import solve\n"
+            "from builders import make_scenario\n"
+            "sc = make_scenario()\n"
+            "print(QuadrupedNLP(sc, SolveOptions()).kernels, solve(sc).status)\n")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), str(ROOT), str(ROOT / "tests")]))
+    env[kernels.ENV] = "numba"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "optimal"]
+    assert "the compiled kernels are off: numba could not compile them" in out.stderr

@@ -19,7 +19,8 @@ them, about 7 s) and saves 1–3 ms per iteration on the examples, so they are u
 window's solver process, study workers) and for problems of ``MIN_KNOTS`` knots or more,
 where one solve repays the load; elsewhere (a single small solve from the command line)
 the numpy blocks run.  ``QUADRUPED_GUI_KERNELS=numba`` uses them always,
-``QUADRUPED_GUI_KERNELS=numpy`` never; without numba installed the numpy blocks run.
+``QUADRUPED_GUI_KERNELS=numpy`` never; without numba installed, or where it cannot
+compile them (a warning in the log), the numpy blocks run.
 The two paths give the same numbers to the last bits or so, and IPOPT's path can
 differ by a few iterations between them (as it does for a 1e-12 change of the start:
 BENCHMARKS "Compiled kernels").
@@ -28,6 +29,7 @@ BENCHMARKS "Compiled kernels").
 from __future__ import annotations
 
 import importlib.util
+import logging
 import math
 import os
 import threading
@@ -36,8 +38,11 @@ import numpy as np
 
 from ..srbd import _SERIES_BELOW, QUAT_BASIS_LEFT, ROT_C  # the series' switch of srbd.sinc_terms
 
+log = logging.getLogger(__name__)
+
 _JITTED: list[str] = []  # the functions compiled by ``activate``, in definition order
 _active = False
+_broken = False  # numba was tried and could not compile the kernels
 _activating = threading.Lock()
 
 ENV = "QUADRUPED_GUI_KERNELS"
@@ -56,8 +61,9 @@ def _choice() -> str:
 
 
 def enabled() -> bool:
-    """Whether the kernels can be used: numba installed, not switched off."""
-    if _choice() == "numpy":
+    """Whether the kernels can be used: numba installed, not switched off, and (once
+    tried) able to compile them."""
+    if _choice() == "numpy" or _broken:
         return False
     return _active or importlib.util.find_spec("numba") is not None
 
@@ -70,17 +76,28 @@ def use_for(n_knots: int) -> bool:
 
 
 def activate() -> None:
-    """Import numba and wrap the kernels for compilation (done once, by the first
-    problem that uses them: numba's import costs about 0.2 s, which the commands and
-    the window's own process that never solve do not pay)."""
-    global _active
+    """Import numba, wrap the kernels and compile them (or load them from numba's
+    cache) on a two-knot problem, once per process: by ``warm_up`` or by the first
+    problem that uses them (numba's import alone costs about 0.2 s, which the commands
+    and the window's own process that never solve do not pay).  Where numba cannot
+    compile them, this says so in the log and the kernels stay off (``enabled``): the
+    numpy blocks run instead."""
+    global _active, _broken
     with _activating:
-        if _active:
+        if _active or _broken:
             return
-        import numba
         ns = globals()
-        for name in _JITTED:  # helpers first, so that the kernels compile against jitted helpers
-            ns[name] = numba.njit(cache=True, nogil=True)(ns[name])
+        plain = {name: ns[name] for name in _JITTED}
+        try:
+            import numba
+            for name in _JITTED:  # helpers first, so that the kernels compile against jitted helpers
+                ns[name] = numba.njit(cache=True, nogil=True)(ns[name])
+            _exercise()
+        except Exception:  # noqa: BLE001 - any failure of numba: the numpy blocks run
+            log.warning("the compiled kernels are off: numba could not compile them", exc_info=True)
+            ns.update(plain)
+            _broken = True
+            return
         _active = True
 
 
@@ -559,12 +576,8 @@ def kinematics_hessian(xs, lam, pos, out):
             out[pos[k, j]] += loc[j]
 
 
-def warm_up() -> None:
-    """Compile (first run) or load from the disk cache every kernel, on a two-knot
-    problem, so that the first solve does not pay for it.  Does nothing when disabled."""
-    if not enabled():
-        return
-    activate()
+def _exercise() -> None:
+    """Call every kernel once on a two-knot problem (compiles or loads each)."""
     xs = np.zeros((2, 25))
     xs[:, 6] = 1.0
     us = np.zeros((1, 12))
@@ -576,3 +589,10 @@ def warm_up() -> None:
     kinematics_values(xs, np.empty(24))
     kinematics_jacobian(xs, np.zeros((2, KINEMATICS_JAC), np.int64), np.zeros(1))
     kinematics_hessian(xs, lam12, np.zeros((2, KINEMATICS_HESS), np.int64), np.zeros(1))
+
+
+def warm_up() -> None:
+    """Load the kernels now (``activate``), so that the first solve does not pay for
+    them.  Does nothing when they are off."""
+    if enabled():
+        activate()

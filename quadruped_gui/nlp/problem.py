@@ -188,6 +188,8 @@ class QuadrupedNLP:
         self.kernels = kernels.use_for(K)
         if self.kernels:
             kernels.activate()
+            self.kernels = kernels.enabled()  # (off if numba could not compile them)
+        if self.kernels:
             self._plan_kernels()
         self.iterations = 0
         self.progress: Callable | None = None
