@@ -9,7 +9,9 @@ in contact on the ground, keep swing feet above it, make contact forces push and
 forces zero, and bound every force component by ``force_limit_factor · m g``.
 
 The Jacobian and the Hessian of the Lagrangian are analytic with a sparsity structure
-declared once; values are computed for all knots in one numpy call per block.
+declared once; values are computed for all knots in one numpy call per block, or, where
+the compiled kernels are used (``kernels.use_for``), by them for the dynamics and the
+foot boxes, straight into the assembled arrays (``_plan_kernels``).
 """
 
 from __future__ import annotations
