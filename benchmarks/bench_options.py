@@ -54,6 +54,12 @@ SETS = {
     "tau_min 0.95": {"tau_min": 0.95},
     "mu_oracle probing": {"mu_oracle": "probing"},
     **{f"sigma_max {v:g}": {"sigma_max": v} for v in (1.0, 3.0, 5.0, 10.0, 20.0, 40.0)},
+    # the Hessian's perturbation for inertia (fewer factorisations per iteration?)
+    **{f"perturb_dec_fact {v:g}": {"perturb_dec_fact": v} for v in (0.6, 0.9)},
+    **{f"perturb_inc_fact {v:g}": {"perturb_inc_fact": v} for v in (2.0, 3.0, 4.0, 5.0)},
+    "perturb_inc_fact_first 10": {"perturb_inc_fact_first": 10.0},
+    **{f"first_hessian_perturbation {v:g}": {"first_hessian_perturbation": v} for v in (1e-3, 1e-2, 1e-1)},
+    "perturb_inc_fact 4, first_hessian_perturbation 1e-2": {"perturb_inc_fact": 4.0, "first_hessian_perturbation": 1e-2},
 }
 
 
