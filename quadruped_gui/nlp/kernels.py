@@ -209,6 +209,43 @@ def _rot_t_dq(w, q, out, scale):
             out[j, a] = 2.0 * scale * acc
 
 
+@_jit
+def _mm(a, b, scale, loc, c):
+    """loc[c:] = scale · (a @ b) row by row, for a (r, 3) and b (3, 3); returns c + 3r."""
+    for i in range(a.shape[0]):
+        for j in range(3):
+            loc[c] = scale * (a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j])
+            c += 1
+    return c
+
+
+@_jit
+def _leg_rel(x, leg, out):
+    """out (3,) = p_leg − p of the state x (25,)."""
+    for i in range(3):
+        out[i] = x[13 + 3 * leg + i] - x[i]
+
+
+@_jit
+def _force_sum(u, out):
+    """out (3,) = Σ_i f_i of the forces u (12,)."""
+    for i in range(3):
+        out[i] = u[i] + u[3 + i] + u[6 + i] + u[9 + i]
+
+
+@_jit
+def _check_plan(pos, width, n):
+    if pos.shape[1] != width or pos.shape[0] < n:
+        raise ValueError("scatter plan of the wrong shape")
+
+
+@_jit
+def _scatter(pos_k, loc, c, out):
+    """Add one knot's local values loc[:c] at their places pos_k in out."""
+    for j in range(c):
+        out[pos_k[j]] += loc[j]
+
+
 # --------------------------------------------------------------------------------------
 # Euler dynamics (groups.Dynamics): 13 rows per interval.
 
@@ -268,8 +305,7 @@ def _torque(x0, u, tau):
 @_jit
 def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
     """Add the Jacobian of ``Dynamics`` (its blocks in declared order) into ``out``."""
-    if pos.shape[1] != DYNAMICS_JAC or pos.shape[0] < us.shape[0]:
-        raise ValueError("scatter plan of the wrong shape")
+    _check_plan(pos, DYNAMICS_JAC, us.shape[0])
     n = us.shape[0]
     loc = np.empty(pos.shape[1])
     e = np.empty(4)
@@ -280,6 +316,7 @@ def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
     h = np.empty((3, 3))
     tmp = np.empty((3, 3))
     tau = np.empty(3)
+    rel = np.empty(3)
     iw = np.empty(3)
     dq = np.empty((3, 4))
     sf = np.empty(3)
@@ -339,38 +376,25 @@ def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
             for j in range(3):
                 m3[i, j] = inv[i, 0] * r[j, 0] + inv[i, 1] * r[j, 1] + inv[i, 2] * r[j, 2]
         # w/p0 = −dt I⁻¹Rᵀ Σ hat(f_i)
-        for i in range(3):
-            sf[i] = u[i] + u[3 + i] + u[6 + i] + u[9 + i]
+        _force_sum(u, sf)
         _hat(sf, h)
-        _block_mm(m3, h, -dt, loc, c)
-        c += 9
+        c = _mm(m3, h, -dt, loc, c)
         for leg in range(4):                               # w/foot_i = dt I⁻¹Rᵀ hat(f_i)
             _hat(u[3 * leg:3 * leg + 3], h)
-            _block_mm(m3, h, dt, loc, c)
-            c += 9
+            c = _mm(m3, h, dt, loc, c)
         for leg in range(4):                               # w/f_i = −dt I⁻¹Rᵀ hat(p_i − p)
-            for i in range(3):
-                tau[i] = x0[13 + 3 * leg + i] - x0[i]
-            _hat(tau, h)
-            _block_mm(m3, h, -dt, loc, c)
-            c += 9
-        for j in range(c):
-            out[pos[k, j]] += loc[j]
+            _leg_rel(x0, leg, rel)
+            _hat(rel, h)
+            c = _mm(m3, h, -dt, loc, c)
+        _scatter(pos[k], loc, c, out)
 
 
-@_jit
-def _block_mm(a, b, scale, loc, c):
-    """loc[c:c+9] = scale · (a @ b), row by row (3 × 3)."""
-    for i in range(3):
-        for j in range(3):
-            loc[c + 3 * i + j] = scale * (a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j])
 
 
 @_jit
 def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
     """Add ``Σ λ ∇²c`` of ``Dynamics`` (its Hessian blocks in declared order) into ``out``."""
-    if pos.shape[1] != DYNAMICS_HESS or pos.shape[0] < us.shape[0]:
-        raise ValueError("scatter plan of the wrong shape")
+    _check_plan(pos, DYNAMICS_HESS, us.shape[0])
     n = us.shape[0]
     loc = np.empty(pos.shape[1])
     e = np.empty(4)
@@ -413,18 +437,16 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
             for b in range(a + 1):
                 loc[c] = hq[a, b]
                 c += 1
-        for i in range(3):                                 # q0p0 = g Σ hat(f_i)
-            sf[i] = u[i] + u[3 + i] + u[6 + i] + u[9 + i]
+        _force_sum(u, sf)                                  # q0p0 = g Σ hat(f_i)
         _hat(sf, h)
-        c = _gm(g, h, 1.0, loc, c)
+        c = _mm(g, h, 1.0, loc, c)
         for leg in range(4):                               # q0foot_i = −g hat(f_i)
             _hat(u[3 * leg:3 * leg + 3], h)
-            c = _gm(g, h, -1.0, loc, c)
+            c = _mm(g, h, -1.0, loc, c)
         for leg in range(4):                               # q0f_i = g hat(p_i − p)
-            for i in range(3):
-                rel[i] = x0[13 + 3 * leg + i] - x0[i]
+            _leg_rel(x0, leg, rel)
             _hat(rel, h)
-            c = _gm(g, h, 1.0, loc, c)
+            c = _mm(g, h, 1.0, loc, c)
         _rot(q, r)                                         # ν = R μ
         for i in range(3):
             nu[i] = r[i, 0] * mu[0] + r[i, 1] * mu[1] + r[i, 2] * mu[2]
@@ -473,19 +495,10 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
             for l in range(3):
                 loc[c] = -(wts[0] * je[0, l] + wts[1] * je[1, l] + wts[2] * je[2, l] + wts[3] * je[3, l])
                 c += 1
-        for j in range(c):
-            out[pos[k, j]] += loc[j]
+        _scatter(pos[k], loc, c, out)
 
 
 
-@_jit
-def _gm(g, h, scale, loc, c):
-    """loc[c:c+12] = scale · (g @ h) row by row ((4, 3) @ (3, 3)); returns c + 12."""
-    for a in range(4):
-        for j in range(3):
-            loc[c] = scale * (g[a, 0] * h[0, j] + g[a, 1] * h[1, j] + g[a, 2] * h[2, j])
-            c += 1
-    return c
 
 
 # --------------------------------------------------------------------------------------
@@ -507,8 +520,7 @@ def kinematics_values(xs, out):
 
 @_jit
 def kinematics_jacobian(xs, pos, out):
-    if pos.shape[1] != KINEMATICS_JAC or pos.shape[0] < xs.shape[0]:
-        raise ValueError("scatter plan of the wrong shape")
+    _check_plan(pos, KINEMATICS_JAC, xs.shape[0])
     loc = np.empty(pos.shape[1])
     r = np.empty((3, 3))
     rel = np.empty(3)
@@ -519,8 +531,7 @@ def kinematics_jacobian(xs, pos, out):
         _rot(q, r)
         c = 0
         for leg in range(4):
-            for i in range(3):
-                rel[i] = x[13 + 3 * leg + i] - x[i]
+            _leg_rel(x, leg, rel)
             _rot_t_dq(rel, q, dq, 1.0)                     # {leg}/q
             for i in range(3):
                 for a in range(4):
@@ -534,14 +545,12 @@ def kinematics_jacobian(xs, pos, out):
                 for j in range(3):
                     loc[c] = r[j, i]
                     c += 1
-        for j in range(c):
-            out[pos[k, j]] += loc[j]
+        _scatter(pos[k], loc, c, out)
 
 
 @_jit
 def kinematics_hessian(xs, lam, pos, out):
-    if pos.shape[1] != KINEMATICS_HESS or pos.shape[0] < xs.shape[0]:
-        raise ValueError("scatter plan of the wrong shape")
+    _check_plan(pos, KINEMATICS_HESS, xs.shape[0])
     loc = np.empty(pos.shape[1])
     rel = np.empty(3)
     for k in range(xs.shape[0]):
@@ -550,8 +559,7 @@ def kinematics_hessian(xs, lam, pos, out):
         c = 0
         for leg in range(4):
             lk = lam[12 * k + 3 * leg:12 * k + 3 * leg + 3]
-            for i in range(3):
-                rel[i] = x[13 + 3 * leg + i] - x[i]
+            _leg_rel(x, leg, rel)
             for a in range(4):                             # {leg}/qq (lower): 2 Σ_ij rel_i λ_j C_ijab
                 for b in range(a + 1):
                     acc = 0.0
@@ -572,8 +580,7 @@ def kinematics_hessian(xs, lam, pos, out):
             for j in range(12):                            # {leg}/qp = −qfoot
                 loc[c] = -loc[start + j]
                 c += 1
-        for j in range(c):
-            out[pos[k, j]] += loc[j]
+        _scatter(pos[k], loc, c, out)
 
 
 def _exercise() -> None:
