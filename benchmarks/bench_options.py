@@ -60,6 +60,11 @@ SETS = {
     "perturb_inc_fact_first 10": {"perturb_inc_fact_first": 10.0},
     **{f"first_hessian_perturbation {v:g}": {"first_hessian_perturbation": v} for v in (1e-3, 1e-2, 1e-1)},
     "perturb_inc_fact 4, first_hessian_perturbation 1e-2": {"perturb_inc_fact": 4.0, "first_hessian_perturbation": 1e-2},
+    # IPOPT's inertia-free curvature test (the accurate transcription's default) on Euler
+    **{f"neg_curv_test_tol {v:g}": {"neg_curv_test_tol": v} for v in (1e-12, 1e-10, 1e-8)},
+    "neg_curv_test_tol 1e-12, neg_curv_test_reg no": {"neg_curv_test_tol": 1e-12, "neg_curv_test_reg": "no"},
+    # no iterative refinement step unless the residual asks for one (IPOPT's default: at least one)
+    "min_refinement_steps 0": {"min_refinement_steps": 0},
 }
 
 
