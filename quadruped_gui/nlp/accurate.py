@@ -26,10 +26,13 @@ quaternion steps stay on the unit sphere.  Rows per interval (20):
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from .. import srbd
 from ..srbd import FEET, FEET0, N_LEGS, P, P0, Q, Q0, V, V0, W, W0, Model
+from . import kernels
 from .groups import Group
 from .sparse import Block, Layout, take_blocks
 
@@ -122,6 +125,7 @@ class AccurateDynamics(Group):
 
     name = "dynamics"
     needs_mid = True
+    has_kernels = True
 
     def __init__(self, lay: Layout, model: Model, dt: float, contact: np.ndarray | None = None):
         """``contact`` (K, 4) bool: legs in contact at knot k push during step k; a leg
@@ -131,6 +135,8 @@ class AccurateDynamics(Group):
         super().__init__()
         assert lay.n_mid == N_MID
         self.lay, self.model, self.dt = lay, model, dt
+        self._inertia = np.ascontiguousarray(model.inertia_matrix, dtype=float)
+        self._inertia_inv = np.ascontiguousarray(model.inertia_inv, dtype=float)
         h = dt
         self.N = N = lay.K - 1
         self.n = NROWS * N
@@ -188,6 +194,24 @@ class AccurateDynamics(Group):
                 hess[f"w{s}w{t}"] = B(self.wcol[s], self.wcol[t], 3, 3, "lower" if s == t else "dense")
             hess[f"q0w{s}"] = B(x0 + Q0, self.wcol[s], 4, 3)
         self.hess = hess
+        # the per-leg blocks (names ending in f{i} or foot{i}), declared at the steps
+        # where leg i pushes: where the kernels' scatter plans put them
+        self.block_steps = {name: ks[int(m.group(1))] for name in (*jac, *hess)
+                            if (m := re.fullmatch(r".*f(?:oot)?(\d)", name))}
+
+    # The compiled kernels (``kernels``: the same numbers as the blocks) ----------------
+    def fill_values(self, xs, us, ys, out):
+        m = self.model
+        kernels.accurate_values(xs, us, ys, self.dt, m.mass, m.gravity, self._inertia, self._inertia_inv, out)
+
+    def add_jacobian(self, xs, us, ys, pos, out):
+        m = self.model
+        kernels.accurate_jacobian(xs, us, ys, self.dt, m.mass, m.gravity, self._inertia, self._inertia_inv,
+                                  pos, out)
+
+    def add_hessian(self, xs, us, ys, lam, pos, out):
+        kernels.accurate_hessian(xs, us, ys, lam, self.dt, self.model.gravity, self._inertia,
+                                 self._inertia_inv, pos, out)
 
     # The pieces ----------------------------------------------------------------------
     def _args(self, xs, us, ys):

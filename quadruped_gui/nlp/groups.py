@@ -70,6 +70,10 @@ class Group:
     def __init__(self):
         self.jac: dict[str, Block] = {}
         self.hess: dict[str, Block] = {}
+        #: blocks (Jacobian or Hessian) declared at fewer positions than the group's
+        #: others, by name: the indices of their positions among those (for the
+        #: kernels' scatter plans, ``kernels.scatter_plan``)
+        self.block_steps: dict[str, np.ndarray] = {}
 
     def bounds(self):
         return np.zeros(self.n), np.zeros(self.n)

@@ -50,6 +50,7 @@ ENV = "QUADRUPED_GUI_KERNELS"
 # refuses a plan of another width (its groups' declared blocks changed without it).
 DYNAMICS_JAC, DYNAMICS_HESS = 164, 208
 KINEMATICS_JAC, KINEMATICS_HESS = 120, 136
+ACCURATE_JAC, ACCURATE_HESS = 457, 567
 _QBL = np.ascontiguousarray(QUAT_BASIS_LEFT)  # (4, 4, 4): L(e_a)
 
 
@@ -101,14 +102,31 @@ def activate() -> None:
         _active = True
 
 
-def scatter_plan(blocks: dict, inverse: np.ndarray, raw_offset: int) -> np.ndarray:
+def scatter_plan(blocks: dict, inverse: np.ndarray, raw_offset: int, block_steps: dict | None = None) -> np.ndarray:
     """``pos`` (N, S): where entry ``c`` of knot ``k``'s local values goes in the
     assembled value array, for a group whose blocks (declared order, each N positions)
-    start at ``raw_offset`` in the concatenated raw values (``Assembler.inverse``)."""
+    start at ``raw_offset`` in the concatenated raw values (``Assembler.inverse``).
+
+    ``block_steps`` maps the blocks declared at fewer positions (a leg's blocks at the
+    steps where it pushes) to the indices (0 … N−1) of their positions; their columns
+    hold −1 at the other knots, where the kernels leave the entries out."""
+    block_steps = block_steps or {}
+    full = {len(b.rows0) for name, b in blocks.items() if name not in block_steps}
+    if len(full) != 1:
+        raise ValueError("scatter plan: the blocks without block_steps differ in their number of positions")
+    n = full.pop()
     cols, off = [], raw_offset
-    for blk in blocks.values():
+    for name, blk in blocks.items():
         n_pos, s = len(blk.rows0), len(blk.pi)
-        cols.append(inverse[off:off + n_pos * s].reshape(n_pos, s))
+        where = inverse[off:off + n_pos * s].reshape(n_pos, s)
+        if name in block_steps:
+            steps = np.asarray(block_steps[name])
+            if len(steps) != n_pos:
+                raise ValueError(f"scatter plan: block {name!r} has {n_pos} positions, its steps {len(steps)}")
+            padded = np.full((n, s), -1, dtype=np.int64)
+            padded[steps] = where
+            where = padded
+        cols.append(where)
         off += n_pos * s
     return np.ascontiguousarray(np.concatenate(cols, axis=1), dtype=np.int64)
 
@@ -502,6 +520,551 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
 
 
 # --------------------------------------------------------------------------------------
+# The accurate transcription's dynamics (accurate.AccurateDynamics): 20 rows per
+# interval, three evaluation points s = 0, m, 1 of the rate g (see accurate.py).  Its
+# per-leg blocks are declared only for the steps where the leg pushes: their plan
+# columns hold −1 at the other steps (``scatter_plan``'s ``block_steps``), and the
+# kernels compute those entries and leave them out (``_scatter_present``).
+
+@_jit
+def _acc_points(x0, x1, y, h, gravity, pos, qs, ws):
+    """The three points' torque centres pos (3, 3) = p_k + c_s v_k + d_s g⃗, quaternions
+    qs (3, 4) and body rates ws (3, 3), rows s = 0, m, 1."""
+    for a in range(3):
+        cs = 0.5 * h * a                       # 0, h/2, h
+        ds = (0.0, h * h / 8.0, h * h / 2.0)[a]
+        for i in range(3):
+            pos[a, i] = x0[i] + cs * x0[3 + i]
+        pos[a, 2] -= ds * gravity
+    for j in range(4):
+        qs[0, j] = x0[6 + j]
+        qs[1, j] = y[j]
+        qs[2, j] = x1[6 + j]
+    for i in range(3):
+        ws[0, i] = x0[10 + i]
+        ws[1, i] = y[4 + i]
+        ws[2, i] = x1[10 + i]
+
+
+@_jit
+def _torque_about(pos, x0, u, tau):
+    """τ = Σ (p_i − pos) × f_i, the feet of the state x0 (25,), forces u (12,)."""
+    tau[0] = tau[1] = tau[2] = 0.0
+    for leg in range(4):
+        rx = x0[13 + 3 * leg] - pos[0]
+        ry = x0[14 + 3 * leg] - pos[1]
+        rz = x0[15 + 3 * leg] - pos[2]
+        fx, fy, fz = u[3 * leg], u[3 * leg + 1], u[3 * leg + 2]
+        tau[0] += ry * fz - rz * fy
+        tau[1] += rz * fx - rx * fz
+        tau[2] += rx * fy - ry * fx
+
+
+@_jit
+def _rate(tau, q, w, inertia, inv, r, out):
+    """out (3,) = I⁻¹(R(q)ᵀ τ − ω × Iω) (accurate.rate); r (3, 3) scratch."""
+    _rot(q, r)
+    tb0 = r[0, 0] * tau[0] + r[1, 0] * tau[1] + r[2, 0] * tau[2]
+    tb1 = r[0, 1] * tau[0] + r[1, 1] * tau[1] + r[2, 1] * tau[2]
+    tb2 = r[0, 2] * tau[0] + r[1, 2] * tau[1] + r[2, 2] * tau[2]
+    iw0 = inertia[0, 0] * w[0] + inertia[0, 1] * w[1] + inertia[0, 2] * w[2]
+    iw1 = inertia[1, 0] * w[0] + inertia[1, 1] * w[1] + inertia[1, 2] * w[2]
+    iw2 = inertia[2, 0] * w[0] + inertia[2, 1] * w[1] + inertia[2, 2] * w[2]
+    g0 = tb0 - (w[1] * iw2 - w[2] * iw1)
+    g1 = tb1 - (w[2] * iw0 - w[0] * iw2)
+    g2 = tb2 - (w[0] * iw1 - w[1] * iw0)
+    for i in range(3):
+        out[i] = inv[i, 0] * g0 + inv[i, 1] * g1 + inv[i, 2] * g2
+
+
+@_jit
+def _psi(ws, h, psi1, psim):
+    """ψ_1 = (ω_0 + 4 ω_m + ω_1)/6 + h/24 ω_0 × ω_1 and ψ_m = (5 ω_0 + 8 ω_m − ω_1)/24."""
+    w0, wm, w1 = ws[0], ws[1], ws[2]
+    cr0 = w0[1] * w1[2] - w0[2] * w1[1]
+    cr1 = w0[2] * w1[0] - w0[0] * w1[2]
+    cr2 = w0[0] * w1[1] - w0[1] * w1[0]
+    cr = (cr0, cr1, cr2)
+    for i in range(3):
+        psi1[i] = (w0[i] + 4.0 * wm[i] + w1[i]) / 6.0 + (h / 24.0) * cr[i]
+        psim[i] = (5.0 * w0[i] + 8.0 * wm[i] - w1[i]) / 24.0
+
+
+@_jit
+def _psi1_jac(ws, h, j1):
+    """j1 (3, 3, 3): ∂ψ_1/∂ω_s by point s (ψ_m's are (5, 8, −1)/24 · I)."""
+    _hat(ws[2], j1[0])
+    _hat(ws[0], j1[2])
+    for i in range(3):
+        for j in range(3):
+            eye = 1.0 if i == j else 0.0
+            j1[0, i, j] = eye / 6.0 - (h / 24.0) * j1[0, i, j]
+            j1[1, i, j] = 4.0 / 6.0 * eye
+            j1[2, i, j] = eye / 6.0 + (h / 24.0) * j1[2, i, j]
+
+
+@_jit
+def _quat_mul(a, b, out):
+    """out (4,) = a ⊗ b."""
+    out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
+    out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
+    out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
+    out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
+
+
+@_jit
+def _minus_quat_right(e, lq, loc, c):
+    """loc[c:] = −R̄(e) (4, 4) row by row (q ⊗ e = R̄(e) q); lq (4, 4) scratch; returns c + 16."""
+    _quat_left(e, lq)
+    for i in range(4):
+        for j in range(4):
+            v = lq[i, j]
+            if i > 0 and j > 0 and i != j:
+                v = -v
+            loc[c] = -v
+            c += 1
+    return c
+
+
+@_jit
+def _exp_step_hess(w, dt, wts, out):
+    """out (3, 3) = Σ_j wts_j ∂²e_j/∂ω² for e = exp(½ ω dt) (srbd.exp_step_hessian)."""
+    cc = 0.5 * dt
+    phi0, phi1, phi2 = cc * w[0], cc * w[1], cc * w[2]
+    s, a_, b_ = _sinc_terms(math.sqrt(phi0 * phi0 + phi1 * phi1 + phi2 * phi2))
+    phi = (phi0, phi1, phi2)
+    wphi = wts[1] * phi0 + wts[2] * phi1 + wts[3] * phi2
+    for i in range(3):
+        for j in range(3):
+            pp = phi[i] * phi[j]
+            eye = 1.0 if i == j else 0.0
+            hv = (wts[0] * (-s * eye - a_ * pp)
+                  + a_ * (wts[1 + i] * phi[j] + phi[i] * wts[1 + j] + wphi * eye) + b_ * wphi * pp)
+            out[i, j] = cc * cc * hv
+
+
+@_jit
+def _check_plan_present(pos, width, n, size):
+    """As ``_check_plan``, and every entry either −1 (left out) or a place in ``out``."""
+    _check_plan(pos, width, n)
+    for k in range(n):
+        for j in range(width):
+            if pos[k, j] < -1 or pos[k, j] >= size:
+                raise ValueError("scatter plan of the wrong shape")
+
+
+@_jit
+def _scatter_present(pos_k, loc, c, out):
+    """``_scatter``, leaving out the entries whose place is −1 (blocks not declared at this knot)."""
+    for j in range(c):
+        p = pos_k[j]
+        if p >= 0:
+            out[p] += loc[j]
+
+
+@_jit
+def accurate_values(xs, us, ys, dt, mass, gravity, inertia, inv, out):
+    """Row values (N·20,) of ``AccurateDynamics.values`` into ``out``."""
+    n = us.shape[0]
+    h = dt
+    pos = np.empty((3, 3))
+    qs = np.empty((3, 4))
+    ws = np.empty((3, 3))
+    r = np.empty((3, 3))
+    tau = np.empty(3)
+    g = np.empty(3)
+    ga = np.empty(3)
+    gb = np.empty(3)
+    psi1 = np.empty(3)
+    psim = np.empty(3)
+    e = np.empty(4)
+    je = np.empty((4, 3))
+    qe = np.empty(4)
+    alpha = (h / 6.0, 4.0 * h / 6.0, h / 6.0)
+    beta = (h / 8.0, 0.0, -h / 8.0)
+    for k in range(n):
+        x0, x1, u, y = xs[k], xs[k + 1], us[k], ys[k]
+        o = 20 * k
+        _acc_points(x0, x1, y, h, gravity, pos, qs, ws)
+        for i in range(3):
+            acc = (u[i] + u[3 + i] + u[6 + i] + u[9 + i]) / mass
+            if i == 2:
+                acc -= gravity
+            out[o + i] = x1[i] - x0[i] - h * x0[3 + i] - 0.5 * h * h * acc
+            out[o + 3 + i] = x1[3 + i] - x0[3 + i] - h * acc
+        _psi(ws, h, psi1, psim)
+        _exp_step(psi1, h, e, je)
+        _quat_mul(x0[6:10], e, qe)
+        for j in range(4):
+            out[o + 6 + j] = x1[6 + j] - qe[j]
+        for i in range(3):
+            ga[i] = 0.0
+            gb[i] = 0.0
+        for a in range(3):
+            _torque_about(pos[a], x0, u, tau)
+            _rate(tau, qs[a], ws[a], inertia, inv, r, g)
+            for i in range(3):
+                ga[i] += alpha[a] * g[i]
+                gb[i] += beta[a] * g[i]
+        for i in range(3):
+            out[o + 10 + i] = ws[2, i] - ws[0, i] - ga[i]
+            out[o + 13 + i] = ws[1, i] - 0.5 * (ws[0, i] + ws[2, i]) - gb[i]
+        _exp_step(psim, h, e, je)
+        _quat_mul(x0[6:10], e, qe)
+        for j in range(4):
+            out[o + 16 + j] = y[j] - qe[j]
+
+
+@_jit
+def accurate_jacobian(xs, us, ys, dt, mass, gravity, inertia, inv, pos_plan, out):
+    """Add the Jacobian of ``AccurateDynamics`` (its blocks in declared order, each
+    per-leg block at every step, left out where its plan entry is −1) into ``out``."""
+    n = us.shape[0]
+    _check_plan_present(pos_plan, ACCURATE_JAC, n, out.shape[0])
+    h = dt
+    alpha = (h / 6.0, 4.0 * h / 6.0, h / 6.0)
+    beta = (h / 8.0, 0.0, -h / 8.0)
+    cpt = (0.0, 0.5 * h, h)
+    jm = (5.0 / 24.0, 8.0 / 24.0, -1.0 / 24.0)
+    loc = np.empty(pos_plan.shape[1])
+    pos = np.empty((3, 3))
+    qs = np.empty((3, 4))
+    ws = np.empty((3, 3))
+    psi1 = np.empty(3)
+    psim = np.empty(3)
+    e = np.empty(4)
+    je = np.empty((4, 3))
+    lq = np.empty((4, 4))
+    scratch = np.empty((4, 4))
+    lje = np.empty((4, 3))
+    j1 = np.empty((3, 3, 3))
+    r = np.empty((3, 3))
+    ms = np.empty((3, 3, 3))      # I⁻¹ R(q_s)ᵀ by point
+    gw = np.empty((3, 3, 3))      # ∂g_s/∂ω_s
+    gq = np.empty((3, 3, 4))      # ∂g_s/∂q_s
+    h3 = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    ma = np.empty((3, 3))
+    mb = np.empty((3, 3))
+    ta = np.empty((3, 3))
+    tb = np.empty((3, 3))
+    tau = np.empty(3)
+    iw = np.empty(3)
+    dq = np.empty((3, 4))
+    rel = np.empty(3)
+    sf = np.empty(3)
+    for k in range(n):
+        x0, x1, u, y = xs[k], xs[k + 1], us[k], ys[k]
+        _acc_points(x0, x1, y, h, gravity, pos, qs, ws)
+        c = 0
+        for val in (1.0, -1.0, -h):                        # p/p1 p/p0 p/v0 (diag 3)
+            for i in range(3):
+                loc[c] = val
+                c += 1
+        for i in range(12):                                # p/f0 … p/f3 (diag 3)
+            loc[c] = -0.5 * h * h / mass
+            c += 1
+        for val in (1.0, -1.0):                            # v/v1 v/v0 (diag 3)
+            for i in range(3):
+                loc[c] = val
+                c += 1
+        for i in range(12):                                # v/f0 … v/f3 (diag 3)
+            loc[c] = -h / mass
+            c += 1
+        for i in range(4):                                 # q/q1 (diag 4)
+            loc[c] = 1.0
+            c += 1
+        _psi(ws, h, psi1, psim)
+        _psi1_jac(ws, h, j1)
+        _exp_step(psi1, h, e, je)
+        c = _minus_quat_right(e, scratch, loc, c)          # q/q0 = −R̄(e_1)
+        _quat_left(qs[0], lq)
+        for i in range(4):                                 # L(q_k) ∂e_1/∂ψ_1
+            for j in range(3):
+                lje[i, j] = lq[i, 0] * je[0, j] + lq[i, 1] * je[1, j] + lq[i, 2] * je[2, j] + lq[i, 3] * je[3, j]
+        for a in range(3):                                 # q/w_s = −L(q_k) je_1 ∂ψ_1/∂ω_s
+            for i in range(4):
+                for j in range(3):
+                    loc[c] = -(lje[i, 0] * j1[a, 0, j] + lje[i, 1] * j1[a, 1, j] + lje[i, 2] * j1[a, 2, j])
+                    c += 1
+        for i in range(4):                                 # qm/qm (diag 4)
+            loc[c] = 1.0
+            c += 1
+        _exp_step(psim, h, e, je)
+        c = _minus_quat_right(e, scratch, loc, c)          # qm/q0 = −R̄(e_m)
+        for i in range(4):
+            for j in range(3):
+                lje[i, j] = lq[i, 0] * je[0, j] + lq[i, 1] * je[1, j] + lq[i, 2] * je[2, j] + lq[i, 3] * je[3, j]
+        for a in range(3):                                 # qm/w_s = −jm_s L(q_k) je_m
+            for i in range(4):
+                for j in range(3):
+                    loc[c] = -jm[a] * lje[i, j]
+                    c += 1
+        # the rate at each point: ∂g_s/∂ω_s = I⁻¹(hat(Iω) − hat(ω) I), ∂g_s/∂q_s = I⁻¹ ∂(Rᵀτ_s)/∂q
+        for a in range(3):
+            w = ws[a]
+            for i in range(3):
+                iw[i] = inertia[i, 0] * w[0] + inertia[i, 1] * w[1] + inertia[i, 2] * w[2]
+            _hat(iw, h3)
+            _hat(w, tmp)
+            for i in range(3):
+                for j in range(3):
+                    ma[i, j] = h3[i, j] - (tmp[i, 0] * inertia[0, j] + tmp[i, 1] * inertia[1, j]
+                                           + tmp[i, 2] * inertia[2, j])
+            for i in range(3):
+                for j in range(3):
+                    gw[a, i, j] = inv[i, 0] * ma[0, j] + inv[i, 1] * ma[1, j] + inv[i, 2] * ma[2, j]
+            _torque_about(pos[a], x0, u, tau)
+            _rot_t_dq(tau, qs[a], dq, 1.0)
+            for i in range(3):
+                for j in range(4):
+                    gq[a, i, j] = inv[i, 0] * dq[0, j] + inv[i, 1] * dq[1, j] + inv[i, 2] * dq[2, j]
+            _rot(qs[a], r)
+            for i in range(3):
+                for j in range(3):
+                    ms[a, i, j] = inv[i, 0] * r[j, 0] + inv[i, 1] * r[j, 1] + inv[i, 2] * r[j, 2]
+        for a in range(3):                                 # w/w_s: rate terms + identities
+            top = (-1.0, 0.0, 1.0)[a]
+            bottom = (-0.5, 1.0, -0.5)[a]
+            for i in range(3):
+                for j in range(3):
+                    loc[c] = -alpha[a] * gw[a, i, j] + (top if i == j else 0.0)
+                    c += 1
+            for i in range(3):
+                for j in range(3):
+                    loc[c] = -beta[a] * gw[a, i, j] + (bottom if i == j else 0.0)
+                    c += 1
+        for a in range(3):                                 # w/q_s
+            for scale in (alpha[a], beta[a]):
+                for i in range(3):
+                    for j in range(4):
+                        loc[c] = -scale * gq[a, i, j]
+                        c += 1
+        _force_sum(u, sf)                                  # w/p0, w/v0 = −Σ_s (α_s, β_s)(1, c_s) M_s hat(F)
+        _hat(sf, h3)
+        for weight_c in (False, True):
+            for i in range(3):
+                for j in range(3):
+                    acc_a = 0.0
+                    acc_b = 0.0
+                    for a in range(3):
+                        wc = cpt[a] if weight_c else 1.0
+                        acc_a += alpha[a] * wc * ms[a, i, j]
+                        acc_b += beta[a] * wc * ms[a, i, j]
+                    ma[i, j] = acc_a
+                    mb[i, j] = acc_b
+            c = _mm(ma, h3, -1.0, loc, c)
+            c = _mm(mb, h3, -1.0, loc, c)
+        for i in range(3):                                 # Σ_s α_s M_s, Σ_s β_s M_s
+            for j in range(3):
+                ma[i, j] = alpha[0] * ms[0, i, j] + alpha[1] * ms[1, i, j] + alpha[2] * ms[2, i, j]
+                mb[i, j] = beta[0] * ms[0, i, j] + beta[1] * ms[1, i, j] + beta[2] * ms[2, i, j]
+        for leg in range(4):                               # w/foot_i = Σ_s (α_s, β_s) M_s hat(f_i)
+            _hat(u[3 * leg:3 * leg + 3], h3)
+            c = _mm(ma, h3, 1.0, loc, c)
+            c = _mm(mb, h3, 1.0, loc, c)
+        for leg in range(4):                               # w/f_i = −Σ_s (α_s, β_s) M_s hat(p_i − pos_s)
+            for i in range(3):
+                for j in range(3):
+                    ta[i, j] = 0.0
+                    tb[i, j] = 0.0
+            for a in range(3):
+                for i in range(3):
+                    rel[i] = x0[13 + 3 * leg + i] - pos[a, i]
+                _hat(rel, h3)
+                for i in range(3):
+                    for j in range(3):
+                        v = ms[a, i, 0] * h3[0, j] + ms[a, i, 1] * h3[1, j] + ms[a, i, 2] * h3[2, j]
+                        ta[i, j] += alpha[a] * v
+                        tb[i, j] += beta[a] * v
+            for i in range(3):
+                for j in range(3):
+                    loc[c] = -ta[i, j]
+                    c += 1
+            for i in range(3):
+                for j in range(3):
+                    loc[c] = -tb[i, j]
+                    c += 1
+        _scatter_present(pos_plan[k], loc, c, out)
+
+
+@_jit
+def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
+    """Add ``Σ λ ∇²c`` of ``AccurateDynamics`` (its Hessian blocks in declared order,
+    left out where the plan entry is −1) into ``out``."""
+    n = us.shape[0]
+    _check_plan_present(pos_plan, ACCURATE_HESS, n, out.shape[0])
+    h = dt
+    alpha = (h / 6.0, 4.0 * h / 6.0, h / 6.0)
+    beta = (h / 8.0, 0.0, -h / 8.0)
+    cpt = (0.0, 0.5 * h, h)
+    jm = (5.0 / 24.0, 8.0 / 24.0, -1.0 / 24.0)
+    loc = np.empty(pos_plan.shape[1])
+    pos = np.empty((3, 3))
+    qs = np.empty((3, 4))
+    ws = np.empty((3, 3))
+    psi1 = np.empty(3)
+    psim = np.empty(3)
+    e = np.empty(4)
+    je = np.empty((4, 3))
+    lq = np.empty((4, 4))
+    j1 = np.empty((3, 3, 3))
+    r = np.empty((3, 3))
+    tau = np.empty(3)
+    mu = np.empty(3)
+    nu = np.empty(3)
+    g = np.empty((4, 3))
+    h3 = np.empty((3, 3))
+    mh = np.empty((3, 3))
+    nsum = np.empty((3, 3))      # Σ_s hat(ν_s)
+    ncsum = np.empty((3, 3))     # Σ_s c_s hat(ν_s)
+    rel = np.empty(3)
+    sf = np.empty(3)
+    wts = np.empty(4)
+    bl = np.empty(4)
+    hpsi = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    hqp = np.empty((4, 3))
+    ww = np.empty((3, 3, 3, 3))  # [s, t] (t ≤ s): the ω_s–ω_t blocks
+    qw = np.empty((3, 4, 3))     # q_k–ω_s
+    for k in range(n):
+        x0, x1, u, y = xs[k], xs[k + 1], us[k], ys[k]
+        lk = lam[20 * k:20 * k + 20]
+        _acc_points(x0, x1, y, h, gravity, pos, qs, ws)
+        _force_sum(u, sf)
+        for i in range(3):
+            for j in range(3):
+                nsum[i, j] = 0.0
+                ncsum[i, j] = 0.0
+        for s in range(3):
+            for t in range(3):
+                for i in range(3):
+                    for j in range(3):
+                        ww[s, t, i, j] = 0.0
+        c = 0
+        # rate terms: λ of g_s is −(α_s λ_ω + β_s λ_m), μ_s = I⁻¹ that
+        for a in range(3):
+            q = qs[a]
+            for j in range(3):
+                mu[j] = 0.0
+                for l in range(3):
+                    mu[j] -= (alpha[a] * lk[10 + l] + beta[a] * lk[13 + l]) * inv[j, l]
+            _torque_about(pos[a], x0, u, tau)
+            for i_a in range(4):                           # q_s q_s (lower)
+                for b in range(i_a + 1):
+                    acc = 0.0
+                    for i in range(3):
+                        for j in range(3):
+                            acc += tau[i] * mu[j] * ROT_C[i, j, i_a, b]
+                    loc[c] = 2.0 * acc
+                    c += 1
+            for i_a in range(4):                           # g[a, i] = 2 Σ_jb C_ijab μ_j q_b
+                for i in range(3):
+                    acc = 0.0
+                    for j in range(3):
+                        for b in range(4):
+                            acc += ROT_C[i, j, i_a, b] * mu[j] * q[b]
+                    g[i_a, i] = 2.0 * acc
+            _hat(sf, h3)
+            c = _mm(g, h3, 1.0, loc, c)                    # q_s p0 = g hat(F)
+            if a > 0:
+                c = _mm(g, h3, cpt[a], loc, c)             # q_s v0 = c_s g hat(F)
+            for leg in range(4):
+                _hat(u[3 * leg:3 * leg + 3], h3)           # q_s foot_i = −g hat(f_i)
+                c = _mm(g, h3, -1.0, loc, c)
+                for i in range(3):                         # q_s f_i = g hat(p_i − pos_s)
+                    rel[i] = x0[13 + 3 * leg + i] - pos[a, i]
+                _hat(rel, h3)
+                c = _mm(g, h3, 1.0, loc, c)
+            _rot(q, r)                                     # ν_s = R(q_s) μ_s
+            for i in range(3):
+                nu[i] = r[i, 0] * mu[0] + r[i, 1] * mu[1] + r[i, 2] * mu[2]
+            _hat(nu, h3)
+            for i in range(3):
+                for j in range(3):
+                    nsum[i, j] += h3[i, j]
+                    ncsum[i, j] += cpt[a] * h3[i, j]
+            _hat(mu, mh)                                   # ω_s ω_s: hat(μ) I − I hat(μ)
+            for i in range(3):
+                for j in range(3):
+                    acc = 0.0
+                    for l in range(3):
+                        acc += mh[i, l] * inertia[l, j] - inertia[i, l] * mh[l, j]
+                    ww[a, a, i, j] += acc
+        for leg in range(4):                               # foot_i f_i, p0 f_i, v0 f_i
+            for i in range(3):
+                for j in range(3):
+                    loc[c] = -nsum[i, j]
+                    c += 1
+            for i in range(3):
+                for j in range(3):
+                    loc[c] = nsum[i, j]
+                    c += 1
+            for i in range(3):
+                for j in range(3):
+                    loc[c] = ncsum[i, j]
+                    c += 1
+        # the quaternion steps: −λᵀ (q_k ⊗ exp(½ h ψ(ω))), ψ_1 then ψ_m
+        _psi(ws, h, psi1, psim)
+        _psi1_jac(ws, h, j1)
+        _quat_left(qs[0], lq)
+        for step in range(2):
+            o = 6 if step == 0 else 16
+            psi = psi1 if step == 0 else psim
+            _exp_step(psi, h, e, je)
+            for i in range(4):                             # L(q_k)ᵀ λ
+                wts[i] = lq[0, i] * lk[o] + lq[1, i] * lk[o + 1] + lq[2, i] * lk[o + 2] + lq[3, i] * lk[o + 3]
+            _exp_step_hess(psi, h, wts, hpsi)
+            for i_a in range(4):                           # ∂²/∂q_k∂ψ[a, l] = −Σ_ji L(e_a)[j, i] λ_j je[i, l]
+                for i in range(4):
+                    bl[i] = (_QBL[i_a, 0, i] * lk[o] + _QBL[i_a, 1, i] * lk[o + 1]
+                             + _QBL[i_a, 2, i] * lk[o + 2] + _QBL[i_a, 3, i] * lk[o + 3])
+                for l in range(3):
+                    hqp[i_a, l] = -(bl[0] * je[0, l] + bl[1] * je[1, l] + bl[2] * je[2, l] + bl[3] * je[3, l])
+            for s in range(3):
+                for i_a in range(4):
+                    for l in range(3):
+                        if step == 0:
+                            v = hqp[i_a, 0] * j1[s, 0, l] + hqp[i_a, 1] * j1[s, 1, l] + hqp[i_a, 2] * j1[s, 2, l]
+                        else:
+                            v = jm[s] * hqp[i_a, l]
+                        if step == 0:
+                            qw[s, i_a, l] = v
+                        else:
+                            qw[s, i_a, l] += v
+                for t in range(s + 1):                     # ω_s ω_t −= J_sᵀ H_ψ J_t
+                    if step == 0:
+                        for i in range(3):
+                            for j in range(3):
+                                tmp[i, j] = hpsi[i, 0] * j1[t, 0, j] + hpsi[i, 1] * j1[t, 1, j] + hpsi[i, 2] * j1[t, 2, j]
+                        for i in range(3):
+                            for j in range(3):
+                                ww[s, t, i, j] -= j1[s, 0, i] * tmp[0, j] + j1[s, 1, i] * tmp[1, j] + j1[s, 2, i] * tmp[2, j]
+                    else:
+                        for i in range(3):
+                            for j in range(3):
+                                ww[s, t, i, j] -= jm[s] * jm[t] * hpsi[i, j]
+            if step == 0:                                  # the commutator h/24 ω_k × ω_{k+1} of ψ_1
+                for i in range(3):
+                    rel[i] = je[0, i] * wts[0] + je[1, i] * wts[1] + je[2, i] * wts[2] + je[3, i] * wts[3]
+                _hat(rel, h3)
+                for i in range(3):
+                    for j in range(3):
+                        ww[2, 0, i, j] -= (h / 24.0) * h3[i, j]
+        for s in range(3):                                 # ω_s ω_t (t ≤ s; lower for t = s), q_k ω_s
+            for t in range(s + 1):
+                for i in range(3):
+                    for j in range(3 if t < s else i + 1):
+                        loc[c] = ww[s, t, i, j]
+                        c += 1
+            for i_a in range(4):
+                for l in range(3):
+                    loc[c] = qw[s, i_a, l]
+                    c += 1
+        _scatter_present(pos_plan[k], loc, c, out)
+
+
+# --------------------------------------------------------------------------------------
 # Foot boxes (groups.Kinematics): 12 rows per knot, Rᵀ (p_i − p).
 
 @_jit
@@ -596,6 +1159,12 @@ def _exercise() -> None:
     kinematics_values(xs, np.empty(24))
     kinematics_jacobian(xs, np.zeros((2, KINEMATICS_JAC), np.int64), np.zeros(1))
     kinematics_hessian(xs, lam12, np.zeros((2, KINEMATICS_HESS), np.int64), np.zeros(1))
+    ys = np.zeros((1, 7))
+    ys[:, 0] = 1.0
+    accurate_values(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, np.empty(20))
+    accurate_jacobian(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, np.zeros((1, ACCURATE_JAC), np.int64), np.zeros(1))
+    accurate_hessian(xs, us, ys, np.zeros(20), 0.05, 9.81, eye, eye, np.zeros((1, ACCURATE_HESS), np.int64),
+                     np.zeros(1))
 
 
 def warm_up() -> None:

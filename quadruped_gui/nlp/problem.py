@@ -10,8 +10,9 @@ forces zero, and bound every force component by ``force_limit_factor · m g``.
 
 The Jacobian and the Hessian of the Lagrangian are analytic with a sparsity structure
 declared once; values are computed for all knots in one numpy call per block, or, where
-the compiled kernels are used (``kernels.use_for``), by them for the dynamics and the
-foot boxes, straight into the assembled arrays (``_plan_kernels``).
+the compiled kernels are used (``kernels.use_for``), by them for the dynamics (of
+either transcription) and the foot boxes, straight into the assembled arrays
+(``_plan_kernels``).
 """
 
 from __future__ import annotations
@@ -211,7 +212,7 @@ class QuadrupedNLP:
             size = sum(len(b.rows0) * len(b.pi) for b in g.jac.values())
             idx = jinv[off:off + size]
             if g.has_kernels:
-                self._jac_plan.append(("kernel", kernels.scatter_plan(g.jac, jinv, off)))
+                self._jac_plan.append(("kernel", kernels.scatter_plan(g.jac, jinv, off, g.block_steps)))
             elif g.constant_jacobian:
                 self._jac_base += np.bincount(idx, weights=np.concatenate(g.jac_values(*a)), minlength=self.jac.nnz)
                 self._jac_plan.append(None)
@@ -226,7 +227,7 @@ class QuadrupedNLP:
             if not g.hess:
                 self._hess_plan.append(None)
             elif g.has_kernels:
-                self._hess_plan.append(("kernel", kernels.scatter_plan(g.hess, hinv, off)))
+                self._hess_plan.append(("kernel", kernels.scatter_plan(g.hess, hinv, off, g.block_steps)))
             else:
                 self._hess_plan.append(("blocks", hinv[off:off + size]))
             off += size
