@@ -2,7 +2,8 @@
 
 The numpy blocks are checked against finite differences in test_trajopt; here every
 value the kernels add to IPOPT's buffers is compared with the numpy path's, on the
-examples and on points that reach both branches of the exponential step's series.
+examples and on points that reach both branches of the exponential step's series
+(the accurate transcription's kernel: test_kernels_accurate).
 """
 import numpy as np
 import pytest
@@ -64,11 +65,11 @@ def test_kernels_match_numpy_blocks_on_both_sides_of_the_series(omega):
 
 
 @pytest.mark.parametrize("options", [SolveOptions(unit_quaternion_constraint=True),
-                                     SolveOptions(transcription="accurate", objective="zero")],
-                         ids=["unit-quaternion-rows", "accurate-zero-objective"])
+                                     SolveOptions(unit_quaternion_constraint=True, objective="zero")],
+                         ids=["unit-quaternion-rows", "unit-quaternion-rows-zero-objective"])
 def test_groups_without_kernels_are_added_from_their_blocks(options):
-    # unit-norm rows and the accurate dynamics have no kernels: their numpy blocks are
-    # summed into the same buffers as the kernels' values
+    # unit-norm rows have no kernel: their numpy blocks are summed into the same
+    # buffers as the kernels' values (the accurate transcription's: test_kernels_accurate)
     nlp = QuadrupedNLP(make_scenario(goal_euler=(20.0, 0.0, 0.0)), options)
     assert any(not g.has_kernels and not g.constant_jacobian for g in nlp.groups)
     z, lam = _point(nlp, 2, 3.0)
@@ -111,7 +112,8 @@ def test_a_plan_of_another_width_is_refused_not_written_past():
 def test_warm_up_runs_every_kernel():
     kernels.warm_up()
     for name in ("dynamics_values", "dynamics_jacobian", "dynamics_hessian",
-                 "kinematics_values", "kinematics_jacobian", "kinematics_hessian"):
+                 "kinematics_values", "kinematics_jacobian", "kinematics_hessian",
+                 "accurate_values", "accurate_jacobian", "accurate_hessian"):
         assert getattr(kernels, name).signatures, name
 
 

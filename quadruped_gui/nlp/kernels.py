@@ -1,4 +1,4 @@
-"""Compiled per-knot kernels of the Euler dynamics and the foot boxes (numba).
+"""Compiled per-knot kernels of the dynamics (Euler and accurate) and the foot boxes (numba).
 
 The numpy code of ``groups`` computes each Jacobian and Hessian block for all knots in
 one array operation; on the examples' 20–60 knots that is mostly numpy's per-call
@@ -9,7 +9,10 @@ them straight into IPOPT's value buffers.
 The numpy blocks stay the definition: a kernel writes, per knot, the entries of its
 group's blocks in the blocks' declared order (dense blocks row by row, ``diag`` blocks
 their diagonal, ``lower`` blocks ``np.tril_indices`` order), and ``scatter_plan`` maps
-those onto the assembled structure.  ``tests/test_kernels.py`` compares every kernel
+those onto the assembled structure.  Blocks declared at fewer knots than their
+group's others (the accurate dynamics' per-leg blocks, at the steps where the leg
+pushes) are written at every knot and left out where the plan holds −1.
+``tests/test_kernels.py`` and ``tests/test_kernels_accurate.py`` compare every kernel
 with the numpy blocks on random points.
 
 Loading them costs a process about 0.5 s once (numba's import and start-up, the
@@ -644,16 +647,6 @@ def _exp_step_hess(w, dt, wts, out):
 
 
 @_jit
-def _check_plan_present(pos, width, n, size):
-    """As ``_check_plan``, and every entry either −1 (left out) or a place in ``out``."""
-    _check_plan(pos, width, n)
-    for k in range(n):
-        for j in range(width):
-            if pos[k, j] < -1 or pos[k, j] >= size:
-                raise ValueError("scatter plan of the wrong shape")
-
-
-@_jit
 def _scatter_present(pos_k, loc, c, out):
     """``_scatter``, leaving out the entries whose place is −1 (blocks not declared at this knot)."""
     for j in range(c):
@@ -720,7 +713,7 @@ def accurate_jacobian(xs, us, ys, dt, mass, gravity, inertia, inv, pos_plan, out
     """Add the Jacobian of ``AccurateDynamics`` (its blocks in declared order, each
     per-leg block at every step, left out where its plan entry is −1) into ``out``."""
     n = us.shape[0]
-    _check_plan_present(pos_plan, ACCURATE_JAC, n, out.shape[0])
+    _check_plan(pos_plan, ACCURATE_JAC, n)
     h = dt
     alpha = (h / 6.0, 4.0 * h / 6.0, h / 6.0)
     beta = (h / 8.0, 0.0, -h / 8.0)
@@ -893,7 +886,7 @@ def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
     """Add ``Σ λ ∇²c`` of ``AccurateDynamics`` (its Hessian blocks in declared order,
     left out where the plan entry is −1) into ``out``."""
     n = us.shape[0]
-    _check_plan_present(pos_plan, ACCURATE_HESS, n, out.shape[0])
+    _check_plan(pos_plan, ACCURATE_HESS, n)
     h = dt
     alpha = (h / 6.0, 4.0 * h / 6.0, h / 6.0)
     beta = (h / 8.0, 0.0, -h / 8.0)
