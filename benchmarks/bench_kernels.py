@@ -2,6 +2,7 @@
 
     python benchmarks/bench_kernels.py                 # all tables, about 3 minutes
     python benchmarks/bench_kernels.py --only solves --repeats 5
+    python benchmarks/bench_kernels.py --transcription accurate --only evals   # the accurate problems
 
 Tables:
 
@@ -13,6 +14,9 @@ Tables:
   2001 knots (cost per knot: linear in K?);
 * ``solves``: each example solved by each path in turn (median of ``--repeats``): status,
   iterations, wall seconds, callbacks per iteration.
+
+``--transcription accurate`` builds the accurate problems (exact translation,
+Hermite–Simpson rotation) for ``evals`` and ``solves`` instead of the Euler ones.
 """
 
 from __future__ import annotations
@@ -82,14 +86,14 @@ def _median_us(fn, n=50) -> float:
     return statistics.median(ts) * 1e6
 
 
-def evals() -> None:
+def evals(transcription: str) -> None:
     cases = [(ex, load_scenario(ROOT / "examples" / f"{ex}.json")) for ex in EXAMPLES]
     cases += [(f"trot K={round(t / 0.01) + 1}", _trot(t, 0.01)) for t in (1.0, 5.0, 20.0)]
     print("| problem | K | constraints µs numpy / kernels | Jacobian µs numpy / kernels | Hessian µs numpy / kernels "
           "| kernels: Jacobian + Hessian µs per knot | largest difference |")
     print("|---|---|---|---|---|---|---|")
     for name, sc in cases:
-        nlp = QuadrupedNLP(sc, SolveOptions())
+        nlp = QuadrupedNLP(sc, SolveOptions(transcription=transcription))
         rng = np.random.default_rng(0)
         z = nlp.initial_guess() + 1e-2 * rng.standard_normal(nlp.n)
         lam = rng.standard_normal(nlp.m)
@@ -107,7 +111,7 @@ def evals() -> None:
     print()
 
 
-def solves(repeats: int) -> None:
+def solves(repeats: int, transcription: str) -> None:
     print("| example | numpy: status, iterations, median s | kernels: status, iterations, median s | kernels / numpy time "
           "| callbacks ms per iteration numpy / kernels |")
     print("|---|---|---|---|---|")
@@ -121,7 +125,8 @@ def solves(repeats: int) -> None:
             for path in ("numpy", "kernels"):
                 os.environ[kernels.ENV] = path
                 t = time.perf_counter()
-                r = solve(sc, SolveOptions(extra_ipopt={"print_timing_statistics": "yes"}))
+                r = solve(sc, SolveOptions(transcription=transcription,
+                                           extra_ipopt={"print_timing_statistics": "yes"}))
                 out[path]["t"].append(time.perf_counter() - t)
                 out[path]["r"] = r
         os.environ.pop(kernels.ENV, None)
@@ -131,12 +136,12 @@ def solves(repeats: int) -> None:
             cells.append(f"{r.status}, {r.iterations}, {statistics.median(out[path]['t']):.3f}")
         ratio = statistics.median(out["kernels"]["t"]) / statistics.median(out["numpy"]["t"])
         ratios.append(ratio)
-        cb = [_callbacks_per_iteration(sc, path) for path in ("numpy", "kernels")]
+        cb = [_callbacks_per_iteration(sc, path, transcription) for path in ("numpy", "kernels")]
         print(f"| {ex} | {cells[0]} | {cells[1]} | {ratio:.2f} | {cb[0]:.2f} / {cb[1]:.2f} |")
     print(f"\nkernels / numpy: median {statistics.median(ratios):.2f}, largest {max(ratios):.2f}\n")
 
 
-def _callbacks_per_iteration(sc, path: str) -> float:
+def _callbacks_per_iteration(sc, path: str, transcription: str) -> float:
     """Milliseconds per iteration spent in the five callbacks (timed around them)."""
     os.environ[kernels.ENV] = path
     spent = [0.0]
@@ -154,7 +159,7 @@ def _callbacks_per_iteration(sc, path: str) -> float:
     try:
         for n in names:
             setattr(QuadrupedNLP, n, timed(saved[n]))
-        r = solve(sc)
+        r = solve(sc, SolveOptions(transcription=transcription))
     finally:
         for n in names:
             setattr(QuadrupedNLP, n, saved[n])
@@ -166,6 +171,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--only", choices=["startup", "evals", "solves"])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--transcription", choices=["euler", "accurate"], default="euler",
+                    help="the problems of evals and solves (default: euler)")
     a = ap.parse_args()
     if not kernels.enabled():
         sys.exit("the kernels are off (numba missing, or QUADRUPED_GUI_KERNELS=numpy)")
@@ -173,9 +180,9 @@ def main() -> None:
     if a.only in (None, "startup"):
         startup()
     if a.only in (None, "evals"):
-        evals()
+        evals(a.transcription)
     if a.only in (None, "solves"):
-        solves(a.repeats)
+        solves(a.repeats, a.transcription)
 
 
 if __name__ == "__main__":
