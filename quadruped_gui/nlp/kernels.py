@@ -15,9 +15,9 @@ pushes) are written at every knot and left out where the plan holds −1.
 ``tests/test_kernels.py`` and ``tests/test_kernels_accurate.py`` compare every kernel
 with the numpy blocks on random points.
 
-Loading them costs a process about 0.5 s once (numba's import and start-up, the
+Loading them costs a process about 0.5–1 s once (numba's import and start-up, the
 compiled code read from numba's disk cache; the first run after installing compiles
-them, about 7 s) and saves 1–3 ms per iteration on the examples, so they are used
+them, about 20 s) and saves 1–7 ms per iteration on the examples, so they are used
 (``use_for``) in the processes that load them ahead of their solves (``warm_up``: the
 window's solver process, study workers) and for problems of ``MIN_KNOTS`` knots or more,
 where one solve repays the load; elsewhere (a single small solve from the command line)
