@@ -76,6 +76,15 @@ def test_accurate_kernel_matches_numpy_blocks_on_both_sides_of_the_series(omega)
     _assert_same(*_both(nlp, z, lam, 1.3))
 
 
+def test_accurate_kernel_where_a_leg_never_pushes():
+    # LF in the air throughout: its blocks have no position at all, its plan columns are all −1
+    nlp = _accurate(make_scenario(gait=["SSSS", "CCCC", "CCCC", "CSCC"]))
+    g = nlp.groups[0]
+    assert len(g.block_steps["w/f0"]) == 0 and len(g.block_steps["w/f1"]) == g.N
+    z, lam = _point(nlp, 5, 2.0)
+    _assert_same(*_both(nlp, z, lam, 0.3))
+
+
 def test_accurate_kernel_with_unit_norm_rows_and_the_zero_objective():
     # the unit-norm rows keep their numpy blocks, added into the same buffers
     nlp = _accurate(make_scenario(goal_euler=(20.0, 0.0, 0.0)),
