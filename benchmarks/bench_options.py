@@ -3,6 +3,7 @@
     python benchmarks/bench_options.py                  # every set below, about 15 minutes
     python benchmarks/bench_options.py --only "sigma_max 10" --starts 6
     python benchmarks/bench_options.py --wide "sigma_max 10"   # the defaults against one set on 48 other rows
+    python benchmarks/bench_options.py --wide "min_refinement_steps 1" --min-knots 101 --transcription euler --starts 6
 
 A single solve's iteration count on pace or run moves by ±10 % when the start changes
 by 1e-12 (bench_rounding.py), so each example is solved from its initial guess and from
@@ -65,6 +66,8 @@ SETS = {
     "neg_curv_test_tol 1e-12, neg_curv_test_reg no": {"neg_curv_test_tol": 1e-12, "neg_curv_test_reg": "no"},
     # no iterative refinement step unless the residual asks for one (IPOPT's default: at least one)
     "min_refinement_steps 0": {"min_refinement_steps": 0},
+    # IPOPT's default, which solve() replaces on Euler horizons above 100 knots
+    "min_refinement_steps 1": {"min_refinement_steps": 1},
 }
 
 
@@ -74,13 +77,15 @@ def _perturbed(nlp, n: int):
                    for s in range(n - 1)]
 
 
-def wide(name: str, n_starts: int = 3) -> None:
+def wide(name: str, n_starts: int = 3, min_knots: int = 0, transcription: str | None = None) -> None:
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import bench_fidelity
     import bench_solver
     others = [make() for make in bench_solver.VARIETY + bench_solver.LONG[:-1] + bench_fidelity.MORE]
     fewer = [make() for make in bench_solver.VARIETY + bench_fidelity.MORE]
     cases = [(sc, "euler") for sc in others] + [(sc, "accurate") for sc in bench_solver.examples() + fewer]
+    cases = [(sc, tr) for sc, tr in cases
+             if sc.timing.n_knots >= min_knots and transcription in (None, tr)]
     print(f"| scenario | transcription | K | defaults: median iterations, converged | `{name}` |")
     print("|---|---|---|---|---|")
     for sc, tr in cases:
@@ -98,15 +103,17 @@ def wide(name: str, n_starts: int = 3) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--starts", type=int, default=4, help="solves per example (the first unperturbed)")
+    ap.add_argument("--starts", type=int, help="solves per example (the first unperturbed; default 4, 3 with --wide)")
     ap.add_argument("--only", action="append", choices=list(SETS))
     ap.add_argument("--wide", choices=list(SETS), metavar="SET")
+    ap.add_argument("--min-knots", type=int, default=0, help="--wide: only the rows of at least this many knots")
+    ap.add_argument("--transcription", choices=["euler", "accurate"], help="--wide: only the rows of this one")
     a = ap.parse_args()
     if a.wide:
-        wide(a.wide)
+        wide(a.wide, a.starts or 3, a.min_knots, a.transcription)
         return
     scenarios = {ex: load_scenario(ROOT / "examples" / f"{ex}.json") for ex in EXAMPLES}
-    starts = {ex: _perturbed(QuadrupedNLP(sc, SolveOptions()), a.starts) for ex, sc in scenarios.items()}
+    starts = {ex: _perturbed(QuadrupedNLP(sc, SolveOptions()), a.starts or 4) for ex, sc in scenarios.items()}
     print("| IPOPT option | " + " | ".join(EXAMPLES) + " | sum | seconds |")
     print("|---" * (len(EXAMPLES) + 3) + "|")
     for name, extra in SETS.items():

@@ -422,6 +422,20 @@ def test_accurate_solve_keeps_the_barrier_parameter_off_the_bounds():
     assert checked(scn, r).passed
 
 
+def test_long_euler_horizons_refine_the_kkt_solutions_only_when_the_residual_asks():
+    # IPOPT refines every solution of the KKT system at least once by default; above
+    # LONG_HORIZON_KNOTS the Euler solve leaves that to the residual test (its
+    # back-solves are half the linear algebra there, BENCHMARKS.md).  Shorter horizons
+    # and the accurate transcription keep IPOPT's default.
+    from quadruped_gui.nlp.problem import LONG_HORIZON_KNOTS, ipopt_options
+
+    long_, short = LONG_HORIZON_KNOTS + 1, LONG_HORIZON_KNOTS
+    assert ipopt_options(SolveOptions(), long_)["min_refinement_steps"] == 0
+    assert "min_refinement_steps" not in ipopt_options(SolveOptions(), short)
+    assert "min_refinement_steps" not in ipopt_options(SolveOptions(transcription="accurate"), long_)
+    # (IPOPT takes it: the long solves below run with it)
+
+
 @pytest.mark.slow
 def test_a_long_euler_horizon_keeps_the_barrier_parameter_off_the_bounds():
     # Above LONG_HORIZON_KNOTS the Euler solve gets the barrier floor too: a 5 s trot at
