@@ -135,3 +135,38 @@ def test_the_worker_and_the_document_need_no_display():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
+
+
+def test_the_solver_process_serves_a_job_while_its_kernels_are_still_loading(monkeypatch):
+    # The first time after installing, numba compiles the kernels for about 20 s: a solve
+    # started meanwhile must not wait for it (it runs the numpy blocks).  Here the
+    # warm-up never finishes until the job is done.
+    import queue
+    import threading
+
+    from quadruped_gui import worker
+    from quadruped_gui.nlp import kernels
+
+    loading, release = threading.Event(), threading.Event()
+
+    def slow_warm_up():
+        loading.set()
+        release.wait(30)
+
+    monkeypatch.setattr(kernels, "warm_up", slow_warm_up)
+    jobs, out, stop = queue.Queue(), queue.Queue(), threading.Event()
+    serving = threading.Thread(target=worker._serve, args=(jobs, out, stop, fake_solve), daemon=True)
+    serving.start()
+    try:
+        assert loading.wait(10)
+        jobs.put((1, scenario_dict(), None, None))
+        messages = []
+        while not messages or messages[-1][1][0] not in ("done", "error"):
+            messages.append(out.get(timeout=10))
+        assert messages[-1] == (1, ("done", messages[-1][1][1])) and messages[-1][1][1]["status"] == "optimal"
+        assert not release.is_set()  # done while the warm-up was still running
+    finally:
+        release.set()
+        jobs.put(None)
+        serving.join(10)
+    assert not serving.is_alive()
