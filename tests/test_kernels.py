@@ -170,7 +170,8 @@ def njit(**kw):
 '''
 
 
-def test_where_numba_cannot_compile_the_numpy_blocks_solve(tmp_path):
+@pytest.mark.parametrize("transcription", ["euler", "accurate"])
+def test_where_numba_cannot_compile_the_numpy_blocks_solve(tmp_path, transcription):
     # a numba that installs but fails to compile (an exotic machine) turns the kernels
     # off with a line in the log; the solve runs on the numpy blocks, no traceback
     import os
@@ -185,7 +186,8 @@ def test_where_numba_cannot_compile_the_numpy_blocks_solve(tmp_path):
             "from quadruped_gui.trajopt import solve\n"
             "from builders import make_scenario\n"
             "sc = make_scenario()\n"
-            "print(QuadrupedNLP(sc, SolveOptions()).kernels, solve(sc).status)\n")
+            f"o = SolveOptions(transcription={transcription!r})\n"
+            "print(QuadrupedNLP(sc, o).kernels, solve(sc, o).status)\n")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), str(ROOT), str(ROOT / "tests")]))
     env[kernels.ENV] = "numba"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)

@@ -7,9 +7,6 @@ test_trajopt; here the kernel's values are compared with theirs on the examples,
 gaits leave legs in swing at many steps.
 """
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -23,7 +20,7 @@ from quadruped_gui.scenario import load_scenario
 from quadruped_gui.srbd import W
 from quadruped_gui.trajopt import solve
 
-from builders import EXAMPLES, ROOT, make_scenario
+from builders import EXAMPLES, make_scenario
 from test_kernels import _assert_same, _both
 
 pytestmark = pytest.mark.skipif(not kernels.enabled(), reason="numba is not installed (a dependency)")
@@ -186,32 +183,3 @@ def test_an_accurate_solve_with_the_kernel_converges_as_with_the_numpy_blocks(ex
     assert abs(fast.objective - slow.objective) <= 1e-6 * max(1.0, abs(slow.objective))
     rep = _checked(scn, fast)
     assert rep.passed and rep.transcription == "accurate", rep.lines()
-
-
-_BROKEN_NUMBA = '''
-def njit(**kw):
-    def wrap(fn):
-        def fail(*a, **k):
-            raise RuntimeError("LLVM cannot compile here")
-        return fail
-    return wrap
-'''
-
-
-def test_where_numba_cannot_compile_an_accurate_solve_runs_on_the_numpy_blocks(tmp_path):
-    fake = tmp_path / "numba"
-    fake.mkdir()
-    (fake / "__init__.py").write_text(_BROKEN_NUMBA)
-    code = ("import logging; logging.basicConfig(level=logging.WARNING)\n"
-            "from quadruped_gui.nlp.problem import QuadrupedNLP, SolveOptions\n"
-            "from quadruped_gui.trajopt import solve\n"
-            "from builders import make_scenario\n"
-            "sc = make_scenario()\n"
-            "o = SolveOptions(transcription='accurate')\n"
-            "print(QuadrupedNLP(sc, o).kernels, solve(sc, o).status)\n")
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), str(ROOT), str(ROOT / "tests")]))
-    env[kernels.ENV] = "numba"
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["False", "optimal"]
-    assert "the compiled kernels are off: numba could not compile them" in out.stderr
