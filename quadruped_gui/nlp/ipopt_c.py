@@ -183,6 +183,8 @@ def _declare(lib):
     lib.AddIpoptNumOption.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_double]
     lib.AddIpoptIntOption.restype = _Bool
     lib.AddIpoptIntOption.argtypes = [ctypes.c_void_p, ctypes.c_char_p, _Index]
+    lib.SetIpoptProblemScaling.restype = _Bool
+    lib.SetIpoptProblemScaling.argtypes = [ctypes.c_void_p, ctypes.c_double, _c_double_p, _c_double_p]
     lib.SetIntermediateCallback.restype = _Bool
     lib.SetIntermediateCallback.argtypes = [ctypes.c_void_p, INTERMEDIATE]
     lib.IpoptSolve.restype = ctypes.c_int
@@ -248,6 +250,23 @@ class CProblem:
             raise TypeError(f"IPOPT option {key}: unsupported value {value!r}")
         if not ok:
             raise ValueError(f"IPOPT refused the option {key} = {value!r}")
+
+    def set_problem_scaling(self, obj_scaling: float = 1.0, x_scaling=None, g_scaling=None) -> None:
+        """IPOPT's user scaling (as cyipopt's ``set_problem_scaling``): it solves for
+        ``x_scaling · x`` with the objective times ``obj_scaling`` and the constraints
+        times ``g_scaling``; takes effect with ``nlp_scaling_method user-scaling``."""
+        self._x_scaling = None if x_scaling is None else np.ascontiguousarray(x_scaling, dtype=float)
+        self._g_scaling = None if g_scaling is None else np.ascontiguousarray(g_scaling, dtype=float)
+        if self._x_scaling is not None and self._x_scaling.shape != (self.n,):
+            raise ValueError(f"x_scaling: expected {self.n} values, got {self._x_scaling.shape}")
+        if self._g_scaling is not None and self._g_scaling.shape != (self.m,):
+            raise ValueError(f"g_scaling: expected {self.m} values, got {self._g_scaling.shape}")
+        ok = self._lib.SetIpoptProblemScaling(
+            self._handle, float(obj_scaling),
+            None if self._x_scaling is None else _ptr(self._x_scaling),
+            None if self._g_scaling is None else _ptr(self._g_scaling))
+        if not ok:
+            raise ValueError("IPOPT refused the problem's scaling")
 
     # callbacks -------------------------------------------------------------------------
     def _guard(self, fn) -> bool:

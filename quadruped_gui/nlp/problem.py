@@ -393,6 +393,27 @@ class QuadrupedNLP:
                 "upper": np.asarray(info["mult_x_U"], dtype=float).copy(),
                 "row_keys": self.row_keys()}
 
+    # Scaling --------------------------------------------------------------------------
+    def scaling(self) -> tuple[np.ndarray, np.ndarray]:
+        """IPOPT's user scaling: ``x_scaling`` (n,) and ``g_scaling`` (m,).  IPOPT solves
+        for the forces in units of their bound (``model.force_limit``, 10 m g by
+        default), so each force lies in [−1, 1] like the other variables' magnitudes
+        (metres, m/s, rad/s, unit quaternions), and scales the friction rows, linear in
+        the forces, with them; nothing else is scaled.  Results, multipliers and IPOPT's
+        tolerances on the constraint violation stay in the problem's own units.  Forces
+        in newtons had left the Newton steps' regularisation and the filter's measures
+        dominated by them: on every benchmark problem the scaled solve takes as many or
+        fewer iterations (pace 57 → 24, the 180° turn 47 → 20; BENCHMARKS.md)."""
+        x_scaling = np.ones(self.n)
+        s = 1.0 / self.model.force_limit
+        u0 = self.lay.u(0)
+        x_scaling[u0:u0 + NU * (self.K - 1)] = s
+        g_scaling = np.ones(self.m)
+        for off, g in zip(self.offsets, self.groups):
+            if isinstance(g, Friction):
+                g_scaling[off:off + g.n] = s
+        return x_scaling, g_scaling
+
     # Evaluation -----------------------------------------------------------------------
     def violations(self, z) -> dict:
         """Largest unscaled violation of each constraint group and of the variable bounds."""
@@ -517,6 +538,8 @@ def ipopt_options(options: SolveOptions, n_knots: int) -> dict:
             "tol": options.tol, "constr_viol_tol": options.constr_viol_tol,
             "hessian_approximation": options.hessian, "mu_strategy": options.mu_strategy,
             "linear_solver": options.linear_solver,
+            # the forces in units of their bound (QuadrupedNLP.scaling, set by solve)
+            "nlp_scaling_method": "user-scaling",
             # MUMPS's row/column scaling on top of its permuting scaling (IPOPT's default
             # 77) doubled the iterations on long horizons; the permuting scaling alone is
             # the fastest on every benchmark problem (BENCHMARKS.md).
@@ -573,6 +596,7 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     nlp = QuadrupedNLP(scenario, options)
     nlp.progress, nlp.should_stop = progress, should_stop
     problem = ipopt_problem(nlp)
+    problem.set_problem_scaling(1.0, *nlp.scaling())
     opts = ipopt_options(options, nlp.K)
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
