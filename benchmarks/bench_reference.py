@@ -10,8 +10,10 @@ scenario (gait as explicit knot contacts), the same variables and bounds, the sa
 constraint rows in the same order and the same objective term by term, written
 independently of the project's derivative code.  Before timing, it checks that the two
 agree at the initial guess and at a random point: objective and every constraint value
-within 1e-7.  Both are solved with the same IPOPT options (the project's defaults), and
-after both solves the optima are compared.
+within 1e-7.  Both are solved with the same IPOPT options (the project's defaults) but
+one: this project has IPOPT solve for the forces in units of their bound (user scaling,
+``QuadrupedNLP.scaling``), which the reference, as CasADi writes the NLP, does not; after
+both solves the optima are compared.
 
 Printed per example: our seconds / iterations, the reference's, the ratio of wall
 times, the ratio of times per iteration, and the split of each side's time into IPOPT's
@@ -174,6 +176,11 @@ def ours(scn, options: SolveOptions, log_path: str):
 
 def reference(ref: ReferenceNLP, nlp: QuadrupedNLP, options: SolveOptions, log_path: str):
     iopts = {**ipopt_options(options, nlp.K), **options.extra_ipopt}  # what solve() gives IPOPT
+    # but the user scaling, whose factors solve() hands to IPOPT's C interface (forces in
+    # units of their bound, QuadrupedNLP.scaling): CasADi's IPOPT solves the NLP as it
+    # is written, with IPOPT's default gradient-based scaling (a no-op on these problems)
+    if iopts.get("nlp_scaling_method") == "user-scaling":
+        del iopts["nlp_scaling_method"]
     iopts.update(_log_options(log_path))
     solver = ca.nlpsol("ref", "ipopt", {"x": ref.z, "f": ref.f, "g": ref.g},
                        {"ipopt": iopts, "print_time": False})
