@@ -449,3 +449,60 @@ def test_a_long_euler_horizon_keeps_the_barrier_parameter_off_the_bounds():
     assert r.status == "optimal", r.message
     assert r.iterations <= 28, r.iterations
     assert checked(scn, r).passed
+
+
+def test_ipopt_solves_for_the_forces_in_units_of_their_bound():
+    # QuadrupedNLP.scaling: the forces and the friction rows (linear in them) by
+    # 1/force_limit, nothing else; it follows the model's force limit
+    from quadruped_gui import srbd as _srbd
+    from quadruped_gui.nlp.groups import Friction
+    from quadruped_gui.scenario import Scenario
+
+    scn = make_scenario(presets=["trot", "trot"])
+    for factor in (10.0, 4.0):
+        model = _srbd.Model(**{**scn.model.__dict__, "force_limit_factor": factor})
+        sc = Scenario(**{**scn.__dict__, "model": model})
+        nlp = QuadrupedNLP(sc)
+        xs, gs = nlp.scaling()
+        u0 = nlp.lay.u(0)
+        forces = np.zeros(nlp.n, bool)
+        forces[u0:u0 + 12 * (nlp.K - 1)] = True
+        np.testing.assert_array_equal(xs[forces], 1.0 / (factor * model.weight))
+        np.testing.assert_array_equal(xs[~forces], 1.0)
+        rows = np.zeros(nlp.m, bool)
+        for off, g in zip(nlp.offsets, nlp.groups):
+            if isinstance(g, Friction):
+                rows[off:off + g.n] = True
+        assert rows.any()
+        np.testing.assert_array_equal(gs[rows], 1.0 / (factor * model.weight))
+        np.testing.assert_array_equal(gs[~rows], 1.0)
+
+
+def test_the_scaling_reaches_ipopt_and_a_wrong_length_is_refused():
+    from quadruped_gui.nlp import ipopt_c
+    from quadruped_gui.nlp.problem import _Probe
+
+    p = ipopt_c.CProblem(1, 0, _Probe(), [-10.0], [10.0], [], [])
+    with pytest.raises(ValueError, match="x_scaling: expected 1 values"):
+        p.set_problem_scaling(1.0, np.ones(2), None)
+    p.set_problem_scaling(1.0, np.array([0.5]), None)
+    for k, v in (("print_level", 0), ("sb", "yes"), ("nlp_scaling_method", "user-scaling")):
+        p.add_option(k, v)
+    x, info = p.solve(np.array([0.0]))
+    assert info["status"] == 0 and abs(x[0] - 1.0) < 1e-8  # the unscaled optimum
+
+
+@pytest.mark.slow
+def test_pace_converges_in_far_fewer_iterations_with_the_forces_scaled():
+    # forces in newtons: 56 to 63 iterations (BENCHMARKS.md, "Compiled kernels"); in
+    # units of their bound: 24
+    from builders import EXAMPLES
+    from quadruped_gui.scenario import load_scenario
+
+    scn = load_scenario(EXAMPLES / "pace.json")
+    r = solve(scn)
+    assert r.status == "optimal", r.message
+    assert r.iterations <= 35, r.iterations
+    assert checked(scn, r).passed
+    unscaled = solve(scn, SolveOptions(extra_ipopt={"nlp_scaling_method": "gradient-based"}))
+    assert unscaled.status == "optimal" and abs(unscaled.objective - r.objective) < 1e-6
