@@ -506,3 +506,11 @@ def test_pace_converges_in_far_fewer_iterations_with_the_forces_scaled():
     assert checked(scn, r).passed
     unscaled = solve(scn, SolveOptions(extra_ipopt={"nlp_scaling_method": "gradient-based"}))
     assert unscaled.status == "optimal" and abs(unscaled.objective - r.objective) < 1e-6
+
+
+def test_the_scaling_is_used_with_the_exact_hessian_and_the_regularised_objective_only():
+    from quadruped_gui.nlp.problem import ipopt_options, scaled
+
+    assert scaled(SolveOptions()) and ipopt_options(SolveOptions(), 41)["nlp_scaling_method"] == "user-scaling"
+    for o in (SolveOptions(hessian="limited-memory"), SolveOptions(objective="zero")):
+        assert not scaled(o) and "nlp_scaling_method" not in ipopt_options(o, 41)

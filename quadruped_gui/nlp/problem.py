@@ -400,10 +400,10 @@ class QuadrupedNLP:
         default), so each force lies in [−1, 1] like the other variables' magnitudes
         (metres, m/s, rad/s, unit quaternions), and scales the friction rows, linear in
         the forces, with them; nothing else is scaled.  Results, multipliers and IPOPT's
-        tolerances on the constraint violation stay in the problem's own units.  Forces
-        in newtons had left the Newton steps' regularisation and the filter's measures
-        dominated by them: on every benchmark problem the scaled solve takes as many or
-        fewer iterations (pace 57 → 24, the 180° turn 47 → 20; BENCHMARKS.md)."""
+        tolerances on the constraint violation stay in the problem's own units.  ``solve``
+        uses it where ``scaled(options)``: there the examples take 1.2 to 2.4 times fewer
+        iterations than with the forces in newtons (pace 57 → 24, the 180° turn 47 → 20,
+        the 20 s trot 23 → 17; BENCHMARKS.md)."""
         x_scaling = np.ones(self.n)
         s = 1.0 / self.model.force_limit
         u0 = self.lay.u(0)
@@ -531,6 +531,16 @@ WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1
                       "mu_init": 1e-9}
 
 
+def scaled(options: SolveOptions) -> bool:
+    """Whether ``solve`` has IPOPT solve for the forces in units of their bound
+    (``QuadrupedNLP.scaling``): with the exact Hessian and the regularised objective
+    (the defaults).  With the limited-memory Hessian the scaled solves of jump, pace
+    and trot_run stopped at 500 iterations (357 to 453 unscaled), and with the seed's
+    zero objective walk took 28 instead of 12 (BENCHMARKS.md), so those keep IPOPT's
+    own (gradient-based) scaling."""
+    return options.hessian == "exact" and options.objective == "regularised"
+
+
 def ipopt_options(options: SolveOptions, n_knots: int) -> dict:
     """The IPOPT options ``solve`` sets for ``options`` on a horizon of ``n_knots``
     (before ``options.extra_ipopt``, which overrides them)."""
@@ -538,8 +548,6 @@ def ipopt_options(options: SolveOptions, n_knots: int) -> dict:
             "tol": options.tol, "constr_viol_tol": options.constr_viol_tol,
             "hessian_approximation": options.hessian, "mu_strategy": options.mu_strategy,
             "linear_solver": options.linear_solver,
-            # the forces in units of their bound (QuadrupedNLP.scaling, set by solve)
-            "nlp_scaling_method": "user-scaling",
             # MUMPS's row/column scaling on top of its permuting scaling (IPOPT's default
             # 77) doubled the iterations on long horizons; the permuting scaling alone is
             # the fastest on every benchmark problem (BENCHMARKS.md).
@@ -565,6 +573,8 @@ def ipopt_options(options: SolveOptions, n_knots: int) -> dict:
         # was mixed (pace 56 → 60, run 71 → 73), so Euler keeps IPOPT's floor there
         # (BENCHMARKS.md).
         opts["mu_min"] = 1e-8
+    if scaled(options):
+        opts["nlp_scaling_method"] = "user-scaling"  # the factors: QuadrupedNLP.scaling, set by solve
     if options.transcription == "euler" and n_knots > LONG_HORIZON_KNOTS:
         # On long horizons MUMPS's back-solves are half of IPOPT's linear algebra (the
         # 20 s trot: 3.8 of 7.4 s), and IPOPT refines every solution of the KKT system
@@ -596,7 +606,8 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     nlp = QuadrupedNLP(scenario, options)
     nlp.progress, nlp.should_stop = progress, should_stop
     problem = ipopt_problem(nlp)
-    problem.set_problem_scaling(1.0, *nlp.scaling())
+    if scaled(options):
+        problem.set_problem_scaling(1.0, *nlp.scaling())
     opts = ipopt_options(options, nlp.K)
     opts.update(options.extra_ipopt)
     for k, v in opts.items():
