@@ -4,6 +4,7 @@
     python benchmarks/bench_options.py --only "sigma_max 10" --starts 6
     python benchmarks/bench_options.py --wide "sigma_max 10"   # the defaults against one set on 48 other rows
     python benchmarks/bench_options.py --wide "min_refinement_steps 1" --min-knots 101 --transcription euler --starts 6
+    python benchmarks/bench_options.py --wide "nlp_scaling_method gradient-based"   # forces in newtons
 
 A single solve's iteration count on pace or run moves by ±10 % when the start changes
 by 1e-12 (bench_rounding.py), so each example is solved from its initial guess and from
@@ -68,6 +69,8 @@ SETS = {
     "min_refinement_steps 0": {"min_refinement_steps": 0},
     # IPOPT's default, which solve() replaces on Euler horizons above 100 knots
     "min_refinement_steps 1": {"min_refinement_steps": 1},
+    # IPOPT's own scaling instead of the forces in units of their bound (QuadrupedNLP.scaling)
+    "nlp_scaling_method gradient-based": {"nlp_scaling_method": "gradient-based"},
 }
 
 
