@@ -530,6 +530,14 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
 # kernels compute those entries and leave them out (``_scatter_present``).
 
 @_jit
+def _acc_weights(h):
+    """The steps' weights of the rate at s = 0, m, 1: α (Simpson, the ω rows), β (the ω_m
+    rows), the torque centres' times c, and ψ_m's weights of ω_0, ω_m, ω_1."""
+    return ((h / 6.0, 4.0 * h / 6.0, h / 6.0), (h / 8.0, 0.0, -h / 8.0), (0.0, 0.5 * h, h),
+            (5.0 / 24.0, 8.0 / 24.0, -1.0 / 24.0))
+
+
+@_jit
 def _acc_points(x0, x1, y, h, gravity, pos, qs, ws):
     """The three points' torque centres pos (3, 3) = p_k + c_s v_k + d_s g⃗, quaternions
     qs (3, 4) and body rates ws (3, 3), rows s = 0, m, 1."""
@@ -673,8 +681,7 @@ def accurate_values(xs, us, ys, dt, mass, gravity, inertia, inv, out):
     e = np.empty(4)
     je = np.empty((4, 3))
     qe = np.empty(4)
-    alpha = (h / 6.0, 4.0 * h / 6.0, h / 6.0)
-    beta = (h / 8.0, 0.0, -h / 8.0)
+    alpha, beta, _, _ = _acc_weights(h)
     for k in range(n):
         x0, x1, u, y = xs[k], xs[k + 1], us[k], ys[k]
         o = 20 * k
@@ -715,10 +722,7 @@ def accurate_jacobian(xs, us, ys, dt, mass, gravity, inertia, inv, pos_plan, out
     n = us.shape[0]
     _check_plan(pos_plan, ACCURATE_JAC, n)
     h = dt
-    alpha = (h / 6.0, 4.0 * h / 6.0, h / 6.0)
-    beta = (h / 8.0, 0.0, -h / 8.0)
-    cpt = (0.0, 0.5 * h, h)
-    jm = (5.0 / 24.0, 8.0 / 24.0, -1.0 / 24.0)
+    alpha, beta, cpt, jm = _acc_weights(h)
     loc = np.empty(pos_plan.shape[1])
     pos = np.empty((3, 3))
     qs = np.empty((3, 4))
@@ -888,10 +892,7 @@ def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
     n = us.shape[0]
     _check_plan(pos_plan, ACCURATE_HESS, n)
     h = dt
-    alpha = (h / 6.0, 4.0 * h / 6.0, h / 6.0)
-    beta = (h / 8.0, 0.0, -h / 8.0)
-    cpt = (0.0, 0.5 * h, h)
-    jm = (5.0 / 24.0, 8.0 / 24.0, -1.0 / 24.0)
+    alpha, beta, cpt, jm = _acc_weights(h)
     loc = np.empty(pos_plan.shape[1])
     pos = np.empty((3, 3))
     qs = np.empty((3, 4))
