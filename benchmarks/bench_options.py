@@ -2,7 +2,7 @@
 
     python benchmarks/bench_options.py                  # every set below, about 15 minutes
     python benchmarks/bench_options.py --only "sigma_max 10" --starts 6
-    python benchmarks/bench_options.py --wide "sigma_max 10"   # the defaults against one set on 48 other rows
+    python benchmarks/bench_options.py --wide "sigma_max 10"   # the defaults against one set on 43 other rows
     python benchmarks/bench_options.py --wide "min_refinement_steps 1" --min-knots 101 --transcription euler --starts 6
     python benchmarks/bench_options.py --wide "nlp_scaling_method gradient-based"   # forces in newtons
 
