@@ -580,9 +580,9 @@ def ipopt_options(options: SolveOptions, n_knots: int) -> dict:
         # 20 s trot: 3.8 of 7.4 s), and IPOPT refines every solution of the KKT system
         # at least once.  Refining only when the residual asks for it (IPOPT's
         # residual_ratio_max) took the same or fewer iterations on every Euler row above
-        # 100 knots (the 4 s bound 92 → 78, median of 6 starts) and cut the 20 s trot's back-solves by a
-        # quarter.  Below, pace took 57 → 69.5 and accurate pace at dt 0.025 67 → 74
-        # (BENCHMARKS.md), so they keep IPOPT's default.
+        # 100 knots (the 4 s bound 92 → 78, medians of 6 starts) and cut the 20 s trot's
+        # back-solves by a quarter.  Below, pace took 57 → 69.5 and accurate pace at
+        # dt 0.025 67 → 74 (BENCHMARKS.md), so they keep IPOPT's default.
         opts["min_refinement_steps"] = 0
     return opts
 
