@@ -267,6 +267,46 @@ def _scatter(pos_k, loc, c, out):
         out[pos_k[j]] += loc[j]
 
 
+@_jit
+def _torque_about(pos, x0, u, tau):
+    """τ = Σ (p_i − pos) × f_i, the feet of the state x0 (25,), forces u (12,)."""
+    tau[0] = tau[1] = tau[2] = 0.0
+    for leg in range(4):
+        rx = x0[13 + 3 * leg] - pos[0]
+        ry = x0[14 + 3 * leg] - pos[1]
+        rz = x0[15 + 3 * leg] - pos[2]
+        fx, fy, fz = u[3 * leg], u[3 * leg + 1], u[3 * leg + 2]
+        tau[0] += ry * fz - rz * fy
+        tau[1] += rz * fx - rx * fz
+        tau[2] += rx * fy - ry * fx
+
+
+@_jit
+def _rate(tau, q, w, inertia, inv, r, out):
+    """out (3,) = I⁻¹(R(q)ᵀ τ − ω × Iω) (accurate.rate); r (3, 3) scratch."""
+    _rot(q, r)
+    tb0 = r[0, 0] * tau[0] + r[1, 0] * tau[1] + r[2, 0] * tau[2]
+    tb1 = r[0, 1] * tau[0] + r[1, 1] * tau[1] + r[2, 1] * tau[2]
+    tb2 = r[0, 2] * tau[0] + r[1, 2] * tau[1] + r[2, 2] * tau[2]
+    iw0 = inertia[0, 0] * w[0] + inertia[0, 1] * w[1] + inertia[0, 2] * w[2]
+    iw1 = inertia[1, 0] * w[0] + inertia[1, 1] * w[1] + inertia[1, 2] * w[2]
+    iw2 = inertia[2, 0] * w[0] + inertia[2, 1] * w[1] + inertia[2, 2] * w[2]
+    g0 = tb0 - (w[1] * iw2 - w[2] * iw1)
+    g1 = tb1 - (w[2] * iw0 - w[0] * iw2)
+    g2 = tb2 - (w[0] * iw1 - w[1] * iw0)
+    for i in range(3):
+        out[i] = inv[i, 0] * g0 + inv[i, 1] * g1 + inv[i, 2] * g2
+
+
+@_jit
+def _quat_mul(a, b, out):
+    """out (4,) = a ⊗ b."""
+    out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
+    out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
+    out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
+    out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
+
+
 # --------------------------------------------------------------------------------------
 # Euler dynamics (groups.Dynamics): 13 rows per interval.
 
@@ -276,10 +316,10 @@ def dynamics_values(xs, us, dt, mass, gravity, inertia, inv, out):
     n = us.shape[0]
     e = np.empty(4)
     je = np.empty((4, 3))
+    qe = np.empty(4)
     r = np.empty((3, 3))
     tau = np.empty(3)
-    tb = np.empty(3)
-    iw = np.empty(3)
+    wdot = np.empty(3)
     for k in range(n):
         x0, x1, u = xs[k], xs[k + 1], us[k]
         o = 13 * k
@@ -290,37 +330,13 @@ def dynamics_values(xs, us, dt, mass, gravity, inertia, inv, out):
                 acc -= gravity
             out[o + 3 + i] = x1[3 + i] - x0[3 + i] - dt * acc
         _exp_step(x0[10:13], dt, e, je)
-        q = x0[6:10]
-        out[o + 6] = x1[6] - (q[0] * e[0] - q[1] * e[1] - q[2] * e[2] - q[3] * e[3])
-        out[o + 7] = x1[7] - (q[0] * e[1] + q[1] * e[0] + q[2] * e[3] - q[3] * e[2])
-        out[o + 8] = x1[8] - (q[0] * e[2] - q[1] * e[3] + q[2] * e[0] + q[3] * e[1])
-        out[o + 9] = x1[9] - (q[0] * e[3] + q[1] * e[2] - q[2] * e[1] + q[3] * e[0])
-        _torque(x0, u, tau)
-        _rot(q, r)
+        _quat_mul(x0[6:10], e, qe)
+        for j in range(4):
+            out[o + 6 + j] = x1[6 + j] - qe[j]
+        _torque_about(x0, x0, u, tau)  # about the CoM p = x0[0:3]
+        _rate(tau, x0[6:10], x0[10:13], inertia, inv, r, wdot)
         for i in range(3):
-            tb[i] = r[0, i] * tau[0] + r[1, i] * tau[1] + r[2, i] * tau[2]
-            iw[i] = inertia[i, 0] * x0[10] + inertia[i, 1] * x0[11] + inertia[i, 2] * x0[12]
-        w = x0[10:13]
-        g0 = tb[0] - (w[1] * iw[2] - w[2] * iw[1])
-        g1 = tb[1] - (w[2] * iw[0] - w[0] * iw[2])
-        g2 = tb[2] - (w[0] * iw[1] - w[1] * iw[0])
-        for i in range(3):
-            wdot = inv[i, 0] * g0 + inv[i, 1] * g1 + inv[i, 2] * g2
-            out[o + 10 + i] = x1[10 + i] - x0[10 + i] - dt * wdot
-
-
-@_jit
-def _torque(x0, u, tau):
-    """τ = Σ (p_i − p) × f_i."""
-    tau[0] = tau[1] = tau[2] = 0.0
-    for leg in range(4):
-        rx = x0[13 + 3 * leg] - x0[0]
-        ry = x0[14 + 3 * leg] - x0[1]
-        rz = x0[15 + 3 * leg] - x0[2]
-        fx, fy, fz = u[3 * leg], u[3 * leg + 1], u[3 * leg + 2]
-        tau[0] += ry * fz - rz * fy
-        tau[1] += rz * fx - rx * fz
-        tau[2] += rx * fy - ry * fx
+            out[o + 10 + i] = x1[10 + i] - x0[10 + i] - dt * wdot[i]
 
 
 @_jit
@@ -386,7 +402,7 @@ def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
                 a = inv[i, 0] * m3[0, j] + inv[i, 1] * m3[1, j] + inv[i, 2] * m3[2, j]
                 loc[c] = (-1.0 if i == j else 0.0) - dt * a
                 c += 1
-        _torque(x0, u, tau)                                # w/q0 = −dt I⁻¹ ∂(Rᵀτ)/∂q
+        _torque_about(x0, x0, u, tau)                                # w/q0 = −dt I⁻¹ ∂(Rᵀτ)/∂q
         _rot_t_dq(tau, q, dq, 1.0)
         for i in range(3):
             for j in range(4):
@@ -439,7 +455,7 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
         q, w = x0[6:10], x0[10:13]
         for j in range(3):   # μ = −dt I⁻¹ λ_ω (as lam @ inv.T)
             mu[j] = -dt * (lk[10] * inv[j, 0] + lk[11] * inv[j, 1] + lk[12] * inv[j, 2])
-        _torque(x0, u, tau)
+        _torque_about(x0, x0, u, tau)
         for a in range(4):
             for b in range(4):
                 acc = 0.0
@@ -558,37 +574,6 @@ def _acc_points(x0, x1, y, h, gravity, pos, qs, ws):
 
 
 @_jit
-def _torque_about(pos, x0, u, tau):
-    """τ = Σ (p_i − pos) × f_i, the feet of the state x0 (25,), forces u (12,)."""
-    tau[0] = tau[1] = tau[2] = 0.0
-    for leg in range(4):
-        rx = x0[13 + 3 * leg] - pos[0]
-        ry = x0[14 + 3 * leg] - pos[1]
-        rz = x0[15 + 3 * leg] - pos[2]
-        fx, fy, fz = u[3 * leg], u[3 * leg + 1], u[3 * leg + 2]
-        tau[0] += ry * fz - rz * fy
-        tau[1] += rz * fx - rx * fz
-        tau[2] += rx * fy - ry * fx
-
-
-@_jit
-def _rate(tau, q, w, inertia, inv, r, out):
-    """out (3,) = I⁻¹(R(q)ᵀ τ − ω × Iω) (accurate.rate); r (3, 3) scratch."""
-    _rot(q, r)
-    tb0 = r[0, 0] * tau[0] + r[1, 0] * tau[1] + r[2, 0] * tau[2]
-    tb1 = r[0, 1] * tau[0] + r[1, 1] * tau[1] + r[2, 1] * tau[2]
-    tb2 = r[0, 2] * tau[0] + r[1, 2] * tau[1] + r[2, 2] * tau[2]
-    iw0 = inertia[0, 0] * w[0] + inertia[0, 1] * w[1] + inertia[0, 2] * w[2]
-    iw1 = inertia[1, 0] * w[0] + inertia[1, 1] * w[1] + inertia[1, 2] * w[2]
-    iw2 = inertia[2, 0] * w[0] + inertia[2, 1] * w[1] + inertia[2, 2] * w[2]
-    g0 = tb0 - (w[1] * iw2 - w[2] * iw1)
-    g1 = tb1 - (w[2] * iw0 - w[0] * iw2)
-    g2 = tb2 - (w[0] * iw1 - w[1] * iw0)
-    for i in range(3):
-        out[i] = inv[i, 0] * g0 + inv[i, 1] * g1 + inv[i, 2] * g2
-
-
-@_jit
 def _psi(ws, h, psi1, psim):
     """ψ_1 = (ω_0 + 4 ω_m + ω_1)/6 + h/24 ω_0 × ω_1 and ψ_m = (5 ω_0 + 8 ω_m − ω_1)/24."""
     w0, wm, w1 = ws[0], ws[1], ws[2]
@@ -612,15 +597,6 @@ def _psi1_jac(ws, h, j1):
             j1[0, i, j] = eye / 6.0 - (h / 24.0) * j1[0, i, j]
             j1[1, i, j] = 4.0 / 6.0 * eye
             j1[2, i, j] = eye / 6.0 + (h / 24.0) * j1[2, i, j]
-
-
-@_jit
-def _quat_mul(a, b, out):
-    """out (4,) = a ⊗ b."""
-    out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
-    out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
-    out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
-    out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
 
 
 @_jit
