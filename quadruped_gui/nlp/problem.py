@@ -406,8 +406,7 @@ class QuadrupedNLP:
         the 20 s trot 23 → 17; BENCHMARKS.md)."""
         x_scaling = np.ones(self.n)
         s = 1.0 / self.model.force_limit
-        u0 = self.lay.u(0)
-        x_scaling[u0:u0 + NU * (self.K - 1)] = s
+        x_scaling[self.lay.n_x:self.lay.n_xu] = s  # the forces (``Layout.split``)
         g_scaling = np.ones(self.m)
         for off, g in zip(self.offsets, self.groups):
             if isinstance(g, Friction):
