@@ -7,7 +7,10 @@ For each example: solve it (the "previous plan", written to and read back from a
 result file, so the multipliers make the round trip), then apply one edit — the goal
 moved 0.1 m along x, the goal turned 10° in yaw, or one grid cell flipped (the LF
 leg's middle slot) — and solve the edited scenario cold (from the initial guess) and
-warm (``solve(..., warm_start=previous)``).  Times are medians of the repeats; "check"
+warm (``solve(..., warm_start=previous)``); a fourth edit, dt halved, puts the plan
+on other knots.  Where the edit changed the constraint rows (the grid cell, dt) the
+warm start is the plan alone; the last column solves it again with the old
+multipliers mapped onto the new rows (``warmstart.prepare(..., map_multipliers=True)``).  Times are medians of the repeats; "check"
 is ``quadruped-gui check`` on the warm result.
 """
 
@@ -26,7 +29,8 @@ sys.path.insert(0, str(ROOT))
 from quadruped_gui.check import check_result  # noqa: E402
 from quadruped_gui.results import result_to_dict, validate_result  # noqa: E402
 from quadruped_gui.scenario import scenario_from_dict  # noqa: E402
-from quadruped_gui.trajopt import solve  # noqa: E402
+from quadruped_gui import warmstart  # noqa: E402
+from quadruped_gui.trajopt import QuadrupedNLP, solve  # noqa: E402
 from quadruped_gui.nlp import kernels  # noqa: E402
 
 kernels.warm_up()  # as the window's solver process and study workers: solves use the compiled kernels
@@ -48,6 +52,16 @@ def edits(d: dict) -> dict:
     return {"goal moved 0.1 m": goal, "goal turned 10°": turn, "one grid cell": cell}
 
 
+def other_knots(d: dict) -> dict:
+    """The edit onto other knots (not among the issue's three): dt halved."""
+    e = copy.deepcopy(d)
+    e["timing"]["dt"] /= 2.0
+    return {"dt halved": e}
+
+
+TARGET_EDITS = ("goal moved 0.1 m", "goal turned 10°", "one grid cell")
+
+
 def passed(scn, r) -> bool:
     return check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, r))))).passed
 
@@ -58,8 +72,8 @@ def main():
     ap.add_argument("--only", nargs="*")
     args = ap.parse_args()
     print("| example | edit | cold: status, iterations, median s | warm: status, iterations, median s "
-          "| warm / cold time | warm check |")
-    print("|---|---|---|---|---|---|")
+          "| warm / cold time | warm check | warm with mapped multipliers: status, iterations |")
+    print("|---|---|---|---|---|---|---|")
     ratios = []
     for path in sorted((ROOT / "examples").glob("*.json")):
         d = json.loads(path.read_text())
@@ -67,7 +81,7 @@ def main():
             continue
         base = scenario_from_dict(d)
         previous = json.loads(json.dumps(result_to_dict(base, solve(base))))  # as read from a file
-        for name, e in edits(d).items():
+        for name, e in {**edits(d), **other_knots(d)}.items():
             scn = scenario_from_dict(e)
             cold_t, warm_t = [], []
             for _ in range(args.repeats):  # interleaved
@@ -76,12 +90,19 @@ def main():
                 cold_t.append(cold.solve_seconds)
                 warm_t.append(warm.solve_seconds)
             tc, tw = statistics.median(cold_t), statistics.median(warm_t)
-            ratios.append(tw / tc)
+            if name in TARGET_EDITS:
+                ratios.append(tw / tc)
+            nlp = QuadrupedNLP(scn)
+            if warmstart.prepare(previous, nlp).has_multipliers:
+                other = "(the same start)"
+            else:  # rows changed: the plan alone; with the old multipliers mapped for comparison
+                m = solve(scn, warm_start=warmstart.prepare(previous, nlp, map_multipliers=True))
+                other = f"{m.status}, {m.iterations}"
             print(f"| {d['name']} | {name} | {cold.status}, {cold.iterations}, {tc:.3f} | "
                   f"{warm.status}, {warm.iterations}, {tw:.3f} | {tw / tc:.2f} | "
-                  f"{'pass' if passed(scn, warm) else 'FAIL'} |", flush=True)
+                  f"{'pass' if passed(scn, warm) else 'FAIL'} | {other} |", flush=True)
     if ratios:
-        print(f"\nwarm / cold: median {statistics.median(ratios):.2f}, largest {max(ratios):.2f}")
+        print(f"\nwarm / cold over the three edits of the aim: median {statistics.median(ratios):.2f}, largest {max(ratios):.2f}")
 
 
 if __name__ == "__main__":

@@ -34,7 +34,8 @@ def _solve_arguments(s: argparse.ArgumentParser) -> None:
     s.add_argument("--objective", choices=("regularised", "zero"), default="regularised",
                    help="regularised (default) or the seed's zero objective")
     s.add_argument("--warm-start", metavar="RESULT.json", default=None,
-                   help="start from a previous result's plan and multipliers, mapped onto this scenario's knots")
+                   help="start from a previous result's plan, mapped onto this scenario's knots "
+                        "(and its multipliers, where the constraint rows are the same)")
     s.add_argument("--quiet", action="store_true", help="print only the summary line")
 
 

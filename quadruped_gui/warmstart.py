@@ -17,11 +17,13 @@ the goal at the end when the total time changes:
 Where a new knot time equals an old one and the contacts are the same, the mapping is
 the identity (bit for bit), so a re-solve of an unchanged problem starts at its optimum.
 
-Multipliers are mapped row by row: every constraint row has a key (its group, a local
-index inside the knot such as the leg and axis) and a time; for each key the old
-values are interpolated onto the new rows with that key (rows with a key the old
-problem did not have get 0).  Bound multipliers are mapped like the plan (linearly),
-and set to 0 where the new problem has no bound.  Numpy only.
+Multipliers come along only when the new problem has the same rows (the same knot
+times and contacts; ``prepare``): elsewhere IPOPT did better starting its multipliers
+afresh from the mapped plan.  On request they are mapped row by row: every constraint
+row has a key (its group, a local index inside the knot such as the leg and axis) and
+a time; for each key the old values are interpolated onto the new rows with that key
+(rows with a key the old problem did not have get 0).  Bound multipliers are mapped
+like the plan (linearly), and set to 0 where the new problem has no bound.  Numpy only.
 """
 
 from __future__ import annotations
@@ -259,13 +261,21 @@ def lift_weak_forces(u: np.ndarray, contact: np.ndarray, weight: float) -> None:
     f[:, :, 2] = np.where(weak, LIFT_FRACTION * weight / n_c[:, None], f[:, :, 2])
 
 
-def prepare(previous, nlp) -> WarmStart:
+def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     """The warm start of ``nlp`` (a ``QuadrupedNLP``) from ``previous``: a ``WarmStart``
     already on its knots, a ``SolveResult`` or a result file's dict.  The plan is mapped
-    by ``map_plan``; the multipliers, when ``previous`` has them, by ``map_rows`` (each
-    group by name) and ``map_bound_multipliers``, or copied as they are when the knots
-    and contacts are the same.  When the mapped plan does not fit the new problem (an
-    edit), idle contact forces are lifted off their bound (``lift_weak_forces``)."""
+    by ``map_plan``.  When the mapped plan does not fit the new problem (an edit), idle
+    contact forces are lifted off their bound (``lift_weak_forces``).
+
+    The multipliers, when ``previous`` has them, come along only where the new problem
+    has the same rows: the same knot times and the same legs in contact (an edit of the
+    poses, the robot or the weights).  Where rows appeared, went or moved in time (a
+    grid edit, another dt or total time) the start is the plan alone, and IPOPT starts
+    its multipliers and barrier afresh: after one grid cell IPOPT took 104 iterations
+    over the five examples instead of 146 with the mapped multipliers, after halving
+    dt 123 instead of 181 (BENCHMARKS.md, "Warm start: which edits keep the
+    multipliers").  ``map_multipliers=True`` maps them onto changed rows all the same
+    (``map_rows`` per group by name, ``map_bound_multipliers``), for that comparison."""
     if isinstance(previous, WarmStart):
         if previous.x.shape != (nlp.K, NX) or previous.u.shape != (nlp.K - 1, NU):
             raise ValueError(f"warm start: expected a plan of {nlp.K} knots, got {len(previous.x)}")
@@ -294,7 +304,7 @@ def prepare(previous, nlp) -> WarmStart:
                and np.shape(old_mid) == (nlp.K - 1, n_mid) else mid_guess(x))
     start = WarmStart(x, u, mid=mid)
     mult = src["multipliers"]
-    if not mult:
+    if not mult or not (same or map_multipliers):
         return start
     same_vars = same and src["transcription"] == nlp.options.transcription
     lam = np.zeros(nlp.m)

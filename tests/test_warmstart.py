@@ -163,7 +163,10 @@ def test_warm_solve_onto_other_knots_converges(tmp_path):
     base = solve(old)
     nlp = QuadrupedNLP(new)
     start = warmstart.prepare(base, nlp)
-    assert start.has_multipliers and len(start.lam) == nlp.m
+    assert not start.has_multipliers  # the rows moved in time: the plan alone
+    mapped = warmstart.prepare(base, nlp, map_multipliers=True)
+    assert mapped.has_multipliers and len(mapped.lam) == nlp.m and len(mapped.z_l) == nlp.n
+    np.testing.assert_array_equal(mapped.z, start.z)
     # the mapped plan is much closer to feasible than the cold initial guess (what is left
     # is the ω step at the new midpoints, evaluated at interpolated states)
     mapped = max(nlp.violations(np.clip(start.z, nlp.lb, nlp.ub)).values())
@@ -172,6 +175,35 @@ def test_warm_solve_onto_other_knots_converges(tmp_path):
     warm = solve(new, warm_start=base)
     assert warm.status == "optimal"
     assert check_result(validate_result(json.loads(json.dumps(result_to_dict(new, warm))))).passed
+
+
+def _one_cell(d: dict) -> dict:
+    """``d`` with the middle slot of the grid's first row (LF) flipped, as bench_warmstart."""
+    rows = scenario_from_dict(d).grid.to_strings()
+    r = list(rows[0])
+    r[len(r) // 2] = "S" if r[len(r) // 2] == "C" else "C"
+    e = json.loads(json.dumps(d))
+    e.pop("presets", None)
+    e["gait"] = ["".join(r)] + rows[1:]
+    return e
+
+
+@pytest.mark.slow
+def test_after_a_grid_edit_the_warm_start_is_the_plan_alone_and_beats_the_mapped_multipliers():
+    d = json.loads((EXAMPLES / "walk.json").read_text())
+    base_scn = scenario_from_dict(d)
+    base = solve(base_scn)
+    scn = scenario_from_dict(_one_cell(d))
+    nlp = QuadrupedNLP(scn)
+    assert not np.array_equal(nlp.contact, base.contact)
+    assert not warmstart.prepare(base, nlp).has_multipliers
+    warm = solve(scn, warm_start=base)
+    mapped = solve(scn, warm_start=warmstart.prepare(base, nlp, map_multipliers=True))
+    assert warm.status == mapped.status == "optimal"
+    assert warm.iterations < 0.75 * mapped.iterations  # 16 against 32 when measured
+    assert check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, warm))))).passed
+    # an edit that keeps the rows (the goal moved) keeps the multipliers
+    assert warmstart.prepare(base, QuadrupedNLP(_moved(EXAMPLES / "walk.json"))).has_multipliers
 
 
 @pytest.mark.slow
