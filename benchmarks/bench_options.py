@@ -5,6 +5,7 @@
     python benchmarks/bench_options.py --wide "sigma_max 10"   # the defaults against one set on 43 other rows
     python benchmarks/bench_options.py --wide "min_refinement_steps 1" --min-knots 101 --transcription euler --starts 6
     python benchmarks/bench_options.py --wide "nlp_scaling_method gradient-based"   # forces in newtons
+    python benchmarks/bench_options.py --timed "min_refinement_steps 0" --pairs 9    # seconds, A/B in turn
 
 A single solve's iteration count on pace or run moves by ±10 % when the start changes
 by 1e-12 (bench_rounding.py), so each example is solved from its initial guess and from
@@ -104,14 +105,44 @@ def wide(name: str, n_starts: int = 3, min_knots: int = 0, transcription: str | 
         print(f"| {sc.name} | {tr} | {sc.timing.n_knots} | {cells[0]} | {cells[1]} |", flush=True)
 
 
+def timed(name: str, pairs: int = 9, transcription: str = "euler") -> None:
+    """The five examples solved with the defaults and with one set in turn, ``pairs``
+    times each: iterations, median seconds, and the median of the pairwise time ratios."""
+    print(f"| example | iterations: defaults / `{name}` | median s: defaults / `{name}` | pairwise ratio, median |")
+    print("|---|---|---|---|")
+    base, other = SolveOptions(transcription=transcription), SolveOptions(transcription=transcription,
+                                                                          extra_ipopt=dict(SETS[name]))
+    everything = []
+    for ex in EXAMPLES:
+        sc = load_scenario(ROOT / "examples" / f"{ex}.json")
+        solve(sc, base), solve(sc, other)  # not counted: the first call of each
+        ta, tb = [], []
+        for _ in range(pairs):
+            a, b = solve(sc, base), solve(sc, other)
+            ta.append(a.solve_seconds)
+            tb.append(b.solve_seconds)
+        ratios = [y / x for x, y in zip(ta, tb)]
+        everything += ratios
+        print(f"| {ex} | {a.iterations} / {b.iterations} | {statistics.median(ta):.3f} / {statistics.median(tb):.3f} "
+              f"| {statistics.median(ratios):.3f} |", flush=True)
+    print(f"\nall {len(everything)} pairs: median ratio {statistics.median(everything):.3f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--starts", type=int, help="solves per example (the first unperturbed; default 4, 3 with --wide)")
     ap.add_argument("--only", action="append", choices=list(SETS))
     ap.add_argument("--wide", choices=list(SETS), metavar="SET")
     ap.add_argument("--min-knots", type=int, default=0, help="--wide: only the rows of at least this many knots")
-    ap.add_argument("--transcription", choices=["euler", "accurate"], help="--wide: only the rows of this one")
+    ap.add_argument("--transcription", choices=["euler", "accurate"],
+                    help="--wide: only the rows of this one; --timed: solve with it (default euler)")
+    ap.add_argument("--timed", choices=list(SETS), metavar="SET",
+                    help="time the examples with the defaults and with SET in turn (--pairs times)")
+    ap.add_argument("--pairs", type=int, default=9, help="--timed: solves of each side per example")
     a = ap.parse_args()
+    if a.timed:
+        timed(a.timed, a.pairs, a.transcription or "euler")
+        return
     if a.wide:
         wide(a.wide, a.starts or 3, a.min_knots, a.transcription)
         return

@@ -175,12 +175,12 @@ def ours(scn, options: SolveOptions, log_path: str):
 
 
 def reference(ref: ReferenceNLP, nlp: QuadrupedNLP, options: SolveOptions, log_path: str):
-    iopts = {**ipopt_options(options, nlp.K), **options.extra_ipopt}  # what solve() gives IPOPT
-    # but the user scaling, whose factors solve() hands to IPOPT's C interface (forces in
-    # units of their bound, QuadrupedNLP.scaling): CasADi's IPOPT solves the NLP as it
-    # is written, with IPOPT's default gradient-based scaling (a no-op on these problems)
-    if iopts.get("nlp_scaling_method") == "user-scaling":
-        del iopts["nlp_scaling_method"]
+    # What solve() gives IPOPT for the NLP as it is written, without the forces' user
+    # scaling (whose factors solve() hands to IPOPT's C interface, QuadrupedNLP.scaling):
+    # CasADi's IPOPT solves it with IPOPT's default gradient-based scaling (a no-op on
+    # these problems), and with the settings this project uses for unscaled problems
+    # (the KKT solutions refined at least once on short horizons).
+    iopts = {**ipopt_options(options, nlp.K, forces_scaled=False), **options.extra_ipopt}
     iopts.update(_log_options(log_path))
     solver = ca.nlpsol("ref", "ipopt", {"x": ref.z, "f": ref.f, "g": ref.g},
                        {"ipopt": iopts, "print_time": False})

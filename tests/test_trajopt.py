@@ -422,17 +422,27 @@ def test_accurate_solve_keeps_the_barrier_parameter_off_the_bounds():
     assert checked(scn, r).passed
 
 
-def test_long_euler_horizons_refine_the_kkt_solutions_only_when_the_residual_asks():
-    # IPOPT refines every solution of the KKT system at least once by default; above
-    # LONG_HORIZON_KNOTS the Euler solve leaves that to the residual test (its
-    # back-solves are half the linear algebra there, BENCHMARKS.md).  Shorter horizons
-    # and the accurate transcription keep IPOPT's default.
+def test_scaled_solves_and_long_euler_horizons_refine_the_kkt_solutions_only_when_the_residual_asks():
+    # IPOPT refines every solution of the KKT system at least once by default.  With
+    # the forces scaled, and above LONG_HORIZON_KNOTS on Euler, the solve leaves that
+    # to the residual test (back-solves are a third to a half of the linear algebra,
+    # BENCHMARKS.md).  Unscaled solves of shorter horizons, and those with the seed's
+    # redundant unit-norm rows, keep IPOPT's default.
     from quadruped_gui.nlp.problem import LONG_HORIZON_KNOTS, ipopt_options
 
     long_, short = LONG_HORIZON_KNOTS + 1, LONG_HORIZON_KNOTS
-    assert ipopt_options(SolveOptions(), long_)["min_refinement_steps"] == 0
-    assert "min_refinement_steps" not in ipopt_options(SolveOptions(), short)
-    assert "min_refinement_steps" not in ipopt_options(SolveOptions(transcription="accurate"), long_)
+    for tr in ("euler", "accurate"):
+        for k in (short, long_):
+            assert ipopt_options(SolveOptions(transcription=tr), k)["min_refinement_steps"] == 0
+    unscaled = [SolveOptions(hessian="limited-memory"), SolveOptions(objective="zero"),
+                SolveOptions(unit_quaternion_constraint=True)]  # (redundant rows: refined)
+    for o in unscaled:
+        assert ipopt_options(o, long_)["min_refinement_steps"] == 0
+        assert "min_refinement_steps" not in ipopt_options(o, short)
+    assert "min_refinement_steps" not in ipopt_options(SolveOptions(objective="zero", transcription="accurate"),
+                                                       long_)
+    as_written = ipopt_options(SolveOptions(), short, forces_scaled=False)  # (the reference benchmark's)
+    assert "min_refinement_steps" not in as_written and "nlp_scaling_method" not in as_written
     # (IPOPT takes it: the long solves below run with it)
 
 

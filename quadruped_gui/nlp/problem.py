@@ -540,9 +540,13 @@ def scaled(options: SolveOptions) -> bool:
     return options.hessian == "exact" and options.objective == "regularised"
 
 
-def ipopt_options(options: SolveOptions, n_knots: int) -> dict:
+def ipopt_options(options: SolveOptions, n_knots: int, forces_scaled: bool | None = None) -> dict:
     """The IPOPT options ``solve`` sets for ``options`` on a horizon of ``n_knots``
-    (before ``options.extra_ipopt``, which overrides them)."""
+    (before ``options.extra_ipopt``, which overrides them).  ``forces_scaled``: whether
+    IPOPT solves for the forces in units of their bound (default ``scaled(options)``,
+    as ``solve`` does); False gives the options of the problem as written (the
+    reference benchmark's)."""
+    forces_scaled = scaled(options) if forces_scaled is None else forces_scaled
     opts = {"sb": "yes", "print_level": options.print_level, "max_iter": options.max_iter,
             "tol": options.tol, "constr_viol_tol": options.constr_viol_tol,
             "hessian_approximation": options.hessian, "mu_strategy": options.mu_strategy,
@@ -572,16 +576,21 @@ def ipopt_options(options: SolveOptions, n_knots: int) -> dict:
         # was mixed (pace 56 → 60, run 71 → 73), so Euler keeps IPOPT's floor there
         # (BENCHMARKS.md).
         opts["mu_min"] = 1e-8
-    if scaled(options):
+    if forces_scaled:
         opts["nlp_scaling_method"] = "user-scaling"  # the factors: QuadrupedNLP.scaling, set by solve
-    if options.transcription == "euler" and n_knots > LONG_HORIZON_KNOTS:
-        # On long horizons MUMPS's back-solves are half of IPOPT's linear algebra (the
-        # 20 s trot: 3.8 of 7.4 s), and IPOPT refines every solution of the KKT system
-        # at least once.  Refining only when the residual asks for it (IPOPT's
-        # residual_ratio_max) took the same or fewer iterations on every Euler row above
-        # 100 knots (the 4 s bound 92 → 78, medians of 6 starts) and cut the 20 s trot's
-        # back-solves by a quarter.  Below, pace took 57 → 69.5 and accurate pace at
-        # dt 0.025 67 → 74 (BENCHMARKS.md), so they keep IPOPT's default.
+    if ((forces_scaled and not options.unit_quaternion_constraint)
+            or (options.transcription == "euler" and n_knots > LONG_HORIZON_KNOTS)):
+        # MUMPS's back-solves are a third to a half of IPOPT's linear algebra (the 20 s
+        # trot: 3.8 of 7.4 s), and IPOPT refines every solution of the KKT system at
+        # least once.  Refining only when the residual asks for it (IPOPT's
+        # residual_ratio_max): with the forces scaled, the same or fewer iterations on
+        # all 43 rows of the wider benchmark set (Euler and accurate) and on the
+        # examples, each solve about a tenth faster; on the Euler rows above 100 knots,
+        # scaled or not, the same or fewer (the 4 s bound 92 → 78, medians of 6 starts),
+        # the 20 s trot's back-solves a quarter fewer.  Unscaled short horizons keep
+        # IPOPT's default: there pace took 57 → 69.5; so do the seed's unit-norm rows,
+        # redundant with the exponential step, whose nearly singular KKT systems need
+        # the refinement (walk 105 → 500 iterations without it; BENCHMARKS.md).
         opts["min_refinement_steps"] = 0
     return opts
 
