@@ -1,6 +1,7 @@
 """Reference comparison: the same NLP in CasADi (SX graph, exact AD Hessian) on IPOPT with MUMPS.
 
     python benchmarks/bench_reference.py              # the five examples, median of 3 each
+    python benchmarks/bench_reference.py --repeats 9  # steadier ratios on a busy machine
     python benchmarks/bench_reference.py --repeats 1 --only pace
     python benchmarks/bench_reference.py --long      # the 20 s trot at dt 0.01, one solve each
 
@@ -18,7 +19,8 @@ both solves the optima are compared.
 Printed per example: our seconds / iterations, the reference's, the ratio of wall
 times, the ratio of times per iteration, and the split of each side's time into IPOPT's
 own time and the callbacks (IPOPT's ``print_timing_statistics``, read from its log
-file, so both sides are measured the same way).  Wall times are medians of the repeats.
+file, so both sides are measured the same way).  Wall times are medians of the repeats;
+the ratios are medians of the ratios of the interleaved pairs (ours, then the reference).
 """
 
 from __future__ import annotations
@@ -269,9 +271,13 @@ def main():
         z_a = np.concatenate([r.x.ravel(), r.u.ravel()])
         dz = float(np.max(np.abs(z_a - b["z"])))
         same = f"ΔJ {abs(r.objective - b['f']):.1e}, max Δz {dz:.1e}"
-        rows.append((ta / tb, (ta / ia) / (tb / ib)))
-        print(f"| {scn.name} | {ta:.3f} / {r.iterations} | {tb:.3f} / {b['iterations']} | {ta / tb:.2f} | "
-              f"{(ta / ia) / (tb / ib):.2f} | {1000 * own_a / ia:.1f} / {1000 * fun_a / ia:.1f} | "
+        # the ratio of each interleaved pair, then the median: a minute's drift of the
+        # machine's speed moves both sides of a pair alike
+        ratio = statistics.median(x[0].solve_seconds / y["seconds"] for x, y in zip(a_runs, b_runs))
+        per_it = ratio * ib / ia
+        rows.append((ratio, per_it))
+        print(f"| {scn.name} | {ta:.3f} / {r.iterations} | {tb:.3f} / {b['iterations']} | {ratio:.2f} | "
+              f"{per_it:.2f} | {1000 * own_a / ia:.1f} / {1000 * fun_a / ia:.1f} | "
               f"{1000 * own_b / ib:.1f} / {1000 * fun_b / ib:.1f} | {agree:.0e} | {same} |", flush=True)
     if rows:
         print(f"\nmedian ratio of wall times {statistics.median(x[0] for x in rows):.2f}, "
