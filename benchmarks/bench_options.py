@@ -5,7 +5,7 @@
     python benchmarks/bench_options.py --wide "sigma_max 10"   # the defaults against one set on 43 other rows
     python benchmarks/bench_options.py --wide "min_refinement_steps 1" --min-knots 101 --transcription euler --starts 6
     python benchmarks/bench_options.py --wide "nlp_scaling_method gradient-based"   # forces in newtons
-    python benchmarks/bench_options.py --timed "min_refinement_steps 0" --pairs 9    # seconds, A/B in turn
+    python benchmarks/bench_options.py --timed "min_refinement_steps 1" --pairs 9    # seconds, A/B in turn
 
 A single solve's iteration count on pace or run moves by ±10 % when the start changes
 by 1e-12 (bench_rounding.py), so each example is solved from its initial guess and from

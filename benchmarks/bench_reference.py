@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from quadruped_gui.scenario import load_scenario  # noqa: E402
-from quadruped_gui.srbd import FEET0, NB, NU, NX, N_LEGS, Q0  # noqa: E402
+from quadruped_gui.srbd import FEET0, NU, NX, N_LEGS  # noqa: E402
 from quadruped_gui.nlp.problem import ipopt_options  # noqa: E402
 from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
 from quadruped_gui.nlp import kernels  # noqa: E402

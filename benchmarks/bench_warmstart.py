@@ -10,8 +10,9 @@ leg's middle slot) — and solve the edited scenario cold (from the initial gues
 warm (``solve(..., warm_start=previous)``); a fourth edit, dt halved, puts the plan
 on other knots.  Where the edit changed the constraint rows (the grid cell, dt) the
 warm start is the plan alone; the last column solves it again with the old
-multipliers mapped onto the new rows (``warmstart.prepare(..., map_multipliers=True)``).  Times are medians of the repeats; "check"
-is ``quadruped-gui check`` on the warm result.
+multipliers mapped onto the new rows (``warmstart.prepare(..., map_multipliers=True)``).
+Times are medians of the repeats; "check" is ``quadruped-gui check`` on the warm
+result.
 """
 
 from __future__ import annotations
@@ -102,7 +103,8 @@ def main():
                   f"{warm.status}, {warm.iterations}, {tw:.3f} | {tw / tc:.2f} | "
                   f"{'pass' if passed(scn, warm) else 'FAIL'} | {other} |", flush=True)
     if ratios:
-        print(f"\nwarm / cold over the three edits of the aim: median {statistics.median(ratios):.2f}, largest {max(ratios):.2f}")
+        print(f"\nwarm / cold over the three edits of the aim: median {statistics.median(ratios):.2f}, "
+              f"largest {max(ratios):.2f}")
 
 
 if __name__ == "__main__":
