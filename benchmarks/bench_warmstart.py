@@ -13,6 +13,11 @@ warm start is the plan alone; the last column solves it again with the old
 multipliers mapped onto the new rows (``warmstart.prepare(..., map_multipliers=True)``).
 Times are medians of the repeats; "check" is ``quadruped-gui check`` on the warm
 result.
+
+A second table changes the transcription instead (an Euler plan as the start of an
+accurate solve, and the other way round): the knots and contacts stay, the dynamics
+rows differ, so the warm start is the plan alone; its last column keeps the old
+multipliers where a group's rows are as many (what the warm start did before).
 """
 
 from __future__ import annotations
@@ -24,6 +29,8 @@ import statistics
 import sys
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -31,7 +38,8 @@ from quadruped_gui.check import check_result  # noqa: E402
 from quadruped_gui.results import result_to_dict, validate_result  # noqa: E402
 from quadruped_gui.scenario import scenario_from_dict  # noqa: E402
 from quadruped_gui import warmstart  # noqa: E402
-from quadruped_gui.trajopt import QuadrupedNLP, solve  # noqa: E402
+from quadruped_gui.srbd import NU, NX  # noqa: E402
+from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
 from quadruped_gui.nlp import kernels  # noqa: E402
 
 kernels.warm_up()  # as the window's solver process and study workers: solves use the compiled kernels
@@ -71,7 +79,12 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--only", nargs="*")
+    ap.add_argument("--transcriptions", action="store_true",
+                    help="only the second table: warm starts across a change of transcription")
     args = ap.parse_args()
+    if args.transcriptions:
+        transcription_changes(args)
+        return
     print("| example | edit | cold: status, iterations, median s | warm: status, iterations, median s "
           "| warm / cold time | warm check | warm with mapped multipliers: status, iterations |")
     print("|---|---|---|---|---|---|---|")
@@ -105,6 +118,51 @@ def main():
     if ratios:
         print(f"\nwarm / cold over the three edits of the aim: median {statistics.median(ratios):.2f}, "
               f"largest {max(ratios):.2f}")
+
+
+def kept_multipliers(previous, nlp):
+    """The warm start as it was before a change of transcription counted as a change of
+    rows: the plan, with the old multipliers of every group whose rows are as many."""
+    plan = warmstart.prepare(previous, nlp)
+    src = warmstart._source(previous)
+    mult = src["multipliers"]
+    lam = np.zeros(nlp.m)
+    for off, g in zip(nlp.offsets, nlp.groups):
+        old = mult["constraints"].get(g.name)
+        if old is not None and len(old) == g.n:
+            lam[off:off + g.n] = old
+    t, n_xu = src["t"], nlp.lay.n_xu  # bound multipliers of the states and forces, as before
+    n_xu_old = NX * len(t) + NU * (len(t) - 1)
+    pad = np.zeros(nlp.n - n_xu)
+    z_l, z_u = (np.concatenate([warmstart.map_bound_multipliers(t, np.asarray(mult[k], float)[:n_xu_old], t,
+                                                                bound[:n_xu]), pad])
+                for k, bound in (("lower", nlp.lb), ("upper", nlp.ub)))
+    return warmstart.WarmStart(plan.x, plan.u, lam=lam, z_l=z_l, z_u=z_u, mid=plan.mid)
+
+
+def transcription_changes(args):
+    print("| example | from → to | cold: status, iterations, median s | warm: status, iterations, median s "
+          "| warm / cold time | warm check | warm with the old multipliers kept: status, iterations |")
+    print("|---|---|---|---|---|---|---|")
+    for path in sorted((ROOT / "examples").glob("*.json")):
+        d = json.loads(path.read_text())
+        if args.only and d["name"] not in args.only:
+            continue
+        scn = scenario_from_dict(d)
+        for old_t, new_t in (("euler", "accurate"), ("accurate", "euler")):
+            previous = json.loads(json.dumps(result_to_dict(scn, solve(scn, SolveOptions(transcription=old_t)))))
+            options = SolveOptions(transcription=new_t)
+            cold_t, warm_t = [], []
+            for _ in range(args.repeats):  # interleaved
+                cold = solve(scn, options)
+                warm = solve(scn, options, warm_start=previous)
+                cold_t.append(cold.solve_seconds)
+                warm_t.append(warm.solve_seconds)
+            tc, tw = statistics.median(cold_t), statistics.median(warm_t)
+            kept = solve(scn, options, warm_start=kept_multipliers(previous, QuadrupedNLP(scn, options)))
+            print(f"| {d['name']} | {old_t} → {new_t} | {cold.status}, {cold.iterations}, {tc:.3f} | "
+                  f"{warm.status}, {warm.iterations}, {tw:.3f} | {tw / tc:.2f} | "
+                  f"{'pass' if passed(scn, warm) else 'FAIL'} | {kept.status}, {kept.iterations} |", flush=True)
 
 
 if __name__ == "__main__":

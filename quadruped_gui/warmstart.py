@@ -18,7 +18,7 @@ Where a new knot time equals an old one and the contacts are the same, the mappi
 the identity (bit for bit), so a re-solve of an unchanged problem starts at its optimum.
 
 Multipliers come along only when the new problem has the same rows (the same knot
-times and contacts; ``prepare``): elsewhere IPOPT did better starting its multipliers
+times, contacts and transcription; ``prepare``): elsewhere IPOPT did better starting its multipliers
 afresh from the mapped plan.  On request they are mapped row by row: every constraint
 row has a key (its group, a local index inside the knot such as the leg and axis) and
 a time; for each key the old values are interpolated onto the new rows with that key
@@ -268,13 +268,14 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     contact forces are lifted off their bound (``lift_weak_forces``).
 
     The multipliers, when ``previous`` has them, come along only where the new problem
-    has the same rows: the same knot times and the same legs in contact (an edit of the
-    poses, the robot or the weights).  Where rows appeared, went or moved in time (a
-    grid edit, another dt or total time) the start is the plan alone, and IPOPT starts
-    its multipliers and barrier afresh: after one grid cell IPOPT took 104 iterations
-    over the five examples instead of 146 with the mapped multipliers, after halving
-    dt 123 instead of 181 (BENCHMARKS.md, "Warm start: which edits keep the
-    multipliers").  ``map_multipliers=True`` maps them onto changed rows all the same
+    has the same rows: the same knot times, the same legs in contact and the same
+    transcription (an edit of the poses, the robot or the weights).  Where rows
+    appeared, went or moved in time (a grid edit, another dt or total time, the other
+    transcription's dynamics rows) the start is the plan alone, and IPOPT starts its
+    multipliers and barrier afresh: after one grid cell IPOPT took 104 iterations over
+    the five examples instead of 146 with the mapped multipliers, after halving dt 123
+    instead of 181, from an Euler plan onto the accurate transcription 81 instead of
+    156 (BENCHMARKS.md, "Warm start: which edits keep the multipliers").  ``map_multipliers=True`` maps them onto changed rows all the same
     (``map_rows`` per group by name, ``map_bound_multipliers``), for that comparison."""
     if isinstance(previous, WarmStart):
         if previous.x.shape != (nlp.K, NX) or previous.u.shape != (nlp.K - 1, NU):
@@ -294,7 +295,7 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     if max(nlp.violations(np.clip(z, nlp.lb, nlp.ub)).values()) > LIFT_ABOVE:
         lift_weak_forces(u, nlp.contact, nlp.model.weight)
     same = (len(src["t"]) == nlp.K and np.allclose(_normalised(src["t"]), _normalised(t_new), atol=SAME_TIME)
-            and np.array_equal(src["contact"], nlp.contact))
+            and np.array_equal(src["contact"], nlp.contact) and src["transcription"] == nlp.options.transcription)
     n_mid = nlp.lay.n_mid
     mid = None
     if n_mid:  # the accurate transcription's midpoints: the old ones if they fit, else from the states
@@ -306,7 +307,6 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     mult = src["multipliers"]
     if not mult or not (same or map_multipliers):
         return start
-    same_vars = same and src["transcription"] == nlp.options.transcription
     lam = np.zeros(nlp.m)
     old_keys = None if same else _old_row_keys(src)
     new_keys = nlp.row_keys()
@@ -322,7 +322,7 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
             (ko, keyo), (kn, keyn) = old_keys[g.name], new_keys[g.name]
             lam[off:off + g.n] = map_rows(keyo, ko / (len(src["t"]) - 1), old, keyn, kn / (nlp.K - 1))
     lower, upper = np.asarray(mult["lower"], float), np.asarray(mult["upper"], float)
-    if same_vars and len(lower) == nlp.n:
+    if same and len(lower) == nlp.n:
         z_l, z_u = lower.copy(), upper.copy()
     else:  # states and forces mapped; midpoint variables (if any) start without
         n_xu_old = NX * len(src["t"]) + NU * (len(src["t"]) - 1)

@@ -338,6 +338,23 @@ def test_warm_start_with_the_accurate_transcription(tmp_path):
     assert euler.status == "optimal"
 
 
+def test_onto_the_other_transcription_the_warm_start_is_the_plan_alone_and_beats_the_kept_multipliers():
+    # The accurate transcription's dynamics rows are not the Euler ones: multipliers kept
+    # across the change cost iterations (run: 24 against 11 when measured; cold 16).
+    scn = load_scenario(EXAMPLES / "run.json")
+    base = solve(scn)  # Euler
+    accurate = SolveOptions(transcription="accurate")
+    nlp = QuadrupedNLP(scn, accurate)
+    assert np.array_equal(nlp.contact, base.contact)  # same knots and contacts: only the rows differ
+    assert not warmstart.prepare(base, nlp).has_multipliers
+    assert warmstart.prepare(base, QuadrupedNLP(scn)).has_multipliers  # the same transcription keeps them
+    warm = solve(scn, accurate, warm_start=base)
+    mapped = solve(scn, accurate, warm_start=warmstart.prepare(base, nlp, map_multipliers=True))
+    assert warm.status == mapped.status == "optimal"
+    assert warm.iterations < 0.75 * mapped.iterations
+    assert check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, warm))))).passed
+
+
 def _fresh_library(monkeypatch, value):
     """Make ipopt_c look up its library again, with QUADRUPED_GUI_IPOPT_LIBRARY = value."""
     if value is None:

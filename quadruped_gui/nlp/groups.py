@@ -479,11 +479,14 @@ class Regulariser:
         if not self.active:
             return 0.0
         total = 0.0
-        for idx, ref, ca, cb in self.terms:
+        for idx, ref, ca, cb in self.terms:  # (slices, not np.diff: the same numbers, less overhead)
             v = z[idx]
-            d = np.diff(v, axis=0)
             e = v - ref
-            total += ca * np.sum(e * e) + cb * np.sum(d * d)
+            term = ca * np.sum(e * e)
+            if cb:
+                d = v[1:] - v[:-1]
+                term = term + cb * np.sum(d * d)
+            total += term
         return float(total)
 
     def gradient(self, z) -> np.ndarray:
@@ -491,8 +494,8 @@ class Regulariser:
         for idx, ref, ca, cb in self.terms:
             v = z[idx]
             gv = 2.0 * ca * (v - ref)
-            if len(v) > 1:
-                d = np.diff(v, axis=0)
+            if cb and len(v) > 1:
+                d = v[1:] - v[:-1]
                 gv[1:] += 2.0 * cb * d
                 gv[:-1] -= 2.0 * cb * d
             g[idx] += gv
