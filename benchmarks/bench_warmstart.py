@@ -18,6 +18,13 @@ A second table changes the transcription instead (an Euler plan as the start of 
 accurate solve, and the other way round): the knots and contacts stay, the dynamics
 rows differ, so the warm start is the plan alone; its last column keeps the old
 multipliers where a group's rows are as many (what the warm start did before).
+
+A third table edits the robot (friction, mass, inertia, force limit, leg height): the
+rows stay, and the multipliers come along unless the plan leaves the new friction
+pyramids or kinematic boxes; its last column keeps them anyway.
+
+    python benchmarks/bench_warmstart.py --transcriptions
+    python benchmarks/bench_warmstart.py --robot
 """
 
 from __future__ import annotations
@@ -81,9 +88,14 @@ def main():
     ap.add_argument("--only", nargs="*")
     ap.add_argument("--transcriptions", action="store_true",
                     help="only the second table: warm starts across a change of transcription")
+    ap.add_argument("--robot", action="store_true",
+                    help="only the third table: warm starts after an edit of the robot")
     args = ap.parse_args()
     if args.transcriptions:
         transcription_changes(args)
+        return
+    if args.robot:
+        robot_edits(args)
         return
     print("| example | edit | cold: status, iterations, median s | warm: status, iterations, median s "
           "| warm / cold time | warm check | warm with mapped multipliers: status, iterations |")
@@ -140,6 +152,22 @@ def kept_multipliers(previous, nlp):
     return warmstart.WarmStart(plan.x, plan.u, lam=lam, z_l=z_l, z_u=z_u, mid=plan.mid)
 
 
+def cold_and_warm(scn, options, previous, repeats):
+    """(cold result, warm result, median cold s, median warm s), solved in turn."""
+    cold_t, warm_t = [], []
+    for _ in range(repeats):  # interleaved
+        cold = solve(scn, options)
+        warm = solve(scn, options, warm_start=previous)
+        cold_t.append(cold.solve_seconds)
+        warm_t.append(warm.solve_seconds)
+    return cold, warm, statistics.median(cold_t), statistics.median(warm_t)
+
+
+def other_row(name, edit, scn, cold, warm, tc, tw, other) -> str:
+    return (f"| {name} | {edit} | {cold.status}, {cold.iterations}, {tc:.3f} | {warm.status}, {warm.iterations}, "
+            f"{tw:.3f} | {tw / tc:.2f} | {'pass' if passed(scn, warm) else 'FAIL'} | {other} |")
+
+
 def transcription_changes(args):
     print("| example | from → to | cold: status, iterations, median s | warm: status, iterations, median s "
           "| warm / cold time | warm check | warm with the old multipliers kept: status, iterations |")
@@ -152,17 +180,47 @@ def transcription_changes(args):
         for old_t, new_t in (("euler", "accurate"), ("accurate", "euler")):
             previous = json.loads(json.dumps(result_to_dict(scn, solve(scn, SolveOptions(transcription=old_t)))))
             options = SolveOptions(transcription=new_t)
-            cold_t, warm_t = [], []
-            for _ in range(args.repeats):  # interleaved
-                cold = solve(scn, options)
-                warm = solve(scn, options, warm_start=previous)
-                cold_t.append(cold.solve_seconds)
-                warm_t.append(warm.solve_seconds)
-            tc, tw = statistics.median(cold_t), statistics.median(warm_t)
+            cold, warm, tc, tw = cold_and_warm(scn, options, previous, args.repeats)
             kept = solve(scn, options, warm_start=kept_multipliers(previous, QuadrupedNLP(scn, options)))
-            print(f"| {d['name']} | {old_t} → {new_t} | {cold.status}, {cold.iterations}, {tc:.3f} | "
-                  f"{warm.status}, {warm.iterations}, {tw:.3f} | {tw / tc:.2f} | "
-                  f"{'pass' if passed(scn, warm) else 'FAIL'} | {kept.status}, {kept.iterations} |", flush=True)
+            print(other_row(d["name"], f"{old_t} → {new_t}", scn, cold, warm, tc, tw,
+                            f"{kept.status}, {kept.iterations}"), flush=True)
+
+
+#: edits of the robot (same rows; factors of the example's own values)
+ROBOT_EDITS = {"friction μ × 0.7": ("friction", 0.7), "friction μ × 1.3": ("friction", 1.3),
+               "mass × 1.1": ("mass", 1.1), "Ixx × 1.5": ("ixx", 1.5),
+               "force limit 10 → 3 m g": ("force_limit_factor", 0.3), "leg height × 0.9": ("leg_height", 0.9)}
+
+
+def robot_edits(args):
+    from quadruped_gui.errors import InputError
+    from quadruped_gui.model_fields import model_from_values, model_to_dict, model_values
+    print("| example | edit | cold: status, iterations, median s | warm: status, iterations, median s "
+          "| warm / cold time | warm check | warm with the multipliers kept: status, iterations |")
+    print("|---|---|---|---|---|---|---|")
+    for path in sorted((ROOT / "examples").glob("*.json")):
+        d = json.loads(path.read_text())
+        if args.only and d["name"] not in args.only:
+            continue
+        base = scenario_from_dict(d)
+        previous = json.loads(json.dumps(result_to_dict(base, solve(base))))
+        values = model_values(base.model)
+        for label, (key, factor) in ROBOT_EDITS.items():
+            e = copy.deepcopy(d)
+            e["model"] = model_to_dict(model_from_values({**values, key: values[key] * factor}))
+            try:
+                scn = scenario_from_dict(e)
+                nlp = QuadrupedNLP(scn)
+            except InputError as err:  # e.g. a pose out of the shorter legs' reach
+                print(f"| {d['name']} | {label} | not a valid scenario: {err} | | | | |")
+                continue
+            cold, warm, tc, tw = cold_and_warm(scn, SolveOptions(), previous, args.repeats)
+            if warmstart.prepare(previous, nlp).has_multipliers:
+                other = "(the same start)"
+            else:
+                kept = solve(scn, warm_start=warmstart.prepare(previous, nlp, map_multipliers=True))
+                other = f"{kept.status}, {kept.iterations}"
+            print(other_row(d["name"], label, scn, cold, warm, tc, tw, other), flush=True)
 
 
 if __name__ == "__main__":

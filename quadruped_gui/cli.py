@@ -35,7 +35,8 @@ def _solve_arguments(s: argparse.ArgumentParser) -> None:
                    help="regularised (default) or the seed's zero objective")
     s.add_argument("--warm-start", metavar="RESULT.json", default=None,
                    help="start from a previous result's plan, mapped onto this scenario's knots "
-                        "(and its multipliers, where the constraint rows are the same)")
+                        "(and its multipliers, where the constraint rows are the same and its forces inside "
+                        "the friction pyramids)")
     s.add_argument("--quiet", action="store_true", help="print only the summary line")
 
 

@@ -18,8 +18,9 @@ Where a new knot time equals an old one and the contacts are the same, the mappi
 the identity (bit for bit), so a re-solve of an unchanged problem starts at its optimum.
 
 Multipliers come along only when the new problem has the same rows (the same knot
-times, contacts and transcription; ``prepare``): elsewhere IPOPT did better starting its multipliers
-afresh from the mapped plan.  On request they are mapped row by row: every constraint
+times, contacts and transcription) and the plan's forces lie inside its friction
+pyramids (``prepare``): elsewhere IPOPT did better starting its multipliers afresh from the
+mapped plan.  On request they are mapped row by row: every constraint
 row has a key (its group, a local index inside the knot such as the leg and axis) and
 a time; for each key the old values are interpolated onto the new rows with that key
 (rows with a key the old problem did not have get 0).  Bound multipliers are mapped
@@ -261,6 +262,19 @@ def lift_weak_forces(u: np.ndarray, contact: np.ndarray, weight: float) -> None:
     f[:, :, 2] = np.where(weak, LIFT_FRACTION * weight / n_c[:, None], f[:, :, 2])
 
 
+def friction_violation(nlp, z) -> float:
+    """How far (N) the forces of ``z`` (clipped into the variable bounds) are outside
+    ``nlp``'s friction pyramids: the largest violation of its friction rows."""
+    z = np.clip(z, nlp.lb, nlp.ub)
+    worst = 0.0
+    for off, g, args in zip(nlp.offsets, nlp.groups, nlp._args(z)):
+        if g.name == "friction" and g.n:
+            c = g.values(*args)
+            lo, hi = nlp.cl[off:off + g.n], nlp.cu[off:off + g.n]
+            worst = max(worst, float(np.max(np.maximum(lo - c, c - hi))))
+    return worst
+
+
 def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     """The warm start of ``nlp`` (a ``QuadrupedNLP``) from ``previous``: a ``WarmStart``
     already on its knots, a ``SolveResult`` or a result file's dict.  The plan is mapped
@@ -268,14 +282,20 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     contact forces are lifted off their bound (``lift_weak_forces``).
 
     The multipliers, when ``previous`` has them, come along only where the new problem
-    has the same rows: the same knot times, the same legs in contact and the same
-    transcription (an edit of the poses, the robot or the weights).  Where rows
-    appeared, went or moved in time (a grid edit, another dt or total time, the other
-    transcription's dynamics rows) the start is the plan alone, and IPOPT starts its
-    multipliers and barrier afresh: after one grid cell IPOPT took 104 iterations over
-    the five examples instead of 146 with the mapped multipliers, after halving dt 123
-    instead of 181, from an Euler plan onto the accurate transcription 81 instead of
-    156 (BENCHMARKS.md, "Warm start: which edits keep the multipliers").  ``map_multipliers=True`` maps them onto changed rows all the same
+    has the same rows (the same knot times, the same legs in contact and the same
+    transcription: an edit of the poses, the robot or the weights) and the plan's
+    forces lie inside its friction pyramids (``friction_violation`` ≤ ``LIFT_ABOVE``).
+    Elsewhere the start is the plan alone, and IPOPT starts its multipliers and barrier
+    afresh.  Where rows appeared, went or moved in time (a grid edit, another dt or
+    total time, the other transcription's dynamics rows): after one grid cell IPOPT
+    took 104 iterations over the five examples instead of 146 with the mapped
+    multipliers, after halving dt 123 instead of 181, from an Euler plan onto the
+    accurate transcription 81 instead of 156.  Where the old optimum's forces leave
+    the new friction pyramids (a lower μ), IPOPT's warm start with its barrier at 1e-9
+    was slow to bring them back: μ × 0.7, 99 iterations instead of 174 (trot_run 26
+    instead of 86).  Feet outside smaller kinematic boxes are another matter: there the
+    multipliers helped (leg height × 0.9: 89 against 124 for the plan alone), and they
+    are kept (BENCHMARKS.md, "Warm start: which edits keep the multipliers").  ``map_multipliers=True`` maps them onto changed rows all the same
     (``map_rows`` per group by name, ``map_bound_multipliers``), for that comparison."""
     if isinstance(previous, WarmStart):
         if previous.x.shape != (nlp.K, NX) or previous.u.shape != (nlp.K - 1, NU):
@@ -305,7 +325,9 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
                and np.shape(old_mid) == (nlp.K - 1, n_mid) else mid_guess(x))
     start = WarmStart(x, u, mid=mid)
     mult = src["multipliers"]
-    if not mult or not (same or map_multipliers):
+    if not mult:
+        return start
+    if not map_multipliers and not (same and friction_violation(nlp, start.z) <= LIFT_ABOVE):
         return start
     lam = np.zeros(nlp.m)
     old_keys = None if same else _old_row_keys(src)

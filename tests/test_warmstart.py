@@ -355,6 +355,37 @@ def test_onto_the_other_transcription_the_warm_start_is_the_plan_alone_and_beats
     assert check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, warm))))).passed
 
 
+def _friction(path, mu):
+    d = json.loads(path.read_text())
+    d["model"] = {**d.get("model", {}), "friction": mu}
+    return scenario_from_dict(d)
+
+
+def test_where_the_plan_leaves_the_new_friction_pyramids_the_warm_start_is_the_plan_alone():
+    # Same rows, but a lower μ puts the old optimum's forces outside the new pyramids:
+    # kept multipliers (with the barrier at 1e-9) hold those rows at their bounds.
+    path = EXAMPLES / "trot_run.json"
+    base = solve(load_scenario(path))
+    scn = _friction(path, 0.7)
+    nlp = QuadrupedNLP(scn)
+    assert np.array_equal(nlp.contact, base.contact)
+    plan = warmstart.prepare(base, nlp)
+    assert not plan.has_multipliers
+    assert warmstart.friction_violation(nlp, plan.z) > 1.0  # newtons outside a pyramid
+    warm = solve(scn, warm_start=base)
+    kept = solve(scn, warm_start=warmstart.prepare(base, nlp, map_multipliers=True))
+    assert warm.status == kept.status == "optimal"
+    assert warm.iterations < 0.75 * kept.iterations  # 26 against 86 when measured (with the kernels)
+    assert check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, warm))))).passed
+    # a higher μ leaves the plan inside the pyramids: the multipliers come along; so do
+    # they after a shorter leg, whose feet leave the kinematic boxes (they helped there)
+    assert warmstart.prepare(base, QuadrupedNLP(_friction(path, 1.3))).has_multipliers
+    d = json.loads(path.read_text())
+    d["model"] = {**d.get("model", {}), "feet": {"leg_height": 0.9 * srbd.Model().leg_height}}
+    shorter = QuadrupedNLP(scenario_from_dict(d))
+    assert warmstart.prepare(base, shorter).has_multipliers
+
+
 def _fresh_library(monkeypatch, value):
     """Make ipopt_c look up its library again, with QUADRUPED_GUI_IPOPT_LIBRARY = value."""
     if value is None:
