@@ -25,6 +25,10 @@ pyramids or kinematic boxes; its last column keeps them anyway.
 
     python benchmarks/bench_warmstart.py --transcriptions
     python benchmarks/bench_warmstart.py --robot
+    python benchmarks/bench_warmstart.py --goal-sweep [--mus 1e-9,1e-4]
+
+A fourth table (iterations only) moves or turns the goal by several amounts, and
+compares the plan alone and warm starts at several initial barrier parameters.
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ from quadruped_gui.results import result_to_dict, validate_result  # noqa: E402
 from quadruped_gui.scenario import scenario_from_dict  # noqa: E402
 from quadruped_gui import warmstart  # noqa: E402
 from quadruped_gui.srbd import NU, NX  # noqa: E402
-from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
+from quadruped_gui.trajopt import WARM_START_OPTIONS, QuadrupedNLP, SolveOptions, solve  # noqa: E402
 from quadruped_gui.nlp import kernels  # noqa: E402
 
 kernels.warm_up()  # as the window's solver process and study workers: solves use the compiled kernels
@@ -90,7 +94,14 @@ def main():
                     help="only the second table: warm starts across a change of transcription")
     ap.add_argument("--robot", action="store_true",
                     help="only the third table: warm starts after an edit of the robot")
+    ap.add_argument("--goal-sweep", action="store_true",
+                    help="only the fourth table: 13 goal edits per example, iterations at each warm barrier")
+    ap.add_argument("--mus", default="1e-9,1e-6,1e-4,1e-3",
+                    help="--goal-sweep: the warm start's initial barrier parameters to compare")
     args = ap.parse_args()
+    if args.goal_sweep:
+        goal_sweep(args)
+        return
     if args.transcriptions:
         transcription_changes(args)
         return
@@ -221,6 +232,61 @@ def robot_edits(args):
                 kept = solve(scn, warm_start=warmstart.prepare(previous, nlp, map_multipliers=True))
                 other = f"{kept.status}, {kept.iterations}"
             print(other_row(d["name"], label, scn, cold, warm, tc, tw, other), flush=True)
+
+
+def _goal_edit(axis: int | None, delta: float):
+    def edit(d: dict) -> None:
+        if axis is None:
+            d["final"]["euler_zyx_deg"][0] += delta
+        else:
+            d["final"]["position"][axis] += delta
+    return edit
+
+
+#: goal edits of several sizes (m along x, y, z; degrees of yaw)
+GOAL_SWEEP = {"x + 0.05": (0, 0.05), "x + 0.1": (0, 0.1), "x + 0.2": (0, 0.2), "x + 0.3": (0, 0.3),
+              "x − 0.2": (0, -0.2), "y + 0.1": (1, 0.1), "y + 0.3": (1, 0.3), "z + 0.03": (2, 0.03),
+              "z − 0.05": (2, -0.05), "yaw + 5°": (None, 5.0), "yaw + 10°": (None, 10.0),
+              "yaw + 20°": (None, 20.0), "yaw − 30°": (None, -30.0)}
+
+
+def goal_sweep(args):
+    """Iterations after goal edits of several sizes: cold, the plan alone, and warm (plan
+    and multipliers) with the initial barrier parameter and warm-start pushes at each
+    value of ``--mus``; then, per column, the total and how the counts compare with cold."""
+    mus = [float(v) for v in args.mus.split(",")]
+    cols = ["cold", "plan alone"] + [f"warm, μ {m:g}" for m in mus]
+    print("| example | goal edit | " + " | ".join(cols) + " |")
+    print("|---|---|" + "---|" * len(cols))
+    rows = []
+    for path in sorted((ROOT / "examples").glob("*.json")):
+        d = json.loads(path.read_text())
+        if args.only and d["name"] not in args.only:
+            continue
+        base = scenario_from_dict(d)
+        previous = json.loads(json.dumps(result_to_dict(base, solve(base))))
+        for label, (axis, delta) in GOAL_SWEEP.items():
+            e = copy.deepcopy(d)
+            _goal_edit(axis, delta)(e)
+            scn = scenario_from_dict(e)
+            plan = warmstart.prepare(previous, QuadrupedNLP(scn))
+            runs = [solve(scn), solve(scn, warm_start=warmstart.WarmStart(plan.x, plan.u, mid=plan.mid))]
+            for mu in mus:
+                extra = {k: mu for k in WARM_START_OPTIONS if k != "warm_start_init_point"}
+                runs.append(solve(scn, SolveOptions(extra_ipopt=extra), warm_start=previous))
+            counts = [r.iterations if r.converged else None for r in runs]
+            rows.append(counts)
+            print(f"| {d['name']} | {label} | " + " | ".join("failed" if c is None else str(c) for c in counts) + " |",
+                  flush=True)
+    print()
+    cold = [r[0] for r in rows]
+    for j, name in enumerate(cols[1:], start=1):
+        ok = [(r[j], c) for r, c in zip(rows, cold) if r[j] is not None and c is not None]
+        ratios = [a / c for a, c in ok]
+        print(f"{name}: {sum(a for a, _ in ok)} iterations over {len(ok)} converged edits (cold {sum(c for _, c in ok)}), "
+              f"{sum(a > c for a, c in ok)} above cold, {sum(x <= 0.3 for x in ratios)} at 30 % or less, "
+              f"median {statistics.median(ratios):.2f}, largest {max(ratios):.2f}; "
+              f"{len(rows) - len(ok)} not converged")
 
 
 if __name__ == "__main__":
