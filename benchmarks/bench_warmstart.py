@@ -86,6 +86,20 @@ def passed(scn, r) -> bool:
     return check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, r))))).passed
 
 
+def example_dicts(args):
+    """The scenario file dicts of the examples (those named by ``--only``, if given)."""
+    for path in sorted((ROOT / "examples").glob("*.json")):
+        d = json.loads(path.read_text())
+        if not args.only or d["name"] in args.only:
+            yield d
+
+
+def header(edit: str, last: str) -> None:
+    print(f"| example | {edit} | cold: status, iterations, median s | warm: status, iterations, median s "
+          f"| warm / cold time | warm check | {last}: status, iterations |")
+    print("|---|---|---|---|---|---|---|")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
@@ -108,14 +122,9 @@ def main():
     if args.robot:
         robot_edits(args)
         return
-    print("| example | edit | cold: status, iterations, median s | warm: status, iterations, median s "
-          "| warm / cold time | warm check | warm with mapped multipliers: status, iterations |")
-    print("|---|---|---|---|---|---|---|")
+    header("edit", "warm with mapped multipliers")
     ratios = []
-    for path in sorted((ROOT / "examples").glob("*.json")):
-        d = json.loads(path.read_text())
-        if args.only and d["name"] not in args.only:
-            continue
+    for d in example_dicts(args):
         base = scenario_from_dict(d)
         previous = json.loads(json.dumps(result_to_dict(base, solve(base))))  # as read from a file
         for name, e in {**edits(d), **other_knots(d)}.items():
@@ -180,13 +189,8 @@ def other_row(name, edit, scn, cold, warm, tc, tw, other) -> str:
 
 
 def transcription_changes(args):
-    print("| example | from → to | cold: status, iterations, median s | warm: status, iterations, median s "
-          "| warm / cold time | warm check | warm with the old multipliers kept: status, iterations |")
-    print("|---|---|---|---|---|---|---|")
-    for path in sorted((ROOT / "examples").glob("*.json")):
-        d = json.loads(path.read_text())
-        if args.only and d["name"] not in args.only:
-            continue
+    header("from → to", "warm with the old multipliers kept")
+    for d in example_dicts(args):
         scn = scenario_from_dict(d)
         for old_t, new_t in (("euler", "accurate"), ("accurate", "euler")):
             previous = json.loads(json.dumps(result_to_dict(scn, solve(scn, SolveOptions(transcription=old_t)))))
@@ -206,13 +210,8 @@ ROBOT_EDITS = {"friction μ × 0.7": ("friction", 0.7), "friction μ × 1.3": ("
 def robot_edits(args):
     from quadruped_gui.errors import InputError
     from quadruped_gui.model_fields import model_from_values, model_to_dict, model_values
-    print("| example | edit | cold: status, iterations, median s | warm: status, iterations, median s "
-          "| warm / cold time | warm check | warm with the multipliers kept: status, iterations |")
-    print("|---|---|---|---|---|---|---|")
-    for path in sorted((ROOT / "examples").glob("*.json")):
-        d = json.loads(path.read_text())
-        if args.only and d["name"] not in args.only:
-            continue
+    header("edit", "warm with the multipliers kept")
+    for d in example_dicts(args):
         base = scenario_from_dict(d)
         previous = json.loads(json.dumps(result_to_dict(base, solve(base))))
         values = model_values(base.model)
@@ -259,10 +258,7 @@ def goal_sweep(args):
     print("| example | goal edit | " + " | ".join(cols) + " |")
     print("|---|---|" + "---|" * len(cols))
     rows = []
-    for path in sorted((ROOT / "examples").glob("*.json")):
-        d = json.loads(path.read_text())
-        if args.only and d["name"] not in args.only:
-            continue
+    for d in example_dicts(args):
         base = scenario_from_dict(d)
         previous = json.loads(json.dumps(result_to_dict(base, solve(base))))
         for label, (axis, delta) in GOAL_SWEEP.items():
