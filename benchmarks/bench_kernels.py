@@ -11,7 +11,8 @@ Tables:
   importing the solver;
 * ``evals``: one evaluation of the constraints, the Jacobian and the Hessian by each path
   (median of 50, at a perturbed initial guess), on the examples and on trots of K = 101 …
-  2001 knots (cost per knot: linear in K?);
+  2001 knots (cost per knot: linear in K?), then the objective and its gradient (numpy
+  on both paths) and the problem's set-up (``QuadrupedNLP``, median of 20);
 * ``solves``: each example solved by each path in turn (median of ``--repeats``): status,
   iterations, wall seconds, callbacks per iteration.
 
@@ -90,10 +91,12 @@ def evals(transcription: str) -> None:
     cases = [(ex, load_scenario(ROOT / "examples" / f"{ex}.json")) for ex in EXAMPLES]
     cases += [(f"trot K={round(t / 0.01) + 1}", _trot(t, 0.01)) for t in (1.0, 5.0, 20.0)]
     print("| problem | K | constraints µs numpy / kernels | Jacobian µs numpy / kernels | Hessian µs numpy / kernels "
-          "| kernels: Jacobian + Hessian µs per knot | largest difference |")
-    print("|---|---|---|---|---|---|---|")
+          "| kernels: Jacobian + Hessian µs per knot | largest difference | objective + gradient µs | set-up ms |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name, sc in cases:
-        nlp = QuadrupedNLP(sc, SolveOptions(transcription=transcription))
+        options = SolveOptions(transcription=transcription)
+        setup_ms = _median_us(lambda: QuadrupedNLP(sc, options), n=20) / 1e3  # (kernel plans included)
+        nlp = QuadrupedNLP(sc, options)
         rng = np.random.default_rng(0)
         z = nlp.initial_guess() + 1e-2 * rng.standard_normal(nlp.n)
         lam = rng.standard_normal(nlp.m)
@@ -106,8 +109,9 @@ def evals(transcription: str) -> None:
             diff = max(diff, float(np.abs(val - ref).max() / max(1.0, np.abs(ref).max())))
             row.append((slow, fast))
         per_knot = (row[1][1] + row[2][1]) / nlp.K
+        objective_us = _median_us(lambda: nlp.objective(z)) + _median_us(lambda: nlp.gradient(z))  # (numpy on both paths)
         print(f"| {name} | {nlp.K} | " + " | ".join(f"{s:.0f} / {f:.0f}" for s, f in row)
-              + f" | {per_knot:.2f} | {diff:.1e} |")
+              + f" | {per_knot:.2f} | {diff:.1e} | {objective_us:.0f} | {setup_ms:.1f} |")
     print()
 
 
