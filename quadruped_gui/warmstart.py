@@ -288,8 +288,8 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     Elsewhere the start is the plan alone, and IPOPT starts its multipliers and barrier
     afresh.  Where rows appeared, went or moved in time (a grid edit, another dt or
     total time, the other transcription's dynamics rows): after one grid cell IPOPT
-    took 104 iterations over the five examples instead of 146 with the mapped
-    multipliers, after halving dt 123 instead of 181, from an Euler plan onto the
+    took 104 iterations over the five examples instead of 149 with the mapped
+    multipliers, after halving dt 123 instead of 186, from an Euler plan onto the
     accurate transcription 81 instead of 156.  Where the old optimum's forces leave
     the new friction pyramids (a lower μ), IPOPT's warm start with its barrier at 1e-9
     was slow to bring them back: μ × 0.7, 99 iterations instead of 174 (trot_run 26
