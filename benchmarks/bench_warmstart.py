@@ -14,16 +14,18 @@ multipliers mapped onto the new rows (``warmstart.prepare(..., map_multipliers=T
 Times are medians of the repeats; "check" is ``quadruped-gui check`` on the warm
 result.
 
-A second table changes the transcription instead (an Euler plan as the start of an
-accurate solve, and the other way round): the knots and contacts stay, the dynamics
-rows differ, so the warm start is the plan alone; its last column keeps the old
-multipliers where a group's rows are as many (what the warm start did before).
+A second table changes one solver setting instead: the transcription (an Euler plan
+as the start of an accurate solve, and the other way round: the knots and contacts
+stay, the dynamics rows differ, so the warm start is the plan alone; its last column
+keeps the old multipliers where a group's rows are as many, what the warm start did
+before), the seed's unit-norm rows, the Hessian, the objective (there the last column
+is the plan alone).
 
 A third table edits the robot (friction, mass, inertia, force limit, leg height): the
 rows stay, and the multipliers come along unless the plan leaves the new friction
 pyramids or kinematic boxes; its last column keeps them anyway.
 
-    python benchmarks/bench_warmstart.py --transcriptions
+    python benchmarks/bench_warmstart.py --settings
     python benchmarks/bench_warmstart.py --robot
     python benchmarks/bench_warmstart.py --goal-sweep [--mus 1e-9,1e-4]
 
@@ -104,8 +106,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--only", nargs="*")
-    ap.add_argument("--transcriptions", action="store_true",
-                    help="only the second table: warm starts across a change of transcription")
+    ap.add_argument("--settings", action="store_true",
+                    help="only the second table: warm starts after a change of one solver setting")
     ap.add_argument("--robot", action="store_true",
                     help="only the third table: warm starts after an edit of the robot")
     ap.add_argument("--goal-sweep", action="store_true",
@@ -116,8 +118,8 @@ def main():
     if args.goal_sweep:
         goal_sweep(args)
         return
-    if args.transcriptions:
-        transcription_changes(args)
+    if args.settings:
+        setting_changes(args)
         return
     if args.robot:
         robot_edits(args)
@@ -188,17 +190,40 @@ def other_row(name, edit, scn, cold, warm, tc, tw, other) -> str:
             f"{tw:.3f} | {tw / tc:.2f} | {'pass' if passed(scn, warm) else 'FAIL'} | {other} |")
 
 
-def transcription_changes(args):
-    header("from → to", "warm with the old multipliers kept")
+#: changes of one solver setting: (label, the previous solve's options, the new solve's)
+SETTING_CHANGES = (
+    ("euler → accurate", SolveOptions(transcription="euler"), SolveOptions(transcription="accurate")),
+    ("accurate → euler", SolveOptions(transcription="accurate"), SolveOptions(transcription="euler")),
+    ("unit-norm rows on", SolveOptions(), SolveOptions(unit_quaternion_constraint=True)),
+    ("unit-norm rows off", SolveOptions(unit_quaternion_constraint=True), SolveOptions()),
+    ("Hessian exact → limited-memory", SolveOptions(), SolveOptions(hessian="limited-memory")),
+    ("Hessian limited-memory → exact", SolveOptions(hessian="limited-memory"), SolveOptions()),
+    ("objective regularised → zero", SolveOptions(), SolveOptions(objective="zero")),
+    ("objective zero → regularised", SolveOptions(objective="zero"), SolveOptions()),
+)
+
+
+def setting_changes(args):
+    """The same scenario solved again after one solver setting changed.  The last column
+    is the start the warm one is not: the plan alone where the multipliers come along,
+    and for a change of transcription the old start, with the multipliers of every group
+    whose rows are as many kept."""
+    header("setting changed", "the other start (plan alone, or the old multipliers kept)")
     for d in example_dicts(args):
         scn = scenario_from_dict(d)
-        for old_t, new_t in (("euler", "accurate"), ("accurate", "euler")):
-            previous = json.loads(json.dumps(result_to_dict(scn, solve(scn, SolveOptions(transcription=old_t)))))
-            options = SolveOptions(transcription=new_t)
-            cold, warm, tc, tw = cold_and_warm(scn, options, previous, args.repeats)
-            kept = solve(scn, options, warm_start=kept_multipliers(previous, QuadrupedNLP(scn, options)))
-            print(other_row(d["name"], f"{old_t} → {new_t}", scn, cold, warm, tc, tw,
-                            f"{kept.status}, {kept.iterations}"), flush=True)
+        for label, old, new in SETTING_CHANGES:
+            previous = json.loads(json.dumps(result_to_dict(scn, solve(scn, old))))
+            cold, warm, tc, tw = cold_and_warm(scn, new, previous, args.repeats)
+            nlp = QuadrupedNLP(scn, new)
+            plan = warmstart.prepare(previous, nlp)
+            if plan.has_multipliers:
+                other = solve(scn, new, warm_start=warmstart.WarmStart(plan.x, plan.u, mid=plan.mid))
+                what = "plan alone"
+            else:
+                other = solve(scn, new, warm_start=kept_multipliers(previous, nlp))
+                what = "kept"
+            print(other_row(d["name"], label, scn, cold, warm, tc, tw,
+                            f"{what}: {other.status}, {other.iterations}"), flush=True)
 
 
 #: edits of the robot (same rows; factors of the example's own values)

@@ -96,6 +96,12 @@ def _solve(args) -> int:
           f"{t.slots_per_cycle} slots; hessian {options.hessian}, transcription {options.transcription}"
           + (f", linear solver {options.linear_solver}" if options.linear_solver != "mumps" else "")
           + (f"; warm start from {args.warm_start}" if args.warm_start else ""), flush=True)
+    old_objective = (previous.get("options") or {}).get("objective") if previous else None
+    if old_objective in ("regularised", "zero") and old_objective != options.objective:
+        # measured: from either objective's plan onto the other, warm took 1.1 to 19 times as
+        # long as cold on the examples (BENCHMARKS.md, "Other solver settings")
+        print(f"note: {args.warm_start} was solved for the {old_objective} objective; a warm start from it "
+              f"onto the {options.objective} objective is usually slower than a cold solve", flush=True)
     t0 = time.perf_counter()
 
     def progress(k, inf_pr, inf_du):

@@ -221,6 +221,19 @@ def test_cli_warm_start(tmp_path, capsys):
     assert "no such result file" in capsys.readouterr().err
 
 
+def test_cli_warm_start_onto_another_objective_says_a_cold_solve_is_usually_faster(tmp_path, capsys):
+    out = tmp_path / "r.json"
+    assert cli.main(["solve", str(EXAMPLES / "run.json"), "--quiet", "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert cli.main(["solve", str(EXAMPLES / "run.json"), "--quiet", "--objective", "zero",
+                     "--warm-start", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "solved for the regularised objective" in printed and "cold solve" in printed
+    # the same objective: no note
+    assert cli.main(["solve", str(EXAMPLES / "run.json"), "--quiet", "--warm-start", str(out)]) == 0
+    assert "objective" not in capsys.readouterr().out
+
+
 @pytest.mark.slow
 def test_c_interface_solves_as_cyipopt_does(monkeypatch):
     assert ipopt_c.available()
