@@ -19,9 +19,9 @@ the identity (bit for bit), so a re-solve of an unchanged problem starts at its 
 
 Multipliers come along only when the new problem has the same rows (the same knot
 times, contacts and transcription) and the plan's forces lie inside its friction
-pyramids (``prepare``): elsewhere IPOPT did better starting its multipliers afresh from the
-mapped plan.  On request they are mapped row by row: every constraint
-row has a key (its group, a local index inside the knot such as the leg and axis) and
+pyramids (``prepare``): elsewhere IPOPT did better starting its multipliers afresh
+from the mapped plan.  On request they are mapped row by row: every constraint row
+has a key (its group, a local index inside the knot such as the leg and axis) and
 a time; for each key the old values are interpolated onto the new rows with that key
 (rows with a key the old problem did not have get 0).  Bound multipliers are mapped
 like the plan (linearly), and set to 0 where the new problem has no bound.  Numpy only.
