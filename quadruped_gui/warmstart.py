@@ -265,14 +265,7 @@ def lift_weak_forces(u: np.ndarray, contact: np.ndarray, weight: float) -> None:
 def friction_violation(nlp, z) -> float:
     """How far (N) the forces of ``z`` (clipped into the variable bounds) are outside
     ``nlp``'s friction pyramids: the largest violation of its friction rows."""
-    z = np.clip(z, nlp.lb, nlp.ub)
-    worst = 0.0
-    for off, g, args in zip(nlp.offsets, nlp.groups, nlp._args(z)):
-        if g.name == "friction" and g.n:
-            c = g.values(*args)
-            lo, hi = nlp.cl[off:off + g.n], nlp.cu[off:off + g.n]
-            worst = max(worst, float(np.max(np.maximum(lo - c, c - hi))))
-    return worst
+    return nlp.violations(np.clip(z, nlp.lb, nlp.ub)).get("friction", 0.0)
 
 
 def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
@@ -295,8 +288,9 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     was slow to bring them back: μ × 0.7, 99 iterations instead of 174 (trot_run 26
     instead of 86).  Feet outside smaller kinematic boxes are another matter: there the
     multipliers helped (leg height × 0.9: 89 against 124 for the plan alone), and they
-    are kept (BENCHMARKS.md, "Warm start: which edits keep the multipliers").  ``map_multipliers=True`` maps them onto changed rows all the same
-    (``map_rows`` per group by name, ``map_bound_multipliers``), for that comparison."""
+    are kept (BENCHMARKS.md, "Warm start: which edits keep the multipliers").
+    ``map_multipliers=True`` maps them all the same (``map_rows`` per group by name,
+    ``map_bound_multipliers``), for those comparisons."""
     if isinstance(previous, WarmStart):
         if previous.x.shape != (nlp.K, NX) or previous.u.shape != (nlp.K - 1, NU):
             raise ValueError(f"warm start: expected a plan of {nlp.K} knots, got {len(previous.x)}")
