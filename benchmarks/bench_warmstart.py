@@ -22,8 +22,8 @@ before), the seed's unit-norm rows, the Hessian, the objective (there the last c
 is the plan alone).
 
 A third table edits the robot (friction, mass, inertia, force limit, leg height): the
-rows stay, and the multipliers come along unless the plan leaves the new friction
-pyramids or kinematic boxes; its last column keeps them anyway.
+rows stay, and the multipliers come along unless the plan's forces leave the new
+friction pyramids; its last column keeps them anyway.
 
     python benchmarks/bench_warmstart.py --settings
     python benchmarks/bench_warmstart.py --robot
@@ -84,6 +84,11 @@ def other_knots(d: dict) -> dict:
 TARGET_EDITS = ("goal moved 0.1 m", "goal turned 10°", "one grid cell")
 
 
+def previous_result(scn, options=SolveOptions()) -> dict:
+    """The "previous plan": ``scn`` solved with ``options``, its result as read from a file."""
+    return json.loads(json.dumps(result_to_dict(scn, solve(scn, options))))
+
+
 def passed(scn, r) -> bool:
     return check_result(validate_result(json.loads(json.dumps(result_to_dict(scn, r))))).passed
 
@@ -128,27 +133,13 @@ def main():
     ratios = []
     for d in example_dicts(args):
         base = scenario_from_dict(d)
-        previous = json.loads(json.dumps(result_to_dict(base, solve(base))))  # as read from a file
+        previous = previous_result(base)
         for name, e in {**edits(d), **other_knots(d)}.items():
             scn = scenario_from_dict(e)
-            cold_t, warm_t = [], []
-            for _ in range(args.repeats):  # interleaved
-                cold = solve(scn)
-                warm = solve(scn, warm_start=previous)
-                cold_t.append(cold.solve_seconds)
-                warm_t.append(warm.solve_seconds)
-            tc, tw = statistics.median(cold_t), statistics.median(warm_t)
+            cold, warm, tc, tw = cold_and_warm(scn, SolveOptions(), previous, args.repeats)
             if name in TARGET_EDITS:
                 ratios.append(tw / tc)
-            nlp = QuadrupedNLP(scn)
-            if warmstart.prepare(previous, nlp).has_multipliers:
-                other = "(the same start)"
-            else:  # rows changed: the plan alone; with the old multipliers mapped for comparison
-                m = solve(scn, warm_start=warmstart.prepare(previous, nlp, map_multipliers=True))
-                other = f"{m.status}, {m.iterations}"
-            print(f"| {d['name']} | {name} | {cold.status}, {cold.iterations}, {tc:.3f} | "
-                  f"{warm.status}, {warm.iterations}, {tw:.3f} | {tw / tc:.2f} | "
-                  f"{'pass' if passed(scn, warm) else 'FAIL'} | {other} |", flush=True)
+            print(other_row(d["name"], name, scn, cold, warm, tc, tw, mapped_start(previous, scn)), flush=True)
     if ratios:
         print(f"\nwarm / cold over the three edits of the aim: median {statistics.median(ratios):.2f}, "
               f"largest {max(ratios):.2f}")
@@ -185,6 +176,17 @@ def cold_and_warm(scn, options, previous, repeats):
     return cold, warm, statistics.median(cold_t), statistics.median(warm_t)
 
 
+def mapped_start(previous, scn) -> str:
+    """The last cell of the edit tables: "(the same start)" where the warm start keeps
+    the multipliers, else the status and iterations of a warm solve with them mapped
+    anyway (``warmstart.prepare(..., map_multipliers=True)``)."""
+    nlp = QuadrupedNLP(scn)
+    if warmstart.prepare(previous, nlp).has_multipliers:
+        return "(the same start)"
+    m = solve(scn, warm_start=warmstart.prepare(previous, nlp, map_multipliers=True))
+    return f"{m.status}, {m.iterations}"
+
+
 def other_row(name, edit, scn, cold, warm, tc, tw, other) -> str:
     return (f"| {name} | {edit} | {cold.status}, {cold.iterations}, {tc:.3f} | {warm.status}, {warm.iterations}, "
             f"{tw:.3f} | {tw / tc:.2f} | {'pass' if passed(scn, warm) else 'FAIL'} | {other} |")
@@ -212,7 +214,7 @@ def setting_changes(args):
     for d in example_dicts(args):
         scn = scenario_from_dict(d)
         for label, old, new in SETTING_CHANGES:
-            previous = json.loads(json.dumps(result_to_dict(scn, solve(scn, old))))
+            previous = previous_result(scn, old)
             cold, warm, tc, tw = cold_and_warm(scn, new, previous, args.repeats)
             nlp = QuadrupedNLP(scn, new)
             plan = warmstart.prepare(previous, nlp)
@@ -238,33 +240,30 @@ def robot_edits(args):
     header("edit", "warm with the multipliers kept")
     for d in example_dicts(args):
         base = scenario_from_dict(d)
-        previous = json.loads(json.dumps(result_to_dict(base, solve(base))))
+        previous = previous_result(base)
         values = model_values(base.model)
         for label, (key, factor) in ROBOT_EDITS.items():
             e = copy.deepcopy(d)
             e["model"] = model_to_dict(model_from_values({**values, key: values[key] * factor}))
             try:
                 scn = scenario_from_dict(e)
-                nlp = QuadrupedNLP(scn)
+                QuadrupedNLP(scn)  # (its checks: the poses within the legs' reach)
             except InputError as err:  # e.g. a pose out of the shorter legs' reach
                 print(f"| {d['name']} | {label} | not a valid scenario: {err} | | | | |")
                 continue
             cold, warm, tc, tw = cold_and_warm(scn, SolveOptions(), previous, args.repeats)
-            if warmstart.prepare(previous, nlp).has_multipliers:
-                other = "(the same start)"
-            else:
-                kept = solve(scn, warm_start=warmstart.prepare(previous, nlp, map_multipliers=True))
-                other = f"{kept.status}, {kept.iterations}"
-            print(other_row(d["name"], label, scn, cold, warm, tc, tw, other), flush=True)
+            print(other_row(d["name"], label, scn, cold, warm, tc, tw, mapped_start(previous, scn)), flush=True)
 
 
-def _goal_edit(axis: int | None, delta: float):
-    def edit(d: dict) -> None:
-        if axis is None:
-            d["final"]["euler_zyx_deg"][0] += delta
-        else:
-            d["final"]["position"][axis] += delta
-    return edit
+def moved_goal(d: dict, axis: int | None, delta: float) -> dict:
+    """``d`` with its goal moved ``delta`` m along ``axis`` (0, 1, 2), or turned ``delta``
+    degrees in yaw (``axis`` None)."""
+    e = copy.deepcopy(d)
+    if axis is None:
+        e["final"]["euler_zyx_deg"][0] += delta
+    else:
+        e["final"]["position"][axis] += delta
+    return e
 
 
 #: goal edits of several sizes (m along x, y, z; degrees of yaw)
@@ -285,11 +284,9 @@ def goal_sweep(args):
     rows = []
     for d in example_dicts(args):
         base = scenario_from_dict(d)
-        previous = json.loads(json.dumps(result_to_dict(base, solve(base))))
+        previous = previous_result(base)
         for label, (axis, delta) in GOAL_SWEEP.items():
-            e = copy.deepcopy(d)
-            _goal_edit(axis, delta)(e)
-            scn = scenario_from_dict(e)
+            scn = scenario_from_dict(moved_goal(d, axis, delta))
             plan = warmstart.prepare(previous, QuadrupedNLP(scn))
             runs = [solve(scn), solve(scn, warm_start=warmstart.WarmStart(plan.x, plan.u, mid=plan.mid))]
             for mu in mus:
