@@ -92,8 +92,8 @@ def table_long():
 
 
 def table_swing(height: float = 0.06):
-    from quadruped_gui.scenario import load_json, scenario_from_dict
-    from quadruped_gui.swing import swing_runs
+    from quadruped_gui.files.scenario import load_json, scenario_from_dict
+    from quadruped_gui.schedule.swing import swing_runs
 
     print(f"### Swing height {height:g} m on the examples (one solve each)\n")
     print("| scenario | transcription | status | iterations | s | lowest swing top (m) | iterations without | s without |")
@@ -126,7 +126,7 @@ def table_counts(with_long: bool = True):
     import re
     import tempfile
 
-    from quadruped_gui.scenario import scenario_from_dict
+    from quadruped_gui.files.scenario import scenario_from_dict
 
     from bench_solver import trot
 

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from quadruped_gui.nlp import ipopt_c  # noqa: E402
-from quadruped_gui.scenario import load_scenario  # noqa: E402
+from quadruped_gui.files.scenario import load_scenario  # noqa: E402
 from quadruped_gui.trajopt import solve  # noqa: E402
 
 

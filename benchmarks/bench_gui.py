@@ -34,8 +34,8 @@ sys.path.insert(0, str(ROOT / "tests"))  # xdisplay.py: the virtual X server hel
 
 
 def long_trot():
-    from quadruped_gui.gait import GaitGrid, Timing
-    from quadruped_gui.scenario import Pose, Scenario
+    from quadruped_gui.schedule.gait import GaitGrid, Timing
+    from quadruped_gui.files.scenario import Pose, Scenario
     from quadruped_gui.srbd import Model
 
     timing = Timing(20.0, 1.0, 0.5, 0.01)
@@ -127,14 +127,14 @@ def measure_startup(runs: int = 3) -> list[float]:
 def solve_in_app(app, scenario, timeout=300.0):
     app.load(scenario, None)
     assert app.start_solve(), app.outcome
-    from quadruped_gui.app_logic import AppState
+    from quadruped_gui.gui.logic import AppState
     ok = run_until(app.root, lambda: app.state is AppState.DONE, timeout)
     return ok
 
 
 def long_solve_latency(app, thread_window: float | None = None):
     """Latency during the long trot; with ``thread_window`` stop (cancel) after that many s."""
-    from quadruped_gui.app_logic import AppState
+    from quadruped_gui.gui.logic import AppState
 
     probe = Probe(app.root)
     app.load(long_trot(), None)
@@ -154,7 +154,7 @@ def long_solve_latency(app, thread_window: float | None = None):
 
 
 def cancel_latency(app, after_iterations: int = 3) -> tuple[float, str]:
-    from quadruped_gui.app_logic import AppState
+    from quadruped_gui.gui.logic import AppState
 
     app.load(long_trot(), None)
     assert app.start_solve()
@@ -170,10 +170,10 @@ def cancel_then_check(app, trials: int = 5) -> list[tuple]:
     check (RK4 fidelity of the cancelled attempt) in the checker process and, for
     comparison in the same run, in a thread of the window's process: Cancel → idle
     and the Tk latency over the 3 s after Cancel (medians over the trials)."""
-    from quadruped_gui.app_logic import AppState
-    from quadruped_gui.gait import GaitGrid, Timing
+    from quadruped_gui.gui.logic import AppState
+    from quadruped_gui.schedule.gait import GaitGrid, Timing
     from quadruped_gui.gui import background
-    from quadruped_gui.scenario import Pose, Scenario
+    from quadruped_gui.files.scenario import Pose, Scenario
     from quadruped_gui.srbd import Model
 
     timing = Timing(10.0, 1.0, 0.5, 0.01)
@@ -236,7 +236,7 @@ def panel_configurations(app):
     """Frame time and replay fps with the timeline hidden / shown and the overlays off /
     on (forces, pyramids, support, CoM, swing paths and the ghost of the previous plan),
     and the full timeline redraws counted meanwhile (0 expected: only the cursor moves)."""
-    from quadruped_gui.scene3d import OVERLAYS
+    from quadruped_gui.scene.scene3d import OVERLAYS
 
     tp, view = app.timeline_panel, app.view
     rows = []
@@ -281,8 +281,8 @@ def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
     import tkinter as tk
 
     from quadruped_gui.app import App
-    from quadruped_gui.app_logic import AppState
-    from quadruped_gui.gui.shell import window_size
+    from quadruped_gui.gui.logic import AppState
+    from quadruped_gui.app import window_size
     from xdisplay import VirtualDisplay, screenshot
 
     out.mkdir(parents=True, exist_ok=True)
@@ -416,7 +416,7 @@ def main(argv=None) -> int:
         import tkinter as tk
 
         from quadruped_gui.app import App
-        from quadruped_gui.scenario import load_scenario
+        from quadruped_gui.files.scenario import load_scenario
 
         rows = []
         if args.cancel_check:
@@ -453,7 +453,7 @@ def main(argv=None) -> int:
                      f"{100 * err:+.2f} % ({wall:.3f} s)", "within 2 %"))
         fps5, err5, wall5, exp5 = replay_timing(app, "very fast")
         rows.append(("replay at 5×: fps / real-time error", f"{fps5:.0f} fps / {100 * err5:+.2f} %", ""))
-        from quadruped_gui.app_logic import AppState
+        from quadruped_gui.gui.logic import AppState
         assert app.start_solve()  # a second solve of it: the first plan is the ghost
         run_until(app.root, lambda: app.state is AppState.DONE, 120)
         assert app.doc.previous_plan is not None

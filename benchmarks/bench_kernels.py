@@ -38,7 +38,7 @@ sys.path.insert(0, str(ROOT))
 
 from quadruped_gui.nlp import kernels  # noqa: E402
 from quadruped_gui.nlp.problem import QuadrupedNLP, SolveOptions  # noqa: E402
-from quadruped_gui.scenario import load_scenario, scenario_from_dict  # noqa: E402
+from quadruped_gui.files.scenario import load_scenario, scenario_from_dict  # noqa: E402
 from quadruped_gui.trajopt import solve  # noqa: E402
 
 EXAMPLES = ["jump", "pace", "run", "trot_run", "walk"]

@@ -20,7 +20,7 @@ ARGS = [a for a in sys.argv[1:] if a != "--timing"]
 ROOT = Path(ARGS[0]).resolve() if ARGS else Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from quadruped_gui.scenario import scenario_from_dict  # noqa: E402
+from quadruped_gui.files.scenario import scenario_from_dict  # noqa: E402
 from quadruped_gui.trajopt import SolveOptions, solve  # noqa: E402
 
 SCENARIO = {"format": "quadruped-gui/scenario@1", "name": "trot_20s_dt0.01",

@@ -39,7 +39,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from quadruped_gui.scenario import load_scenario  # noqa: E402
+from quadruped_gui.files.scenario import load_scenario  # noqa: E402
 from quadruped_gui.srbd import FEET0, NU, NX, N_LEGS  # noqa: E402
 from quadruped_gui.nlp.problem import ipopt_options  # noqa: E402
 from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
@@ -210,7 +210,7 @@ def agreement(nlp: QuadrupedNLP, ref: ReferenceNLP) -> float:
 def long_trot(log: str) -> None:
     """One solve each of the 20 s trot at dt 0.01 (K = 2001) of ``bench_solver.py``."""
     from bench_solver import trot
-    from quadruped_gui.scenario import scenario_from_dict
+    from quadruped_gui.files.scenario import scenario_from_dict
     scn = scenario_from_dict(trot(20.0, 0.01))
     options = SolveOptions()
     nlp = QuadrupedNLP(scn, options)

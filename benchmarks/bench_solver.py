@@ -27,9 +27,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from quadruped_gui.check import check_result  # noqa: E402
-from quadruped_gui.results import result_to_dict, validate_result  # noqa: E402
-from quadruped_gui.scenario import load_scenario, scenario_from_dict  # noqa: E402
+from quadruped_gui.verify.check import check_result  # noqa: E402
+from quadruped_gui.files.results import result_to_dict, validate_result  # noqa: E402
+from quadruped_gui.files.scenario import load_scenario, scenario_from_dict  # noqa: E402
 from quadruped_gui.srbd import quat_angle, slerp  # noqa: E402
 from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
 
@@ -202,7 +202,7 @@ def table_eval_cost():
 _CHILD = r"""
 import json, resource, sys, time
 sys.path.insert(0, sys.argv[1])
-from quadruped_gui.scenario import scenario_from_dict
+from quadruped_gui.files.scenario import scenario_from_dict
 from quadruped_gui.trajopt import SolveOptions, solve
 from quadruped_gui.nlp import kernels  # noqa: E402
 

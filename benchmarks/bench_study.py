@@ -34,10 +34,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from quadruped_gui.batch import LocalPool, Runner  # noqa: E402
-from quadruped_gui.gait_search import search  # noqa: E402
-from quadruped_gui.scenario import load_scenario, scenario_from_dict  # noqa: E402
-from quadruped_gui.study import study_from_dict, run_study  # noqa: E402
+from quadruped_gui.studies.batch import LocalPool, Runner  # noqa: E402
+from quadruped_gui.studies.gait_search import search  # noqa: E402
+from quadruped_gui.files.scenario import load_scenario, scenario_from_dict  # noqa: E402
+from quadruped_gui.studies.study import study_from_dict, run_study  # noqa: E402
 from quadruped_gui.trajopt import SolveOptions, solve  # noqa: E402
 
 STUDY = {"format": "quadruped-gui/study@1", "name": "bench48", "base": "walk.json",
@@ -121,9 +121,9 @@ def part_sweep(repeats: int) -> None:
 def part_overhead(repeats: int) -> None:
     """What the runner adds to one candidate, measured directly (robust to a busy machine:
     each figure is a median of single-core steps)."""
-    from quadruped_gui.batch import Task, execute, solve_candidate
-    from quadruped_gui.check import check_result
-    from quadruped_gui.results import result_to_dict, validate_result
+    from quadruped_gui.studies.batch import Task, execute, solve_candidate
+    from quadruped_gui.verify.check import check_result
+    from quadruped_gui.files.results import result_to_dict, validate_result
 
     study = study_from_dict(STUDY, ROOT / "examples")
     cands = study.candidates()[: max(6, repeats * 2)]
@@ -155,7 +155,7 @@ def part_overhead(repeats: int) -> None:
 
 
 def _noop(task):
-    from quadruped_gui.batch import row
+    from quadruped_gui.studies.batch import row
     return row("optimal")
 
 

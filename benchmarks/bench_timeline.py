@@ -37,10 +37,10 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=300)
     args = ap.parse_args()
 
-    from quadruped_gui.animate import Replay
-    from quadruped_gui.results import load_result
-    from quadruped_gui.scene3d import OVERLAYS
-    from quadruped_gui.timeline import DEFAULT_STRIPS, Timeline
+    from quadruped_gui.outputs.animate import Replay
+    from quadruped_gui.files.results import load_result
+    from quadruped_gui.scene.scene3d import OVERLAYS
+    from quadruped_gui.outputs.timeline import DEFAULT_STRIPS, Timeline
 
     path = args.result
     if path is None:

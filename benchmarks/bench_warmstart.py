@@ -47,10 +47,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from quadruped_gui.check import check_result  # noqa: E402
-from quadruped_gui.results import result_to_dict, validate_result  # noqa: E402
-from quadruped_gui.scenario import scenario_from_dict  # noqa: E402
-from quadruped_gui import warmstart  # noqa: E402
+from quadruped_gui.verify.check import check_result  # noqa: E402
+from quadruped_gui.files.results import result_to_dict, validate_result  # noqa: E402
+from quadruped_gui.files.scenario import scenario_from_dict  # noqa: E402
+from quadruped_gui.nlp import warmstart  # noqa: E402
 from quadruped_gui.srbd import NU, NX  # noqa: E402
 from quadruped_gui.trajopt import WARM_START_OPTIONS, QuadrupedNLP, SolveOptions, solve  # noqa: E402
 from quadruped_gui.nlp import kernels  # noqa: E402
@@ -236,7 +236,7 @@ ROBOT_EDITS = {"friction μ × 0.7": ("friction", 0.7), "friction μ × 1.3": ("
 
 def robot_edits(args):
     from quadruped_gui.errors import InputError
-    from quadruped_gui.model_fields import model_from_values, model_to_dict, model_values
+    from quadruped_gui.model.fields import model_from_values, model_to_dict, model_values
     header("edit", "warm with the multipliers kept")
     for d in example_dicts(args):
         base = scenario_from_dict(d)

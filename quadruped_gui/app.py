@@ -1,13 +1,588 @@
-"""The application window: ``App`` and ``main`` (kept here for ``quadruped_gui.app.main``).
+"""The shell: the window's menus, keys and layout, and the wiring of the panels to the
+document. The panels know the document and plain callbacks, never the shell.
 
-The window is built in ``quadruped_gui/gui/``: a display-free ``document`` and the
-panels around it, wired by ``gui/shell.py``.
+Layout (a new panel is one file plus a few lines in ``_build``)::
+
+    ┌ menus: File Edit Solve Replay View Help ─────────────────────────────────┐
+    │ view column (PanedWindow, vertical)      │ side panel (scrolls)          │
+    │   3D view: strip + canvas                │   solve panel                 │
+    │   timeline (collapsible pane)            │   notebook: Motion │ Model    │
+    │                                          │   solve report                │
+    │ replay bar (always visible)              │                               │
+    ├──────────────────────────────────────────┴───────────────────────────────┤
+    │ (packed first, at the bottom: always its full height)                     │
+    │ gait grid (ruler, cells, controls)                                        │
+    └───────────────────────────────────────────────────────────────────────────┘
 """
 
-from .gui.document import default_scenario  # noqa: F401
-from .gui.shell import App, main, run  # noqa: F401
+from __future__ import annotations
 
-if __name__ == "__main__":
-    import sys
+import argparse
+import logging
+import signal
+import sys
+import tkinter as tk
+from pathlib import Path
+from tkinter import filedialog, messagebox, ttk
 
-    sys.exit(main())
+from . import __version__
+from .gui.logic import AppState, controls_for
+from .gui.arguments import gui_arguments
+from .errors import InputError
+from .files.results import load_result
+from .files.scenario import Scenario, load_scenario, save_scenario, write_json_atomic
+from .gui.worker import make_solver
+from .gui.background import warm_up_checker
+from .gui.document import Document
+from .gui.export_menu import ExportActions
+from .gui.failure_mark import FailureMark
+from .gait_grid import GridPanel
+from .gui.model_form import ModelForm
+from .gui.motion_form import MotionForm
+from .gui.reach_marks import ReachMarks
+from .gui.recent import RecentFiles
+from .gui.replay_bar import ReplayBar
+from .gui.report_panel import ReportPanel
+from .gui.solve_panel import SolvePanel
+from .gui.suggest_gaits import SuggestDialog
+from .gui.timeline_panel import TimelinePanel
+from .gui.view_panel import ViewPanel
+from .gui.widgets import ScrollFrame
+
+log = logging.getLogger(__name__)
+
+SCENARIO_FILETYPES = [("Scenario files", "*.json"), ("All files", "*")]
+RESULT_FILETYPES = [("Result files", "*.result.json"), ("JSON files", "*.json"), ("All files", "*")]
+TICK_MS = 250  # lets Python run signal handlers (SIGTERM) while Tk waits for events
+MIN_SIZE = (1024, 612)  # the window's inside; with the menu bar about 1024 × 640
+
+KEYS = (
+    ("F5", "START: solve the scenario as it stands"),
+    ("Esc", "Cancel the solve"),
+    ("Space", "play / pause the replay"),
+    ("← / →", "one step of the plan back / forward"),
+    ("Home / End", "the plan's start / end"),
+    ("Ctrl+Z", "undo the last edit"),
+    ("Ctrl+Shift+Z, Ctrl+Y", "redo"),
+    ("Ctrl+N / Ctrl+O", "new scenario / open a scenario"),
+    ("Ctrl+S / Ctrl+Shift+S", "save / save as"),
+    ("Ctrl+R", "save the result"),
+    ("Ctrl+Q", "quit"),
+)
+MOUSE = (
+    ("3D view: left drag", "rotate about the world z axis and the screen's horizontal"),
+    ("3D view: right drag", "pan"),
+    ("3D view: wheel", "zoom about the pointer"),
+    ("3D view: double right-click", "reset the view"),
+    ("3D view: hover a point", "its world coordinates"),
+    ("3D view: drag the goal marker, or Shift+left drag", "move the goal on the ground (live mode re-solves)"),
+    ("grid: left click", "toggle a cell"),
+    ("grid: right drag", "paint contact (or swing) on every cell crossed"),
+    ("grid: middle click", "switch painting between contact and swing"),
+    ("grid: click on the ruler", "replay from that time"),
+    ("grid: wheel / Ctrl+wheel", "scroll / zoom the grid"),
+    ("timeline: click or drag", "move the replay to that time"),
+    ("timeline: hover", "the values under the pointer"),
+)
+
+
+class App:
+    """The application window on a ``tk.Tk`` root, editing a ``Document``."""
+
+    def __init__(self, root: tk.Tk, scenario: Scenario | None = None, path: str | None = None,
+                 worker_kind: str = "process", worker=None, recent: RecentFiles | None = None):
+        self.root = root
+        self.doc = Document(scenario, path)
+        self.worker = worker if worker is not None else make_solver(worker_kind)
+        self.recent = recent if recent is not None else RecentFiles()
+        self._closing = False
+        self.suggest_search = None  # Tools › Suggest gaits: gait_search.suggest (tests replace it)
+        self.suggest_dialog: SuggestDialog | None = None
+        self._jobs: dict[str, str | None] = {}
+        # Dialogs (tests replace these).
+        self.ask_open_path = lambda title, filetypes: filedialog.askopenfilename(
+            parent=root, title=title, filetypes=filetypes)
+        self.ask_save_path = lambda title, initial, filetypes: filedialog.asksaveasfilename(
+            parent=root, title=title, filetypes=filetypes, defaultextension=".json", initialfile=initial)
+        self.ask_yes_no_cancel = lambda title, text: messagebox.askyesnocancel(title, text, parent=root)
+        self.show_error = lambda title, text: messagebox.showerror(title, text, parent=root)
+
+        root.title("quadruped-gui")
+        sw, sh = root.winfo_screenwidth(), root.winfo_screenheight()
+        root.minsize(min(MIN_SIZE[0], sw), min(MIN_SIZE[1], sh - 40))
+        self._style()
+        self._build()
+        self._build_menus()
+        self._bind_keys()
+        root.protocol("WM_DELETE_WINDOW", self.quit)
+        self.doc.subscribe(self._doc_changed)
+        self._doc_changed(frozenset({"file", "history", "plan"}))
+        self._jobs["warm"] = root.after(400, self._warm_up)
+        self._jobs["tick"] = root.after(TICK_MS, self._tick)
+
+    # Layout ----------------------------------------------------------------------------
+    def _style(self) -> None:
+        style = ttk.Style(self.root)
+        if "clam" in style.theme_names():
+            style.theme_use("clam")
+        style.configure("Head.TLabel", font=("TkDefaultFont", 10, "bold"))
+        style.configure("Start.TButton", font=("TkDefaultFont", 10, "bold"), padding=(10, 2))
+        style.configure("TButton", padding=(6, 1))
+        style.configure("Small.TButton", padding=(4, 0))
+        style.map("TEntry", fieldbackground=[("invalid", "#ffe0e0")])
+
+    def _build(self) -> None:
+        root, doc = self.root, self.doc
+        # The grid is packed first, at the bottom, so it always gets the height it needs;
+        # the view and the side panel share what is left.
+        grid_frame = ttk.LabelFrame(root, text="Gait grid", padding=(6, 2, 6, 4))
+        grid_frame.pack(side="bottom", fill="x")
+        self.upper = ttk.PanedWindow(root, orient="horizontal")
+        self.upper.pack(side="top", fill="both", expand=True)
+
+        left = ttk.Frame(self.upper, padding=(4, 4, 2, 0))
+        self.upper.add(left, weight=3)
+        # The replay bar is packed first, at the bottom, so it never gets squeezed out.
+        self.view_column = ttk.PanedWindow(left, orient="vertical")
+        self.view = ViewPanel(self.view_column, doc, width=600, height=340)
+        self.replay_bar = ReplayBar(left, doc, draw_frame=self._draw_frame, on_stop=self._replay_stopped)
+        self.replay_bar.frame.pack(side="bottom", fill="x", pady=(2, 2))
+        self.view_column.pack(side="top", fill="both", expand=True)
+        self.view_column.add(self.view.frame, weight=3)
+        self.timeline_panel = TimelinePanel(self.view_column, doc, on_seek=self._seek)
+        self.view_column.add(self.timeline_panel.frame, weight=1)
+
+        self.side = ScrollFrame(self.upper, width=440)
+        self.upper.add(self.side.frame, weight=0)
+        inner = self.side.inner  # the side panel's panels stack here
+        self.solve_panel = SolvePanel(inner, doc, self.worker, commit_all=self.commit_all,
+                                      on_state=self._update_controls)
+        self.solve_panel.frame.pack(fill="x")
+        self.notebook = ttk.Notebook(inner)
+        self.notebook.pack(fill="x", pady=(4, 0))
+        self.motion_form = MotionForm(self.notebook, doc, on_preview=self.view.preview_pose)
+        self.model_form = ModelForm(self.notebook, doc, on_preview=self.view.preview_model)
+        self.notebook.add(self.motion_form.frame, text="Motion (timing, poses)")
+        self.notebook.add(self.model_form.frame, text="Quadruped model")
+        self.report_panel = ReportPanel(inner, doc)
+        self.report_panel.frame.pack(fill="x", pady=(4, 0))
+        self.exports = ExportActions(root, doc, show_error=lambda t, x: self.show_error(t, x),
+                                     show_info=lambda text: self.solve_panel.show_message(text),
+                                     overlays=lambda: self.view.overlays_on, cursor_time=self._replay_time)
+
+        self.grid_panel = GridPanel(grid_frame, doc, on_seek=self._seek)
+        self.grid_panel.frame.pack(fill="both", expand=True)
+        self.reach_marks = ReachMarks(doc, self.motion_form)  # reach problems at the pose fields
+        self.failure_mark = FailureMark(doc, self.grid_panel)  # where a failed solve failed
+        self.solve_panel.result_listeners.append(self.failure_mark.on_result)
+
+    def _build_menus(self) -> None:
+        bar = tk.Menu(self.root)
+        m = self.file_menu = tk.Menu(bar, tearoff=False)
+        m.add_command(label="New", accelerator="Ctrl+N", command=self.new_scenario)
+        m.add_command(label="Open scenario…", accelerator="Ctrl+O", command=self.open_dialog)
+        self.recent_menu = tk.Menu(m, tearoff=False, postcommand=self._fill_recent)
+        m.add_cascade(label="Open recent", menu=self.recent_menu)
+        m.add_command(label="Save scenario", accelerator="Ctrl+S", command=self.save)
+        m.add_command(label="Save scenario as…", accelerator="Ctrl+Shift+S", command=self.save_as)
+        m.add_separator()
+        m.add_command(label="Open result…", command=self.open_result_dialog)
+        m.add_command(label="Save result…", accelerator="Ctrl+R", command=self.save_result_dialog)
+        m.add_separator()
+        self.exports.add_to_menu(m)  # Export CSV…, Save timeline plot…, Export GIF…
+        m.add_separator()
+        m.add_command(label="Quit", accelerator="Ctrl+Q", command=self.quit)
+        bar.add_cascade(label="File", menu=m)
+
+        m = self.edit_menu = tk.Menu(bar, tearoff=False)
+        m.add_command(label="Undo", accelerator="Ctrl+Z", command=self.undo)
+        m.add_command(label="Redo", accelerator="Ctrl+Shift+Z", command=self.redo)
+        bar.add_cascade(label="Edit", menu=m)
+
+        m = self.solve_menu = tk.Menu(bar, tearoff=False)
+        m.add_command(label="START", accelerator="F5", command=self.start_solve)
+        m.add_command(label="Cancel", accelerator="Esc", command=self.cancel_solve)
+        bar.add_cascade(label="Solve", menu=m)
+
+        rb = self.replay_bar
+        m = self.replay_menu = tk.Menu(bar, tearoff=False)
+        m.add_command(label="Play / pause", accelerator="Space", command=rb.toggle)
+        m.add_command(label="Step back", accelerator="←", command=lambda: rb.step(-1))
+        m.add_command(label="Step forward", accelerator="→", command=lambda: rb.step(1))
+        m.add_command(label="To the start", accelerator="Home", command=rb.home)
+        m.add_command(label="To the end", accelerator="End", command=rb.end)
+        m.add_checkbutton(label="Loop", variable=rb.loop_var)
+        bar.add_cascade(label="Replay", menu=m)
+
+        m = self.view_menu = tk.Menu(bar, tearoff=False)
+        for name in ("3D", "top", "side", "front"):
+            m.add_command(label=f"View: {name}", command=lambda n=name: self.view.look_from(n))
+        m.add_command(label="Fit the robot and path", command=self.view.fit)
+        m.add_checkbutton(label="Follow the robot", variable=self.view.follow_var)
+        self.overlays_menu = tk.Menu(m, tearoff=False)
+        self.view.fill_overlay_menu(self.overlays_menu)
+        m.add_cascade(label="Overlays", menu=self.overlays_menu)
+        bar.add_cascade(label="View", menu=m)
+
+        m = self.tools_menu = tk.Menu(bar, tearoff=False)
+        m.add_command(label="Suggest gaits…", command=self.suggest_gaits)
+        bar.add_cascade(label="Tools", menu=m)
+
+        m = self.help_menu = tk.Menu(bar, tearoff=False)
+        m.add_command(label="Keys and mouse…", accelerator="F1", command=self.show_help)
+        m.add_command(label="About", command=self.show_about)
+        bar.add_cascade(label="Help", menu=m)
+        self.root.configure(menu=bar)
+        self.menubar = bar
+
+    def _bind_keys(self) -> None:
+        r = self.root
+        r.bind_all("<Control-n>", lambda e: self.new_scenario())
+        r.bind_all("<Control-o>", lambda e: self.open_dialog())
+        r.bind_all("<Control-s>", lambda e: self.save())
+        r.bind_all("<Control-S>", lambda e: self.save_as())
+        r.bind_all("<Control-r>", lambda e: self.save_result_dialog())
+        r.bind_all("<Control-q>", lambda e: self.quit())
+        r.bind_all("<Control-z>", lambda e: self.undo())
+        r.bind_all("<Control-Z>", lambda e: self.redo())
+        r.bind_all("<Control-y>", lambda e: self.redo())
+        r.bind_all("<F5>", lambda e: self.start_solve())
+        r.bind_all("<Escape>", lambda e: self.cancel_solve())
+        r.bind_all("<F1>", lambda e: self.show_help())
+        rb = self.replay_bar
+        for key, action in (("<space>", rb.toggle), ("<Left>", lambda: rb.step(-1)),
+                            ("<Right>", lambda: rb.step(1)), ("<Home>", rb.home), ("<End>", rb.end)):
+            r.bind_all(key, lambda e, a=action: self._replay_key(e, a))
+
+    @staticmethod
+    def _typing(widget) -> bool:
+        """True when the keyboard focus is in a widget that takes these keys itself."""
+        try:
+            return widget is not None and widget.winfo_class() in (
+                "TEntry", "Entry", "TSpinbox", "Spinbox", "TCombobox", "Text", "TButton", "TCheckbutton")
+        except (tk.TclError, AttributeError):
+            return False
+
+    def _replay_key(self, event, action) -> None:
+        if not self._typing(event.widget):
+            action()
+
+    # The document ----------------------------------------------------------------------
+    def _doc_changed(self, changes) -> None:
+        if {"file", "name", "history", "loaded"} & changes:
+            self._update_title()
+            self._update_edit_menu()
+        if {"plan", "loaded"} & changes:
+            self._update_controls()
+            if not self.replay_bar.active:
+                self.grid_panel.set_playhead(None)
+
+    def _update_title(self) -> None:
+        name = Path(self.doc.path).name if self.doc.path else "untitled"
+        mark = " *" if self.doc.modified else ""
+        self.root.title(f"{name}{mark} — quadruped-gui")
+
+    def _update_edit_menu(self) -> None:
+        u, r = self.doc.undo_label, self.doc.redo_label
+        self.edit_menu.entryconfigure(0, label=f"Undo {u}" if u else "Undo", state="normal" if u else "disabled")
+        self.edit_menu.entryconfigure(1, label=f"Redo {r}" if r else "Redo", state="normal" if r else "disabled")
+
+    def _update_controls(self) -> None:
+        if not hasattr(self, "file_menu"):
+            return
+        ctl = controls_for(self.solve_panel.state, self.doc.plan is not None)
+        self.file_menu.entryconfigure("Save result…", state="normal" if ctl.save_result else "disabled")
+        self.solve_menu.entryconfigure(0, state="normal" if ctl.start else "disabled")
+        self.solve_menu.entryconfigure(1, state="normal" if ctl.cancel else "disabled")
+
+    def commit_all(self) -> bool:
+        """Commit every field being typed in; False when one was refused."""
+        ok = self.model_form.commit_all()
+        ok = self.motion_form.commit_all() and ok
+        ok = self.solve_panel.commit_settings() and ok
+        self.view.ranges_changed()
+        return ok
+
+    def undo(self) -> None:
+        self.doc.undo()
+
+    def redo(self) -> None:
+        self.doc.redo()
+
+    # Replay wiring ---------------------------------------------------------------------
+    def _draw_frame(self, t: float) -> None:
+        self.view.show_frame(t)
+        self.grid_panel.set_playhead(t)
+        self.timeline_panel.set_time(t)
+
+    def _replay_time(self) -> float | None:
+        rb = self.replay_bar
+        return rb.clock.time() if rb.active and rb.clock is not None else None
+
+    def _replay_stopped(self) -> None:
+        self.grid_panel.set_playhead(None)
+        self.timeline_panel.set_time(None)
+        self.view.show_preview()
+
+    def _seek(self, t: float) -> None:
+        self.replay_bar.seek(t)
+
+    # Files -----------------------------------------------------------------------------
+    def _confirm_discard(self, action: str) -> bool:
+        """True when there are no unsaved changes or the user lets them go (or saved)."""
+        self.commit_all()
+        if not self.doc.modified:
+            return True
+        name = Path(self.doc.path).name if self.doc.path else "the untitled scenario"
+        answer = self.ask_yes_no_cancel("Unsaved changes", f"Save the changes to {name} before {action}?")
+        if answer is None:
+            return False
+        if answer:
+            return self.save()
+        return True
+
+    def load(self, scenario: Scenario, path: str | None) -> None:
+        """Edit ``scenario`` (no questions asked; the menu actions ask first)."""
+        self.replay_bar.stop()
+        self.doc.load(scenario, path)
+
+    def new_scenario(self) -> None:
+        if self._confirm_discard("starting a new scenario"):
+            self.replay_bar.stop()
+            self.doc.new()
+
+    def open_path(self, path: str) -> bool:
+        try:
+            scenario = load_scenario(path)
+        except InputError as e:
+            self.show_error("Cannot open the scenario", str(e))
+            return False
+        self.load(scenario, str(path))
+        self.recent.add(path, "scenario")
+        return True
+
+    def open_dialog(self) -> None:
+        if not self._confirm_discard("opening another scenario"):
+            return
+        path = self.ask_open_path("Open scenario", SCENARIO_FILETYPES)
+        if path:
+            self.open_path(path)
+
+    def save(self) -> bool:
+        if self.doc.path is None:
+            return self.save_as()
+        return self.save_to(self.doc.path)
+
+    def save_as(self) -> bool:
+        initial = Path(self.doc.path).name if self.doc.path else f"{self.doc.name}.json"
+        path = self.ask_save_path("Save scenario", initial, SCENARIO_FILETYPES)
+        if not path:
+            return False
+        return self.save_to(path)
+
+    def save_to(self, path: str) -> bool:
+        if not self.commit_all():
+            self.show_error("Cannot save", "A field holds a value that was refused; see the message under it.")
+            return False
+        scenario = self.doc.scenario()
+        if scenario.name == "untitled":
+            scenario.name = Path(path).stem
+        try:
+            save_scenario(path, scenario)
+        except OSError as e:
+            self.show_error("Cannot save the scenario", f"{path}: {e}")
+            return False
+        self.doc.mark_saved(str(path))
+        self.recent.add(path, "scenario")
+        return True
+
+    def save_result_dialog(self) -> None:
+        plan = self.doc.plan
+        if plan is None:
+            self.show_error("No result", "There is no solved motion to save yet: press START first.")
+            return
+        name = (plan.result.get("name") or "result") + ".result.json"
+        path = self.ask_save_path("Save result", name, RESULT_FILETYPES)
+        if path:
+            self.save_result(path)
+
+    def save_result(self, path: str) -> bool:
+        result = {k: v for k, v in self.doc.plan.result.items() if k not in ("arrays", "scenario_obj")}
+        try:
+            write_json_atomic(path, result)
+        except (OSError, ValueError) as e:
+            self.show_error("Cannot save the result", f"{path}: {e}")
+            return False
+        self.recent.add(path, "result")
+        return True
+
+    def open_result_dialog(self) -> None:
+        if not self._confirm_discard("opening a result (it brings its own scenario)"):
+            return
+        path = self.ask_open_path("Open result", RESULT_FILETYPES)
+        if path:
+            self.open_result(path)
+
+    def open_result(self, path: str) -> bool:
+        """A result file: its scenario goes into the editor and its plan is current."""
+        try:
+            result = load_result(path)
+            self.replay_bar.stop()
+            self.doc.open_result(result, path)
+        except InputError as e:
+            self.show_error("Cannot open the result", str(e))
+            return False
+        self.solve_panel.show_message(
+            f"Opened {Path(path).name}: {result.get('message') or result.get('status', '')}")
+        self.recent.add(path, "result")
+        return True
+
+    def _fill_recent(self) -> None:
+        m = self.recent_menu
+        m.delete(0, "end")
+        items = self.recent.items()
+        if not items:
+            m.add_command(label="(none yet)", state="disabled")
+        for kind, path in items:
+            label = f"{Path(path).name}   ({kind}, {Path(path).parent})"
+            m.add_command(label=label, command=lambda k=kind, p=path: self.open_recent(k, p))
+
+    def open_recent(self, kind: str, path: str) -> bool:
+        if not self._confirm_discard("opening another file"):
+            return False
+        if not Path(path).exists():
+            self.recent.remove(path)
+            self.show_error("Cannot open", f"{path}: the file is gone (removed from the list)")
+            return False
+        return self.open_result(path) if kind == "result" else self.open_path(path)
+
+    # Help ------------------------------------------------------------------------------
+    def show_help(self) -> None:
+        top = tk.Toplevel(self.root)
+        top.title("Keys and mouse — quadruped-gui")
+        text = tk.Text(top, width=84, height=len(KEYS) + len(MOUSE) + 5, font=("TkFixedFont", 10))
+        text.pack(fill="both", expand=True)
+        lines = ["Keys (not while typing in a field):"]
+        lines += [f"  {k:<24} {v}" for k, v in KEYS]
+        lines += ["", "Mouse:"]
+        lines += [f"  {k:<30} {v}" for k, v in MOUSE]
+        text.insert("1.0", "\n".join(lines))
+        text.configure(state="disabled")
+        ttk.Button(top, text="close", command=top.destroy).pack(pady=4)
+        self.help_window = top
+
+    def show_about(self) -> None:
+        messagebox.showinfo("About", f"quadruped-gui {__version__}\nDesign, optimise and replay quadruped "
+                                     "motions.", parent=self.root)
+
+    # Solving ---------------------------------------------------------------------------
+    def _warm_up(self) -> None:
+        self._jobs["warm"] = None
+        if not self._closing:
+            try:
+                self.worker.warm_up()
+            except Exception:
+                log.exception("could not start the solver process")
+            warm_up_checker()  # the process that checks plans off the Tk thread's GIL
+
+    def start_solve(self) -> bool:
+        return self.solve_panel.start()
+
+    def cancel_solve(self) -> None:
+        self.solve_panel.cancel()
+
+    @property
+    def state(self) -> AppState:
+        return self.solve_panel.state
+
+    @property
+    def outcome(self) -> str:
+        return self.solve_panel.outcome_text
+
+    def suggest_gaits(self) -> SuggestDialog:
+        """Tools › Suggest gaits: the dialog (one at a time) that searches in the background."""
+        d = self.suggest_dialog
+        if d is not None and d.top.winfo_exists():
+            d.top.lift()
+            return d
+        self.suggest_dialog = SuggestDialog(self.root, self.doc, self.suggest_search, before_start=self.commit_all)
+        return self.suggest_dialog
+
+    # Closing ---------------------------------------------------------------------------
+    def _tick(self) -> None:
+        """A periodic no-op: Python runs pending signal handlers between Tk events only
+        when Python code runs, so an idle window would ignore SIGTERM without it."""
+        self._jobs["tick"] = None if self._closing else self.root.after(TICK_MS, self._tick)
+
+    def quit(self) -> None:
+        if self._confirm_discard("quitting"):
+            self.close()
+
+    def close(self) -> None:
+        """End everything: loops, the solve (its process is stopped), the window."""
+        if self._closing:
+            return
+        self._closing = True
+        for job in self._jobs.values():
+            if job is not None:
+                try:
+                    self.root.after_cancel(job)
+                except tk.TclError:
+                    pass
+        self.solve_panel.close()
+        if self.suggest_dialog is not None:
+            self.suggest_dialog.close()
+        self.replay_bar.close()
+        for panel in (self.timeline_panel, self.report_panel, self.exports):
+            panel.close()
+        self.view.canvas3d.cancel_pending()
+        try:
+            self.worker.close()
+        except Exception:
+            log.exception("closing the solver failed")
+        try:
+            self.root.destroy()
+        except tk.TclError:
+            pass
+
+
+def window_size(screen_w: int, screen_h: int) -> tuple[int, int]:
+    """The opening size of the window's inside: large, but with the menu bar, the
+    title bar and a desktop panel never larger than the screen."""
+    return min(1600, screen_w - 20), min(1000, screen_h - 90)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Open the window (``args.scenario``, ``args.worker``); returns the exit code."""
+    if not logging.getLogger().handlers:
+        logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    scenario, path = None, None
+    if args.scenario:
+        try:
+            scenario, path = load_scenario(args.scenario), args.scenario
+        except InputError as e:
+            print(f"quadruped-gui: {e}", file=sys.stderr)
+            return 2
+    try:
+        root = tk.Tk(className="quadruped-gui")
+    except tk.TclError as e:
+        print(f"quadruped-gui: cannot open a window ({e})", file=sys.stderr)
+        return 2
+    w, h = window_size(root.winfo_screenwidth(), root.winfo_screenheight())
+    root.geometry(f"{w}x{h}")
+    app = App(root, scenario, path, worker_kind=args.worker)
+    if path:
+        app.recent.add(path, "scenario")
+    try:  # a polite kill closes like the window's close button (without asking)
+        signal.signal(signal.SIGTERM, lambda *_: root.after(0, app.close))
+    except (ValueError, OSError):  # not the main thread, or no signals here
+        pass
+    root.mainloop()
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``quadruped-gui [gui] [SCENARIO] [--worker process|thread]``."""
+    parser = argparse.ArgumentParser(prog="quadruped-gui", description="Open the quadruped workbench.")
+    gui_arguments(parser)
+    return run(parser.parse_args(argv))

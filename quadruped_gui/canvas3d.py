@@ -12,8 +12,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .scene3d import (BACKGROUND, OverlayState, Primitive, RobotPose, View, fitted_view, overlay_scene, paint_order,
-                      project, robot_scene, static_scene)
+from .scene.scene3d import (BACKGROUND, OverlayState, Primitive, RobotPose, View, fitted_view, overlay_scene, paint_order, project, robot_scene, static_scene)
 from .srbd import Model
 
 log = logging.getLogger(__name__)

@@ -2,7 +2,7 @@
 import json
 from pathlib import Path
 
-from quadruped_gui.scenario import scenario_from_dict
+from quadruped_gui.files.scenario import scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

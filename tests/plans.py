@@ -6,7 +6,7 @@ import numpy as np
 
 from builders import make_scenario
 from quadruped_gui import srbd
-from quadruped_gui.results import result_to_dict, validate_result
+from quadruped_gui.files.results import result_to_dict, validate_result
 from quadruped_gui.trajopt import SolveResult
 
 

@@ -4,7 +4,7 @@ import os
 import signal
 import time
 
-from quadruped_gui.batch import row, solve_candidate
+from quadruped_gui.studies.batch import row, solve_candidate
 
 
 def fake(task):

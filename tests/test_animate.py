@@ -7,11 +7,11 @@ import pytest
 from PIL import Image, ImageColor
 
 from plans import raw, stepped_plan
-from quadruped_gui import animate
-from quadruped_gui.animate import Replay, frame_times, render_frame
+from quadruped_gui.outputs import animate
+from quadruped_gui.outputs.animate import Replay, frame_times, render_frame
 from quadruped_gui.cli import main
 from quadruped_gui.errors import InputError
-from quadruped_gui.scene3d import OVERLAYS, Primitive, View
+from quadruped_gui.scene.scene3d import OVERLAYS, Primitive, View
 
 
 @pytest.fixture(scope="module")

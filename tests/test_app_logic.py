@@ -4,10 +4,9 @@
 import numpy as np
 import pytest
 
-from quadruped_gui.app_logic import (SPEEDS, AppState, ReplayClock, SolveSession, Trajectory,
-                                     cascade_timing, controls_for, outcome_text, parse_number)
+from quadruped_gui.gui.logic import (SPEEDS, AppState, ReplayClock, SolveSession, Trajectory, cascade_timing, controls_for, outcome_text, parse_number)
 from quadruped_gui.errors import InputError
-from quadruped_gui.gait import whole_ratio
+from quadruped_gui.schedule.gait import whole_ratio
 from quadruped_gui.srbd import euler_zyx_to_quat, quat_angle
 
 

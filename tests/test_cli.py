@@ -106,7 +106,7 @@ def test_solver_settings_in_the_file_are_defaults_that_flags_override(tmp_path):
 
 def test_the_window_takes_the_same_arguments_with_or_without_the_gui_command(monkeypatch):
     pytest.importorskip("tkinter")
-    import quadruped_gui.gui.shell as shell
+    import quadruped_gui.app as shell
 
     seen = []
     monkeypatch.setattr(shell, "run", lambda args: seen.append((args.scenario, args.worker)) or 0)

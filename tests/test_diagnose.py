@@ -5,7 +5,7 @@ import pytest
 
 from builders import make_scenario
 from quadruped_gui.nlp.diagnose import hints, locate_failure
-from quadruped_gui.results import failure_words, result_to_dict, summary_message, validate_result
+from quadruped_gui.files.results import failure_words, result_to_dict, summary_message, validate_result
 from quadruped_gui.srbd import FEET, LEGS
 from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve
 

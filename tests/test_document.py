@@ -5,9 +5,9 @@ import pytest
 
 from builders import EXAMPLES
 from quadruped_gui.errors import InputError
-from quadruped_gui.gait import Timing
+from quadruped_gui.schedule.gait import Timing
 from quadruped_gui.gui.document import Document, default_scenario, solve_key
-from quadruped_gui.scenario import Pose, load_scenario
+from quadruped_gui.files.scenario import Pose, load_scenario
 from quadruped_gui.srbd import Model
 
 

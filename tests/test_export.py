@@ -9,8 +9,9 @@ import pytest
 
 from builders import EXAMPLES, ROOT
 from plans import raw, stepped_plan
-from quadruped_gui import export, srbd
-from quadruped_gui.atomic import write_atomic
+from quadruped_gui.outputs import export
+from quadruped_gui import srbd
+from quadruped_gui.files.atomic import write_atomic
 from quadruped_gui.cli import main
 from quadruped_gui.errors import InputError
 
@@ -239,7 +240,7 @@ def test_export_of_a_real_solve_matches_its_knots(tmp_path):
     np.testing.assert_allclose(table[:-1:5, 29:41], u, atol=1e-9)
     np.testing.assert_allclose(np.linalg.norm(table[:, 7:11], axis=1), 1.0, atol=1e-9)
     # Continuous up to the solver's dynamics tolerance.
-    from quadruped_gui.results import validate_result
+    from quadruped_gui.files.results import validate_result
     s = export.sample_plan(validate_result(d), np.array(d["t"][1:]) - 1e-9)
     np.testing.assert_allclose(s.p, x[1:, 0:3], atol=1e-6)
 

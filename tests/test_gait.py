@@ -2,8 +2,7 @@ import numpy as np
 import pytest
 
 from quadruped_gui.errors import InputError
-from quadruped_gui.gait import (PRESETS, GaitGrid, Timing, offered_cycle_periods, offered_dts,
-                                offered_gait_periods, preset_cycle, preset_name)
+from quadruped_gui.schedule.gait import (PRESETS, GaitGrid, Timing, offered_cycle_periods, offered_dts, offered_gait_periods, preset_cycle, preset_name)
 
 LF, LH, RF, RH = range(4)
 

@@ -1,8 +1,7 @@
 """Display-free parts of the gait-grid editor (the model is gait.GaitGrid)."""
 
-from quadruped_gui.gait import GaitGrid, Timing
-from quadruped_gui.gait_grid import (CONTACT_COLOURS, SWING_COLOURS, cell_colour, cells_on_segment,
-                                     grid_for_timing, join_cycle, split_cycle)
+from quadruped_gui.schedule.gait import GaitGrid, Timing
+from quadruped_gui.gait_grid import (CONTACT_COLOURS, SWING_COLOURS, cell_colour, cells_on_segment, grid_for_timing, join_cycle, split_cycle)
 
 
 def test_colours_follow_the_spec():

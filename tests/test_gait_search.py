@@ -6,12 +6,12 @@ import os
 import pytest
 
 from builders import make_scenario
-from quadruped_gui.batch import Runner, row
+from quadruped_gui.studies.batch import Runner, row
 from quadruped_gui.cli import main
 from quadruped_gui.errors import InputError
-from quadruped_gui.gait_search import gait_scenario_dict, gait_space, result_path, score_of, search, suggest
-from quadruped_gui.results import load_result
-from quadruped_gui.scenario import load_scenario, save_scenario, scenario_from_dict
+from quadruped_gui.studies.gait_search import (gait_scenario_dict, gait_space, result_path, score_of, search, suggest)
+from quadruped_gui.files.results import load_result
+from quadruped_gui.files.scenario import load_scenario, save_scenario, scenario_from_dict
 from quadruped_gui.trajopt import solve
 
 

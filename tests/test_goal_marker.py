@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("tkinter")
 
 from quadruped_gui.gui.goal_marker import ground_point, marker_points  # noqa: E402
-from quadruped_gui.scene3d import View, project  # noqa: E402
+from quadruped_gui.scene.scene3d import View, project  # noqa: E402
 
 
 @pytest.mark.parametrize("view", [View(), View(azimuth=70.0, elevation=55.0, zoom=140.0, pan=(30.0, -12.0)),

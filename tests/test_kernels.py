@@ -10,7 +10,7 @@ import pytest
 
 from quadruped_gui.nlp import kernels
 from quadruped_gui.nlp.problem import QuadrupedNLP, SolveOptions
-from quadruped_gui.scenario import load_scenario
+from quadruped_gui.files.scenario import load_scenario
 from quadruped_gui.srbd import W
 
 from builders import EXAMPLES, make_scenario
@@ -152,7 +152,7 @@ def test_study_workers_load_the_kernels_before_their_first_candidate():
     import subprocess
     import sys
     from builders import ROOT
-    code = ("from quadruped_gui import batch; from quadruped_gui.nlp import kernels; "
+    code = ("from quadruped_gui.studies import batch; from quadruped_gui.nlp import kernels; "
             "before = kernels._active; batch._preload(); print(before, kernels._active)")
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     env.pop(kernels.ENV, None)

@@ -11,12 +11,12 @@ import json
 import numpy as np
 import pytest
 
-from quadruped_gui.check import check_result
+from quadruped_gui.verify.check import check_result
 from quadruped_gui.nlp import kernels
 from quadruped_gui.nlp.accurate import AccurateDynamics
 from quadruped_gui.nlp.problem import QuadrupedNLP, SolveOptions
-from quadruped_gui.results import result_to_dict, validate_result
-from quadruped_gui.scenario import load_scenario
+from quadruped_gui.files.results import result_to_dict, validate_result
+from quadruped_gui.files.scenario import load_scenario
 from quadruped_gui.srbd import W
 from quadruped_gui.trajopt import solve
 

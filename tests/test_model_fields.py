@@ -6,11 +6,9 @@ import os
 import pytest
 
 from quadruped_gui.errors import InputError
-from quadruped_gui.model_fields import (FIELDS_BY_KEY, MODEL_FIELDS, model_from_dict, model_from_values,
-                                        model_to_dict, model_values)
-from quadruped_gui.scenario import write_json_atomic
-from quadruped_gui.solver_settings import (SOLVER_SETTINGS, add_arguments, settings_from_arguments,
-                                           validate_settings)
+from quadruped_gui.model.fields import (FIELDS_BY_KEY, MODEL_FIELDS, model_from_dict, model_from_values, model_to_dict, model_values)
+from quadruped_gui.files.scenario import write_json_atomic
+from quadruped_gui.files.solver_settings import (SOLVER_SETTINGS, add_arguments, settings_from_arguments, validate_settings)
 from quadruped_gui.srbd import Model
 from quadruped_gui.trajopt import SolveOptions, solve_options
 

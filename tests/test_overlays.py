@@ -1,10 +1,8 @@
 import numpy as np
 import pytest
 
-from quadruped_gui import scene3d
-from quadruped_gui.scene3d import (GHOST_COLOUR, GROUND, LEG_COLOURS, OVERLAYS, OverlayState, RobotPose,
-                                   com_projection, convex_hull_2d, force_arrows, friction_pyramids, ghost_plan,
-                                   overlay_scene, robot_scene, support_polygon, swing_paths, swing_phases)
+from quadruped_gui.scene import scene3d
+from quadruped_gui.scene.scene3d import (GHOST_COLOUR, GROUND, LEG_COLOURS, OVERLAYS, OverlayState, RobotPose, com_projection, convex_hull_2d, force_arrows, friction_pyramids, ghost_plan, overlay_scene, robot_scene, support_polygon, swing_paths, swing_phases)
 from quadruped_gui.srbd import Model
 
 FEET = np.array([[1.34, 1.19, 0.0], [0.66, 1.19, 0.0], [1.34, 0.81, 0.0], [0.66, 0.81, 0.1]])

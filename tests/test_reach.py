@@ -4,8 +4,8 @@ import pytest
 from builders import EXAMPLES, make_scenario
 from quadruped_gui.cli import main
 from quadruped_gui.errors import InputError
-from quadruped_gui.reach import feet_outside, height_range, reach_problems
-from quadruped_gui.scenario import load_scenario, save_scenario
+from quadruped_gui.schedule.reach import feet_outside, height_range, reach_problems
+from quadruped_gui.files.scenario import load_scenario, save_scenario
 from quadruped_gui.srbd import Model, euler_zyx_to_quat
 from quadruped_gui.trajopt import QuadrupedNLP, solve
 

@@ -7,9 +7,9 @@ import pytest
 
 from builders import EXAMPLES, ROOT
 from plans import stepped_plan
-from quadruped_gui.check import check_result
-from quadruped_gui.report import NOT_CONVERGED_MARK, solve_report
-from quadruped_gui.results import validate_result
+from quadruped_gui.verify.check import check_result
+from quadruped_gui.outputs.report import NOT_CONVERGED_MARK, solve_report
+from quadruped_gui.files.results import validate_result
 
 
 def test_report_shows_checks_own_lines_and_numbers():

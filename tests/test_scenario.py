@@ -5,7 +5,7 @@ import pytest
 
 from builders import EXAMPLES
 from quadruped_gui.errors import InputError
-from quadruped_gui.scenario import load_scenario, save_scenario, scenario_from_dict
+from quadruped_gui.files.scenario import load_scenario, save_scenario, scenario_from_dict
 
 GOOD = {"format": "quadruped-gui/scenario@1", "name": "jump",
         "model": {"mass": 30.42, "gravity": 9.81,
@@ -104,7 +104,7 @@ def test_atomic_save_keeps_old_file_on_failure(tmp_path, monkeypatch):
     p = tmp_path / "s.json"
     save_scenario(p, s)
     before = p.read_text()
-    import quadruped_gui.scenario as mod
+    import quadruped_gui.files.scenario as mod
 
     def boom(*a, **k):
         raise OSError("disk full")

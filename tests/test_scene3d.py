@@ -5,10 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from quadruped_gui.scene3d import (BASE, GROUND, SPACE, Primitive, RobotPose, View, apply,
-                                    box_corners, fitted_view, nice_step, paint_order, perspective,
-                                    project, robot_scene, rotation_x, rotation_y, rotation_z,
-                                    scaling, static_scene, translation, world_box)
+from quadruped_gui.scene.scene3d import (BASE, GROUND, SPACE, Primitive, RobotPose, View, apply, box_corners, fitted_view, nice_step, paint_order, perspective, project, robot_scene, rotation_x, rotation_y, rotation_z, scaling, static_scene, translation, world_box)
 from quadruped_gui.srbd import Model, euler_zyx_to_quat
 
 
@@ -171,7 +168,7 @@ def test_robot_scene_box_legs_points_and_contacts():
 def test_box_corners_match_edges():
     c = box_corners((2, 4, 6))
     assert np.allclose(np.abs(c), [1, 2, 3])
-    from quadruped_gui.scene3d import BOX_EDGES
+    from quadruped_gui.scene.scene3d import BOX_EDGES
     for a, b in BOX_EDGES:
         assert np.count_nonzero(c[a] != c[b]) == 1  # an edge changes one coordinate
 

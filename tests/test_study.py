@@ -11,11 +11,11 @@ import time
 import pytest
 
 from builders import EXAMPLES, ROOT, make_scenario
-from quadruped_gui.batch import LocalPool, Runner, Task
+from quadruped_gui.studies.batch import LocalPool, Runner, Task
 from quadruped_gui.cli import main
 from quadruped_gui.errors import InputError
-from quadruped_gui.scenario import scenario_from_dict
-from quadruped_gui.study import load_study, run_study, study_from_dict
+from quadruped_gui.files.scenario import scenario_from_dict
+from quadruped_gui.studies.study import load_study, run_study, study_from_dict
 from quadruped_gui.trajopt import SolveOptions, solve
 from study_hooks import fake, hooked_solve
 
@@ -327,7 +327,7 @@ def test_sweep_command_on_a_dask_scheduler(dask_cluster, tmp_path, capsys):
 
 
 def test_unreachable_scheduler_is_bad_input(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("quadruped_gui.batch.CONNECT_TIMEOUT", 1.0)
+    monkeypatch.setattr("quadruped_gui.studies.batch.CONNECT_TIMEOUT", 1.0)
     st = ROOT / "examples" / "studies" / "trot_run_gaits.json"
     assert main(["sweep", str(st), "--out", str(tmp_path / "r.csv"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     err = capsys.readouterr().err

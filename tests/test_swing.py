@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from builders import make_scenario
-from quadruped_gui.check import check_result
+from quadruped_gui.verify.check import check_result
 from quadruped_gui.errors import InputError
-from quadruped_gui.results import result_to_dict, validate_result
-from quadruped_gui.scenario import model_from_dict, model_to_dict
+from quadruped_gui.files.results import result_to_dict, validate_result
+from quadruped_gui.files.scenario import model_from_dict, model_to_dict
 from quadruped_gui.srbd import FEET, Model
-from quadruped_gui.swing import swing_arc, swing_mid_knots, swing_runs
+from quadruped_gui.schedule.swing import swing_arc, swing_mid_knots, swing_runs
 from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve
 
 

@@ -9,12 +9,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from builders import ROOT
 from plans import raw, stepped_plan
-from quadruped_gui import check, export
+from quadruped_gui.verify import check
+from quadruped_gui.outputs import export
 from quadruped_gui.cli import main
 from quadruped_gui.errors import InputError
-from quadruped_gui.scene3d import LEG_COLOURS
+from quadruped_gui.scene.scene3d import LEG_COLOURS
 from quadruped_gui.srbd import LEGS
-from quadruped_gui.timeline import DEFAULT_STRIPS, STRIPS, Timeline
+from quadruped_gui.outputs.timeline import DEFAULT_STRIPS, STRIPS, Timeline
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +29,7 @@ def timeline(plan):
 
 
 def test_the_figure_is_a_plain_figure_with_one_axes_per_strip_sharing_time(timeline, plan):
-    code = ("import sys, quadruped_gui.timeline as m; from plans import stepped_plan; "
+    code = ("import sys, quadruped_gui.outputs.timeline as m; from plans import stepped_plan; "
             "m.Timeline(stepped_plan()).figure.canvas.draw(); assert 'matplotlib.pyplot' not in sys.modules")
     p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                        env={**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{ROOT / 'tests'}",

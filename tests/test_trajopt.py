@@ -7,9 +7,9 @@ from scipy import sparse
 
 from builders import make_scenario
 from quadruped_gui import srbd
-from quadruped_gui.check import check_result
+from quadruped_gui.verify.check import check_result
 from quadruped_gui.errors import InputError
-from quadruped_gui.results import result_to_dict, validate_result
+from quadruped_gui.files.results import result_to_dict, validate_result
 from quadruped_gui.srbd import FEET, exp_step, exp_step_hessian
 from quadruped_gui.trajopt import INF, QuadrupedNLP, SolveOptions, solve
 
@@ -337,7 +337,7 @@ def test_solve_options_validation():
 @pytest.mark.parametrize("name", ["jump", "walk", "run", "trot_run", "pace"])
 def test_report_examples_solve_to_optimal_and_pass_check(name):
     from builders import EXAMPLES
-    from quadruped_gui.scenario import load_scenario
+    from quadruped_gui.files.scenario import load_scenario
 
     scn = load_scenario(EXAMPLES / f"{name}.json")
     r = solve(scn)
@@ -398,7 +398,7 @@ def test_accurate_solve_skips_inertia_correction_refactorisations(tmp_path):
     import re
 
     from builders import EXAMPLES
-    from quadruped_gui.scenario import load_scenario
+    from quadruped_gui.files.scenario import load_scenario
 
     scn = load_scenario(EXAMPLES / "jump.json")
     log = tmp_path / "ipopt.log"
@@ -466,7 +466,7 @@ def test_ipopt_solves_for_the_forces_in_units_of_their_bound():
     # 1/force_limit, nothing else; it follows the model's force limit
     from quadruped_gui import srbd as _srbd
     from quadruped_gui.nlp.groups import Friction
-    from quadruped_gui.scenario import Scenario
+    from quadruped_gui.files.scenario import Scenario
 
     scn = make_scenario(presets=["trot", "trot"])
     for factor in (10.0, 4.0):
@@ -507,7 +507,7 @@ def test_pace_converges_in_far_fewer_iterations_with_the_forces_scaled():
     # forces in newtons: 56 to 63 iterations (BENCHMARKS.md, "Compiled kernels"); in
     # units of their bound: 24
     from builders import EXAMPLES
-    from quadruped_gui.scenario import load_scenario
+    from quadruped_gui.files.scenario import load_scenario
 
     scn = load_scenario(EXAMPLES / "pace.json")
     r = solve(scn)

@@ -5,15 +5,15 @@ import numpy as np
 import pytest
 
 from builders import EXAMPLES, make_scenario
-from quadruped_gui import cli, srbd, warmstart
-from quadruped_gui.check import check_result
+from quadruped_gui import cli, srbd
+from quadruped_gui.nlp import warmstart
+from quadruped_gui.verify.check import check_result
 from quadruped_gui.errors import InputError
 from quadruped_gui.nlp import ipopt_c
-from quadruped_gui.results import result_to_dict, validate_result
-from quadruped_gui.scenario import load_scenario, scenario_from_dict
+from quadruped_gui.files.results import result_to_dict, validate_result
+from quadruped_gui.files.scenario import load_scenario, scenario_from_dict
 from quadruped_gui.srbd import FEET, N_LEGS
-from quadruped_gui.trajopt import (QuadrupedNLP, SolveOptions, check_linear_solver, linear_solver_available,
-                                   solve)
+from quadruped_gui.trajopt import (QuadrupedNLP, SolveOptions, check_linear_solver, linear_solver_available, solve)
 
 
 def _plan(scn):

@@ -6,7 +6,7 @@ import time
 import pytest
 
 from quadruped_gui.gui.document import default_scenario
-from quadruped_gui.worker import ProcessSolver, ThreadSolver, make_solver, run_job
+from quadruped_gui.gui.worker import ProcessSolver, ThreadSolver, make_solver, run_job
 
 
 
@@ -130,7 +130,7 @@ def test_the_worker_and_the_document_need_no_display():
     import subprocess
     import sys
 
-    code = ("import sys, quadruped_gui.worker, quadruped_gui.gui.document, quadruped_gui.cli; "
+    code = ("import sys, quadruped_gui.gui.worker, quadruped_gui.gui.document, quadruped_gui.cli; "
             "print('tkinter' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
@@ -144,7 +144,7 @@ def test_the_solver_process_serves_a_job_while_its_kernels_are_still_loading(mon
     import queue
     import threading
 
-    from quadruped_gui import worker
+    from quadruped_gui.gui import worker
     from quadruped_gui.nlp import kernels
 
     loading, release = threading.Event(), threading.Event()

@@ -26,8 +26,8 @@ import threading
 import tkinter as tk
 from typing import Callable
 
-from ..check import CheckReport, check_result
-from ..export import validated
+from ..verify.check import CheckReport, check_result
+from ..outputs.export import validated
 
 log = logging.getLogger(__name__)
 

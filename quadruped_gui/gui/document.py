@@ -44,11 +44,11 @@ from typing import Callable
 
 import numpy as np
 
-from ..app_logic import Trajectory
+from .logic import Trajectory
 from ..errors import InputError
-from ..gait import GaitGrid, Timing
-from ..scenario import Pose, Scenario, scenario_from_dict
-from ..solver_settings import SETTINGS_BY_KEY, default_settings, full_settings
+from ..schedule.gait import GaitGrid, Timing
+from ..files.scenario import Pose, Scenario, scenario_from_dict
+from ..files.solver_settings import SETTINGS_BY_KEY, default_settings, full_settings
 from ..srbd import Model
 
 log = logging.getLogger(__name__)

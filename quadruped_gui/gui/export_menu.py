@@ -17,11 +17,11 @@ from pathlib import Path
 from tkinter import filedialog, ttk
 from typing import Callable, Sequence
 
-from ..animate import DEFAULT_FPS, Cancelled, Replay, write_gif
-from ..atomic import check_output_path
+from ..outputs.animate import DEFAULT_FPS, Cancelled, Replay, write_gif
+from ..files.atomic import check_output_path
 from ..errors import InputError
-from ..export import DEFAULT_RATE, write_csv
-from ..timeline import DEFAULT_STRIPS, FORMATS, Timeline
+from ..outputs.export import DEFAULT_RATE, write_csv
+from ..outputs.timeline import DEFAULT_STRIPS, FORMATS, Timeline
 from .background import Background, fidelity_of, plan_check, plan_validated
 from .document import Document
 

@@ -10,10 +10,10 @@ opened.
 
 from __future__ import annotations
 
-from ..results import failure_words
+from ..files.results import failure_words
 from ..srbd import LEGS
 from .document import Document
-from .grid_panel import CELL_HEIGHT, RULER_HEIGHT, GridPanel
+from ..gait_grid import CELL_HEIGHT, RULER_HEIGHT, GridPanel
 
 MARK_COLOUR = "#d50000"
 TAG = "failure-mark"

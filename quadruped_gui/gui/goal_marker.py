@@ -18,8 +18,8 @@ from typing import Callable
 
 import numpy as np
 
-from ..scenario import Pose
-from ..scene3d import project
+from ..files.scenario import Pose
+from ..scene.scene3d import project
 from .document import Document
 from .widgets import Tooltip
 

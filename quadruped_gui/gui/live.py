@@ -15,7 +15,7 @@ from __future__ import annotations
 import tkinter as tk
 from tkinter import ttk
 
-from ..app_logic import AppState
+from .logic import AppState
 from .document import solve_key
 from .widgets import Tooltip
 

@@ -8,7 +8,7 @@ from tkinter import ttk
 from typing import Callable
 
 from ..errors import InputError
-from ..model_fields import MODEL_FIELDS, model_from_values, model_values
+from ..model.fields import MODEL_FIELDS, model_from_values, model_values
 from ..srbd import LEGS, Model
 from .document import Document
 from .widgets import INFO_COLOUR, Field, MessageLine, commit_fields

@@ -8,10 +8,10 @@ import tkinter as tk
 from tkinter import ttk
 from typing import Callable
 
-from ..app_logic import cascade_timing, fmt, parse_number
+from .logic import cascade_timing, fmt, parse_number
 from ..errors import InputError
-from ..gait import TOTAL_TIMES, Timing
-from ..scenario import Pose
+from ..schedule.gait import TOTAL_TIMES, Timing
+from ..files.scenario import Pose
 from .document import Document
 from .widgets import INFO_COLOUR, Field, MessageLine, commit_fields
 

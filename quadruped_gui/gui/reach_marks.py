@@ -14,7 +14,7 @@ from __future__ import annotations
 import logging
 from dataclasses import replace
 
-from ..reach import reach_problems
+from ..schedule.reach import reach_problems
 from .document import Document
 from .motion_form import MotionForm
 from .widgets import MessageLine

@@ -14,7 +14,7 @@ import logging
 import os
 from pathlib import Path
 
-from ..scenario import write_json_atomic
+from ..files.scenario import write_json_atomic
 
 log = logging.getLogger(__name__)
 

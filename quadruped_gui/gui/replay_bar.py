@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..app_logic import SPEEDS, ReplayClock
+from .logic import SPEEDS, ReplayClock
 from .document import Document
 from .widgets import Tooltip
 

@@ -14,7 +14,7 @@ import tkinter as tk
 import tkinter.font as tkfont
 from tkinter import ttk
 
-from ..report import NOT_CONVERGED_MARK, solve_report
+from ..outputs.report import NOT_CONVERGED_MARK, solve_report
 from .background import Background, plan_check, plan_validated
 from .document import Document
 from .widgets import ERROR_COLOUR, STALE_COLOUR, Tooltip

@@ -20,10 +20,10 @@ from typing import Callable
 
 import numpy as np
 
-from ..app_logic import AppState, SolveSession, controls_for
+from .logic import AppState, SolveSession, controls_for
 from ..errors import InputError
-from ..reach import check_reach
-from ..solver_settings import SOLVER_SETTINGS
+from ..schedule.reach import check_reach
+from ..files.solver_settings import SOLVER_SETTINGS
 from ..trajopt import check_gait
 from .document import Document
 from .live import LiveMode

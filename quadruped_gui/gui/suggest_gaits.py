@@ -23,8 +23,8 @@ from tkinter import ttk
 from typing import Callable
 
 from ..errors import InputError
-from ..reach import check_reach
-from ..scenario import Scenario
+from ..schedule.reach import check_reach
+from ..files.scenario import Scenario
 from .document import Document, _frozen
 from .widgets import ERROR_COLOUR, INFO_COLOUR
 
@@ -65,7 +65,7 @@ class SuggestDialog:
                  before_start: Callable[[], bool] = lambda: True):
         self.root, self.doc = root, doc
         if search_fn is None:
-            from ..gait_search import suggest as search_fn
+            from ..studies.gait_search import suggest as search_fn
         self.search_fn = search_fn
         self.budget, self.shown = budget, shown
         self.before_start = before_start

@@ -23,8 +23,8 @@ from typing import Callable, Sequence
 from matplotlib.backends.backend_tkagg import FigureCanvasTkAgg
 from matplotlib.figure import Figure
 
-from ..report import CONVERGED, NOT_CONVERGED_MARK
-from ..timeline import STRIPS, Timeline
+from ..outputs.report import CONVERGED, NOT_CONVERGED_MARK
+from ..outputs.timeline import STRIPS, Timeline
 from .background import Background, fidelity_of, plan_check, plan_validated
 from .document import Document
 from ..srbd import LEGS

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -27,17 +26,14 @@ import numpy as np
 
 from .. import srbd
 from ..errors import InputError
-from ..reach import check_reach
-from ..solver_settings import validate_settings
-from ..results import summary_message
-from ..swing import swing_mid_knots, swing_runs
-from ..scenario import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, Scenario, check_gait
+from ..schedule.reach import check_reach
+from ..files.solver_settings import validate_settings
+from ..schedule.swing import swing_mid_knots, swing_runs
+from ..files.scenario import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, Scenario, check_gait
 from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
-from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser,
-                     UnitQuaternion)
+from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser, UnitQuaternion)
 from . import ipopt_c, kernels
 from .accurate import N_MID, AccurateDynamics, mid_guess
-from .diagnose import hints, locate_failure
 from .sparse import INF, Assembler, Layout
 
 log = logging.getLogger(__name__)
@@ -593,64 +589,3 @@ def ipopt_options(options: SolveOptions, n_knots: int, forces_scaled: bool | Non
         # the refinement (walk 105 → 500 iterations without it; BENCHMARKS.md).
         opts["min_refinement_steps"] = 0
     return opts
-
-
-def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: Callable | None = None,
-          should_stop: Callable[[], bool] | None = None, x0: np.ndarray | None = None,
-          warm_start=None) -> SolveResult:
-    """Solve a scenario.  ``progress(iteration, inf_pr, inf_du)`` is called every
-    iteration; ``should_stop()`` returning True cancels (IPOPT User_Requested_Stop).
-
-    ``warm_start``: a previous plan to start from, a ``SolveResult``, a result file's
-    dict (as loaded, validated or not) or a ``warmstart.WarmStart``; it is mapped onto
-    this scenario's knots (``warmstart.prepare``).  With its multipliers the solve uses
-    IPOPT's warm start (``WARM_START_OPTIONS``); without, only the primal point.
-    ``x0`` (n,) is a raw starting point (ignored when ``warm_start`` is given).
-    """
-    from .. import warmstart as _ws
-    ipopt_c.check_library()  # loads IPOPT's library once per process (not part of a solve's time)
-    check_linear_solver(options.linear_solver)
-    t_start = time.perf_counter()
-    nlp = QuadrupedNLP(scenario, options)
-    nlp.progress, nlp.should_stop = progress, should_stop
-    problem = ipopt_problem(nlp)
-    if scaled(options):
-        problem.set_problem_scaling(1.0, *nlp.scaling())
-    opts = ipopt_options(options, nlp.K)
-    opts.update(options.extra_ipopt)
-    for k, v in opts.items():
-        problem.add_option(k, v)
-    mult = {}
-    if warm_start is not None:
-        start = _ws.prepare(warm_start, nlp)
-        z0 = np.clip(start.z, nlp.lb, nlp.ub)
-        if start.has_multipliers:
-            for k, v in WARM_START_OPTIONS.items():
-                if k not in options.extra_ipopt:
-                    problem.add_option(k, v)
-            mult = {"lagrange": start.lam, "zl": start.z_l, "zu": start.z_u}
-    else:
-        if x0 is not None and nlp.lay.n_mid and len(x0) == nlp.lay.n_xu:  # a start without midpoints
-            x0 = np.concatenate([x0, mid_guess(nlp.lay.split(np.asarray(x0, float))[0]).ravel()])
-        z0 = nlp.initial_guess() if x0 is None else np.clip(x0, nlp.lb, nlp.ub)
-    z, info = problem.solve(z0, **mult)
-    seconds = time.perf_counter() - t_start
-    code = int(info["status"])
-    raw_msg = info["status_msg"]
-    ipopt_msg = raw_msg.decode() if isinstance(raw_msg, bytes) else str(raw_msg)
-    status = STATUS_OF_IPOPT.get(code, "failed")
-    viol = nlp.violations(z)
-    failure = None
-    if status not in ("optimal", "acceptable"):
-        failure = locate_failure(nlp, z)
-        failure["hint"] = hints(nlp, failure)
-    xs, us = nlp.lay.split(z)
-    log.info("solve %s: %s (%d), %d iterations, %.2f s", scenario.name, status, code, nlp.iterations, seconds)
-    return SolveResult(status=status, ipopt_status=code, ipopt_message=ipopt_msg,
-                       message=summary_message(status, nlp.iterations, seconds, viol, ipopt_msg, failure),
-                       iterations=nlp.iterations, solve_seconds=seconds, t=scenario.timing.times,
-                       x=xs.copy(), u=us.copy(), contact=nlp.contact.copy(), violations=viol,
-                       objective=float(info["obj_val"]), n_variables=nlp.n, n_constraints=nlp.m,
-                       jac_nnz=nlp.jac.nnz, hess_nnz=nlp.hess.nnz, transcription=options.transcription,
-                       mid=nlp.lay.split_mid(z).copy() if nlp.lay.n_mid else None, failure=failure,
-                       multipliers=nlp.multipliers(info))

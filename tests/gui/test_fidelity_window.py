@@ -12,16 +12,16 @@ tk = pytest.importorskip("tkinter")
 
 from test_window import SilentWorker, matching_plan, pump, running_app, type_in  # noqa: E402
 
-from quadruped_gui.app_logic import AppState  # noqa: E402
-from quadruped_gui.gait import GaitGrid, Timing  # noqa: E402
-from quadruped_gui.gait_search import Ranked  # noqa: E402
+from quadruped_gui.gui.logic import AppState  # noqa: E402
+from quadruped_gui.schedule.gait import GaitGrid, Timing  # noqa: E402
+from quadruped_gui.studies.gait_search import Ranked  # noqa: E402
 from quadruped_gui.gui.failure_mark import FailureMark  # noqa: E402
-from quadruped_gui.gui.grid_panel import CELL_HEIGHT, RULER_HEIGHT  # noqa: E402
+from quadruped_gui.gait_grid import CELL_HEIGHT, RULER_HEIGHT  # noqa: E402
 from quadruped_gui.gui.suggest_gaits import apply_gait, gait_words  # noqa: E402
-from quadruped_gui.scenario import Scenario  # noqa: E402
-from quadruped_gui.solver_settings import SOLVER_SETTINGS  # noqa: E402
+from quadruped_gui.files.scenario import Scenario  # noqa: E402
+from quadruped_gui.files.solver_settings import SOLVER_SETTINGS  # noqa: E402
 from quadruped_gui.srbd import FEET  # noqa: E402
-from quadruped_gui.swing import swing_arc  # noqa: E402
+from quadruped_gui.schedule.swing import swing_arc  # noqa: E402
 
 
 @pytest.fixture
@@ -311,7 +311,7 @@ def test_apply_gait_is_one_step_even_when_the_timing_changes(app):
 
 @pytest.mark.slow
 def test_suggest_gaits_with_the_real_search_on_a_small_budget(app):
-    from quadruped_gui.scenario import load_scenario
+    from quadruped_gui.files.scenario import load_scenario
     from test_window import ROOT
 
     app.load(load_scenario(ROOT / "examples" / "walk.json"), None)

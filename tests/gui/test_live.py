@@ -12,9 +12,9 @@ import pytest
 tk = pytest.importorskip("tkinter")
 
 from quadruped_gui.app import App  # noqa: E402
-from quadruped_gui.app_logic import AppState  # noqa: E402
+from quadruped_gui.gui.logic import AppState  # noqa: E402
 from quadruped_gui.srbd import Model  # noqa: E402
-from quadruped_gui.worker import ThreadSolver  # noqa: E402
+from quadruped_gui.gui.worker import ThreadSolver  # noqa: E402
 from test_window import pump, running_app, type_in  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -102,7 +102,7 @@ def test_start_solves_warm_from_the_plan_unless_cold_is_ticked(fake_app):
 
 
 def test_a_warm_start_that_cannot_be_mapped_falls_back_to_cold():
-    from quadruped_gui.worker import run_job
+    from quadruped_gui.gui.worker import run_job
     from quadruped_gui.gui.document import default_scenario
 
     seen = []

@@ -15,13 +15,13 @@ tk = pytest.importorskip("tkinter")
 from PIL import Image  # noqa: E402
 
 from plans import raw, stepped_plan  # noqa: E402
-from quadruped_gui.check import check_result  # noqa: E402
-from quadruped_gui.export import CSV_COLUMNS  # noqa: E402
+from quadruped_gui.verify.check import check_result  # noqa: E402
+from quadruped_gui.outputs.export import CSV_COLUMNS  # noqa: E402
 from quadruped_gui.gui.report_panel import EMPTY_TEXT as REPORT_EMPTY  # noqa: E402
 from quadruped_gui.gui.timeline_panel import EMPTY_TEXT, STALE_FACE, UNCONVERGED_FACE  # noqa: E402
-from quadruped_gui.report import NOT_CONVERGED_MARK  # noqa: E402
-from quadruped_gui.scene3d import OVERLAYS  # noqa: E402
-from quadruped_gui.timeline import STRIPS  # noqa: E402
+from quadruped_gui.outputs.report import NOT_CONVERGED_MARK  # noqa: E402
+from quadruped_gui.scene.scene3d import OVERLAYS  # noqa: E402
+from quadruped_gui.outputs.timeline import STRIPS  # noqa: E402
 from test_window import pump, running_app, type_in  # noqa: E402
 
 OVERLAY_KEYS = {"forces": "force", "pyramids": "pyramid", "support": "support", "com": "com",
@@ -435,8 +435,8 @@ def test_the_plan_check_runs_in_another_process_and_gives_the_cli_figures(app):
     # thread for seconds; the check now runs in a child process.
     import os
 
-    from quadruped_gui.check import check_result
-    from quadruped_gui.export import validated
+    from quadruped_gui.verify.check import check_result
+    from quadruped_gui.outputs.export import validated
     from quadruped_gui.gui import background
 
     assert background._CHECKER.call(os.getpid) != os.getpid()

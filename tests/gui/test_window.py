@@ -18,14 +18,14 @@ import pytest
 tk = pytest.importorskip("tkinter")
 
 from quadruped_gui.app import App  # noqa: E402
-from quadruped_gui.app_logic import AppState  # noqa: E402
-from quadruped_gui.gait import GaitGrid, Timing, preset_cycle  # noqa: E402
-from quadruped_gui.gui.grid_panel import MIN_CELL_WIDTH  # noqa: E402
+from quadruped_gui.gui.logic import AppState  # noqa: E402
+from quadruped_gui.schedule.gait import GaitGrid, Timing, preset_cycle  # noqa: E402
+from quadruped_gui.gait_grid import MIN_CELL_WIDTH  # noqa: E402
 from quadruped_gui.gui.replay_bar import PAUSE, PLAY  # noqa: E402
-from quadruped_gui.gui.shell import window_size  # noqa: E402
+from quadruped_gui.app import window_size  # noqa: E402
 from quadruped_gui.gui.solve_panel import STALE_TEXT  # noqa: E402
-from quadruped_gui.scenario import Pose, Scenario, load_scenario  # noqa: E402
-from quadruped_gui.scene3d import fitted_view  # noqa: E402
+from quadruped_gui.files.scenario import Pose, Scenario, load_scenario  # noqa: E402
+from quadruped_gui.scene.scene3d import fitted_view  # noqa: E402
 from quadruped_gui.srbd import Model  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]

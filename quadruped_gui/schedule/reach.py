@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .srbd import LEGS, Model, quat_to_rot
+from ..srbd import LEGS, Model, quat_to_rot
 
 _SLACK = 1e-9  # m: a pose on the boundary of reach is accepted
 
@@ -87,7 +87,7 @@ def feet_outside(model: Model, position, quat) -> list[str]:
 def check_reach(scenario) -> None:
     """Refuse, before any solve, a start or goal the legs cannot stand in (``InputError``
     whose message names the key; several problems are joined by "; ")."""
-    from .errors import InputError
+    from ..errors import InputError
 
     problems = reach_problems(scenario)
     if problems:

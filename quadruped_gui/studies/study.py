@@ -31,10 +31,10 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .atomic import write_text_atomic
-from .errors import InputError
-from .gait import Timing
-from .scenario import load_json, load_validated, scenario_from_dict, solver_settings
+from ..files.atomic import write_text_atomic
+from ..errors import InputError
+from ..schedule.gait import Timing
+from ..files.scenario import load_json, load_validated, scenario_from_dict, solver_settings
 
 STUDY_FORMAT = "quadruped-gui/study@1"
 
@@ -248,7 +248,7 @@ def run_study(study: Study, runner, time_limit: float | None = None, keep_dir: s
     ``check=False`` skips the RK4 check (the defect columns stay empty).
     """
     from .batch import Task, row as make_row
-    from .scenario import write_json_atomic
+    from ..files.scenario import write_json_atomic
 
     limit = time_limit if time_limit is not None else (study.timeout or DEFAULT_TIMEOUT)
     cands = study.candidates()

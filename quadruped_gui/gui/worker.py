@@ -31,10 +31,10 @@ import threading
 import time
 from typing import Callable
 
-from . import trajopt
-from .errors import InputError
-from .results import result_to_dict
-from .scenario import scenario_from_dict
+from .. import trajopt
+from ..errors import InputError
+from ..files.results import result_to_dict
+from ..files.scenario import scenario_from_dict
 
 log = logging.getLogger(__name__)
 
@@ -152,7 +152,7 @@ def _exit_with_parent() -> None:
 def _warm_up() -> None:
     try:
         import cyipopt  # noqa: F401  (the first solve then pays nothing for it)
-        from .nlp import kernels
+        from ..nlp import kernels
         kernels.warm_up()  # compiled or loaded from numba's cache now, not in the first solve
     except Exception:  # reported when a job runs
         log.exception("could not warm up the solver")

@@ -33,8 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import srbd
-from .srbd import FEET0, NU, NX, N_LEGS, Q0, V0, W0
+from .. import srbd
+from ..srbd import FEET0, NU, NX, N_LEGS, Q0, V0, W0
 
 #: normalised times that agree to this count as the same knot
 SAME_TIME = 1e-12
@@ -218,7 +218,7 @@ def _source(previous) -> dict:
     """t, x, u, contact, the multipliers (or None) and the rows' keys (or None) of a
     ``SolveResult`` or a result file's dict."""
     if isinstance(previous, dict):
-        from .results import validate_result
+        from ..files.results import validate_result
         d = previous if "arrays" in previous else validate_result(previous)
         a = d["arrays"]
         mult = d.get("multipliers_arrays")
@@ -235,7 +235,7 @@ def _source(previous) -> dict:
 def _old_row_keys(src: dict) -> dict:
     if src["row_keys"] is not None:
         return src["row_keys"]
-    from .nlp.problem import QuadrupedNLP, SolveOptions
+    from .problem import QuadrupedNLP, SolveOptions
     names = src["multipliers"]["constraints"].keys()
     old = QuadrupedNLP(src["scenario"], SolveOptions(unit_quaternion_constraint="unit_quaternion" in names,
                                                      transcription=src["transcription"]))
@@ -295,7 +295,7 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
         if previous.x.shape != (nlp.K, NX) or previous.u.shape != (nlp.K - 1, NU):
             raise ValueError(f"warm start: expected a plan of {nlp.K} knots, got {len(previous.x)}")
         if nlp.lay.n_mid and previous.mid is None:
-            from .nlp.accurate import mid_guess
+            from .accurate import mid_guess
             previous.mid = mid_guess(previous.x)
         return previous
     src = _source(previous)
@@ -304,7 +304,7 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
                     contact_old=src["contact"])
     z = np.concatenate([x.ravel(), u.ravel()])
     if nlp.lay.n_mid:
-        from .nlp.accurate import mid_guess
+        from .accurate import mid_guess
         z = np.concatenate([z, mid_guess(x).ravel()])
     if max(nlp.violations(np.clip(z, nlp.lb, nlp.ub)).values()) > LIFT_ABOVE:
         lift_weak_forces(u, nlp.contact, nlp.model.weight)
@@ -313,7 +313,7 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     n_mid = nlp.lay.n_mid
     mid = None
     if n_mid:  # the accurate transcription's midpoints: the old ones if they fit, else from the states
-        from .nlp.accurate import mid_guess
+        from .accurate import mid_guess
         old_mid = src["mid"]
         mid = (np.asarray(old_mid, float).copy() if old_mid is not None and len(src["t"]) == nlp.K
                and np.shape(old_mid) == (nlp.K - 1, n_mid) else mid_guess(x))

@@ -41,9 +41,9 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import InputError
-from .gait import PRESETS, offered_gait_periods, preset_cycle, whole_ratio
-from .scenario import Scenario, scenario_from_dict
+from ..errors import InputError
+from ..schedule.gait import PRESETS, offered_gait_periods, preset_cycle, whole_ratio
+from ..files.scenario import Scenario, scenario_from_dict
 
 SCORES = ("objective", "effort", "fidelity")
 CONVERGED = ("optimal", "acceptable")
@@ -341,7 +341,7 @@ def result_path(out: Path) -> Path:
 
 
 def run(args) -> int:
-    from .scenario import load_scenario, write_json_atomic
+    from ..files.scenario import load_scenario, write_json_atomic
     from .sweep import check_executor_arguments, ctrl_c_stops, progress_bar, runner_from_args
 
     check_executor_arguments(args)

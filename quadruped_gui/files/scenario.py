@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import write_text_atomic
-from .errors import InputError
-from .gait import GaitGrid, Timing
-from .model_fields import model_from_dict, model_to_dict  # noqa: F401  (the file's model object)
+from ..errors import InputError
+from ..schedule.gait import GaitGrid, Timing
+from ..model.fields import model_from_dict, model_to_dict  # noqa: F401  (the file's model object)
 from .solver_settings import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, validate_settings  # noqa: F401  (for other modules)
-from .srbd import Model, euler_zyx_to_quat
+from ..srbd import Model, euler_zyx_to_quat
 
 SCENARIO_FORMAT = "quadruped-gui/scenario@1"
 

@@ -20,8 +20,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from .errors import InputError
-from .srbd import Model
+from ..errors import InputError
+from ..srbd import Model
 
 
 def number_from_text(label: str, text) -> float:

@@ -39,7 +39,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 #: Row fields every candidate function returns (``result`` optionally on top).
 ROW_FIELDS = ("status", "message", "iterations", "objective", "solve_seconds", "max_violation",
@@ -87,10 +87,10 @@ def solve_candidate(task: Task, should_stop: Callable[[], bool] | None = None) -
     """Validate and solve one candidate; the row (``ROW_FIELDS``) of its outcome, with the
     largest constraint violation and the worst RK4 position (m) and rotation (degrees)
     defect per step from ``check``.  Never raises for a bad candidate: ``invalid``."""
-    from .check import check_result
-    from .results import result_to_dict, validate_result
-    from .scenario import scenario_from_dict
-    from .trajopt import SolveOptions, solve
+    from ..verify.check import check_result
+    from ..files.results import result_to_dict, validate_result
+    from ..files.scenario import scenario_from_dict
+    from ..trajopt import SolveOptions, solve
 
     t0 = time.monotonic()
     try:
@@ -247,9 +247,11 @@ def _preload() -> None:
     Under ``_fork_lock``: a child forked while another thread of a (Dask) worker holds an
     import lock would deadlock on that module."""
     with _fork_lock:
-        from . import check, results, trajopt  # noqa: F401
+        from ..verify import check
+        from ..files import results
+        from .. import trajopt  # noqa: F401
         import cyipopt  # noqa: F401
-        from .nlp import kernels
+        from ..nlp import kernels
         kernels.warm_up()  # loaded once per worker (forked children inherit them)
 
 

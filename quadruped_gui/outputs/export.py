@@ -32,9 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .atomic import write_text_atomic
-from .errors import InputError
-from .srbd import FEET, LEGS, N_LEGS, P, Q, V, W, Model, dynamics, quat_conj, quat_exp, quat_log, quat_mul, quat_to_euler_zyx
+from ..files.atomic import write_text_atomic
+from ..errors import InputError
+from ..srbd import (FEET, LEGS, N_LEGS, P, Q, V, W, Model, dynamics, quat_conj, quat_exp, quat_log, quat_mul, quat_to_euler_zyx)
 
 TRANSCRIPTIONS = ("euler", "accurate")
 DEFAULT_RATE = 100.0  # Hz
@@ -52,7 +52,7 @@ def validated(result: dict) -> dict:
     """A result dict with its ``arrays`` (``results.validate_result``), validating if needed."""
     if isinstance(result, dict) and "arrays" in result:
         return result
-    from .results import validate_result
+    from ..files.results import validate_result
     return validate_result(result)
 
 
@@ -178,7 +178,7 @@ def sample_plan(result: dict, times) -> PlanSamples:
 
 def robot_pose_at(result: dict, t: float, ghost: bool = False):
     """The robot to draw at ``t`` s (``scene3d.RobotPose``), by the plan's step rule."""
-    from .scene3d import RobotPose
+    from ..scene.scene3d import RobotPose
 
     s = sample_plan(result, [t])
     return RobotPose(tuple(s.p[0]), tuple(s.q[0]), tuple(map(tuple, s.feet[0])),
@@ -189,7 +189,7 @@ def overlay_state_at(result: dict, t: float, ghost: dict | None = None):
     """What ``scene3d.overlay_scene`` draws at ``t`` s (``scene3d.OverlayState``): this
     plan's CoM, feet, forces and contacts at t, its knots for the swing paths, and
     ``ghost`` (another result) at the same time with its CoM path."""
-    from .scene3d import OverlayState
+    from ..scene.scene3d import OverlayState
 
     result = validated(result)
     s = sample_plan(result, [t])
@@ -259,8 +259,8 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from .atomic import check_output_path
-    from .results import load_result
+    from ..files.atomic import check_output_path
+    from ..files.results import load_result
 
     if not (math.isfinite(args.rate) and args.rate > 0):
         raise InputError(f"--rate: must be a positive number of Hz, got {args.rate:g}")

@@ -10,12 +10,16 @@ import argparse
 import sys
 import time
 
-from . import __version__, animate, export, gait_search, solver_settings, sweep, timeline
-from .check import DEFAULT_TOL, check_result
-from .errors import InputError
-from .results import load_result, save_result
-from .scenario import load_scenario
-from .trajopt import solve, solve_options
+from .. import __version__
+from ..outputs import animate, export, timeline
+from ..studies import gait_search, sweep
+from ..files import solver_settings
+from ..verify.check import DEFAULT_TOL, check_result
+from ..errors import InputError
+from ..gui.arguments import gui_arguments
+from ..files.results import load_result, save_result
+from ..files.scenario import load_scenario
+from ..trajopt import solve, solve_options
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -45,16 +49,9 @@ def _check_arguments(c: argparse.ArgumentParser) -> None:
     c.add_argument("--tol", type=float, default=None, help="largest allowed violation (default 1e-6)")
 
 
-def gui_arguments(g: argparse.ArgumentParser) -> None:
-    """The window's arguments (``quadruped-gui [gui] [SCENARIO] [--worker …]``)."""
-    g.add_argument("scenario", nargs="?", help="a scenario file to open")
-    g.add_argument("--worker", choices=("process", "thread"), default="process",
-                   help="run the solver in a child process (default) or a thread")
-
-
 def _gui(args) -> int:
     # Imported here so that solve and check run where tkinter is missing (headless).
-    from .gui.shell import run
+    from ..app import run
     return run(args)
 
 

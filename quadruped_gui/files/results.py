@@ -15,9 +15,9 @@ import os
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 from .scenario import TRANSCRIPTIONS, Scenario, load_validated, scenario_from_dict, write_json_atomic
-from .srbd import NU, NX, N_LEGS, Model
+from ..srbd import NU, NX, N_LEGS, Model
 
 RESULT_FORMAT = "quadruped-gui/result@1"
 

@@ -53,8 +53,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .errors import InputError
-from .srbd import LEGS, N_LEGS
+from ..errors import InputError
+from ..srbd import LEGS, N_LEGS
 
 TOTAL_TIME_RANGE = (0.5, 20.0)
 CYCLE_PERIOD_RANGE = (0.5, 10.0)

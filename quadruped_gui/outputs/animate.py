@@ -17,11 +17,10 @@ from typing import Sequence
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from .errors import InputError
+from ..errors import InputError
 from .export import overlay_state_at, robot_pose_at, validated
-from .scene3d import (BACKGROUND, DEFAULT_FORCE_SCALE_BW, OVERLAYS, Primitive, View, fitted_view,
-                      force_scale_text, overlay_scene, paint_order, project, robot_scene, static_scene)
-from .srbd import Model
+from ..scene.scene3d import (BACKGROUND, DEFAULT_FORCE_SCALE_BW, OVERLAYS, Primitive, View, fitted_view, force_scale_text, overlay_scene, paint_order, project, robot_scene, static_scene)
+from ..srbd import Model
 
 DEFAULT_FPS = 25.0
 DEFAULT_SIZE = (640, 480)
@@ -156,8 +155,8 @@ def _ranges_for(points: np.ndarray) -> tuple[float, float, float]:
 
 def _body_corners(model: Model, x: np.ndarray) -> np.ndarray:
     """(8K, 3) world corners of the body box at every knot of states ``x`` (K, 25)."""
-    from .scene3d import box_corners
-    from .srbd import quat_to_rot
+    from ..scene.scene3d import box_corners
+    from ..srbd import quat_to_rot
 
     rot = quat_to_rot(x[:, 6:10] / np.linalg.norm(x[:, 6:10], axis=1, keepdims=True))
     return (x[:, None, 0:3] + np.einsum("kij,cj->kci", rot, box_corners(model.body_size))).reshape(-1, 3)
@@ -250,7 +249,7 @@ def _palette(sample: Image.Image) -> Image.Image:
     terrain, overlays) and the rest chosen from ``sample`` (for the smoothed edges)."""
     from PIL import ImageColor
 
-    from . import scene3d
+    from ..scene import scene3d
 
     keys = [*scene3d.LEG_COLOURS.values(), *scene3d.AXIS_COLOURS, scene3d.TERRAIN_FILL, scene3d.TERRAIN_GRID,
             scene3d.BODY_COLOUR, scene3d.GHOST_COLOUR, scene3d.PATH_COLOUR, scene3d.BACKGROUND,
@@ -274,7 +273,7 @@ def write_gif(replay: Replay, path: str | os.PathLike, fps: float = DEFAULT_FPS,
     """Render every frame and write the GIF atomically (looping); returns the frame count.
     ``progress(done, total)`` is called after each frame (from the thread running this);
     when it returns False, ``Cancelled`` is raised and no file is written."""
-    from .atomic import write_atomic
+    from ..files.atomic import write_atomic
 
     times = frame_times(replay.t_final, fps, speed)
     if progress is not None and progress(0, len(times)) is False:
@@ -329,8 +328,8 @@ def parse_overlays(text: str, ghost_given: bool) -> tuple[str, ...]:
 
 
 def run(args) -> int:
-    from .atomic import check_output_path
-    from .results import load_result
+    from ..files.atomic import check_output_path
+    from ..files.results import load_result
     from .timeline import parse_size
 
     check_output_path(args.out, "--out", (".gif",))

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .srbd import FEET, N_LEGS
+from ..srbd import FEET, N_LEGS
 
 
 def swing_spans(contact: np.ndarray) -> list[tuple[int, int, int]]:

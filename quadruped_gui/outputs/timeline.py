@@ -33,10 +33,10 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.transforms import Bbox
 
-from .errors import InputError
+from ..errors import InputError
 from .export import sample_plan, validated
-from .scene3d import AXIS_COLOURS, LEG_COLOURS
-from .srbd import LEGS, N_LEGS
+from ..scene.scene3d import AXIS_COLOURS, LEG_COLOURS
+from ..srbd import LEGS, N_LEGS
 
 STRIPS = {
     "contact": "contact",
@@ -99,7 +99,7 @@ class TimelineData:
             use = np.where(c & (fn > 1e-9), ft / (mu * fn), np.nan)
         slots, slot_time, per_cycle = _slots(d, c)
         if fidelity is None:
-            from .check import step_defects
+            from ..verify.check import step_defects
             fidelity = step_defects(d)
         return cls(t=s.t, p=s.p, v=s.v, euler=s.euler_zyx_deg, tk=tk, fn=fn, friction=use, contact=c,
                    slots=slots, slot_time=slot_time, slots_per_cycle=per_cycle,
@@ -181,7 +181,7 @@ class Timeline:
         needed afterwards (``figure.canvas.draw_idle()``)."""
         strips = self._checked(strips)
         if "fidelity" in strips and self.data.fidelity is None:
-            from .check import step_defects
+            from ..verify.check import step_defects
             self.data.fidelity = step_defects(self.data.result)
         self.strips = strips
         fig = self.figure
@@ -424,7 +424,7 @@ class Timeline:
     def save(self, path: str | os.PathLike, show_cursor: bool = True) -> None:
         """Write the figure (png, svg or pdf by the extension) atomically, with the
         cursor if one is set and ``show_cursor``."""
-        from .atomic import check_output_path, write_atomic
+        from ..files.atomic import check_output_path, write_atomic
 
         fmt = check_output_path(path, "--out", FORMATS)[1:]
         draw_cursor = show_cursor and self._cursor_t is not None
@@ -468,8 +468,8 @@ def parse_size(text: str | None, option: str = "--size") -> tuple[int, int] | No
 
 
 def run(args) -> int:
-    from .atomic import check_output_path
-    from .results import load_result
+    from ..files.atomic import check_output_path
+    from ..files.results import load_result
 
     check_output_path(args.out, "--out", FORMATS)
     strips = tuple(s.strip() for s in args.strips.split(",") if s.strip())

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .errors import InputError
+from ..errors import InputError
 
 HESSIANS = ("exact", "limited-memory")
 TRANSCRIPTIONS = ("euler", "accurate")  # how the dynamics are discretised (see nlp/accurate.py)

@@ -20,12 +20,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import InputError
-from .gait import Timing, offered_cycle_periods, offered_dts, offered_gait_periods
-from .model_fields import check_number, number_from_text
-from .srbd import FEET, P, Q, slerp
-from .swing import swing_arc
-from .trajopt import summary_message
+from ..errors import InputError
+from ..schedule.gait import Timing, offered_cycle_periods, offered_dts, offered_gait_periods
+from ..model.fields import check_number, number_from_text
+from ..srbd import FEET, P, Q, slerp
+from ..schedule.swing import swing_arc
+from ..trajopt import summary_message
 
 SPEEDS = {"very slow": 0.1, "slow": 0.5, "normal": 1.0, "fast": 2.0, "very fast": 5.0}
 

@@ -28,8 +28,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .srbd import LEGS, Model, quat_to_rot
-from .swing import swing_spans
+from ..srbd import LEGS, Model, quat_to_rot
+from ..schedule.swing import swing_spans
 
 log = logging.getLogger(__name__)
 

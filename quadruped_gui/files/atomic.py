@@ -48,7 +48,7 @@ def check_output_path(path: str | os.PathLike, option: str, suffixes: tuple[str,
     """The lower-case suffix of an output path (``".png"``), after checking that it is
     one of ``suffixes`` (any when None) and that its folder exists; else ``InputError``
     naming ``option``."""
-    from .errors import InputError
+    from ..errors import InputError
 
     p = Path(path)
     suffix = p.suffix.lower()

@@ -1,0 +1,1 @@
+"""The robot's numbers beyond the dynamics in ``srbd``: the table of its fields (``fields``)."""

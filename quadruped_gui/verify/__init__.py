@@ -1,0 +1,1 @@
+"""The independent verifier of a result file (``check``): numpy only, nothing else of ours."""
