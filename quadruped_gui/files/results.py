@@ -187,3 +187,21 @@ def _multipliers(m, n: int, k: int) -> dict | None:
 
 def load_result(path: str | os.PathLike) -> dict:
     return load_validated(path, "result file", validate_result)
+
+
+CONVERGED = ("optimal", "acceptable")
+
+
+def result_converged(result: dict) -> bool:
+    return result.get("status") in CONVERGED
+
+
+def outcome_text(result: dict) -> str:
+    """One plain-words sentence (or two) on how a solve ended: the solver's own
+    ``message`` when the result has one, else the solver's sentence for its status."""
+    msg = result.get("message")
+    if isinstance(msg, str) and msg.strip():
+        return msg.strip()
+    return summary_message(result.get("status", "failed"), int(result.get("iterations", 0) or 0),
+                           result.get("solve_seconds"), result.get("violations") or {},
+                           result.get("ipopt_message", ""), result.get("failure"))

@@ -25,7 +25,7 @@ from ..schedule.gait import Timing, offered_cycle_periods, offered_dts, offered_
 from ..model.fields import check_number, number_from_text
 from ..srbd import FEET, P, Q, slerp
 from ..schedule.swing import swing_arc
-from ..trajopt import summary_message
+from ..files.results import CONVERGED, outcome_text, result_converged  # noqa: F401
 
 SPEEDS = {"very slow": 0.1, "slow": 0.5, "normal": 1.0, "fast": 2.0, "very fast": 5.0}
 
@@ -127,24 +127,6 @@ class SolveSession:
                 self.outcome += " The previous trajectory is kept."
             return "rejected"
         raise ValueError(f"unknown worker message {kind!r}")
-
-
-CONVERGED = ("optimal", "acceptable")
-
-
-def result_converged(result: dict) -> bool:
-    return result.get("status") in CONVERGED
-
-
-def outcome_text(result: dict) -> str:
-    """One plain-words sentence (or two) on how a solve ended: the solver's own
-    ``message`` when the result has one, else the solver's sentence for its status."""
-    msg = result.get("message")
-    if isinstance(msg, str) and msg.strip():
-        return msg.strip()
-    return summary_message(result.get("status", "failed"), int(result.get("iterations", 0) or 0),
-                           result.get("solve_seconds"), result.get("violations") or {},
-                           result.get("ipopt_message", ""), result.get("failure"))
 
 
 # --------------------------------------------------------------------------------------

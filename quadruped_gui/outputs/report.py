@@ -91,7 +91,7 @@ def _number(d: dict, key: str):
 def solve_report(result: dict, tol: float = DEFAULT_TOL, check: CheckReport | None = None) -> SolveReport:
     """The report of a result dict (validated or not; ``InputError`` if malformed).
     ``check`` may be passed when already computed (``check.check_result``)."""
-    from ..gui.logic import outcome_text
+    from ..files.results import outcome_text
     from .export import transcription_of
 
     d = validated(result)
