@@ -1,8 +1,8 @@
 """IPOPT's C interface through ctypes: callbacks write straight into IPOPT's buffers.
 
 cyipopt copies every Jacobian and Hessian value into IPOPT's arrays element by element
-(about 1 ms per Jacobian and 0.7 ms per Hessian of the 61-knot examples, with nothing
-computed: BENCHMARKS.md).  Here the callbacks get IPOPT's own arrays as numpy views and
+(about half of the callbacks' time on the examples, with nothing computed:
+docs/decisions/ipopt-binding.md).  Here the callbacks get IPOPT's own arrays as numpy views and
 fill them with one vectorised copy each.  ctypes also releases the GIL while IPOPT
 works, so other Python threads run during factorisations.
 
@@ -12,8 +12,8 @@ IPOPT, MUMPS and BLAS as cyipopt's).  ``available()`` says whether it was found;
 ``QUADRUPED_GUI_CYIPOPT`` is set (to compare the two).
 
 ``QUADRUPED_GUI_IPOPT_LIBRARY`` names another ``libipopt`` (3.14's C interface) to use
-instead, e.g. a build with a newer MUMPS, METIS or HSL: the same NLP spends 1.2 to 1.6
-times less in IPOPT's own work with CasADi's IPOPT build than with the wheel's
+instead, e.g. a build with a newer MUMPS, METIS or HSL: the same NLP spends less time
+in IPOPT's own work with CasADi's IPOPT build than with the wheel's
 (BENCHMARKS.md).  A library that cannot be loaded from there is an error that names the
 variable (``check_library``), never a silent fall-back.
 

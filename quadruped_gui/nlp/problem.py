@@ -44,7 +44,7 @@ class SolveOptions:
     """Solver settings.  ``objective``: "regularised" (default) or "zero" (the seed's).
 
     The regulariser's weights (see ``Regulariser``) were chosen by the benchmark
-    (BENCHMARKS.md): they keep each step of the plan close to an accurate integration
+    (docs/decisions/objective.md): they keep each step of the plan close to an accurate integration
     of its own forces and the body near the start→goal slerp, at little cost in
     iterations.
     """
@@ -397,9 +397,8 @@ class QuadrupedNLP:
         (metres, m/s, rad/s, unit quaternions), and scales the friction rows, linear in
         the forces, with them; nothing else is scaled.  Results, multipliers and IPOPT's
         tolerances on the constraint violation stay in the problem's own units.  ``solve``
-        uses it where ``scaled(options)``: there the examples take 1.2 to 2.4 times fewer
-        iterations than with the forces in newtons (pace 57 → 24, the 180° turn 47 → 20,
-        the 20 s trot 23 → 17; BENCHMARKS.md)."""
+        uses it where ``scaled(options)``: there the examples take far fewer iterations
+        than with the forces in newtons (docs/decisions/force-scaling.md)."""
         x_scaling = np.ones(self.n)
         s = 1.0 / self.model.force_limit
         x_scaling[self.lay.n_x:self.lay.n_xu] = s  # the forces (``Layout.split``)
@@ -512,14 +511,13 @@ def check_linear_solver(name: str) -> None:
     raise InputError(f"linear solver {name!r} is not available: {why}; use 'mumps' (built in)")
 
 
-#: Horizons of more knots than this get the barrier parameter floor (``solve``): on
-#: every benchmark scenario above it (201 to 2001 knots) the floor took fewer or as
-#: many iterations, on the 61-knot examples it was mixed (BENCHMARKS.md).
+#: Horizons of more knots than this get the barrier parameter floor (``solve``):
+#: docs/decisions/barrier-floor.md.
 LONG_HORIZON_KNOTS = 100
 
 #: IPOPT options of a warm start from a previous plan and its multipliers: start at the
 #: given point (pushed inside its bounds by very little) with a small barrier parameter.
-#: Measured in BENCHMARKS.md ("Warm start").
+#: docs/decisions/warm-start-barrier.md.
 WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
                       "warm_start_bound_frac": 1e-9, "warm_start_slack_bound_push": 1e-9,
                       "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9,
@@ -529,10 +527,9 @@ WARM_START_OPTIONS = {"warm_start_init_point": "yes", "warm_start_bound_push": 1
 def scaled(options: SolveOptions) -> bool:
     """Whether ``solve`` has IPOPT solve for the forces in units of their bound
     (``QuadrupedNLP.scaling``): with the exact Hessian and the regularised objective
-    (the defaults).  With the limited-memory Hessian the scaled solves of jump, pace
-    and trot_run stopped at 500 iterations (357 to 453 unscaled), and with the seed's
-    zero objective walk took 28 instead of 12 (BENCHMARKS.md), so those keep IPOPT's
-    own (gradient-based) scaling."""
+    (the defaults).  With the limited-memory Hessian or the seed's zero objective it
+    cost iterations (docs/decisions/force-scaling.md), so those keep IPOPT's own
+    (gradient-based) scaling."""
     return options.hessian == "exact" and options.objective == "regularised"
 
 
@@ -548,44 +545,37 @@ def ipopt_options(options: SolveOptions, n_knots: int, forces_scaled: bool | Non
             "hessian_approximation": options.hessian, "mu_strategy": options.mu_strategy,
             "linear_solver": options.linear_solver,
             # MUMPS's row/column scaling on top of its permuting scaling (IPOPT's default
-            # 77) doubled the iterations on long horizons; the permuting scaling alone is
-            # the fastest on every benchmark problem (BENCHMARKS.md).
+            # 77) cost iterations on long horizons; the permuting scaling alone is the
+            # fastest (docs/decisions/mumps-scaling.md).
             "mumps_scaling": 0}
     if options.transcription == "accurate":
         # IPOPT's adaptive barrier falls back to its monotone mode when progress stalls;
-        # on the accurate problems that fallback cost iterations (pronk 1 m: 36 instead of
-        # 21) and never saved any on the benchmark problems (BENCHMARKS.md).
+        # on the accurate problems that fallback cost iterations and never saved any
+        # (docs/decisions/accurate-ipopt-options.md).
         opts["adaptive_mu_globalization"] = "never-monotone-mode"
         # The accurate rotation step's Hessian is indefinite often enough that IPOPT
-        # refactorised the KKT matrix for an inertia correction in a third of the
-        # iterations (jump: 47 factorisations in 32 iterations).  IPOPT's inertia-free
-        # curvature test (Chiang & Zavala; tolerance in its recommended range) accepts a
-        # direction of positive curvature without them: 684 → 510 factorisations over
-        # the benchmark's accurate solves, jump 26 in 26 iterations (BENCHMARKS.md).
+        # refactorised the KKT matrix for inertia corrections in many iterations.
+        # IPOPT's inertia-free curvature test (Chiang & Zavala; tolerance in its
+        # recommended range) accepts a direction of positive curvature without them
+        # (docs/decisions/accurate-ipopt-options.md).
         opts["neg_curv_test_tol"] = 1e-12
     if options.transcription == "accurate" or n_knots > LONG_HORIZON_KNOTS:
         # The adaptive barrier drove μ to 1e-10 within ten iterations and the iterates
-        # then crept along their bounds with steps of a few per cent (the 20 s trot: 53
-        # accurate, 38 Euler iterations).  A floor of 1e-8 (below IPOPT's own monotone
-        # floor tol/11, so the tolerances are met as before): the 20 s trot in 25 and 23,
-        # the accurate 180° turn in 15 instead of 51.  On the short Euler examples it
-        # was mixed (pace 56 → 60, run 71 → 73), so Euler keeps IPOPT's floor there
-        # (BENCHMARKS.md).
+        # then crept along their bounds with steps of a few per cent.  A floor of 1e-8
+        # (below IPOPT's own monotone floor tol/11, so the tolerances are met as before)
+        # cures it; on the short Euler examples it was mixed, so Euler keeps IPOPT's
+        # floor there (docs/decisions/barrier-floor.md).
         opts["mu_min"] = 1e-8
     if forces_scaled:
         opts["nlp_scaling_method"] = "user-scaling"  # the factors: QuadrupedNLP.scaling, set by solve
     if ((forces_scaled and not options.unit_quaternion_constraint)
             or (options.transcription == "euler" and n_knots > LONG_HORIZON_KNOTS)):
-        # MUMPS's back-solves are a third to a half of IPOPT's linear algebra (the 20 s
-        # trot: 3.8 of 7.4 s), and IPOPT refines every solution of the KKT system at
-        # least once.  Refining only when the residual asks for it (IPOPT's
-        # residual_ratio_max): with the forces scaled, the same or fewer iterations on
-        # all 43 rows of the wider benchmark set (Euler and accurate) and on the
-        # examples, each solve about a tenth faster; on the Euler rows above 100 knots,
-        # scaled or not, the same or fewer (the 4 s bound 92 → 78, medians of 6 starts),
-        # the 20 s trot's back-solves a quarter fewer.  Unscaled short horizons keep
-        # IPOPT's default: there pace took 57 → 69.5; so do the seed's unit-norm rows,
-        # redundant with the exponential step, whose nearly singular KKT systems need
-        # the refinement (walk 105 → 500 iterations without it; BENCHMARKS.md).
+        # MUMPS's back-solves are a large share of IPOPT's linear algebra, and IPOPT
+        # refines every solution of the KKT system at least once.  Refining only when the
+        # residual asks for it (IPOPT's residual_ratio_max) took the same or fewer
+        # iterations in less time with the forces scaled and on long Euler horizons.
+        # Unscaled short horizons keep IPOPT's default, and so do the seed's unit-norm
+        # rows, redundant with the exponential step, whose nearly singular KKT systems
+        # need the refinement (docs/decisions/kkt-refinement.md).
         opts["min_refinement_steps"] = 0
     return opts

@@ -23,8 +23,8 @@ INF = 1e20  # IPOPT's "no bound"
 def pattern(m: int, n: int, kind: str):
     """Row and column indices (each (nnz,), read-only) of an m × n ``"dense"``,
     ``"diag"`` or ``"lower"`` pattern.  Built once per shape: a problem declares a few
-    dozen blocks of a handful of shapes, and building them anew took a fifth to a
-    third of its set-up (``QuadrupedNLP``; BENCHMARKS.md)."""
+    dozen blocks of a handful of shapes, and building them anew was a good share of
+    its set-up (``QuadrupedNLP``; BENCHMARKS.md, "Per-solve overheads")."""
     i, j = _pattern(m, n, kind)
     i, j = np.ravel(i).copy(), np.ravel(j).copy()
     i.flags.writeable = j.flags.writeable = False

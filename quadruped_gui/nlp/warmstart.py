@@ -253,8 +253,7 @@ def lift_weak_forces(u: np.ndarray, contact: np.ndarray, weight: float) -> None:
     """In place on ``u`` (K−1, 12): a leg in contact that pushes with less than 1e-3 m g
     gets ``LIFT_FRACTION`` of its share of the weight.  Such a force sits on its bound
     f_z ≥ 0, where IPOPT's warm start can release it only slowly; after an edit it is
-    better started inside (the walk example: 50 → 27 iterations after a 0.1 m goal
-    move, BENCHMARKS.md)."""
+    better started inside (docs/decisions/warm-start-multipliers.md)."""
     f = u.reshape(len(u), N_LEGS, 3)
     c = np.asarray(contact, bool)[:-1]
     n_c = np.maximum(c.sum(axis=1), 1)
@@ -280,15 +279,11 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     forces lie inside its friction pyramids (``friction_violation`` ≤ ``LIFT_ABOVE``).
     Elsewhere the start is the plan alone, and IPOPT starts its multipliers and barrier
     afresh.  Where rows appeared, went or moved in time (a grid edit, another dt or
-    total time, the other transcription's dynamics rows): after one grid cell IPOPT
-    took 104 iterations over the five examples instead of 149 with the mapped
-    multipliers, after halving dt 123 instead of 186, from an Euler plan onto the
-    accurate transcription 81 instead of 156.  Where the old optimum's forces leave
-    the new friction pyramids (a lower μ), IPOPT's warm start with its barrier at 1e-9
-    was slow to bring them back: μ × 0.7, 99 iterations instead of 174 (trot_run 26
-    instead of 86).  Feet outside smaller kinematic boxes are another matter: there the
-    multipliers helped (leg height × 0.9: 89 against 124 for the plan alone), and they
-    are kept (BENCHMARKS.md, "Warm start: which edits keep the multipliers").
+    total time, the other transcription's dynamics rows), and where the old optimum's
+    forces leave the new friction pyramids (a lower μ, which IPOPT's warm start with
+    its barrier at 1e-9 was slow to bring them back into), the mapped multipliers cost
+    iterations.  Feet outside smaller kinematic boxes are another matter: there the
+    multipliers helped, and they are kept (docs/decisions/warm-start-multipliers.md).
     ``map_multipliers=True`` maps them all the same (``map_rows`` per group by name,
     ``map_bound_multipliers``), for those comparisons."""
     if isinstance(previous, WarmStart):
