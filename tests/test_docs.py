@@ -268,3 +268,30 @@ def test_block_markers():
         block_markers("sh no-run")
     with pytest.raises(ValueError):
         block_markers("sh quick")
+
+
+COMMANDS = ("gui", "solve", "check", "export", "plot", "animate", "sweep", "search")
+
+
+def test_the_command_line_page_names_every_command_and_flag_and_no_other():
+    code = ("import contextlib, io, sys\nfrom quadruped_gui.cli import main\n"
+            f"for c in {COMMANDS!r}:\n"
+            "    out = io.StringIO()\n"
+            "    with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):\n"
+            "        main([c, '--help'])\n"
+            "    print('@@', c, out.getvalue().replace(chr(10), ' '))\n")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=TIMEOUT).stdout
+    page = (ROOT / "docs" / "cli.md").read_text()
+    sections = dict(re.findall(r"^## ([^\n]+)\n(.*?)(?=^## |\Z)", page, re.M | re.S))
+    ours = "\n".join(line for line in page.splitlines() if not line.lstrip().startswith("dask "))
+    documented = set(re.findall(r"--[a-z][\w-]*", ours)) - {"--help", "--version"}
+    for line in out.split("@@ ")[1:]:
+        command, helptext = line.split(" ", 1)
+        flags = set(re.findall(r"(?<![\w-])--[a-z][\w-]*", helptext)) - {"--help"}
+        where = sections.get(command, "") + sections.get("export, plot, animate", "")
+        assert command in sections or command in ("export", "plot", "animate"), f"docs/cli.md: no section {command}"
+        missing = sorted(f for f in flags if f not in where)
+        assert not missing, f"docs/cli.md, {command}: flags not described: {missing}"
+        documented -= flags
+    assert not documented, f"docs/cli.md names flags no command has: {sorted(documented)}"
