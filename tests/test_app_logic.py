@@ -117,31 +117,36 @@ def test_parse_number():
 
 
 def make_traj():
+    """Three knots (0.5 s apart) that keep the Euler step rule: x 0 → 1 → 3 m at 2 then
+    4 m/s, yaw 0 → 90° at π rad/s then still, LF's foot 0 → 1 → 2 m."""
     t = np.array([0.0, 0.5, 1.0])
     x = np.zeros((3, 25))
     x[:, 0] = [0.0, 1.0, 3.0]
+    x[:, 3] = [2.0, 4.0, 0.0]
     x[:, 2] = 0.42
     x[:, 6:10] = [euler_zyx_to_quat([0, 0, 0]), euler_zyx_to_quat([90, 0, 0]),
                   euler_zyx_to_quat([90, 0, 0])]
+    x[0, 12] = np.pi
     x[:, 13] = [0.0, 1.0, 2.0]
     contact = np.array([[1, 1, 1, 1], [0, 1, 1, 0], [1, 1, 1, 1]], bool)
     return Trajectory(t, x, contact)
 
 
-def test_trajectory_sampling_interpolates():
+def test_trajectory_sampling_follows_the_step_rule():
     tr = make_traj()
     assert tr.duration == 1.0
     pos, quat, feet, contact = tr.sample(0.25)
     assert pos[0] == pytest.approx(0.5) and feet[0, 0] == pytest.approx(0.5)
     assert quat_angle(quat, euler_zyx_to_quat([45, 0, 0])) == pytest.approx(0.0, abs=1e-9)
-    assert list(contact) == [False, True, True, False]  # LF and RH lift off over this interval
+    assert tr.sample(0.75)[0][0] == pytest.approx(1.0 + 0.25 * 4.0)
     assert tr.sample(0.75)[2][0, 0] == pytest.approx(1.5)
-    assert not tr.sample(0.6)[3][0]
-    # Lift-off (LF in contact at knot 0, not at knot 1) and touch-down (back at knot 2):
-    # between the knots the foot is in the air, so it is not shown in contact.
-    assert tr.sample(0.0)[3][0] and not tr.sample(0.1)[3][0] and not tr.sample(0.25)[3][0]
-    assert not tr.sample(0.9)[3][0] and tr.sample(1.0)[3][0]
-    assert tr.sample(0.25)[3][1] and tr.sample(0.25)[3][2]  # LH, RF stay in contact
+    # Contacts are the knot's at a knot and the step's between knots: LF pushes through
+    # the step after its last contact knot (its force acts over [t_0, t_1)) and is in
+    # the air through the step before it touches down again.
+    assert list(contact) == [True] * 4
+    assert tr.sample(0.0)[3][0] and tr.sample(0.49)[3][0] and not tr.sample(0.5)[3][0]
+    assert not tr.sample(0.6)[3][0] and not tr.sample(0.99)[3][0] and tr.sample(1.0)[3][0]
+    assert list(tr.sample(0.75)[3]) == [False, True, True, False]
     assert tr.sample(5.0)[0][0] == pytest.approx(3.0) and tr.sample(5.0)[3].all()
     assert tr.sample(-1)[0][0] == 0.0
     assert tr.com_path().shape == (3, 3)

@@ -10,6 +10,7 @@ import pytest
 from builders import EXAMPLES, ROOT
 from plans import raw, stepped_plan
 from quadruped_gui.outputs import export
+from quadruped_gui.scene import sampler
 from quadruped_gui import srbd
 from quadruped_gui.files.atomic import write_atomic
 from quadruped_gui.cli import main
@@ -68,16 +69,16 @@ def test_knot_rows_equal_the_knots_states_forces_and_contacts(plan, tmp_path):
         np.testing.assert_allclose(row[1:11], x[k, 0:10], rtol=0, atol=1e-9)
         np.testing.assert_allclose(row[14:17], x[k, 10:13], rtol=0, atol=1e-9)
         np.testing.assert_allclose(row[17:29], x[k, 13:25], rtol=0, atol=1e-9)
-        kk = min(k, K - 2)  # the final knot takes the last interval's force and contacts
+        kk = min(k, K - 2)  # the final knot takes the last interval's forces, its own contacts
         np.testing.assert_allclose(row[29:41], u[kk], rtol=0, atol=1e-9)
-        np.testing.assert_array_equal(row[41:45], contact[kk].astype(float))
+        np.testing.assert_array_equal(row[41:45], contact[k].astype(float))
         ypr = srbd.quat_to_euler_zyx(x[k, 6:10])
         np.testing.assert_allclose((row[11:14] - ypr + 180.0) % 360.0 - 180.0, 0.0, atol=1e-9)
 
 
 def test_samples_at_knot_times_are_the_knots_bit_for_bit(plan):
     a = plan["arrays"]
-    s = export.sample_plan(plan, a["t"])
+    s = sampler.sample_plan(plan, a["t"])
     np.testing.assert_array_equal(s.p, a["x"][:, 0:3])
     np.testing.assert_array_equal(s.q, a["x"][:, 6:10])
     np.testing.assert_array_equal(s.feet.reshape(-1, 12), a["x"][:, 13:25])
@@ -88,7 +89,7 @@ def test_between_knots_the_euler_step_rule_at_the_fraction_of_the_step(plan):
     a = plan["arrays"]
     x, u = a["x"], a["u"]
     k, tau = 7, 0.0173
-    s = export.sample_plan(plan, [a["t"][k] + tau])
+    s = sampler.sample_plan(plan, [a["t"][k] + tau])
     acc = u[k].reshape(4, 3).sum(axis=0) / plan["model"]["mass"] - np.array([0, 0, plan["model"]["gravity"]])
     np.testing.assert_allclose(s.p[0], x[k, 0:3] + tau * x[k, 3:6], atol=1e-12)
     np.testing.assert_allclose(s.v[0], x[k, 3:6] + tau * acc, atol=1e-12)
@@ -113,7 +114,7 @@ def test_interpolation_stays_on_the_plan(transcription):
     np.testing.assert_array_equal(table[:, 41:45], contact[iv].astype(float))
     # The sample approaches the next knot's state from inside the step (continuity).
     ends = tk[1:] - 1e-9
-    s = export.sample_plan(d, ends)
+    s = sampler.sample_plan(d, ends)
     np.testing.assert_allclose(s.p, x[1:, 0:3], atol=1e-8)
     np.testing.assert_allclose(s.v, x[1:, 3:6], atol=1e-7)
     np.testing.assert_allclose(s.w, x[1:, 10:13], atol=1e-7)
@@ -127,16 +128,16 @@ def test_accurate_transcription_uses_the_exact_translation():
     x, u = a["x"], a["u"]
     k, tau = 4, 0.031
     acc = u[k].reshape(4, 3).sum(axis=0) / d["model"]["mass"] - np.array([0, 0, d["model"]["gravity"]])
-    s = export.sample_plan(d, [a["t"][k] + tau])
+    s = sampler.sample_plan(d, [a["t"][k] + tau])
     np.testing.assert_allclose(s.p[0], x[k, 0:3] + tau * x[k, 3:6] + 0.5 * tau * tau * acc, atol=1e-12)
     # The same times read as Euler would leave the ½ a τ² out.
-    e = export.sample_plan({**d, "transcription": "euler"}, [a["t"][k] + tau])
+    e = sampler.sample_plan({**d, "transcription": "euler"}, [a["t"][k] + tau])
     assert np.abs(e.p[0] - s.p[0]).max() > 1e-4
 
 
 def test_unknown_transcription_is_refused(plan):
     with pytest.raises(InputError, match="transcription"):
-        export.sample_plan({**plan, "transcription": "rk4"}, [0.0])
+        sampler.sample_plan({**plan, "transcription": "rk4"}, [0.0])
 
 
 def test_yaw_is_unwrapped_through_180_degrees():
@@ -241,32 +242,32 @@ def test_export_of_a_real_solve_matches_its_knots(tmp_path):
     np.testing.assert_allclose(np.linalg.norm(table[:, 7:11], axis=1), 1.0, atol=1e-9)
     # Continuous up to the solver's dynamics tolerance.
     from quadruped_gui.files.results import validate_result
-    s = export.sample_plan(validate_result(d), np.array(d["t"][1:]) - 1e-9)
+    s = sampler.sample_plan(validate_result(d), np.array(d["t"][1:]) - 1e-9)
     np.testing.assert_allclose(s.p, x[1:, 0:3], atol=1e-6)
 
 
 def test_overlay_state_and_robot_pose_follow_the_samples(plan):
     t = 0.33
-    s = export.sample_plan(plan, [t])
-    pose = export.robot_pose_at(plan, t)
+    s = sampler.sample_plan(plan, [t])
+    pose = sampler.robot_pose_at(plan, t)
     np.testing.assert_array_equal(pose.position, s.p[0])
     np.testing.assert_array_equal(pose.quat, s.q[0])
     assert pose.contact == tuple(bool(c) for c in s.contact[0]) and not pose.ghost
     other = stepped_plan(w0=(0.0, 0.0, -0.4))
-    st = export.overlay_state_at(plan, t, ghost=other)
+    st = sampler.overlay_state_at(plan, t, ghost=other)
     np.testing.assert_array_equal(st.forces, s.forces[0])
     np.testing.assert_array_equal(st.feet, s.feet[0])
     assert st.ghost.ghost and st.ghost.contact is None
-    np.testing.assert_array_equal(st.ghost.position, export.sample_plan(other, [t]).p[0])
+    np.testing.assert_array_equal(st.ghost.position, sampler.sample_plan(other, [t]).p[0])
     np.testing.assert_array_equal(st.ghost_path, other["arrays"]["x"][:, 0:3])
-    assert export.overlay_state_at(plan, t).ghost is None
+    assert sampler.overlay_state_at(plan, t).ghost is None
 
 
 def test_accurate_sample_at_mid_step_is_the_plans_midpoint():
     d = stepped_plan("accurate")
     a = d["arrays"]
     h = a["t"][1] - a["t"][0]
-    s = export.sample_plan(d, a["t"][:-1] + 0.5 * h)
+    s = sampler.sample_plan(d, a["t"][:-1] + 0.5 * h)
     mid = a["mid"]
     np.testing.assert_allclose(np.abs(np.einsum("ij,ij->i", s.q, mid[:, 0:4])), 1.0, atol=1e-12)
     np.testing.assert_allclose(s.w, mid[:, 4:7], atol=1e-12)
@@ -276,11 +277,11 @@ def test_the_step_rule_constants_are_kept_only_while_the_plan_is_the_same():
     d = stepped_plan()
     a = d["arrays"]
     t = [0.512]
-    before = export.sample_plan(d, t).v.copy()
-    assert export.sample_plan(d, t).v == pytest.approx(before)  # from the kept constants
+    before = sampler.sample_plan(d, t).v.copy()
+    assert sampler.sample_plan(d, t).v == pytest.approx(before)  # from the kept constants
     u = a["u"].copy()
     u[:, 2::3] *= 1.5  # other forces: another acceleration in every step
     a["u"] = u
-    after = export.sample_plan(d, t).v
+    after = sampler.sample_plan(d, t).v
     assert not np.allclose(after, before)
-    assert after == pytest.approx(export.sample_plan(dict(d, arrays=dict(a, _step_rates=None)), t).v)
+    assert after == pytest.approx(sampler.sample_plan(dict(d, arrays=dict(a, _step_rates=None)), t).v)

@@ -11,6 +11,7 @@ from builders import ROOT
 from plans import raw, stepped_plan
 from quadruped_gui.verify import check
 from quadruped_gui.outputs import export
+from quadruped_gui.scene import sampler
 from quadruped_gui.cli import main
 from quadruped_gui.errors import InputError
 from quadruped_gui.scene.scene3d import LEG_COLOURS
@@ -92,7 +93,7 @@ def test_values_under_the_pointer_are_the_plans(timeline, plan):
                 assert v["friction_use"][leg] == pytest.approx(max(abs(u[k, i, 0]), abs(u[k, i, 1])) / (mu * u[k, i, 2]))
             else:
                 assert v["friction_use"][leg] is None
-        s = export.sample_plan(plan, [t])
+        s = sampler.sample_plan(plan, [t])
         assert v["height_m"] == s.p[0, 2]
         assert (v["yaw_deg"], v["pitch_deg"], v["roll_deg"]) == tuple(s.euler_zyx_deg[0])
         assert v["speed_m_s"] == pytest.approx(np.linalg.norm(s.v[0]))

@@ -23,8 +23,8 @@ import numpy as np
 from ..errors import InputError
 from ..schedule.gait import Timing, offered_cycle_periods, offered_dts, offered_gait_periods
 from ..model.fields import check_number, number_from_text
-from ..srbd import FEET, P, Q, slerp
-from ..schedule.swing import swing_arc
+from ..scene.sampler import PlanSamples, sample_knots, sample_plan, swing_height_of, validated
+from ..srbd import P
 from ..files.results import CONVERGED, outcome_text, result_converged  # noqa: F401
 
 SPEEDS = {"very slow": 0.1, "slow": 0.5, "normal": 1.0, "fast": 2.0, "very fast": 5.0}
@@ -148,17 +148,6 @@ def fmt(x: float) -> str:
 # Trajectories and replay.
 
 
-def swing_height_of(result: dict | None) -> float:
-    """The swing height (m) a result was solved with: its resolved ``model`` or its
-    scenario's model; 0 when it says none."""
-    if not isinstance(result, dict):
-        return 0.0
-    for model in (result.get("model"), (result.get("scenario") or {}).get("model")):
-        if isinstance(model, dict) and isinstance(model.get("swing_height"), (int, float)):
-            return float(model["swing_height"])
-    return 0.0
-
-
 class Trajectory:
     """A solved motion to replay: knot times ``t`` (K,) s, states ``x`` (K, 25), contacts
     ``contact`` (K, 4) bool, from a result dict (``"quadruped-gui/result@1"``)."""
@@ -176,6 +165,7 @@ class Trajectory:
         #: Feet between knots along smooth arcs (``swing.swing_arc``) when the plan was
         #: solved with a swing height; else straight lines.
         self.swing_arcs = swing_height_of(result) > 0.0
+        self._plan = None  # the result validated, or False when it is not a full result
 
     @classmethod
     def from_result(cls, result: dict) -> "Trajectory":
@@ -190,32 +180,25 @@ class Trajectory:
     def duration(self) -> float:
         return float(self.t[-1] - self.t[0])
 
+    def samples(self, times) -> PlanSamples:
+        """The plan at ``times`` (s, clamped) by ``scene.sampler``: a full result by its
+        own step rule (``sample_plan``, the samples the overlays, timeline, CSV and GIF
+        use), knots alone by the Euler rule (``sample_knots``)."""
+        if self._plan is None:
+            try:
+                self._plan = validated(self.result)
+            except Exception:  # InputError, or a malformed dict: the knots are what there is
+                self._plan = False
+        if self._plan is not False:
+            return sample_plan(self._plan, times)
+        return sample_knots(self.t, self.x, self.contact, times, self.swing_arcs)
+
     def sample(self, time_s: float):
         """State at ``time_s`` (clamped): position (3,), quat (4,), feet (4, 3) world, and
-        contacts (4,): at a knot, that knot's; between two knots, a foot is in contact
-        only when it is at both (at lift-off and touch-down it is in the air in between).
-        Positions are interpolated linearly, the orientation by slerp, the feet linearly
-        or, when the plan has a swing height (``swing_arcs``), along ``swing.swing_arc``."""
-        t = self.t
-        time_s = min(max(float(time_s), t[0]), t[-1])
-        k = int(np.searchsorted(t, time_s, side="right") - 1)
-        k = min(max(k, 0), len(t) - 2)
-        a = (time_s - t[k]) / (t[k + 1] - t[k])
-        x0, x1 = self.x[k], self.x[k + 1]
-        pos = (1 - a) * x0[P] + a * x1[P]
-        q0, q1 = x0[Q], x1[Q]
-        quat = slerp(q0 / np.linalg.norm(q0), q1 / np.linalg.norm(q1), np.array([a]))[0]
-        if self.swing_arcs:
-            feet = swing_arc(self, time_s)
-        else:
-            feet = ((1 - a) * x0[FEET] + a * x1[FEET]).reshape(4, 3)
-        if a <= 1e-9:
-            contact = self.contact[k]
-        elif a >= 1.0 - 1e-9:
-            contact = self.contact[k + 1]
-        else:  # a foot lifting off or touching down is in the air between the knots
-            contact = self.contact[k] & self.contact[k + 1]
-        return pos, quat, feet, contact
+        contacts (4,), from ``samples``: at a knot, that knot's; between knots, those of
+        the step (the legs that push through it)."""
+        s = self.samples([time_s])
+        return s.p[0], s.q[0], s.feet[0], s.contact[0]
 
     def com_path(self) -> np.ndarray:
         return self.x[:, P].copy()

@@ -21,7 +21,7 @@ from .logic import parse_number
 from ..canvas3d import AXIS_RANGE, PRESETS, Canvas3D
 from ..errors import InputError
 from ..files.scenario import Pose
-from ..outputs.export import overlay_state_at
+from ..scene.sampler import overlay_state_at
 from ..scene.scene3d import DEFAULT_FORCE_SCALE_BW, OVERLAYS, RobotPose, force_scale_text
 from ..srbd import Model
 from .background import plan_validated

@@ -12,15 +12,17 @@ import math
 import os
 from dataclasses import replace
 from functools import lru_cache
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
-from PIL import Image, ImageDraw, ImageFont
 
 from ..errors import InputError
-from .export import overlay_state_at, robot_pose_at, validated
+from ..scene.sampler import overlay_state_at, robot_pose_at, validated
 from ..scene.scene3d import (BACKGROUND, DEFAULT_FORCE_SCALE_BW, OVERLAYS, Primitive, View, fitted_view, force_scale_text, overlay_scene, paint_order, project, robot_scene, static_scene)
 from ..srbd import Model
+
+if TYPE_CHECKING:  # PIL is loaded where a frame is drawn, not by importing this module
+    from PIL import Image, ImageDraw
 
 DEFAULT_FPS = 25.0
 DEFAULT_SIZE = (640, 480)
@@ -34,6 +36,8 @@ _ARROW = (8.0, 10.0, 3.0)  # Tk's default arrowshape: d1, d2, d3 px
 
 @lru_cache(maxsize=16)
 def _font(size: int, bold: bool = False):
+    from PIL import ImageFont
+
     try:
         from matplotlib import font_manager
         path = font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans",
@@ -105,6 +109,8 @@ def render_frame(points: np.ndarray, prims: Sequence[Primitive], view: View, siz
                  supersample: int = SUPERSAMPLE, background: str = BACKGROUND) -> Image.Image:
     """The scene (``points`` (N, 3) world m, ``prims`` indexing them) seen through
     ``view`` on a picture of ``size`` (width, height) px, RGB."""
+    from PIL import Image, ImageDraw
+
     w, h = size
     ss = max(1, int(supersample))
     img = Image.new("RGB", (w * ss, h * ss), background)
@@ -217,6 +223,8 @@ class Replay:
 
     def frame(self, t: float) -> Image.Image:
         """The picture at ``t`` s, with the time stamped on it."""
+        from PIL import ImageDraw
+
         pts, prims = self.scene_at(t)
         img = render_frame(pts, prims, self.view, self.size)
         draw = ImageDraw.Draw(img)
@@ -247,7 +255,7 @@ def frame_times(t_final: float, fps: float, speed: float) -> np.ndarray:
 def _palette(sample: Image.Image) -> Image.Image:
     """A P-mode image whose palette holds the scene's own colours exactly (legs, body,
     terrain, overlays) and the rest chosen from ``sample`` (for the smoothed edges)."""
-    from PIL import ImageColor
+    from PIL import Image, ImageColor
 
     from ..scene import scene3d
 
@@ -273,6 +281,8 @@ def write_gif(replay: Replay, path: str | os.PathLike, fps: float = DEFAULT_FPS,
     """Render every frame and write the GIF atomically (looping); returns the frame count.
     ``progress(done, total)`` is called after each frame (from the thread running this);
     when it returns False, ``Cancelled`` is raised and no file is written."""
+    from PIL import Image
+
     from ..files.atomic import write_atomic
 
     times = frame_times(replay.t_final, fps, speed)

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..verify.check import DEFAULT_TOL, CheckReport, check_result
-from .export import validated
+from ..scene.sampler import transcription_of, validated
 
 CONVERGED = ("optimal", "acceptable")
 NOT_CONVERGED_MARK = "DID NOT CONVERGE"
@@ -92,7 +92,6 @@ def solve_report(result: dict, tol: float = DEFAULT_TOL, check: CheckReport | No
     """The report of a result dict (validated or not; ``InputError`` if malformed).
     ``check`` may be passed when already computed (``check.check_result``)."""
     from ..files.results import outcome_text
-    from .export import transcription_of
 
     d = validated(result)
     rep = check if check is not None else check_result(d, tol=tol)

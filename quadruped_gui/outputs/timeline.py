@@ -27,16 +27,17 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
-from matplotlib.figure import Figure
-from matplotlib.transforms import Bbox
 
 from ..errors import InputError
-from .export import sample_plan, validated
+from ..scene.sampler import sample_plan, validated
 from ..scene.scene3d import AXIS_COLOURS, LEG_COLOURS
 from ..srbd import LEGS, N_LEGS
+
+if TYPE_CHECKING:  # matplotlib is loaded where a timeline is drawn, not by importing this module
+    from matplotlib.figure import Figure
 
 STRIPS = {
     "contact": "contact",
@@ -143,6 +144,7 @@ class Timeline:
         self.data = data
         if figure is None:
             from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
             w, h = size_px or (1000, int(90 + 130 * len(strips)))
             figure = Figure(figsize=(w / dpi, h / dpi), dpi=dpi)
             FigureCanvasAgg(figure)
@@ -364,6 +366,8 @@ class Timeline:
         self._cursor_px = new
         if not xs:
             return
+        from matplotlib.transforms import Bbox
+
         fb = self.figure.bbox
         pad = 4.0
         canvas.blit(Bbox([[max(fb.x0, min(xs) - pad), fb.y0], [min(fb.x1, max(xs) + pad), fb.y1]]))
@@ -386,7 +390,7 @@ class Timeline:
         """What the strips show at ``t`` s: ``t``, ``step``; per leg dicts ``contact``,
         ``normal_force_N``, ``friction_use`` (None out of contact); ``height_m``,
         ``roll_deg``, ``pitch_deg``, ``yaw_deg``, ``speed_m_s`` (the plan sampled at t by
-        its step rule, ``export.sample_plan``); and, when known, the step's
+        its step rule, ``sampler.sample_plan``); and, when known, the step's
         ``position_defect_m`` and ``rotation_defect_deg``."""
         d = self.data
         t = float(np.clip(t, d.tk[0], d.tk[-1]))

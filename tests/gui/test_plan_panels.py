@@ -436,7 +436,7 @@ def test_the_plan_check_runs_in_another_process_and_gives_the_cli_figures(app):
     import os
 
     from quadruped_gui.verify.check import check_result
-    from quadruped_gui.outputs.export import validated
+    from quadruped_gui.scene.sampler import validated
     from quadruped_gui.gui import background
 
     assert background._CHECKER.call(os.getpid) != os.getpid()
