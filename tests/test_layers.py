@@ -126,6 +126,13 @@ FORBIDDEN = [
     ("import quadruped_gui.gui.document", NLP | {"quadruped_gui.studies"}),
     ("import quadruped_gui.gait_grid", NLP | {"quadruped_gui.studies"}),
     ("import quadruped_gui.scene.scene3d", DISPLAY | NLP),
+    # the plan's outputs load their drawing libraries where they draw, the sampler none
+    ("import quadruped_gui.scene.sampler", DISPLAY | NLP),
+    ("import quadruped_gui.outputs.export", DISPLAY | NLP),
+    ("import quadruped_gui.outputs.timeline", DISPLAY | NLP),
+    ("import quadruped_gui.outputs.animate", DISPLAY | NLP),
+    # the command line imports a command's module when that command runs
+    ("import quadruped_gui.cli", DISPLAY | NLP | {"numpy", "quadruped_gui.outputs", "quadruped_gui.studies"}),
 ]
 
 

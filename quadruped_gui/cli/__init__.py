@@ -7,19 +7,12 @@ tolerance), 1 not converged / infeasible / cancelled / violated, 2 bad input.
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import time
 
 from .. import __version__
-from ..outputs import animate, export, timeline
-from ..studies import gait_search, sweep
-from ..files import solver_settings
-from ..verify.check import DEFAULT_TOL, check_result
 from ..errors import InputError
-from ..gui.arguments import gui_arguments
-from ..files.results import load_result, save_result
-from ..files.scenario import load_scenario
-from ..trajopt import solve, solve_options
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -32,6 +25,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _solve_arguments(s: argparse.ArgumentParser) -> None:
+    from ..files import solver_settings
+
     s.add_argument("scenario", help="scenario file (quadruped-gui/scenario@1)")
     s.add_argument("--out", help="write the result file here")
     solver_settings.add_arguments(s)  # --hessian, --max-iter, … (one per solver setting)
@@ -56,34 +51,53 @@ def _gui(args) -> int:
 
 
 def _commands() -> dict:
-    """name -> (help, add_arguments(parser), run(args) -> exit code). A new command is
+    """name -> (help, add_arguments, run): the two are ``"module:function"`` names, the
+    module relative to the package, imported only when that command runs (so that
+    ``--help`` and each command load only what they use).  ``add_arguments(parser)``
+    adds the command's arguments, ``run(args)`` returns the exit code.  A new command is
     one entry here; its code lives in its own module."""
     return {
-        "solve": ("solve a scenario file", _solve_arguments, _solve),
-        "check": ("re-evaluate a result file's constraints and fidelity", _check_arguments, _check),
-        "gui": ("open the application window (the default)", gui_arguments, _gui),
-        "export": ("write a result's plan as CSV, sampled in time", export.add_arguments, export.run),
+        "solve": ("solve a scenario file", "cli:_solve_arguments", "cli:_solve"),
+        "check": ("re-evaluate a result file's constraints and fidelity", "cli:_check_arguments", "cli:_check"),
+        "gui": ("open the application window (the default)", "gui.arguments:gui_arguments", "cli:_gui"),
+        "export": ("write a result's plan as CSV, sampled in time", "outputs.export:add_arguments",
+                   "outputs.export:run"),
         "plot": ("draw a result's timeline (forces, friction, angles, fidelity) to png/svg/pdf",
-                 timeline.add_arguments, timeline.run),
+                 "outputs.timeline:add_arguments", "outputs.timeline:run"),
         "animate": ("render a result's replay to an animated GIF, no display needed",
-                    animate.add_arguments, animate.run),
+                    "outputs.animate:add_arguments", "outputs.animate:run"),
         "sweep": ("solve every candidate of a study file, locally or on a Dask cluster",
-                  sweep.add_arguments, sweep.run),
+                  "studies.sweep:add_arguments", "studies.sweep:run"),
         "search": ("search the gait (move type per cycle, gait period) for the best plan",
-                   gait_search.add_arguments, gait_search.run),
+                   "studies.gait_search:add_arguments", "studies.gait_search:run"),
     }
 
 
-def _parser(commands: dict) -> argparse.ArgumentParser:
+def _load(name: str):
+    """The function named ``"module:function"`` (module relative to the package)."""
+    module, function = name.split(":")
+    return getattr(importlib.import_module(f"{__package__.rpartition('.')[0]}.{module}"), function)
+
+
+def _parser(commands: dict, chosen: str | None) -> argparse.ArgumentParser:
+    """The parser: every command with its help line, and the arguments of ``chosen``
+    only (the others' modules are not imported)."""
     p = _Parser(prog="quadruped-gui", description="Design, optimise and replay quadruped motions.")
     p.add_argument("--version", action="version", version=f"quadruped-gui {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
     for name, (help_, add_arguments, _run) in commands.items():
-        add_arguments(sub.add_parser(name, help=help_))
+        parser = sub.add_parser(name, help=help_)
+        if name == chosen:
+            _load(add_arguments)(parser)
     return p
 
 
 def _solve(args) -> int:
+    from ..files import solver_settings
+    from ..files.results import load_result, save_result
+    from ..files.scenario import load_scenario
+    from ..trajopt import solve, solve_options
+
     scenario = load_scenario(args.scenario)
     settings = solver_settings.settings_from_arguments(args, scenario.extra.get("solver"))
     options = solve_options(settings, objective=args.objective)
@@ -124,6 +138,9 @@ def _solve(args) -> int:
 
 
 def _check(args) -> int:
+    from ..files.results import load_result
+    from ..verify.check import DEFAULT_TOL, check_result
+
     d = load_result(args.result)
     tol = DEFAULT_TOL if args.tol is None else args.tol
     if not tol > 0:
@@ -141,9 +158,9 @@ def main(argv: list[str] | None = None) -> int:
     commands = _commands()
     if not argv or (argv[0] not in commands and argv[0] not in ("-h", "--help", "--version")):
         argv = ["gui", *argv]  # no command: the window, with the window's arguments
-    args = _parser(commands).parse_args(argv)
+    args = _parser(commands, argv[0] if argv[0] in commands else None).parse_args(argv)
     try:
-        return commands[args.command][2](args)
+        return _load(commands[args.command][2])(args)
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
