@@ -119,7 +119,12 @@ def step_rates(result: dict) -> dict:
     rel = quat_mul(quat_conj(q0), q1)
     rel *= np.where(rel[:, :1] < 0.0, -1.0, 1.0)  # the shorter way round
     wbar = 2.0 * quat_log(rel) / h[:, None]
-    return {"a": rate[:, V], "wdot": rate[:, W], "wbar": wbar, "h": h}
+    return {"a": rate[:, V], "wdot": rate[:, W], "wbar": wbar, "h": h, "knot_euler": _knot_euler(x)}
+
+
+def _knot_euler(x: np.ndarray) -> np.ndarray:
+    """The knots' ZYX Euler angles (K, 3) deg, unwrapped along the knots."""
+    return np.unwrap(quat_to_euler_zyx(x[:, Q]), period=360.0, axis=0)
 
 
 def _step_rates_of(result: dict) -> dict:
@@ -165,7 +170,7 @@ def _sample(tk, x, contact, times, tr, u, mid, r, swing_arcs) -> PlanSamples:
     tau = np.where(on_knot, 0.0, tau)
     iv = np.minimum(k, K - 2)  # the step each sample is in (the final knot: the last one)
     nxt = np.minimum(k + 1, K - 1)
-    h = np.diff(tk)
+    h = np.diff(tk) if r is None else r["h"]
     ta = tau[:, None]
     xk = x[k]
     v = w = forces = None
@@ -198,7 +203,7 @@ def _sample(tk, x, contact, times, tr, u, mid, r, swing_arcs) -> PlanSamples:
     if v is not None:
         v[kn], w[kn] = x[k[kn], V], x[k[kn], W]
     # Euler angles, unwrapped along the knots, then each sample by whole turns next to its step's start.
-    knot_euler = np.unwrap(quat_to_euler_zyx(x[:, Q]), period=360.0, axis=0)
+    knot_euler = _knot_euler(x) if r is None else r["knot_euler"]
     euler = _unwrap_like(quat_to_euler_zyx(q), knot_euler[k])
     return PlanSamples(t=times, p=p, v=v, q=q, w=w, feet=feet.reshape(-1, N_LEGS, 3), forces=forces,
                        contact=contact[k].copy(), euler_zyx_deg=euler, interval=iv, knot=np.where(on_knot, k, -1))
