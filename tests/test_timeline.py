@@ -10,7 +10,6 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from builders import ROOT
 from plans import raw, stepped_plan
 from quadruped_gui.verify import check
-from quadruped_gui.outputs import export
 from quadruped_gui.scene import sampler
 from quadruped_gui.cli import main
 from quadruped_gui.errors import InputError
