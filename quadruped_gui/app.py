@@ -35,6 +35,7 @@ from .gui.worker import make_solver
 from .gui.background import warm_up_checker
 from .gui.document import Document
 from .gui.export_menu import ExportActions
+from .gui.keys import WindowKeys, bind_select_all
 from .gui.failure_mark import FailureMark
 from .gait_grid import GridPanel
 from .gui.model_form import ModelForm
@@ -56,10 +57,10 @@ RESULT_FILETYPES = [("Result files", "*.result.json"), ("JSON files", "*.json"),
 TICK_MS = 250  # lets Python run signal handlers (SIGTERM) while Tk waits for events
 MIN_SIZE = (1024, 612)  # the window's inside; with the menu bar about 1024 × 640
 
-KEYS = (
+KEYS = (  # what Help › Keys lists: each entry's keys are bound in App._bind_keys
     ("F5", "START: solve the scenario as it stands"),
     ("Esc", "Cancel the solve"),
-    ("Space", "play / pause the replay"),
+    ("Space", "play / pause the replay (a button reached with Tab: press it)"),
     ("← / →", "one step of the plan back / forward"),
     ("Home / End", "the plan's start / end"),
     ("Ctrl+Z", "undo the last edit"),
@@ -68,6 +69,12 @@ KEYS = (
     ("Ctrl+S / Ctrl+Shift+S", "save / save as"),
     ("Ctrl+R", "save the result"),
     ("Ctrl+Q", "quit"),
+    ("F1", "this list"),
+)
+FIELD_KEYS = (  # what the fields and Tab do (Tk's own bindings and keys.bind_select_all)
+    ("Return", "in a field: apply the value typed"),
+    ("Ctrl+A", "in a field: select all (typing then replaces it)"),
+    ("Tab / Shift+Tab", "move the keyboard focus to the next / previous control"),
 )
 MOUSE = (
     ("3D view: left drag", "rotate about the world z axis and the screen's horizontal"),
@@ -235,37 +242,37 @@ class App:
         self.root.configure(menu=bar)
         self.menubar = bar
 
-    def _bind_keys(self) -> None:
-        r = self.root
-        r.bind_all("<Control-n>", lambda e: self.new_scenario())
-        r.bind_all("<Control-o>", lambda e: self.open_dialog())
-        r.bind_all("<Control-s>", lambda e: self.save())
-        r.bind_all("<Control-S>", lambda e: self.save_as())
-        r.bind_all("<Control-r>", lambda e: self.save_result_dialog())
-        r.bind_all("<Control-q>", lambda e: self.quit())
-        r.bind_all("<Control-z>", lambda e: self.undo())
-        r.bind_all("<Control-Z>", lambda e: self.redo())
-        r.bind_all("<Control-y>", lambda e: self.redo())
-        r.bind_all("<F5>", lambda e: self.start_solve())
-        r.bind_all("<Escape>", lambda e: self.cancel_solve())
-        r.bind_all("<F1>", lambda e: self.show_help())
+    def _key_actions(self) -> dict:
+        """The keys of ``KEYS``: (Tk sequences, action, replay key?) for each line."""
         rb = self.replay_bar
-        for key, action in (("<space>", rb.toggle), ("<Left>", lambda: rb.step(-1)),
-                            ("<Right>", lambda: rb.step(1)), ("<Home>", rb.home), ("<End>", rb.end)):
-            r.bind_all(key, lambda e, a=action: self._replay_key(e, a))
+        return {
+            "F5": (("<F5>",), self.start_solve, False),
+            "Esc": (("<Escape>",), self.cancel_solve, False),
+            "Space": (("<space>",), rb.toggle, True),
+            "← / →": (("<Left>", "<Right>"), (lambda: rb.step(-1), lambda: rb.step(1)), True),
+            "Home / End": (("<Home>", "<End>"), (rb.home, rb.end), True),
+            "Ctrl+Z": (("<Control-z>",), self.undo, False),
+            "Ctrl+Shift+Z, Ctrl+Y": (("<Control-Z>", "<Control-y>"), self.redo, False),
+            "Ctrl+N / Ctrl+O": (("<Control-n>", "<Control-o>"), (self.new_scenario, self.open_dialog), False),
+            "Ctrl+S / Ctrl+Shift+S": (("<Control-s>", "<Control-S>"), (self.save, self.save_as), False),
+            "Ctrl+R": (("<Control-r>",), self.save_result_dialog, False),
+            "Ctrl+Q": (("<Control-q>",), self.quit, False),
+            "F1": (("<F1>",), self.show_help, False),
+        }
 
-    @staticmethod
-    def _typing(widget) -> bool:
-        """True when the keyboard focus is in a widget that takes these keys itself."""
-        try:
-            return widget is not None and widget.winfo_class() in (
-                "TEntry", "Entry", "TSpinbox", "Spinbox", "TCombobox", "Text", "TButton", "TCheckbutton")
-        except (tk.TclError, AttributeError):
-            return False
-
-    def _replay_key(self, event, action) -> None:
-        if not self._typing(event.widget):
-            action()
+    def _bind_keys(self) -> None:
+        """The keys on this window (not ``bind_all``: each window drives its own replay)."""
+        self.keys = WindowKeys(self.root)
+        actions = self._key_actions()
+        assert set(actions) == {k for k, _ in KEYS}, "Help › Keys and the bindings differ"
+        for shown, (sequences, action, replay) in actions.items():
+            each = action if isinstance(action, tuple) else (action,) * len(sequences)
+            for seq, act in zip(sequences, each):
+                if replay:
+                    self.keys.bind_replay(seq, act, press=seq == "<space>")
+                else:
+                    self.keys.bind(seq, act)
+        bind_select_all(self.root)
 
     # The document ----------------------------------------------------------------------
     def _doc_changed(self, changes) -> None:
@@ -460,10 +467,12 @@ class App:
     def show_help(self) -> None:
         top = tk.Toplevel(self.root)
         top.title("Keys and mouse — quadruped-gui")
-        text = tk.Text(top, width=84, height=len(KEYS) + len(MOUSE) + 5, font=("TkFixedFont", 10))
+        text = tk.Text(top, width=84, height=len(KEYS) + len(FIELD_KEYS) + len(MOUSE) + 7, font=("TkFixedFont", 10))
         text.pack(fill="both", expand=True)
-        lines = ["Keys (not while typing in a field):"]
+        lines = ["Keys (anywhere in the window but in a field being typed in):"]
         lines += [f"  {k:<24} {v}" for k, v in KEYS]
+        lines += ["", "Fields and focus:"]
+        lines += [f"  {k:<24} {v}" for k, v in FIELD_KEYS]
         lines += ["", "Mouse:"]
         lines += [f"  {k:<30} {v}" for k, v in MOUSE]
         text.insert("1.0", "\n".join(lines))

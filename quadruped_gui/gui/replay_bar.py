@@ -51,11 +51,12 @@ class ReplayBar:
         sp.bind("<<ComboboxSelected>>", lambda e: self.set_speed(self.speed_var.get()))
         self.time_var = tk.DoubleVar(value=0.0)
         self.slider = ttk.Scale(f, from_=0.0, to=1.0, orient="horizontal", variable=self.time_var,
-                                command=self._slider_moved)
+                                command=self._slider_moved, takefocus=False)
         self.slider.pack(side="left", fill="x", expand=True, padx=6)
         # A click on the trough jumps there (Tk's default steps and auto-repeats).
         self.slider.bind("<ButtonPress-1>", self._slider_press)
         self.slider.bind("<B1-Motion>", self._slider_press)
+        # Not a Tab stop: the window's ←/→/Home/End move the replay wherever the focus is.
         Tooltip(self.slider, "Drag or click to choose the time (←/→ one step, Home/End)")
         self.label_var = tk.StringVar(value="t = –")
         ttk.Label(f, textvariable=self.label_var, width=18).pack(side="left")
