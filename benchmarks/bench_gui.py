@@ -241,7 +241,7 @@ def panel_configurations(app):
     tp, view = app.timeline_panel, app.view
     rows = []
     for timeline_on, overlays_on in ((False, False), (True, False), (False, True), (True, True)):
-        tp.set_collapsed(not timeline_on)
+        app.lower.select(1 if timeline_on else 0)  # the Timeline tab, or the gait grid's
         for name in OVERLAYS:
             view.overlay_vars[name].set(overlays_on)
         view.overlays_changed()
@@ -258,7 +258,7 @@ def panel_configurations(app):
     for name in OVERLAYS:
         view.overlay_vars[name].set(False)
     view.overlays_changed()
-    tp.set_collapsed(False)
+    app.lower.select(1)
     run_until(app.root, lambda: False, 0.5)
     # The timeline's own share of a frame: its cursor alone, then the 3D view alone.
     duration = app.doc.plan.trajectory.duration
@@ -274,7 +274,7 @@ def panel_configurations(app):
     return rows
 
 
-def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
+def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> None:
     """For each screen size: idle-WxH.png (a new window), grid-WxH.png (a painted grid,
     a goal being typed), replay-WxH.png (mid-replay), each of the whole screen with the
     window opened at the size it takes on that screen."""
@@ -356,7 +356,9 @@ def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
             bb = ax.get_window_extent()
             x = ax.transData.transform((t_shot + 0.01, 0.0))[0]
             tp.widget.event_generate("<Motion>", x=int(x), y=int(tp.figure.bbox.height - (bb.y0 + bb.y1) / 2))
-            app.side.see(app.report_panel.frame)
+            app.side.select(app.report_panel.frame)
+            app.lower.select(1)  # the Timeline tab
+            run_until(root, lambda: False, 0.5)
             shot("overlays")
             # A solve stopped after 5 iterations, viewed anyway: marked as not converged.
             for name in ("forces", "pyramids", "support", "com", "swing"):
@@ -369,7 +371,7 @@ def screenshots(out: Path, sizes=((1366, 768), (1920, 1080))) -> None:
             app.timeline_panel.bg.wait(60)
             app.report_panel.bg.wait(60)
             app.replay_bar.seek(1.0)
-            app.side.see(app.report_panel.frame)
+            app.side.select(app.report_panel.frame)
             tp.hover_var.set("")
             shot("unconverged")
             app.close()
@@ -404,7 +406,7 @@ def main(argv=None) -> int:
         if args.size:
             screenshots(Path(args.screenshots), [tuple(int(v) for v in args.size.split("x"))])
             return 0
-        for size in ("1366x768", "1920x1080"):
+        for size in ("1366x768", "1024x640", "1920x1080"):
             subprocess.run([sys.executable, __file__, "--screenshots", args.screenshots, "--size", size],
                            check=True)
         return 0

@@ -49,6 +49,8 @@ from .gui.suggest_gaits import SuggestDialog
 from .gui.timeline_panel import TimelinePanel
 from .gui.view_panel import ViewPanel
 from .gui.widgets import ScrollFrame
+from .gui.layout import SIDE_WIDTH, Layout
+from .outputs.report import CONVERGED
 
 log = logging.getLogger(__name__)
 
@@ -140,39 +142,46 @@ class App:
 
     def _build(self) -> None:
         root, doc = self.root, self.doc
-        # The grid is packed first, at the bottom, so it always gets the height it needs;
-        # the view and the side panel share what is left.
-        grid_frame = ttk.LabelFrame(root, text="Gait grid", padding=(6, 2, 6, 4))
-        grid_frame.pack(side="bottom", fill="x")
         self.upper = ttk.PanedWindow(root, orient="horizontal")
         self.upper.pack(side="top", fill="both", expand=True)
 
         left = ttk.Frame(self.upper, padding=(4, 4, 2, 0))
-        self.upper.add(left, weight=3)
+        self.upper.add(left, weight=1)
         # The replay bar is packed first, at the bottom, so it never gets squeezed out.
         self.view_column = ttk.PanedWindow(left, orient="vertical")
-        self.view = ViewPanel(self.view_column, doc, width=600, height=340)
+        self.view = ViewPanel(self.view_column, doc, width=600, height=300)
         self.replay_bar = ReplayBar(left, doc, draw_frame=self._draw_frame, on_stop=self._replay_stopped)
         self.replay_bar.frame.pack(side="bottom", fill="x", pady=(2, 2))
         self.view_column.pack(side="top", fill="both", expand=True)
-        self.view_column.add(self.view.frame, weight=3)
-        self.timeline_panel = TimelinePanel(self.view_column, doc, on_seek=self._seek)
-        self.view_column.add(self.timeline_panel.frame, weight=1)
+        self.view_column.add(self.view.frame, weight=1)
+        # Under the 3D view, one of: the gait grid (the plan's input) or the timeline (its output).
+        self.lower = ttk.Notebook(self.view_column)
+        self.view_column.add(self.lower, weight=0)
+        grid_frame = ttk.Frame(self.lower, padding=(6, 2, 6, 2))
+        self.timeline_panel = TimelinePanel(self.lower, doc, on_seek=self._seek)
+        self.lower.add(grid_frame, text="Gait grid")
+        self.lower.add(self.timeline_panel.frame, text="Timeline")
 
-        self.side = ScrollFrame(self.upper, width=440)
-        self.upper.add(self.side.frame, weight=0)
-        inner = self.side.inner  # the side panel's panels stack here
-        self.solve_panel = SolvePanel(inner, doc, self.worker, commit_all=self.commit_all,
-                                      on_state=self._update_controls)
-        self.solve_panel.frame.pack(fill="x")
-        self.notebook = ttk.Notebook(inner)
-        self.notebook.pack(fill="x", pady=(4, 0))
-        self.motion_form = MotionForm(self.notebook, doc, on_preview=self.view.preview_pose)
-        self.model_form = ModelForm(self.notebook, doc, on_preview=self.view.preview_model)
-        self.notebook.add(self.motion_form.frame, text="Motion (timing, poses)")
-        self.notebook.add(self.model_form.frame, text="Quadruped model")
-        self.report_panel = ReportPanel(inner, doc)
-        self.report_panel.frame.pack(fill="x", pady=(4, 0))
+        # The side panel: START and the solve's progress always in view, then one tab each.
+        side = self.side_frame = ttk.Frame(self.upper, width=SIDE_WIDTH)
+        self.upper.add(side, weight=0)
+        self.side = ttk.Notebook(side)
+        tabs = {name: ScrollFrame(self.side, width=SIDE_WIDTH - 20) for name in ("Motion", "Robot", "Solver")}
+        self.solve_panel = SolvePanel(side, doc, self.worker, commit_all=self.commit_all,
+                                      on_state=self._update_controls, settings_parent=tabs["Solver"].inner)
+        self.solve_panel.frame.pack(side="top", fill="x")
+        self.side.pack(side="top", fill="both", expand=True)
+        self.motion_form = MotionForm(tabs["Motion"].inner, doc, on_preview=self.view.preview_pose)
+        self.motion_form.frame.pack(fill="x")
+        self.model_form = ModelForm(tabs["Robot"].inner, doc, on_preview=self.view.preview_model)
+        self.model_form.frame.pack(fill="x")
+        self.report_panel = ReportPanel(self.side, doc, title=None)
+        for name in ("Motion", "Robot", "Solver"):
+            self.side.add(tabs[name].frame, text=name)
+        self.side.add(self.report_panel.frame, text="Report")
+        self.side_tabs = {name: tabs[name].frame for name in tabs} | {"Report": self.report_panel.frame}
+        self.side_scrolls = tabs
+        self.notebook = self.side  # the tabs that hold the forms (tests select them)
         self.exports = ExportActions(root, doc, show_error=lambda t, x: self.show_error(t, x),
                                      show_info=lambda text: self.solve_panel.show_message(text),
                                      overlays=lambda: self.view.overlays_on, cursor_time=self._replay_time)
@@ -182,6 +191,14 @@ class App:
         self.reach_marks = ReachMarks(doc, self.motion_form)  # reach problems at the pose fields
         self.failure_mark = FailureMark(doc, self.grid_panel)  # where a failed solve failed
         self.solve_panel.result_listeners.append(self.failure_mark.on_result)
+        self.solve_panel.result_listeners.append(self._solve_ended)
+        self.layout = Layout(self)
+        self.view_column.bind("<Configure>", self.layout.first_split, add="+")
+
+    def _solve_ended(self, result: dict) -> None:
+        """A solve that did not converge: its report (with "view it anyway") comes into view."""
+        if str(result.get("status", "")) not in CONVERGED:
+            self.side.select(self.report_panel.frame)
 
     def _build_menus(self) -> None:
         bar = tk.Menu(self.root)
@@ -229,6 +246,8 @@ class App:
         self.overlays_menu = tk.Menu(m, tearoff=False)
         self.view.fill_overlay_menu(self.overlays_menu)
         m.add_cascade(label="Overlays", menu=self.overlays_menu)
+        m.add_separator()
+        m.add_command(label="Reset layout", command=self.layout.reset)
         bar.add_cascade(label="View", menu=m)
 
         m = self.tools_menu = tk.Menu(bar, tearoff=False)
@@ -532,6 +551,7 @@ class App:
         if self._closing:
             return
         self._closing = True
+        self.layout.save()
         for job in self._jobs.values():
             if job is not None:
                 try:

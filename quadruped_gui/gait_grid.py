@@ -150,6 +150,9 @@ class GridPanel:
         self.move = ttk.Combobox(controls, values=PRESETS, textvariable=self.move_var, width=7,
                                  state="readonly")
         self.move.pack(side="left", padx=(0, 6))
+        # The actions on a row of their own: the grid's column is narrow on a small screen.
+        controls = ttk.Frame(self.frame)
+        controls.grid(row=4, column=0, sticky="w", pady=(2, 0))
         self.apply_cycle_button = ttk.Button(controls, text="apply to cycle", command=self.apply_to_cycle)
         self.apply_all_button = ttk.Button(controls, text="apply to all", command=self.apply_to_all)
         self.new_button = ttk.Button(controls, text="new grid", command=self.new_grid)

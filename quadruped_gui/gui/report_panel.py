@@ -28,9 +28,12 @@ class ReportPanel:
     """In ``self.frame``: a read-only text of the report (``text()``), the line over it
     (``title_var``), and "view it anyway" for a solve that did not converge."""
 
-    def __init__(self, parent, doc: Document, width_chars: int = 60, height_lines: int = 11):
+    def __init__(self, parent, doc: Document, width_chars: int = 60, height_lines: int = 11,
+                 title: str | None = "Solve report"):
         self.doc = doc
-        self.frame = ttk.LabelFrame(parent, text="Solve report", padding=(6, 2, 6, 4))
+        # Untitled in a tab that names it already.
+        self.frame = (ttk.LabelFrame(parent, text=title, padding=(6, 2, 6, 4)) if title else
+                      ttk.Frame(parent, padding=(2, 0, 2, 0)))
         self.report = None  # the SolveReport shown
         self.shown = None  # the Plan (plan or attempt) it is for
         self.bg = Background(self.frame)
@@ -39,6 +42,7 @@ class ReportPanel:
         self.title_var = tk.StringVar(value="")
         self.title_label = ttk.Label(head, textvariable=self.title_var, foreground=STALE_COLOUR)
         self.title_label.pack(side="left", fill="x", expand=True)
+        head.bind("<Configure>", lambda e: self.title_label.configure(wraplength=max(e.width - 130, 120)))
         self.view_button = ttk.Button(head, text="view it anyway", style="Small.TButton", command=self.view_attempt)
         Tooltip(self.view_button, "Replay the motion of the solve that did not converge (marked as such)")
         body = ttk.Frame(self.frame)
@@ -46,12 +50,12 @@ class ReportPanel:
         # A real monospace family (a ("TkFixedFont", 9) tuple would name no family), so
         # check's table keeps its columns.
         mono = tkfont.nametofont("TkFixedFont").copy()
-        mono.configure(size=9)
+        mono.configure(size=8)  # check's rows (about 75 characters) fit the side panel unwrapped
         bold = mono.copy()
         bold.configure(weight="bold")
         self._fonts = (mono, bold)
         self.text_widget = tk.Text(body, width=width_chars, height=height_lines, wrap="word",
-                                   font=mono, relief="flat", background="#fbfbfb",
+                                   font=mono, relief="flat", background="#fbfbfb", borderwidth=0, pady=1,
                                    highlightthickness=1, highlightbackground="#cfd8dc")
         scroll = ttk.Scrollbar(body, orient="vertical", command=self.text_widget.yview)
         self.text_widget.configure(yscrollcommand=scroll.set)
@@ -136,7 +140,7 @@ class ReportPanel:
         self.title_var.set(text)
         self.title_label.configure(foreground=colour)
         if doc.attempt is not None and plan is doc.attempt:
-            self.view_button.pack(side="right")
+            self.view_button.pack(side="right", before=self.title_label)  # never squeezed out by a long title
         else:
             self.view_button.pack_forget()
 

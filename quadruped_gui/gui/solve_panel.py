@@ -42,7 +42,7 @@ class SolvePanel:
     cancelling / done) changes, so the shell can enable its menu entries."""
 
     def __init__(self, parent, doc: Document, worker, commit_all: Callable[[], bool] = lambda: True,
-                 on_state: Callable[[], None] = lambda: None):
+                 on_state: Callable[[], None] = lambda: None, settings_parent=None):
         self.doc, self.worker = doc, worker
         self.commit_all, self.on_state = commit_all, on_state
         self.session = SolveSession()
@@ -52,7 +52,7 @@ class SolvePanel:
         self._poll_job = None
         self._closed = False
         self.result_listeners: list[Callable[[dict], None]] = []  # fn(result) for every ended solve
-        self.frame = f = ttk.Frame(parent, padding=(6, 4))
+        self.frame = f = ttk.Frame(parent, padding=(6, 2))
         buttons = ttk.Frame(f)
         buttons.grid(row=0, column=0, sticky="w")
         self.start_button = ttk.Button(buttons, text="START", style="Start.TButton", command=self.start)
@@ -71,8 +71,17 @@ class SolvePanel:
         self.setting_vars: dict[str, tk.StringVar] = {}
         self.setting_fields: dict[str, Field] = {}
         self.setting_boxes: dict[str, ttk.Combobox] = {}
-        self.settings_row = buttons = ttk.Frame(f)  # room for more settings (a new row of the table)
-        buttons.grid(row=1, column=0, sticky="w", pady=(3, 0))
+        # The settings: under START, or in a frame of their own (the window's Solver tab)
+        # with their own message line under them, next to the field refused.
+        own = settings_parent is not None
+        self.settings_frame = settings_parent if own else f
+        self.settings_messages = MessageLine(settings_parent, lines=2, width=420) if own else self.messages
+        self.settings_row = buttons = ttk.Frame(self.settings_frame)  # room for more settings
+        if own:
+            buttons.pack(side="top", anchor="w", fill="x", pady=(3, 0))
+            self.settings_messages.frame.pack(side="top", fill="x")
+        else:
+            buttons.grid(row=1, column=0, sticky="w", pady=(3, 0))
         line = None
         for i, s in enumerate(SOLVER_SETTINGS):  # one widget per setting, two a line
             if i % SETTINGS_PER_LINE == 0:
@@ -87,22 +96,24 @@ class SolvePanel:
                 box.bind("<<ComboboxSelected>>", lambda e, k=s.key: self._choice(k))
                 self.setting_vars[s.key], self.setting_boxes[s.key] = var, box
             else:
-                field = Field(line, s.key, lambda text, st=s: self._typed(st, text), self.messages, width=6)
+                field = Field(line, s.key, lambda text, st=s: self._typed(st, text), self.settings_messages,
+                              width=6)
                 field.entry.pack(side="left", padx=(0, 8))
                 field.set(str(doc.settings[s.key]))
                 self.setting_fields[s.key] = field
             Tooltip(line.winfo_children()[-1], s.help)
-        self.messages.frame.grid(row=2, column=0, sticky="we")
+        if not own:
+            self.messages.frame.grid(row=2, column=0, sticky="we")
         self.progress_var = tk.StringVar(value="")
         ttk.Label(f, textvariable=self.progress_var, foreground="#1565c0").grid(row=3, column=0, sticky="w")
-        self.plot = tk.Canvas(f, width=420, height=50, background="#ffffff", highlightthickness=1,
+        self.plot = tk.Canvas(f, width=420, height=32, background="#ffffff", highlightthickness=1,
                               highlightbackground="#cfd8dc")
         self.plot.grid(row=4, column=0, sticky="we", pady=(2, 0))
         self.outcome = MessageLine(f, lines=3, width=420, colour="#263238")
         self.outcome.frame.grid(row=5, column=0, sticky="we", pady=(2, 0))
         self.stale_var = tk.StringVar(value="")
         self.stale_label = ttk.Label(f, textvariable=self.stale_var, foreground=STALE_COLOUR)
-        self.stale_label.grid(row=6, column=0, sticky="w")
+        self.stale_label.grid(row=3, column=0, sticky="e")  # on the progress line's right
         f.columnconfigure(0, weight=1)
         self.plot.bind("<Configure>", lambda e: self._draw_progress())
         doc.subscribe(self._changed)

@@ -1,6 +1,6 @@
 """The timeline panel: ``timeline.Timeline`` of the document's plan embedded with
-``FigureCanvasTkAgg``, under a header row (title, what the plan is, the strips menu,
-collapse).
+``FigureCanvasTkAgg``, under a header row (what the plan is, the strips menu); the
+figure scrolls when its strips, each at least ``MIN_STRIP`` px, do not fit.
 
 * A replay frame moves only the cursor (``set_time(t)``: ``Timeline.set_cursor`` then
   ``blit``); full redraws happen on a new plan, a change of strips, a resize, and when
@@ -24,7 +24,7 @@ from matplotlib.backends.backend_tkagg import FigureCanvasTkAgg
 from matplotlib.figure import Figure
 
 from ..outputs.report import CONVERGED, NOT_CONVERGED_MARK
-from ..outputs.timeline import STRIPS, Timeline
+from ..outputs.timeline import STRIPS, Timeline, figure_height_for
 from .background import Background, fidelity_of, plan_check, plan_validated
 from .document import Document
 from ..srbd import LEGS
@@ -33,9 +33,7 @@ from .widgets import ERROR_COLOUR, STALE_COLOUR, Tooltip
 log = logging.getLogger(__name__)
 
 WINDOW_STRIPS = ("force", "friction")  # shown at first (the grid below shows the contacts); the menu adds more
-MIN_VIEW = 330  # px the 3D view above keeps (strip rows, a 250 px canvas, its hover line)
-MIN_FIGURE = 150  # px: below this the timeline opens collapsed (its header stays)
-MAX_FIGURE = 300  # px the figure takes at first on a large screen
+MIN_STRIP = 60  # px of plot height each strip keeps at least: the strips scroll rather than shrink
 STALE_FACE = "#e6e6e6"
 UNCONVERGED_FACE = "#fdecea"
 EMPTY_TEXT = "The timeline of the plan shows here after START (or File › Open result…)."
@@ -63,10 +61,7 @@ class TimelinePanel:
 
         head = ttk.Frame(self.frame)
         head.pack(side="top", fill="x")
-        self.collapse_button = ttk.Button(head, text="▾", width=2, style="Small.TButton", command=self.toggle)
-        self.collapse_button.pack(side="left")
-        Tooltip(self.collapse_button, "Hide / show the timeline")
-        ttk.Label(head, text="Timeline", style="Head.TLabel").pack(side="left", padx=(2, 8))
+        self.head = head
         self.strip_vars = {name: tk.BooleanVar(value=name in strips) for name in STRIPS}
         self.strips_button = ttk.Menubutton(head, text="strips ▾")
         menu = tk.Menu(self.strips_button, tearoff=False)
@@ -85,21 +80,26 @@ class TimelinePanel:
         self.hover_var = tk.StringVar(value=HINT)
         self.hover = ttk.Label(self.body, textvariable=self.hover_var, foreground="#37474f", anchor="w")
         self.hover.pack(side="bottom", fill="x")
+        # The figure sits in a scrolled canvas: as tall as the room given, but never so
+        # short that a strip gets less than MIN_STRIP px; then the strips scroll.
+        self.scroller = tk.Canvas(self.body, highlightthickness=0, borderwidth=0, width=width, height=height)
+        self.vbar = ttk.Scrollbar(self.body, orient="vertical", command=self.scroller.yview)
+        self.scroller.configure(yscrollcommand=self.vbar.set)
+        self.scroller.pack(side="left", fill="both", expand=True)
         self.figure = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
-        self.canvas = FigureCanvasTkAgg(self.figure, master=self.body)
+        self.canvas = FigureCanvasTkAgg(self.figure, master=self.scroller)
         self.widget = self.canvas.get_tk_widget()
         self.widget.configure(width=width, height=height, highlightthickness=0)
-        self.widget.pack(side="top", fill="both", expand=True)
+        self._window = self.scroller.create_window(0, 0, window=self.widget, anchor="nw")
+        self.scroller.bind("<Configure>", lambda e: self._fit())
+        for seq, step in (("<Button-4>", -1), ("<Button-5>", 1)):
+            self.widget.bind(seq, lambda e, s=step: self._scroll(s), add="+")
+        self.widget.bind("<MouseWheel>", lambda e: self._scroll(-1 if e.delta > 0 else 1), add="+")
         self.canvas.mpl_connect("draw_event", self._counted)
         self.canvas.mpl_connect("button_press_event", self._press)
         self.canvas.mpl_connect("button_release_event", self._release)
         self.canvas.mpl_connect("motion_notify_event", self._motion)
         self.canvas.mpl_connect("figure_leave_event", lambda e: self.hover_var.set(HINT))
-        self.collapsed = False
-        self._sash_before: int | None = None
-        self._split_done = False
-        if isinstance(parent, ttk.Panedwindow):
-            parent.bind("<Configure>", self._first_split, add="+")
         doc.subscribe(self._changed)
         self._plan = doc.plan
         self._current = doc.plan_current
@@ -215,6 +215,7 @@ class TimelinePanel:
             return
         if rebuild:
             tl.set_strips(self._drawable(self.strips, tl.data.fidelity is not None))
+        self._fit()
         status = str(self._plan.result.get("status", "?"))
         face = (STALE_FACE if not self.doc.plan_current else
                 UNCONVERGED_FACE if status not in CONVERGED else "white")
@@ -223,8 +224,41 @@ class TimelinePanel:
         if self._t is not None:
             tl.set_cursor(self._t)
         self._update_status()
-        if not self.collapsed:
-            self.canvas.draw_idle()
+        self.canvas.draw_idle()
+
+    # Size ------------------------------------------------------------------------------
+    def needed_height(self) -> int:
+        """The figure height (px) at which every strip drawn has ``MIN_STRIP`` px."""
+        strips = self.timeline.strips if self.timeline is not None else ()
+        return figure_height_for(strips, MIN_STRIP, self.figure.dpi) if strips else 0
+
+    def _fit(self) -> None:
+        """The figure fills the room given, or is as tall as its strips need and scrolls."""
+        sc = self.scroller
+        w, h = sc.winfo_width(), sc.winfo_height()
+        if w < 20:
+            return  # not laid out yet: its first <Configure> fits it
+        need = self.needed_height()
+        scrolls = need > h
+        if scrolls and not self.vbar.winfo_ismapped():
+            self.vbar.pack(side="right", fill="y", before=sc)
+        elif not scrolls and self.vbar.winfo_ismapped():
+            self.vbar.pack_forget()
+        fig_h = max(h, need)
+        sc.itemconfigure(self._window, width=w, height=fig_h)
+        sc.configure(scrollregion=(0, 0, w, fig_h))
+        if not scrolls:
+            sc.yview_moveto(0.0)
+
+    @property
+    def scrolls(self) -> bool:
+        return self.vbar.winfo_ismapped()
+
+    def _scroll(self, step: int) -> str | None:
+        if not self.scrolls:
+            return None
+        self.scroller.yview_scroll(step * 3, "units")
+        return "break"
 
     def set_strips(self, names: Sequence[str]) -> None:
         """Show these strips (``timeline.STRIPS`` names; at least one)."""
@@ -249,7 +283,7 @@ class TimelinePanel:
         if tl is None:
             return
         tl.set_cursor(self._t)
-        if not self.collapsed and not tl.cursor_on_screen and self.widget.winfo_ismapped():
+        if not tl.cursor_on_screen and self.widget.winfo_ismapped():
             tl.blit()
             self.blits += 1
 
@@ -307,65 +341,9 @@ class TimelinePanel:
     def hover_text(self) -> str:
         return self.hover_var.get()
 
-    # Collapse --------------------------------------------------------------------------
-    def toggle(self) -> None:
-        self.set_collapsed(not self.collapsed)
-
-    def _pane(self):
-        """(paned window, index of the sash above this pane) when in one, else None."""
-        pw = self.frame.master
-        if not isinstance(pw, ttk.Panedwindow):
-            return None
-        panes = [str(p) for p in pw.panes()]
-        i = panes.index(str(self.frame)) if str(self.frame) in panes else -1
-        return (pw, i - 1) if i >= 1 else None
-
-    def _first_split(self, event) -> None:
-        """Once the paned window has its height: the timeline takes what the 3D view can
-        spare (up to ``MAX_FIGURE``), or opens collapsed on a small screen."""
-        if self._split_done or event.height < 100:
-            return
-        pane = self._pane()
-        if pane is None:
-            return
-        self._split_done = True
-        pw, sash = pane
-        head = self.collapse_button.winfo_reqheight() + 4
-        extra = head + self.hover.winfo_reqheight()
-        figure = min(MAX_FIGURE, event.height - MIN_VIEW - extra)
-        if figure < MIN_FIGURE:
-            self._sash_before = max(MIN_VIEW, event.height - extra - MIN_FIGURE)
-            self.set_collapsed(True)
-        else:
-            pw.sashpos(sash, event.height - extra - figure)
-
-    def set_collapsed(self, collapsed: bool) -> None:
-        """Hide the figure (only the header row stays; the 3D view takes the room) or
-        show it again at the size it had."""
-        if collapsed == self.collapsed:
-            return
-        self.collapsed = collapsed
-        pane = self._pane()
-        if collapsed:
-            self.body.pack_forget()
-            self.collapse_button.configure(text="▸")
-            if pane is not None:
-                pw, sash = pane
-                if self._sash_before is None:
-                    self._sash_before = pw.sashpos(sash)
-                pw.pane(self.frame, weight=0)
-                pw.update_idletasks()
-                pw.sashpos(sash, pw.winfo_height() - self.collapse_button.winfo_reqheight() - 6)
-        else:
-            self.body.pack(side="top", fill="both", expand=True)
-            self.collapse_button.configure(text="▾")
-            if pane is not None:
-                pw, sash = pane
-                pw.pane(self.frame, weight=1)
-                if self._sash_before is not None:
-                    pw.sashpos(sash, self._sash_before)
-            self._sash_before = None
-            self.canvas.draw_idle()
+    def chrome_height(self) -> int:
+        """The panel's height other than the figure: the header row and the hover line."""
+        return self.head.winfo_reqheight() + self.hover.winfo_reqheight() + 4
 
     def close(self) -> None:
         self.bg.close()

@@ -49,6 +49,18 @@ STRIPS = {
 }
 DEFAULT_STRIPS = tuple(STRIPS)
 _HEIGHT_RATIO = {"contact": 0.8}
+# The figure's height beyond its strips' plots (px at 100 dpi): the top margin, the time
+# axis (ticks and label) at the bottom, and the gap between two strips.
+FIGURE_TOP_PX, FIGURE_BOTTOM_PX, STRIP_GAP_PX = 12, 46, 22
+
+
+def figure_height_for(strips: Sequence[str], plot_px: float, dpi: float = 100.0) -> int:
+    """The figure height (px) that gives each of ``strips`` at least ``plot_px`` of plot
+    height (the contact strip is the shortest, at its height ratio)."""
+    ratios = [_HEIGHT_RATIO.get(s, 1.0) for s in strips] or [1.0]
+    scale = dpi / 100.0
+    plots = plot_px / min(ratios) * sum(ratios)
+    return int(math.ceil(plots + (FIGURE_TOP_PX + FIGURE_BOTTOM_PX + STRIP_GAP_PX * (len(ratios) - 1)) * scale))
 CURSOR_COLOUR = "#111111"
 FORMATS = (".png", ".svg", ".pdf")
 
@@ -197,6 +209,8 @@ class Timeline:
             ax.tick_params(labelsize=8)
             ax.set_xlim(d.tk[0], d.tk[-1])
         axs[-1].set_xlabel("time (s)", fontsize=9)
+        # Constrained layout's pads in pixels, so that the margins match figure_height_for.
+        fig.get_layout_engine().set(h_pad=2 / 72, hspace=0.0, w_pad=2 / 72)
         self._cursors = [ax.axvline(0.0, color=CURSOR_COLOUR, lw=1.3, animated=True, visible=False)
                          for ax in axs]
         self._background = None

@@ -192,9 +192,11 @@ def test_solver_settings_and_swing_height_have_their_widgets(app):
 
 def test_every_solver_setting_shows_inside_the_side_panel_at_1366x768():
     with running_app("thread", geometry="1366x768+0+0") as a:
+        a.side.select(a.side_tabs["Solver"])
         pump(a.root, 0.3)
-        side = a.side.canvas
+        side = a.side
         right = side.winfo_rootx() + side.winfo_width() + 1
+        bottom = a.root.winfo_rooty() + a.root.winfo_height() + 1
         sp = a.solve_panel
         widgets = [sp.setting_fields[k].entry for k in sp.setting_fields]
         widgets += list(sp.setting_boxes.values())
@@ -202,6 +204,7 @@ def test_every_solver_setting_shows_inside_the_side_panel_at_1366x768():
         for w in widgets:
             assert w.winfo_ismapped() and w.winfo_width() > 20, w
             assert w.winfo_rootx() + w.winfo_width() <= right, w
+            assert w.winfo_rooty() + w.winfo_height() <= bottom, w
 
 
 def ranked(presets, period, score, base):

@@ -38,6 +38,7 @@ def open_plan(app, result=None, path="stepped.result.json"):
     """Open a result (a 1 s stepped trot) as if from a file, and wait for the background
     check (timeline's fidelity, the report)."""
     d = result if result is not None else stepped_plan()
+    app.lower.select(app.timeline_panel.frame)  # the Timeline tab, as a user looking at it
     app.doc.open_result(raw(d), path)
     settle(app)
     return d
@@ -189,28 +190,16 @@ def test_an_out_of_date_plan_is_greyed_and_one_that_did_not_converge_is_marked(a
     assert panel.timeline.axes["force"].get_facecolor()[:3] == pytest.approx(face)
 
 
-def test_collapsing_the_timeline_gives_its_room_to_the_3d_view(app):
+def test_the_timeline_tab_shares_the_room_under_the_3d_view_with_the_grid(app):
     open_plan(app)
-    panel, cv = app.timeline_panel, app.view.canvas3d
+    panel = app.timeline_panel
+    app.lower.select(0)
     pump(app.root, 0.2)
-    before = cv.canvas.winfo_height()
-    panel.collapse_button.invoke()
+    assert app.grid_panel.canvas.winfo_ismapped() and not panel.widget.winfo_ismapped()
+    app.replay_bar.seek(0.5)  # a frame with the timeline hidden still moves its cursor
+    app.lower.select(1)
     pump(app.root, 0.3)
-    assert panel.collapsed and not panel.widget.winfo_ismapped()
-    assert cv.canvas.winfo_height() > before + 100
-    app.replay_bar.seek(0.5)  # a frame with the timeline hidden draws nothing there
-    panel.collapse_button.invoke()
-    pump(app.root, 0.3)
-    assert not panel.collapsed and cv.canvas.winfo_height() == pytest.approx(before, abs=3)
-    assert cursor_time(panel) == pytest.approx(0.5)
-
-
-def test_small_screen_opens_the_timeline_collapsed_and_everything_still_fits():
-    with running_app("thread", "1024x612+0+0") as app:
-        pump(app.root, 0.3)
-        assert app.timeline_panel.collapsed
-        assert app.timeline_panel.collapse_button.winfo_ismapped()
-        assert app.view.canvas3d.canvas.winfo_height() > 150
+    assert panel.widget.winfo_ismapped() and cursor_time(panel) == pytest.approx(0.5)
 
 
 # 3D overlays -----------------------------------------------------------------------------
@@ -423,11 +412,9 @@ def test_an_export_that_fails_while_writing_is_a_message(app, tmp_path, monkeypa
 
 
 def test_a_laptop_screen_keeps_the_3d_view_large():
-    # At 1366×768 the timeline opens folded rather than squeezing the 3D view to a strip.
     with running_app("thread", "1366x710+0+0") as app:
         pump(app.root, 0.3)
         assert app.view.canvas3d.canvas.winfo_height() >= 250
-        assert app.timeline_panel.collapse_button.winfo_ismapped()
 
 
 def test_the_plan_check_runs_in_another_process_and_gives_the_cli_figures(app):

@@ -404,15 +404,15 @@ def test_an_error_message_does_not_move_the_fields(app):
     field = sp.setting_fields["max_iter"]
     type_in(field, "-5")
     pump(app.root, 0.1)
-    assert "max iterations" in sp.messages.get()
-    label = sp.messages.label
-    assert label.winfo_reqwidth() <= sp.messages.frame.winfo_width() + 2
-    assert label.winfo_reqheight() <= sp.messages.frame.winfo_height() + 2
+    assert "max iterations" in sp.settings_messages.get()  # under the settings, in the Solver tab
+    label = sp.settings_messages.label
+    assert label.winfo_reqwidth() <= sp.settings_messages.frame.winfo_width() + 2
+    assert label.winfo_reqheight() <= sp.settings_messages.frame.winfo_height() + 2
 
 
 def test_max_iterations_zero_is_accepted_as_in_files(app):
     type_in(app.solve_panel.setting_fields["max_iter"], "0")
-    assert app.doc.settings["max_iter"] == 0 and app.solve_panel.messages.get() == ""
+    assert app.doc.settings["max_iter"] == 0 and app.solve_panel.settings_messages.get() == ""
 
 
 def test_good_model_value_and_adjust_inertia_and_default_each_undo(app):

@@ -1,0 +1,159 @@
+"""The window's layout on laptop screens and the timeline's strips (issue: the window on a
+laptop screen)."""
+
+from __future__ import annotations
+
+import pytest
+
+tk = pytest.importorskip("tkinter")
+
+from quadruped_gui.gui.timeline_panel import MIN_STRIP  # noqa: E402
+from quadruped_gui.outputs.timeline import STRIPS  # noqa: E402
+from test_plan_panels import open_plan  # noqa: E402
+from test_window import inside_window, pump, running_app  # noqa: E402
+from plans import raw, stepped_plan  # noqa: E402
+
+
+@pytest.fixture
+def config_dir(tmp_path, monkeypatch):
+    monkeypatch.setenv("QUADRUPED_GUI_CONFIG_DIR", str(tmp_path))
+    return tmp_path
+
+
+@pytest.fixture
+def app(config_dir):
+    with running_app("thread", "1346x678+0+0") as a:
+        yield a
+
+
+
+
+def plot_heights(panel) -> dict:
+    """Each drawn strip's plot height (px), after the figure was drawn at its size."""
+    panel.canvas.draw()
+    return {name: ax.get_window_extent().height for name, ax in panel.timeline.axes.items()}
+
+
+def assert_strips_readable(panel, least=MIN_STRIP) -> None:
+    heights = plot_heights(panel)
+    for name, h in heights.items():
+        assert h >= least - 0.5, (name, h, heights)
+    for name, ax in panel.timeline.axes.items():  # none emptied by a collapse
+        drawn = ax.lines + ax.collections + ax.patches + ax.images
+        assert [a for a in drawn if a.get_visible() and not a.get_animated()], name
+        y0, y1 = ax.get_ylim()
+        assert abs(y1 - y0) > 0, name
+    # The figure is the widget's size: the pointer's pixels map to the strips' times.
+    assert panel.figure.bbox.height == pytest.approx(panel.widget.winfo_height(), abs=1)
+
+
+@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0"])
+def test_adding_every_strip_then_removing_them_never_collapses_one(geometry):
+    with running_app("thread", geometry) as app:
+        panel = app.timeline_panel
+        app.lower.select(1)  # the Timeline tab
+        open_plan(app)
+        pump(app.root, 0.2)
+        names = list(STRIPS)
+        shown = list(panel.strips)
+        for name in names:  # one by one, as from the menu
+            if name not in shown:
+                shown.append(name)
+                panel.set_strips(shown)
+                pump(app.root, 0.2)
+                assert_strips_readable(panel)
+        assert set(panel.timeline.axes) == set(STRIPS)
+        assert panel.scrolls  # seven strips do not fit: they scroll instead of shrinking
+        for name in names[:-1]:
+            shown.remove(name)
+            panel.set_strips(shown)
+            pump(app.root, 0.2)
+            assert_strips_readable(panel)
+        panel.set_strips(["force", "friction"])
+        pump(app.root, 0.2)
+        assert_strips_readable(panel)
+        open_plan(app)  # a later plan draws its strips too
+        assert_strips_readable(panel)
+
+
+def test_the_strips_scroll_with_the_wheel_when_they_do_not_fit():
+    with running_app("thread", "1346x678+0+0") as app:
+        panel = app.timeline_panel
+        app.lower.select(1)  # the Timeline tab
+        open_plan(app)
+        panel.set_strips(list(STRIPS))
+        pump(app.root, 0.3)
+        assert panel.scrolls
+        top = panel.scroller.yview()[0]
+        panel.widget.event_generate("<Button-5>", x=10, y=10)
+        pump(app.root, 0.05)
+        assert panel.scroller.yview()[0] > top
+
+
+def default_plan_view(app):
+    app.lower.select(1)
+    open_plan(app)
+    pump(app.root, 0.3)
+    return plot_heights(app.timeline_panel)
+
+
+def test_at_1366x768_the_default_strips_get_80_px_and_the_3d_canvas_250_px(config_dir):
+    with running_app("thread", "1346x678+0+0") as app:  # the window's inside on that screen
+        heights = default_plan_view(app)
+        assert set(heights) == {"force", "friction"}
+        assert min(heights.values()) >= 80, heights
+        assert app.view.canvas3d.canvas.winfo_height() >= 250
+        assert not app.timeline_panel.scrolls
+        # The solve controls and every side tab's label are in view.
+        assert inside_window(app, app.solve_panel.start_button)
+        assert inside_window(app, app.side) and inside_window(app, app.replay_bar.slider)
+
+
+def test_at_1024x640_each_strip_shown_gets_60_px(config_dir):
+    with running_app("thread", "1024x612+0+0") as app:
+        heights = default_plan_view(app)
+        assert min(heights.values()) >= 60, heights
+        assert app.view.canvas3d.canvas.winfo_height() >= 150
+        assert inside_window(app, app.replay_bar.slider) and inside_window(app, app.solve_panel.start_button)
+
+
+def test_the_pane_sizes_are_remembered_and_view_reset_layout_restores_the_default(config_dir):
+    with running_app("thread", "1346x678+0+0") as app:
+        pump(app.root, 0.3)
+        col, upper = app.view_column, app.upper
+        default = (col.sashpos(0), upper.sashpos(0))
+        col.sashpos(0, default[0] - 60)
+        upper.sashpos(0, default[1] - 80)
+        app.lower.select(1)
+        pump(app.root, 0.1)
+        moved = (col.sashpos(0), upper.sashpos(0))
+        assert moved != default
+    assert (config_dir / "layout.json").exists()
+    with running_app("thread", "1346x678+0+0") as app:
+        pump(app.root, 0.3)
+        assert (app.view_column.sashpos(0), app.upper.sashpos(0)) == pytest.approx(moved, abs=2)
+        assert app.lower.index(app.lower.select()) == 1
+        view_menu = app.view_menu
+        labels = [view_menu.entrycget(i, "label") if view_menu.type(i) != "separator" else ""
+                  for i in range(view_menu.index("end") + 1)]
+        view_menu.invoke(labels.index("Reset layout"))
+        pump(app.root, 0.2)
+        assert (app.view_column.sashpos(0), app.upper.sashpos(0)) == pytest.approx(default, abs=2)
+        assert not (config_dir / "layout.json").exists()
+
+
+def test_a_solve_that_did_not_converge_brings_its_report_and_view_anyway_into_view(app):
+    open_plan(app)
+    sp = app.solve_panel
+    app.side.select(0)
+    sp.session.start()
+    sp._sent = app.doc.to_dict()
+    sp._started_at_load = sp._loads
+    sp.handle(("done", raw(stepped_plan(status="max_iter", w0=(0.0, 0.1, 0.0)))))
+    app.report_panel.bg.wait(60)
+    pump(app.root, 0.3)
+    assert app.side.select() == str(app.report_panel.frame)
+    rp = app.report_panel
+    assert inside_window(app, rp.view_button) and inside_window(app, rp.title_label)
+    text = rp.text_widget
+    assert text.yview() == pytest.approx((0.0, 1.0)), "the report needs scrolling"
