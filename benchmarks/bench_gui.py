@@ -365,6 +365,7 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> No
                 app.view.overlay_vars[name].set(False)
             app.view.overlays_changed()
             app.doc.set_setting("max_iter", 5)
+            app.solve_panel.cold_var.set(True)  # warm from the plan it would converge at once
             app.start_solve()
             run_until(root, lambda: app.state is AppState.DONE, 120)
             app.report_panel.view_attempt()

@@ -42,6 +42,7 @@ def summary_message(status: str, iterations: int, seconds: float | None, violati
     bound explains it."""
     violations = {k: float(v) for k, v in (violations or {}).items() if isinstance(v, (int, float))}
     took = f" ({seconds:.2f} s)" if isinstance(seconds, (int, float)) else ""
+    its = f"{iterations} iteration{'' if iterations == 1 else 's'}"
     worst = max(violations, key=violations.get) if violations else None
     located = bool(failure and failure.get("group"))
     if located:
@@ -51,18 +52,18 @@ def summary_message(status: str, iterations: int, seconds: float | None, violati
     hint = f" Hint: {failure['hint']}." if located and failure.get("hint") else ""
     colon = "" if located else ":"
     if status == "optimal":
-        return f"Converged: a feasible motion in {iterations} iterations{took}."
+        return f"Converged: a feasible motion in {its}{took}."
     if status == "acceptable":
-        return (f"Converged to IPOPT's acceptable level in {iterations} iterations{took}; "
+        return (f"Converged to IPOPT's acceptable level in {its}{took}; "
                 f"largest violation {worst_txt}.")
     if status == "max_iter":
-        return f"Not converged after {iterations} iterations; largest violation{colon} {worst_txt}.{hint}"
+        return f"Not converged after {its}; largest violation{colon} {worst_txt}.{hint}"
     if status == "infeasible":
-        return (f"No feasible motion found (IPOPT: locally infeasible) after {iterations} iterations; "
+        return (f"No feasible motion found (IPOPT: locally infeasible) after {its}; "
                 f"most violated{colon} {worst_txt}.{hint} Check the gait, the timing and the goal.")
     if status == "cancelled":
-        return f"Cancelled after {iterations} iterations."
-    return (f"IPOPT failed after {iterations} iterations: {ipopt_msg or 'unknown reason'} "
+        return f"Cancelled after {its}."
+    return (f"IPOPT failed after {its}: {ipopt_msg or 'unknown reason'} "
             f"(largest violation{colon} {worst_txt}).{hint}")
 
 

@@ -45,10 +45,14 @@ class ReplayBar:
         self.loop_var = tk.BooleanVar(value=False)
         ttk.Checkbutton(f, text="loop", variable=self.loop_var).pack(side="left", padx=(4, 4))
         ttk.Label(f, text="speed").pack(side="left", padx=(4, 2))
-        self.speed_var = tk.StringVar(value="normal")
-        sp = ttk.Combobox(f, values=tuple(SPEEDS), textvariable=self.speed_var, width=9, state="readonly")
+        # Each speed with its multiplier ("fast (2×)"); ``speed_name`` is the SPEEDS key.
+        self.speed_labels = {name: f"{name} ({factor:g}×)" for name, factor in SPEEDS.items()}
+        # As wide as before the multipliers: the slider and the time keep their room at 1024 px.
+        self.speed_var = tk.StringVar(value=self.speed_labels["normal"])
+        sp = ttk.Combobox(f, values=tuple(self.speed_labels.values()), textvariable=self.speed_var,
+                          width=10, state="readonly")
         sp.pack(side="left")
-        sp.bind("<<ComboboxSelected>>", lambda e: self.set_speed(self.speed_var.get()))
+        sp.bind("<<ComboboxSelected>>", lambda e: self.set_speed(self.speed_name))
         self.time_var = tk.DoubleVar(value=0.0)
         self.slider = ttk.Scale(f, from_=0.0, to=1.0, orient="horizontal", variable=self.time_var,
                                 command=self._slider_moved, takefocus=False)
@@ -85,7 +89,7 @@ class ReplayBar:
             self._resume_at = None
             self._plan = plan
             self.stop(to_preview=False)
-            self.clock = ReplayClock(plan.trajectory.duration, SPEEDS[self.speed_var.get()])
+            self.clock = ReplayClock(plan.trajectory.duration, SPEEDS[self.speed_name])
             self.slider.configure(to=max(plan.trajectory.duration, 1e-6))
             if self.can_play:
                 self.active = True
@@ -113,10 +117,19 @@ class ReplayBar:
         self.play_button.configure(text=PAUSE if self.playing else PLAY)
         if self.doc.plan is not None and not on:
             self.label_var.set("plan out of date")
+        elif on and self.clock is not None and self.label_var.get() == "plan out of date":
+            self._show_time(self.clock.time())  # current again (an undo): the time, at once
 
     # Actions ---------------------------------------------------------------------------
+    @property
+    def speed_name(self) -> str:
+        """The speed chosen: a ``SPEEDS`` key."""
+        shown = self.speed_var.get()
+        return next((n for n, label in self.speed_labels.items() if label == shown),
+                    shown if shown in SPEEDS else "normal")
+
     def set_speed(self, name: str) -> None:
-        self.speed_var.set(name)
+        self.speed_var.set(self.speed_labels[name])
         if self.clock is not None:
             self.clock.set_speed(SPEEDS[name])
 
@@ -124,7 +137,7 @@ class ReplayBar:
         """Play (from the start, or on from where it is; from the start when at the end)."""
         if not self.can_play:
             return
-        self.clock.set_speed(SPEEDS[self.speed_var.get()])
+        self.clock.set_speed(SPEEDS[self.speed_name])
         self.active = True
         self.clock.play(0.0 if from_start else None)
         self.stats = {"frames": 0, "wall_start": time.perf_counter(), "speed": self.clock.speed}
@@ -221,6 +234,9 @@ class ReplayBar:
             self.time_var.set(t)
         finally:
             self._quiet = False
+        self._show_time(t)
+
+    def _show_time(self, t: float) -> None:
         self.label_var.set(f"t = {t:5.2f} / {self.clock.duration:.2f} s")
 
     def _slider_moved(self, value) -> None:

@@ -99,7 +99,7 @@ def test_the_replay_keys_work_after_a_click_on_each_replay_bar_control():
             assert_replay_keys_work(app, f"a click on {w.cget('text')}")
         click(rb.slider, x=rb.slider.winfo_width() // 3)
         assert_replay_keys_work(app, "a click on the slider")
-        rb.speed_var.set("fast")
+        rb.speed_var.set(rb.speed_labels["fast"])
         combo = [w for w in rb.frame.winfo_children() if w.winfo_class() == "TCombobox"][0]
         combo.focus_set()
         combo.event_generate("<<ComboboxSelected>>")

@@ -1,0 +1,46 @@
+"""The smaller things seen on the window (issue: the window on a laptop screen, item 9):
+each test failed on the code before its fix."""
+
+from __future__ import annotations
+
+import pytest
+
+tk = pytest.importorskip("tkinter")
+
+from quadruped_gui.files.results import summary_message  # noqa: E402
+from quadruped_gui.gui.logic import SPEEDS  # noqa: E402
+from test_window import app, matching_plan, pump, type_in  # noqa: E402,F401
+
+
+def test_one_iteration_is_singular():
+    assert "in 1 iteration (" in summary_message("optimal", 1, 0.1, {})
+    assert "after 1 iteration;" in summary_message("max_iter", 1, 0.1, {"dynamics": 0.1})
+    assert "Cancelled after 1 iteration." == summary_message("cancelled", 1, None, {})
+    assert "in 2 iterations" in summary_message("optimal", 2, None, {})
+
+
+def test_the_replay_bar_shows_the_time_again_once_an_undo_makes_the_plan_current(app):
+    matching_plan(app)
+    rb = app.replay_bar
+    rb.seek(0.5)
+    type_in(app.motion_form.fields["final.px"], "3")
+    pump(app.root)
+    assert rb.label_var.get() == "plan out of date"
+    app.undo()
+    pump(app.root)
+    assert rb.can_play and rb.label_var.get() == "t =  0.50 / 1.00 s"
+
+
+def test_the_speed_list_shows_the_multipliers(app):
+    rb = app.replay_bar
+    combo = [w for w in rb.frame.winfo_children() if w.winfo_class() == "TCombobox"][0]
+    values = combo.cget("values")
+    assert len(values) == len(SPEEDS)
+    for name, factor in SPEEDS.items():
+        assert f"{name} ({factor:g}×)" in values
+    matching_plan(app)
+    rb.speed_var.set(rb.speed_labels["fast"])
+    combo.event_generate("<<ComboboxSelected>>")
+    rb.play()
+    assert rb.clock.speed == SPEEDS["fast"]
+    rb.pause()
