@@ -29,7 +29,7 @@ from . import __version__
 from .gui.logic import AppState, controls_for
 from .gui.arguments import gui_arguments
 from .errors import InputError
-from .files.results import load_result
+from .files.results import file_dict, load_result
 from .files.scenario import Scenario, load_scenario, save_scenario, write_json_atomic
 from .gui.worker import make_solver
 from .gui.background import warm_up_checker
@@ -407,7 +407,7 @@ class App:
             self.save_result(path)
 
     def save_result(self, path: str) -> bool:
-        result = {k: v for k, v in self.doc.plan.result.items() if k not in ("arrays", "scenario_obj")}
+        result = file_dict(self.doc.plan.result)
         try:
             write_json_atomic(path, result)
         except (OSError, ValueError) as e:

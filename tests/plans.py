@@ -6,7 +6,7 @@ import numpy as np
 
 from builders import make_scenario
 from quadruped_gui import srbd
-from quadruped_gui.files.results import result_to_dict, validate_result
+from quadruped_gui.files.results import file_dict, result_to_dict, validate_result
 from quadruped_gui.trajopt import SolveResult
 
 
@@ -70,4 +70,4 @@ def stepped_plan(transcription=None, status="optimal", w0=(0.2, -0.3, 0.5), obje
 
 def raw(d):
     """The JSON-able part of a validated result dict (for writing a file)."""
-    return {k: v for k, v in d.items() if k not in ("arrays", "scenario_obj")}
+    return file_dict(d)

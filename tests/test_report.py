@@ -9,7 +9,7 @@ from builders import EXAMPLES, ROOT
 from plans import stepped_plan
 from quadruped_gui.verify.check import check_result
 from quadruped_gui.outputs.report import NOT_CONVERGED_MARK, solve_report
-from quadruped_gui.files.results import validate_result
+from quadruped_gui.files.results import file_dict, validate_result
 
 
 def test_report_shows_checks_own_lines_and_numbers():
@@ -47,7 +47,7 @@ def test_not_converged_report_is_marked_with_ipopts_message():
 
 def test_missing_objective_and_time_are_said_so():
     d = stepped_plan()
-    raw = {k: v for k, v in d.items() if k not in ("arrays", "scenario_obj", "objective", "solve_seconds")}
+    raw = {k: v for k, v in file_dict(d).items() if k not in ("objective", "solve_seconds")}
     rep = solve_report(validate_result(raw))
     assert rep.objective is None and "objective not recorded" in rep.text()
     assert "solver time not recorded" in rep.text()

@@ -110,7 +110,7 @@ def test_study_solver_settings_apply_to_every_candidate_and_vary_overrides_them(
     ({"format": "quadruped-gui/study@1", "base": "walk.json", "vary": {"model.mass": [1]}, "timeout": 0},
      "timeout: expected a positive number"),
     ({"format": "quadruped-gui/study@1", "base": "walk.json", "vary": {"model.mass": [1]}, "varry": 1},
-     "varry: not a key of a study file"),
+     "varry: unknown key (did you mean vary?)"),
     ({"format": "quadruped-gui/study@1", "base": {"format": "quadruped-gui/scenario@1"}, "vary": {"model.mass": [1]}},
      "base.timing: missing"),
 ])

@@ -15,11 +15,18 @@ import os
 
 import numpy as np
 
+from . import schema
 from ..errors import InputError
 from .scenario import TRANSCRIPTIONS, Scenario, load_validated, scenario_from_dict, write_json_atomic
 from ..srbd import NU, NX, N_LEGS, Model
 
-RESULT_FORMAT = "quadruped-gui/result@1"
+RESULT_FORMAT = schema.FORMATS["result"]
+#: What ``validate_result`` adds to a result dict; never written to a file (``file_dict``).
+DERIVED_KEYS = ("arrays", "scenario_obj", "multipliers_arrays")
+#: The IPOPT bindings a solve may go through (``ipopt_binding``): IPOPT's C interface
+#: through ctypes (``nlp/ipopt_c.py``), or cyipopt when that cannot be used
+#: (``ipopt_fallback`` says why).
+BINDINGS = ("ctypes", "cyipopt")
 
 
 def failure_words(failure: dict | None) -> str:
@@ -88,6 +95,10 @@ def result_to_dict(scenario: Scenario, result, options=None) -> dict:
          "violations": {k: float(v) for k, v in result.violations.items()},
          "problem": {"variables": result.n_variables, "constraints": result.n_constraints,
                      "jacobian_nonzeros": result.jac_nnz, "hessian_nonzeros": result.hess_nnz}}
+    if getattr(result, "ipopt_binding", ""):
+        d["ipopt_binding"] = result.ipopt_binding
+        if getattr(result, "ipopt_fallback", None):
+            d["ipopt_fallback"] = result.ipopt_fallback
     mult = getattr(result, "multipliers", None)
     if mult:
         d["multipliers"] = {"constraints": {k: np.asarray(v, float).tolist() for k, v in mult["constraints"].items()},
@@ -105,6 +116,11 @@ def result_to_dict(scenario: Scenario, result, options=None) -> dict:
 
 def save_result(path: str | os.PathLike, scenario: Scenario, result, options=None) -> None:
     write_json_atomic(path, result_to_dict(scenario, result, options))
+
+
+def file_dict(result: dict) -> dict:
+    """A result dict as its file holds it: without what ``validate_result`` added."""
+    return {k: v for k, v in result.items() if k not in DERIVED_KEYS}
 
 
 def _array(d: dict, key: str, shape: tuple, dtype=float) -> np.ndarray:
@@ -126,8 +142,13 @@ def validate_result(d) -> dict:
     under ``arrays`` (t, x, u, contact) and the scenario under ``scenario_obj``."""
     if not isinstance(d, dict):
         raise InputError("result: expected a JSON object")
-    if d.get("format") != RESULT_FORMAT:
-        raise InputError(f"format: expected {RESULT_FORMAT!r}, got {d.get('format')!r}")
+    schema.check_file(d, "result")  # the format, and no key the format does not know
+    schema.check_free_text(d)
+    binding = d.get("ipopt_binding")
+    if binding is not None and binding not in BINDINGS:
+        raise InputError(f"ipopt_binding: expected one of {', '.join(BINDINGS)}, got {binding!r}")
+    if d.get("ipopt_fallback") is not None and not isinstance(d["ipopt_fallback"], str):
+        raise InputError(f"ipopt_fallback: expected a sentence, got {d['ipopt_fallback']!r}")
     if "t" not in d or not isinstance(d["t"], list) or len(d["t"]) < 2:
         raise InputError("t: expected a list of at least 2 knot times")
     k = len(d["t"])

@@ -15,13 +15,16 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import write_text_atomic
+from . import schema
 from ..errors import InputError
 from ..schedule.gait import GaitGrid, Timing
 from ..model.fields import model_from_dict, model_to_dict  # noqa: F401  (the file's model object)
 from .solver_settings import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, validate_settings  # noqa: F401  (for other modules)
 from ..srbd import Model, euler_zyx_to_quat
 
-SCENARIO_FORMAT = "quadruped-gui/scenario@1"
+SCENARIO_FORMAT = schema.FORMATS["scenario"]
+#: Keys a scenario may hold beyond the motion itself, kept in ``Scenario.extra``.
+OPTIONAL_KEYS = ("description", "notes", "solver")
 
 
 @dataclass(frozen=True)
@@ -53,7 +56,7 @@ class Scenario:
     initial: Pose
     final: Pose
     grid: GaitGrid
-    extra: dict = field(default_factory=dict)  # optional keys kept as they were ("solver", …)
+    extra: dict = field(default_factory=dict)  # the optional keys: "solver", "description", "notes"
 
     def to_dict(self) -> dict:
         d = {"format": SCENARIO_FORMAT, "name": self.name, "model": model_to_dict(self.model),
@@ -109,9 +112,8 @@ def solver_settings(d) -> dict:
 def scenario_from_dict(d) -> Scenario:
     """Validate a parsed scenario file; raises ``InputError`` naming the key at fault."""
     d = _obj("scenario", d)
-    fmt = d.get("format")
-    if fmt != SCENARIO_FORMAT:
-        raise InputError(f"format: expected {SCENARIO_FORMAT!r}, got {fmt!r}")
+    schema.check_file(d, "scenario")  # the format, and no key the format does not know
+    schema.check_free_text(d)
     name = d.get("name", "untitled")
     if not isinstance(name, str):
         raise InputError(f"name: expected a string, got {name!r}")
@@ -143,8 +145,7 @@ def scenario_from_dict(d) -> Scenario:
         if pose.position[2] <= 0.0:
             raise InputError(f"{key}.position: the CoM must be above the ground (z > 0), "
                              f"got z = {pose.position[2]:g}")
-    known = {"format", "name", "model", "timing", "initial", "final", "gait", "presets"}
-    extra = {k: v for k, v in d.items() if k not in known}
+    extra = {k: d[k] for k in OPTIONAL_KEYS if k in d}
     if "solver" in extra:
         extra["solver"] = solver_settings(extra["solver"])
     return Scenario(name, model, timing, initial, final, grid, extra)

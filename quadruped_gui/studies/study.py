@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import difflib
 import io
 import itertools
 import json
@@ -31,26 +32,19 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..files import schema
 from ..files.atomic import write_text_atomic
 from ..errors import InputError
 from ..schedule.gait import Timing
 from ..files.scenario import load_json, load_validated, scenario_from_dict, solver_settings
 
-STUDY_FORMAT = "quadruped-gui/study@1"
+STUDY_FORMAT = schema.FORMATS["study"]
 
-# Dotted keys of the scenario format a study may vary; VECTORS also by element (".0").
+# Dotted keys of the scenario format a study may vary (from the format's one description,
+# ``files/schema.py``); VECTORS also by element (".0").
 _VECTORS = {"initial.position": 3, "initial.euler_zyx_deg": 3, "final.position": 3,
             "final.euler_zyx_deg": 3, "model.body_size": 3, "model.feet.lf_xy": 2}
-SCENARIO_KEYS = (
-    "name", "description", "presets", "gait",
-    "timing", "timing.total_time", "timing.cycle_period", "timing.gait_period", "timing.dt",
-    "initial", "initial.position", "initial.euler_zyx_deg",
-    "final", "final.position", "final.euler_zyx_deg",
-    "model", "model.mass", "model.gravity", "model.friction", "model.force_limit_factor",
-    "model.body_size", "model.inertia", *(f"model.inertia.{k}" for k in ("xx", "yy", "zz", "xy", "xz", "yz")),
-    "model.feet", "model.feet.lf_xy", "model.feet.leg_height", "model.feet.lf_to_lh", "model.feet.lf_to_rf",
-    "solver", "solver.hessian", "solver.max_iter",
-)
+SCENARIO_KEYS = tuple(schema.dotted_keys(schema.SCENARIO))
 
 
 def check_key(key) -> list:
@@ -63,6 +57,9 @@ def check_key(key) -> list:
     head, _, last = key.rpartition(".")
     if head in _VECTORS and last.isdigit() and int(last) < _VECTORS[head]:
         return head.split(".") + [int(last)]
+    near = difflib.get_close_matches(key, SCENARIO_KEYS, n=1)
+    if near:
+        raise InputError(f"vary.{key}: not a key of the scenario format (did you mean {near[0]}?)")
     raise InputError(f"vary.{key}: not a key of the scenario format; use one of "
                      f"{', '.join(SCENARIO_KEYS)} (or an element such as final.position.0)")
 
@@ -165,8 +162,8 @@ def study_from_dict(d, base_dir: str | os.PathLike = ".") -> Study:
     """Validate a parsed study file; ``InputError`` names the study key at fault."""
     if not isinstance(d, dict):
         raise InputError("study: expected a JSON object")
-    if d.get("format") != STUDY_FORMAT:
-        raise InputError(f"format: expected {STUDY_FORMAT!r}, got {d.get('format')!r}")
+    schema.check_file(d, "study")  # the format, and no key the format does not know (base's too)
+    schema.check_free_text(d)
     name = d.get("name", "study")
     if not isinstance(name, str) or not name:
         raise InputError(f"name: expected a non-empty string, got {name!r}")
@@ -203,10 +200,6 @@ def study_from_dict(d, base_dir: str | os.PathLike = ".") -> Study:
     if timeout is not None and (isinstance(timeout, bool) or not isinstance(timeout, (int, float))
                                 or not timeout > 0):
         raise InputError(f"timeout: expected a positive number of seconds, got {timeout!r}")
-    known = {"format", "name", "base", "vary", "solver", "timeout", "description"}
-    unknown = sorted(set(d) - known)
-    if unknown:
-        raise InputError(f"{unknown[0]}: not a key of a study file (expected {', '.join(sorted(known))})")
     return Study(name, base, items, solver, None if timeout is None else float(timeout))
 
 

@@ -580,6 +580,39 @@ def test_open_bad_file_shows_message_and_keeps_scenario(app, tmp_path):
     assert app.doc.to_dict() == before
 
 
+def test_open_file_with_an_unknown_key_or_a_newer_format_shows_the_cli_message(app, tmp_path):
+    d = json.loads((ROOT / "examples" / "walk.json").read_text())
+    d["final"]["positon"] = [2, 1, 0.42]
+    bad = tmp_path / "typo.json"
+    bad.write_text(json.dumps(d))
+    before = app.doc.to_dict()
+    assert not app.open_path(str(bad))
+    assert app.errors[-1][1] == f"{bad}: final.positon: unknown key (did you mean final.position?)"
+    assert app.doc.to_dict() == before
+    newer = tmp_path / "newer.json"
+    newer.write_text(json.dumps({**d, "format": "quadruped-gui/scenario@2"}))
+    assert not app.open_path(str(newer))
+    assert "written by a newer quadruped-gui" in app.errors[-1][1] and app.doc.to_dict() == before
+    result = tmp_path / "typo.result.json"
+    result.write_text(json.dumps({"format": "quadruped-gui/result@1", "statuss": "optimal"}))
+    assert not app.open_result(str(result))
+    assert app.errors[-1][1] == f"{result}: statuss: unknown key (did you mean status?)"
+    assert app.doc.to_dict() == before and app.doc.plan is None
+
+
+def test_a_result_opened_then_saved_opens_again(app, tmp_path):
+    from plans import stepped_plan
+    from quadruped_gui.files.results import file_dict
+
+    first = tmp_path / "a.result.json"
+    first.write_text(json.dumps(file_dict(stepped_plan())))
+    assert app.open_result(str(first)), app.errors
+    second = tmp_path / "b.result.json"
+    assert app.save_result(str(second))
+    assert json.loads(second.read_text()) == json.loads(first.read_text())
+    assert app.open_result(str(second)), app.errors
+
+
 def test_save_and_reopen_round_trip_and_modified_mark(app, tmp_path):
     type_in(app.motion_form.fields["final.px"], "3.5")
     assert app.doc.modified
