@@ -130,7 +130,8 @@ def _solve(args) -> int:
     worst = max(result.violations, key=result.violations.get)
     ipopt = f"IPOPT {result.ipopt_status}" + ("" if result.converged else f": {result.ipopt_message}")
     print(f"{scenario.name}: {result.status} ({ipopt}) "
-          f"in {result.iterations} iterations, {result.solve_seconds:.2f} s; largest violation "
+          f"in {result.iterations} iterations, {result.solve_seconds:.2f} s through {result.ipopt_binding}"
+          + (f" ({result.ipopt_fallback})" if result.ipopt_fallback else "") + "; largest violation "
           f"{result.violations[worst]:.1e} ({worst})" + (f"; wrote {args.out}" if args.out else ""))
     if not result.converged:
         print(result.message, file=sys.stderr)

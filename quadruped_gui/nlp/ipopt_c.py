@@ -9,13 +9,17 @@ works, so other Python threads run during factorisations.
 The library is the ``libipopt`` shipped with the ``cyipopt-wheels`` package (the same
 IPOPT, MUMPS and BLAS as cyipopt's).  ``available()`` says whether it was found;
 ``trajopt.solve`` falls back to cyipopt when not, or when the environment variable
-``QUADRUPED_GUI_CYIPOPT`` is set (to compare the two).
+``QUADRUPED_GUI_CYIPOPT`` is set (to compare the two), and says so: the result's
+``ipopt_binding`` and ``ipopt_fallback`` (``fallback_reason``).  Before first use the
+library is checked (``check_loaded``): every function the binding calls, IPOPT 3.14 or
+newer (the C interface's ``bool``) and a build with ``int`` indices and ``double`` numbers,
+the types declared here.
 
 ``QUADRUPED_GUI_IPOPT_LIBRARY`` names another ``libipopt`` (3.14's C interface) to use
 instead, e.g. a build with a newer MUMPS, METIS or HSL: the same NLP spends less time
 in IPOPT's own work with CasADi's IPOPT build than with the wheel's
-(BENCHMARKS.md).  A library that cannot be loaded from there is an error that names the
-variable (``check_library``), never a silent fall-back.
+(BENCHMARKS.md).  A library that cannot be loaded from there, or fails the checks, is an
+error that names the variable (``check_library``), never a silent fall-back.
 
 ``CProblem`` mirrors the part of ``cyipopt.Problem`` used here: ``add_option`` and
 ``solve(x0, lagrange, zl, zu) -> (x, info)`` with the same ``info`` keys.
@@ -26,6 +30,7 @@ from __future__ import annotations
 import ctypes
 import glob
 import os
+import re
 import sys
 
 import numpy as np
@@ -73,13 +78,34 @@ STATUS_MESSAGES = {
 
 _LIB = None
 _LIB_TRIED = False
-_LIB_ERROR: str | None = None  # why the library named by LIBRARY_VARIABLE could not be used
+_LIB_ERROR: str | None = None  # why the library named by LIBRARY_VARIABLE cannot be used
+_FALLBACK: str | None = None  # why the wheel's library is not used (a solve goes through cyipopt)
+_VERSION: str | None = None  # the loaded library's version, as far as it can be told
 
 #: The environment variable naming another libipopt to use.
 LIBRARY_VARIABLE = "QUADRUPED_GUI_IPOPT_LIBRARY"
+#: The environment variable that makes solves go through cyipopt (to compare the two).
+CYIPOPT_VARIABLE = "QUADRUPED_GUI_CYIPOPT"
 
-_SYMBOLS = ("CreateIpoptProblem", "FreeIpoptProblem", "AddIpoptStrOption", "AddIpoptNumOption",
-            "AddIpoptIntOption", "SetIntermediateCallback", "IpoptSolve")
+#: Every function of the C interface the binding calls (``_declare``).
+SYMBOLS = ("CreateIpoptProblem", "FreeIpoptProblem", "AddIpoptStrOption", "AddIpoptNumOption",
+           "AddIpoptIntOption", "SetIpoptProblemScaling", "SetIntermediateCallback", "IpoptSolve")
+_SYMBOLS = SYMBOLS
+#: The oldest IPOPT whose C interface has the types declared here: 3.14 made ``ipbool``
+#: C's ``bool`` (3.13's ``Bool`` was an ``int``).
+MIN_VERSION = (3, 14)
+#: C functions that came with 3.14.0, to tell 3.14 from older libraries that lack
+#: ``GetIpoptVersion`` (which came with 3.14.18).
+SINCE_3_14 = ("GetIpoptCurrentIterate", "GetIpoptCurrentViolations")
+#: ``Ipopt::IpBlasDot(Index, const Number*, Index, const Number*, Index)`` as the C++ library
+#: exports it: its mangled name says which ``Index`` and ``Number`` the library was built
+#: with.  The binding passes ``int`` and ``double``; the other builds are refused.
+BUILD_PROBES = {
+    "_ZN5Ipopt9IpBlasDotEiPKdiS1_i": None,
+    "_ZN5Ipopt9IpBlasDotElPKdlS1_l": "64-bit indices",
+    "_ZN5Ipopt9IpBlasDotEiPKfiS1_i": "single-precision numbers",
+    "_ZN5Ipopt9IpBlasDotElPKflS1_l": "64-bit indices and single-precision numbers",
+}
 
 
 def user_library() -> str | None:
@@ -110,6 +136,46 @@ def _load_siblings(path: str) -> None:
             ctypes.CDLL(dep, mode=ctypes.RTLD_GLOBAL)
 
 
+def library_version(lib, path: str = "") -> tuple[tuple[int, ...] | None, str]:
+    """``(version, words)`` of a loaded library: ``GetIpoptVersion`` where it has it
+    (3.14.18 and newer), else the number in its file name (``libipopt.so.3.14.11``) when
+    its C interface has 3.14's functions; ``version`` None when it cannot be told."""
+    if hasattr(lib, "GetIpoptVersion"):
+        major, minor, release = ctypes.c_int(-1), ctypes.c_int(-1), ctypes.c_int(-1)
+        fn = lib.GetIpoptVersion
+        fn.restype = None
+        fn.argtypes = [_c_int_p, _c_int_p, _c_int_p]
+        fn(ctypes.byref(major), ctypes.byref(minor), ctypes.byref(release))
+        v = (major.value, minor.value, release.value)
+        return v, ".".join(map(str, v))
+    if all(hasattr(lib, name) for name in SINCE_3_14):
+        m = re.search(r"\.so\.(\d+)\.(\d+)(?:\.(\d+))?$", os.path.basename(path))
+        if m:
+            v = tuple(int(g) for g in m.groups() if g is not None)
+            if v >= MIN_VERSION:
+                return v, ".".join(map(str, v))
+        return MIN_VERSION, "3.14 (before 3.14.18)"
+    return None, "older than 3.14"
+
+
+def check_loaded(lib, path: str = "") -> str | None:
+    """Why the binding cannot use ``lib`` (a sentence), or None: every function it calls,
+    the version (3.14 or newer) and the build (``int`` indices, ``double`` numbers)."""
+    global _VERSION
+    missing = [name for name in SYMBOLS if not hasattr(lib, name)]
+    if missing:
+        return f"it is not IPOPT's C library as the binding needs it (no {', '.join(missing)})"
+    version, words = library_version(lib, path)
+    if version is None or tuple(version[:2]) < MIN_VERSION:
+        return (f"it is IPOPT {words}, and the binding needs {'.'.join(map(str, MIN_VERSION))} or newer "
+                "(its C interface's types)")
+    for symbol, build in BUILD_PROBES.items():
+        if build is not None and hasattr(lib, symbol):
+            return f"it is an IPOPT built with {build}; the binding passes int indices and double numbers"
+    _VERSION = words
+    return None
+
+
 def _load_user_library(path: str):
     """The user's libipopt, or None with ``_LIB_ERROR`` saying why."""
     global _LIB_ERROR
@@ -125,11 +191,8 @@ def _load_user_library(path: str):
         except OSError:
             _LIB_ERROR = f"it cannot be loaded ({exc})"
             return None
-    missing = [name for name in _SYMBOLS if not hasattr(lib, name)]
-    if missing:
-        _LIB_ERROR = f"it is not IPOPT's C library (no {', '.join(missing)})"
-        return None
-    return lib
+    _LIB_ERROR = check_loaded(lib, path)
+    return None if _LIB_ERROR is not None else lib
 
 
 def check_library() -> None:
@@ -143,30 +206,60 @@ def check_library() -> None:
                          "that comes with cyipopt-wheels")
 
 
+def forget() -> None:
+    """Look the library up again at the next use (after the environment changed)."""
+    global _LIB, _LIB_TRIED, _LIB_ERROR, _FALLBACK, _VERSION
+    _LIB, _LIB_TRIED, _LIB_ERROR, _FALLBACK, _VERSION = None, False, None, None, None
+
+
 def _library():
-    global _LIB_TRIED, _LIB_ERROR
+    global _LIB_TRIED, _LIB_ERROR, _FALLBACK
+    if not user_library() and os.environ.get(CYIPOPT_VARIABLE):
+        return None  # read at every use, so that one process can compare the two
     if _LIB_TRIED:
         return _LIB
     _LIB_TRIED = True
-    _LIB_ERROR = None
+    _LIB_ERROR = _FALLBACK = None
     if user_library():
         lib = _load_user_library(user_library())
         return None if lib is None else _declare(lib)
     path = library_path()
-    if path is None or os.environ.get("QUADRUPED_GUI_CYIPOPT"):
+    if path is None:
+        _FALLBACK = "no libipopt was found beside cyipopt (cyipopt-wheels)"
         return None
     try:
         # libipopt's own dependencies sit beside it under hashed names: load them first
         # (gfortran and quadmath, then BLAS, then MUMPS) so that the loader finds them.
         _load_siblings(path)
         lib = ctypes.CDLL(path)
-    except OSError:
+    except OSError as exc:
         try:
             import cyipopt  # noqa: F401 - its import loads the same libraries
             lib = ctypes.CDLL(path)
         except (ImportError, OSError):
+            _FALLBACK = f"{path} cannot be loaded ({exc})"
             return None
+    why = check_loaded(lib, path)
+    if why is not None:
+        _FALLBACK = f"{path}: {why}"
+        return None
     return _declare(lib)
+
+
+def fallback_reason() -> str | None:
+    """Why solves go through cyipopt rather than this binding (None when they do not)."""
+    if _library() is not None:
+        return None
+    if not user_library() and os.environ.get(CYIPOPT_VARIABLE):
+        return f"{CYIPOPT_VARIABLE} is set"
+    return _LIB_ERROR or _FALLBACK
+
+
+def describe() -> str:
+    """The library in use, in words (``IPOPT 3.14.11 (…/libipopt.so.3.14.11)``), or why none."""
+    if _library() is None:
+        return f"none: {fallback_reason()}"
+    return f"IPOPT {_VERSION} ({library_path()})"
 
 
 def _declare(lib):

@@ -125,6 +125,8 @@ class SolveResult:
     #: bound multipliers z_L, z_U (≥ 0); ``row_keys`` maps each group to its rows'
     #: ``(knot, key)`` (see ``Group.row_keys``).  None when the solve did not run.
     multipliers: dict | None = None
+    ipopt_binding: str = ""  # "ctypes" (nlp/ipopt_c.py) or "cyipopt"; ipopt_fallback says why not ctypes
+    ipopt_fallback: str | None = None
 
     @property
     def converged(self) -> bool:

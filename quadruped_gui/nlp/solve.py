@@ -39,6 +39,7 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     nlp = QuadrupedNLP(scenario, options)
     nlp.progress, nlp.should_stop = progress, should_stop
     problem = ipopt_problem(nlp)
+    binding = "ctypes" if isinstance(problem, ipopt_c.CProblem) else "cyipopt"
     if scaled(options):
         problem.set_problem_scaling(1.0, *nlp.scaling())
     opts = ipopt_options(options, nlp.K)
@@ -78,4 +79,5 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
                        objective=float(info["obj_val"]), n_variables=nlp.n, n_constraints=nlp.m,
                        jac_nnz=nlp.jac.nnz, hess_nnz=nlp.hess.nnz, transcription=options.transcription,
                        mid=nlp.lay.split_mid(z).copy() if nlp.lay.n_mid else None, failure=failure,
-                       multipliers=nlp.multipliers(info))
+                       multipliers=nlp.multipliers(info), ipopt_binding=binding,
+                       ipopt_fallback=None if binding == "ctypes" else ipopt_c.fallback_reason())
