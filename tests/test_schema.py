@@ -260,3 +260,23 @@ def test_cli_refuses_a_study_with_an_unknown_key(tmp_path, capsys):
     assert main(["sweep", str(p), "--out", str(tmp_path / "o.csv")]) == 2
     assert "timeuot: unknown key (did you mean timeout?)" in capsys.readouterr().err
 
+
+
+def test_a_result_with_every_optional_part_written_by_the_program_loads(tmp_path):
+    """Accurate transcription (mid), stopped early (failure), options, multipliers, binding."""
+    from builders import make_scenario
+    from quadruped_gui.files.results import save_result
+    from quadruped_gui.trajopt import SolveOptions, solve
+
+    scn = make_scenario(total_time=0.5, cycle_period=0.5, presets=["trot"], goal=(1.1, 1.0, 0.42))
+    options = SolveOptions(transcription="accurate", max_iter=2)
+    r = solve(scn, options)
+    assert r.status == "max_iter" and r.failure and r.mid is not None and r.multipliers
+    path = tmp_path / "r.result.json"
+    save_result(path, scn, r, options)
+    written = json.loads(path.read_text())
+    assert {"mid", "failure", "options", "multipliers", "ipopt_binding"} <= set(written)
+    d = load_result(path)
+    assert json.loads(json.dumps(file_dict(d))) == written
+    worker_style = {**written, "warm_start": False}  # the window's solves add this
+    validate_result(worker_style)
