@@ -71,3 +71,22 @@ def stepped_plan(transcription=None, status="optimal", w0=(0.2, -0.3, 0.5), obje
 def raw(d):
     """The JSON-able part of a validated result dict (for writing a file)."""
     return {k: v for k, v in d.items() if k not in ("arrays", "scenario_obj")}
+
+
+_SOLVED: dict = {}
+
+
+def solved_result(transcription="euler"):
+    """A verified result (status optimal, ``check`` passes): a 1 s trot (21 knots) turning
+    20° on the way to (1.3, 1.1, 0.42), swing height 5 cm, solved once per test process
+    (a fraction of a second) with ``transcription`` "euler" or "accurate".  A fresh
+    JSON-able dict each call (callers may change it)."""
+    if transcription not in _SOLVED:
+        from quadruped_gui.trajopt import SolveOptions, solve
+        scn = make_scenario(goal=(1.3, 1.1, 0.42), goal_euler=(20.0, 0.0, 0.0), model={"swing_height": 0.05},
+                            name="verified")
+        opts = SolveOptions(transcription=transcription)
+        r = solve(scn, opts)
+        assert r.status == "optimal", r.message
+        _SOLVED[transcription] = json.dumps(result_to_dict(scn, r, opts))
+    return json.loads(_SOLVED[transcription])
