@@ -39,3 +39,16 @@ def test_redo_after_a_merged_goal_drag_restores_the_last_pose():
     assert doc.final == start
     doc.redo()
     assert doc.final.position[0] == 2.3
+
+
+def test_edits_without_a_merge_key_are_steps_of_their_own():
+    doc = Document()
+    doc.set_name("a")
+    doc.set_name("b")
+    doc.set_pose("final", Pose((2.5, 1.0, 0.42)))
+    doc.undo()
+    assert doc.name == "b" and doc.final.position[0] == 2.0
+    doc.undo()
+    assert doc.name == "a"
+    doc.undo()
+    assert doc.name == "untitled" and doc.undo_label is None

@@ -11,8 +11,8 @@ from quadruped_gui.nlp import warmstart
 from quadruped_gui.trajopt import QuadrupedNLP
 
 #: another gait on the same four slots (LF LH RF RH rows): legs down change in every
-#: slot, and the third slot is a flight
-OTHER_GAIT = ["CCSS", "SSSC", "CSSC", "CCSS"]
+#: slot, the third slot is a flight, and RH comes down in the middle of its old swing
+OTHER_GAIT = ["CCSS", "SSSC", "CSSC", "SCSS"]
 
 
 def problem(gait=None, dt=None):
@@ -84,5 +84,24 @@ def test_a_planted_foot_stays_where_the_plan_had_it(edit):
                 np.testing.assert_allclose(feet[k, i], feet_old[a, i], rtol=0.0, atol=1e-9)
                 checked += 1
     assert checked >= 10
-    # feet down on the new grid are on the ground
+    # feet down on the new grid are on the ground, also where the plan had them in the air
     assert (feet[nlp.contact][:, 2] == 0.0).all()
+    lifted = nlp.contact[:len(x_old)] & ~c_old if ratio == 1 else np.zeros(1, bool)
+    assert edit == "half the step" or (feet_old[lifted][:, 2] > 0.01).any()
+
+
+def test_an_unchanged_problem_maps_to_the_identity_idle_forces_included():
+    prev = solved_result()
+    nlp = problem()
+    start = warmstart.prepare(prev, nlp)
+    np.testing.assert_array_equal(start.x, prev["x"])
+    np.testing.assert_array_equal(start.u, prev["u"])
+    # a leg down that pushes nothing (on its bound f_z ≥ 0) keeps its zero too
+    u_old = np.array(prev["u"])
+    k = 3
+    i = int(np.nonzero(nlp.contact[k])[0][0])
+    u_old[k, 3 * i:3 * i + 3] = 0.0
+    t = nlp.scenario.timing.times
+    x, u = warmstart.map_plan(t, prev["x"], u_old, t, nlp.contact, nlp.model.weight, contact_old=nlp.contact)
+    np.testing.assert_array_equal(u, u_old)
+    np.testing.assert_array_equal(x, prev["x"])
