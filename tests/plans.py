@@ -1,5 +1,6 @@
-"""Result dicts of plans built by stepping the dynamics forward (no solve): the plan
-satisfies its own step rule exactly, so sampling, plots and overlays can be tested fast."""
+"""Result dicts for the tests: plans built by stepping the dynamics forward (no solve:
+the plan satisfies its own step rule exactly, so sampling, plots and overlays can be
+tested fast), and a small verified solve (``solved_result``, once per process)."""
 import json
 
 import numpy as np
