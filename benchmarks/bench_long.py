@@ -5,7 +5,7 @@
 
 Prints one JSON line: status, iterations, the solve's seconds, the peak resident
 memory.  ``SOURCE_TREE`` is a checkout of the package to run (another version, for a
-before/after pair under ``farm-bench --vs``).
+before/after pair under ``hyperfine``, run in turn).
 """
 
 import json
