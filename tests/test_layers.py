@@ -19,7 +19,7 @@ PACKAGE = ROOT / "quadruped_gui"
 LAYERS = [
     ["errors"],
     ["srbd"],
-    ["model"],
+    ["model", "terrain"],
     ["schedule"],
     ["files"],
     ["verify", "nlp", "trajopt", "scene"],
