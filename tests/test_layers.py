@@ -101,6 +101,7 @@ def test_no_import_cycles_counting_imports_inside_functions():
 
 def test_the_verifier_imports_nothing_else_of_ours():
     assert imports_of("quadruped_gui.verify.check") <= {"quadruped_gui", "quadruped_gui.verify"}
+    assert imports_of("quadruped_gui.verify.terrain_height") <= {"quadruped_gui", "quadruped_gui.verify"}
 
 
 def loaded_after(statement: str) -> set[str]:
@@ -123,6 +124,7 @@ FORBIDDEN = [
     ("import quadruped_gui.nlp.solve", DISPLAY),
     ("import quadruped_gui.studies.batch", DISPLAY),
     ("import quadruped_gui.verify.check", DISPLAY | NLP | {"scipy"}),
+    ("import quadruped_gui.verify.terrain_height", DISPLAY | NLP | {"scipy"}),
     ("import quadruped_gui.gui.document", NLP | {"quadruped_gui.studies"}),
     ("import quadruped_gui.gait_grid", NLP | {"quadruped_gui.studies"}),
     ("import quadruped_gui.scene.scene3d", DISPLAY | NLP),
@@ -139,3 +141,5 @@ def test_a_layer_loads_no_module_it_must_not(statement, forbidden):
 def test_the_verifier_loads_nothing_else_of_ours_in_a_fresh_interpreter():
     assert ours(loaded_after("import quadruped_gui.verify.check")) == {
         "quadruped_gui", "quadruped_gui.verify", "quadruped_gui.verify.check"}
+    assert ours(loaded_after("import quadruped_gui.verify.terrain_height")) == {
+        "quadruped_gui", "quadruped_gui.verify", "quadruped_gui.verify.terrain_height"}

@@ -8,31 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from terrains import EXAMPLES, TURNED
+from terrains import EXAMPLES, TURNED, points_near_edges
 from quadruped_gui.terrain import Box, Gap, Ramp, Stairs, Terrain, terrain_from_dict
 from quadruped_gui.terrain.height_map import ramp, step
 
 TERRAINS = {**EXAMPLES, "turned": TURNED,
             "turned_sharp_corners": {**TURNED, "edge_smoothing": 0.004}}
-
-
-def points_near_edges(terrain: Terrain, n: int, rng) -> tuple[np.ndarray, np.ndarray]:
-    """n points: a third within the bands of random edges (past their ends too), a third
-    around the corners, a third anywhere over the features."""
-    e = max(terrain.edge_smoothing, 1e-3)
-    edges = terrain.edges()
-    k = rng.integers(len(edges), size=n)
-    a, b = edges[k, 0], edges[k, 1]
-    lam = rng.uniform(-0.1, 1.1, size=(n, 1))
-    along = a + lam * (b - a)
-    unit = (b - a) / np.linalg.norm(b - a, axis=1, keepdims=True)
-    across = np.stack([-unit[:, 1], unit[:, 0]], axis=1)
-    band = along + across * rng.uniform(-0.7 * e, 0.7 * e, size=(n, 1))
-    corner = a + rng.uniform(-e, e, size=(n, 2))
-    lo, hi = edges.reshape(-1, 2).min(0) - 0.2, edges.reshape(-1, 2).max(0) + 0.2
-    anywhere = rng.uniform(lo, hi, size=(n, 2))
-    p = np.concatenate([band, corner, anywhere])[rng.permutation(3 * n)[:n]]
-    return p[:, 0], p[:, 1]
 
 
 def at(terrain, x, y):
