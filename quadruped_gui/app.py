@@ -29,12 +29,13 @@ from . import __version__
 from .gui.logic import AppState, controls_for
 from .gui.arguments import gui_arguments
 from .errors import InputError
-from .files.results import load_result
+from .files.results import file_dict, load_result
 from .files.scenario import Scenario, load_scenario, save_scenario, write_json_atomic
 from .gui.worker import make_solver
 from .gui.background import warm_up_checker
 from .gui.document import Document
 from .gui.export_menu import ExportActions
+from .gui.keys import WindowKeys, bind_select_all
 from .gui.failure_mark import FailureMark
 from .gait_grid import GridPanel
 from .gui.model_form import ModelForm
@@ -48,6 +49,8 @@ from .gui.suggest_gaits import SuggestDialog
 from .gui.timeline_panel import TimelinePanel
 from .gui.view_panel import ViewPanel
 from .gui.widgets import ScrollFrame
+from .gui.layout import SIDE_WIDTH, Layout
+from .outputs.report import CONVERGED
 
 log = logging.getLogger(__name__)
 
@@ -56,10 +59,10 @@ RESULT_FILETYPES = [("Result files", "*.result.json"), ("JSON files", "*.json"),
 TICK_MS = 250  # lets Python run signal handlers (SIGTERM) while Tk waits for events
 MIN_SIZE = (1024, 612)  # the window's inside; with the menu bar about 1024 × 640
 
-KEYS = (
+KEYS = (  # what Help › Keys lists: each entry's keys are bound in App._bind_keys
     ("F5", "START: solve the scenario as it stands"),
     ("Esc", "Cancel the solve"),
-    ("Space", "play / pause the replay"),
+    ("Space", "play / pause the replay (a button reached with Tab: press it)"),
     ("← / →", "one step of the plan back / forward"),
     ("Home / End", "the plan's start / end"),
     ("Ctrl+Z", "undo the last edit"),
@@ -68,6 +71,12 @@ KEYS = (
     ("Ctrl+S / Ctrl+Shift+S", "save / save as"),
     ("Ctrl+R", "save the result"),
     ("Ctrl+Q", "quit"),
+    ("F1", "this list"),
+)
+FIELD_KEYS = (  # what the fields and Tab do (Tk's own bindings and keys.bind_select_all)
+    ("Return", "in a field: apply the value typed"),
+    ("Ctrl+A", "in a field: select all (typing then replaces it)"),
+    ("Tab / Shift+Tab", "move the keyboard focus to the next / previous control"),
 )
 MOUSE = (
     ("3D view: left drag", "rotate about the world z axis and the screen's horizontal"),
@@ -133,39 +142,46 @@ class App:
 
     def _build(self) -> None:
         root, doc = self.root, self.doc
-        # The grid is packed first, at the bottom, so it always gets the height it needs;
-        # the view and the side panel share what is left.
-        grid_frame = ttk.LabelFrame(root, text="Gait grid", padding=(6, 2, 6, 4))
-        grid_frame.pack(side="bottom", fill="x")
         self.upper = ttk.PanedWindow(root, orient="horizontal")
         self.upper.pack(side="top", fill="both", expand=True)
 
         left = ttk.Frame(self.upper, padding=(4, 4, 2, 0))
-        self.upper.add(left, weight=3)
+        self.upper.add(left, weight=1)
         # The replay bar is packed first, at the bottom, so it never gets squeezed out.
         self.view_column = ttk.PanedWindow(left, orient="vertical")
-        self.view = ViewPanel(self.view_column, doc, width=600, height=340)
+        self.view = ViewPanel(self.view_column, doc, width=600, height=300)
         self.replay_bar = ReplayBar(left, doc, draw_frame=self._draw_frame, on_stop=self._replay_stopped)
         self.replay_bar.frame.pack(side="bottom", fill="x", pady=(2, 2))
         self.view_column.pack(side="top", fill="both", expand=True)
-        self.view_column.add(self.view.frame, weight=3)
-        self.timeline_panel = TimelinePanel(self.view_column, doc, on_seek=self._seek)
-        self.view_column.add(self.timeline_panel.frame, weight=1)
+        self.view_column.add(self.view.frame, weight=1)
+        # Under the 3D view, one of: the gait grid (the plan's input) or the timeline (its output).
+        self.lower = ttk.Notebook(self.view_column)
+        self.view_column.add(self.lower, weight=0)
+        grid_frame = ttk.Frame(self.lower, padding=(6, 2, 6, 2))
+        self.timeline_panel = TimelinePanel(self.lower, doc, on_seek=self._seek)
+        self.lower.add(grid_frame, text="Gait grid")
+        self.lower.add(self.timeline_panel.frame, text="Timeline")
 
-        self.side = ScrollFrame(self.upper, width=440)
-        self.upper.add(self.side.frame, weight=0)
-        inner = self.side.inner  # the side panel's panels stack here
-        self.solve_panel = SolvePanel(inner, doc, self.worker, commit_all=self.commit_all,
-                                      on_state=self._update_controls)
-        self.solve_panel.frame.pack(fill="x")
-        self.notebook = ttk.Notebook(inner)
-        self.notebook.pack(fill="x", pady=(4, 0))
-        self.motion_form = MotionForm(self.notebook, doc, on_preview=self.view.preview_pose)
-        self.model_form = ModelForm(self.notebook, doc, on_preview=self.view.preview_model)
-        self.notebook.add(self.motion_form.frame, text="Motion (timing, poses)")
-        self.notebook.add(self.model_form.frame, text="Quadruped model")
-        self.report_panel = ReportPanel(inner, doc)
-        self.report_panel.frame.pack(fill="x", pady=(4, 0))
+        # The side panel: START and the solve's progress always in view, then one tab each.
+        side = self.side_frame = ttk.Frame(self.upper, width=SIDE_WIDTH)
+        self.upper.add(side, weight=0)
+        self.side = ttk.Notebook(side)
+        tabs = {name: ScrollFrame(self.side, width=SIDE_WIDTH - 20) for name in ("Motion", "Robot", "Solver")}
+        self.solve_panel = SolvePanel(side, doc, self.worker, commit_all=self.commit_all,
+                                      on_state=self._update_controls, settings_parent=tabs["Solver"].inner)
+        self.solve_panel.frame.pack(side="top", fill="x")
+        self.side.pack(side="top", fill="both", expand=True)
+        self.motion_form = MotionForm(tabs["Motion"].inner, doc, on_preview=self.view.preview_pose)
+        self.motion_form.frame.pack(fill="x")
+        self.model_form = ModelForm(tabs["Robot"].inner, doc, on_preview=self.view.preview_model)
+        self.model_form.frame.pack(fill="x")
+        self.report_panel = ReportPanel(self.side, doc, title=None)
+        for name in ("Motion", "Robot", "Solver"):
+            self.side.add(tabs[name].frame, text=name)
+        self.side.add(self.report_panel.frame, text="Report")
+        self.side_tabs = {name: tabs[name].frame for name in tabs} | {"Report": self.report_panel.frame}
+        self.side_scrolls = tabs
+        self.notebook = self.side  # the tabs that hold the forms (tests select them)
         self.exports = ExportActions(root, doc, show_error=lambda t, x: self.show_error(t, x),
                                      show_info=lambda text: self.solve_panel.show_message(text),
                                      overlays=lambda: self.view.overlays_on, cursor_time=self._replay_time)
@@ -175,6 +191,14 @@ class App:
         self.reach_marks = ReachMarks(doc, self.motion_form)  # reach problems at the pose fields
         self.failure_mark = FailureMark(doc, self.grid_panel)  # where a failed solve failed
         self.solve_panel.result_listeners.append(self.failure_mark.on_result)
+        self.solve_panel.result_listeners.append(self._solve_ended)
+        self.layout = Layout(self)
+        self.view_column.bind("<Configure>", self.layout.first_split, add="+")
+
+    def _solve_ended(self, result: dict) -> None:
+        """A solve that did not converge: its report (with "view it anyway") comes into view."""
+        if str(result.get("status", "")) not in CONVERGED:
+            self.side.select(self.report_panel.frame)
 
     def _build_menus(self) -> None:
         bar = tk.Menu(self.root)
@@ -222,6 +246,8 @@ class App:
         self.overlays_menu = tk.Menu(m, tearoff=False)
         self.view.fill_overlay_menu(self.overlays_menu)
         m.add_cascade(label="Overlays", menu=self.overlays_menu)
+        m.add_separator()
+        m.add_command(label="Reset layout", command=self.layout.reset)
         bar.add_cascade(label="View", menu=m)
 
         m = self.tools_menu = tk.Menu(bar, tearoff=False)
@@ -235,37 +261,37 @@ class App:
         self.root.configure(menu=bar)
         self.menubar = bar
 
-    def _bind_keys(self) -> None:
-        r = self.root
-        r.bind_all("<Control-n>", lambda e: self.new_scenario())
-        r.bind_all("<Control-o>", lambda e: self.open_dialog())
-        r.bind_all("<Control-s>", lambda e: self.save())
-        r.bind_all("<Control-S>", lambda e: self.save_as())
-        r.bind_all("<Control-r>", lambda e: self.save_result_dialog())
-        r.bind_all("<Control-q>", lambda e: self.quit())
-        r.bind_all("<Control-z>", lambda e: self.undo())
-        r.bind_all("<Control-Z>", lambda e: self.redo())
-        r.bind_all("<Control-y>", lambda e: self.redo())
-        r.bind_all("<F5>", lambda e: self.start_solve())
-        r.bind_all("<Escape>", lambda e: self.cancel_solve())
-        r.bind_all("<F1>", lambda e: self.show_help())
+    def _key_actions(self) -> dict:
+        """The keys of ``KEYS``: (Tk sequences, action, replay key?) for each line."""
         rb = self.replay_bar
-        for key, action in (("<space>", rb.toggle), ("<Left>", lambda: rb.step(-1)),
-                            ("<Right>", lambda: rb.step(1)), ("<Home>", rb.home), ("<End>", rb.end)):
-            r.bind_all(key, lambda e, a=action: self._replay_key(e, a))
+        return {
+            "F5": (("<F5>",), self.start_solve, False),
+            "Esc": (("<Escape>",), self.cancel_solve, False),
+            "Space": (("<space>",), rb.toggle, True),
+            "← / →": (("<Left>", "<Right>"), (lambda: rb.step(-1), lambda: rb.step(1)), True),
+            "Home / End": (("<Home>", "<End>"), (rb.home, rb.end), True),
+            "Ctrl+Z": (("<Control-z>",), self.undo, False),
+            "Ctrl+Shift+Z, Ctrl+Y": (("<Control-Z>", "<Control-y>"), self.redo, False),
+            "Ctrl+N / Ctrl+O": (("<Control-n>", "<Control-o>"), (self.new_scenario, self.open_dialog), False),
+            "Ctrl+S / Ctrl+Shift+S": (("<Control-s>", "<Control-S>"), (self.save, self.save_as), False),
+            "Ctrl+R": (("<Control-r>",), self.save_result_dialog, False),
+            "Ctrl+Q": (("<Control-q>",), self.quit, False),
+            "F1": (("<F1>",), self.show_help, False),
+        }
 
-    @staticmethod
-    def _typing(widget) -> bool:
-        """True when the keyboard focus is in a widget that takes these keys itself."""
-        try:
-            return widget is not None and widget.winfo_class() in (
-                "TEntry", "Entry", "TSpinbox", "Spinbox", "TCombobox", "Text", "TButton", "TCheckbutton")
-        except (tk.TclError, AttributeError):
-            return False
-
-    def _replay_key(self, event, action) -> None:
-        if not self._typing(event.widget):
-            action()
+    def _bind_keys(self) -> None:
+        """The keys on this window (not ``bind_all``: each window drives its own replay)."""
+        self.keys = WindowKeys(self.root)
+        actions = self._key_actions()
+        assert set(actions) == {k for k, _ in KEYS}, "Help › Keys and the bindings differ"
+        for shown, (sequences, action, replay) in actions.items():
+            each = action if isinstance(action, tuple) else (action,) * len(sequences)
+            for seq, act in zip(sequences, each):
+                if replay:
+                    self.keys.bind_replay(seq, act, press=seq == "<space>")
+                else:
+                    self.keys.bind(seq, act)
+        bind_select_all(self.root)
 
     # The document ----------------------------------------------------------------------
     def _doc_changed(self, changes) -> None:
@@ -407,7 +433,7 @@ class App:
             self.save_result(path)
 
     def save_result(self, path: str) -> bool:
-        result = {k: v for k, v in self.doc.plan.result.items() if k not in ("arrays", "scenario_obj")}
+        result = file_dict(self.doc.plan.result)
         try:
             write_json_atomic(path, result)
         except (OSError, ValueError) as e:
@@ -460,10 +486,12 @@ class App:
     def show_help(self) -> None:
         top = tk.Toplevel(self.root)
         top.title("Keys and mouse — quadruped-gui")
-        text = tk.Text(top, width=84, height=len(KEYS) + len(MOUSE) + 5, font=("TkFixedFont", 10))
+        text = tk.Text(top, width=84, height=len(KEYS) + len(FIELD_KEYS) + len(MOUSE) + 7, font=("TkFixedFont", 10))
         text.pack(fill="both", expand=True)
-        lines = ["Keys (not while typing in a field):"]
+        lines = ["Keys (anywhere in the window but in a field being typed in):"]
         lines += [f"  {k:<24} {v}" for k, v in KEYS]
+        lines += ["", "Fields and focus:"]
+        lines += [f"  {k:<24} {v}" for k, v in FIELD_KEYS]
         lines += ["", "Mouse:"]
         lines += [f"  {k:<30} {v}" for k, v in MOUSE]
         text.insert("1.0", "\n".join(lines))
@@ -523,6 +551,7 @@ class App:
         if self._closing:
             return
         self._closing = True
+        self.layout.save()
         for job in self._jobs.values():
             if job is not None:
                 try:

@@ -59,7 +59,7 @@ BAD = [
     ({"features": [box(heigth=0.1)]},
      "terrain.features[0].heigth: unknown key (did you mean terrain.features[0].height?)"),
     ({"features": [box(colour="red")]},
-     "terrain.features[0].colour: unknown key (known keys: kind, center, size, height, yaw_deg)"),
+     "terrain.features[0].colour: unknown key (expected one of kind, center, size, height, yaw_deg)"),
     ({"smoothing": 0.02}, "terrain.smoothing: unknown key (did you mean terrain.edge_smoothing?)"),
     ({"features": [{"kind": "gap", "start": [0, 0], "width": 1.0}]},
      "terrain.features[0].length: missing (gap needs start, width, length)"),

@@ -27,16 +27,17 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
-from matplotlib.figure import Figure
-from matplotlib.transforms import Bbox
 
 from ..errors import InputError
-from .export import sample_plan, validated
+from ..scene.sampler import sample_plan, validated
 from ..scene.scene3d import AXIS_COLOURS, LEG_COLOURS
 from ..srbd import LEGS, N_LEGS
+
+if TYPE_CHECKING:  # matplotlib is loaded where a timeline is drawn, not by importing this module
+    from matplotlib.figure import Figure
 
 STRIPS = {
     "contact": "contact",
@@ -49,6 +50,18 @@ STRIPS = {
 }
 DEFAULT_STRIPS = tuple(STRIPS)
 _HEIGHT_RATIO = {"contact": 0.8}
+# The figure's height beyond its strips' plots (px at 100 dpi): the top margin, the time
+# axis (ticks and label) at the bottom, and the gap between two strips.
+FIGURE_TOP_PX, FIGURE_BOTTOM_PX, STRIP_GAP_PX = 12, 46, 22
+
+
+def figure_height_for(strips: Sequence[str], plot_px: float, dpi: float = 100.0) -> int:
+    """The figure height (px) that gives each of ``strips`` at least ``plot_px`` of plot
+    height (the contact strip is the shortest, at its height ratio)."""
+    ratios = [_HEIGHT_RATIO.get(s, 1.0) for s in strips] or [1.0]
+    scale = dpi / 100.0
+    plots = plot_px / min(ratios) * sum(ratios)
+    return int(math.ceil(plots + (FIGURE_TOP_PX + FIGURE_BOTTOM_PX + STRIP_GAP_PX * (len(ratios) - 1)) * scale))
 CURSOR_COLOUR = "#111111"
 FORMATS = (".png", ".svg", ".pdf")
 
@@ -143,6 +156,7 @@ class Timeline:
         self.data = data
         if figure is None:
             from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
             w, h = size_px or (1000, int(90 + 130 * len(strips)))
             figure = Figure(figsize=(w / dpi, h / dpi), dpi=dpi)
             FigureCanvasAgg(figure)
@@ -197,6 +211,8 @@ class Timeline:
             ax.tick_params(labelsize=8)
             ax.set_xlim(d.tk[0], d.tk[-1])
         axs[-1].set_xlabel("time (s)", fontsize=9)
+        # Constrained layout's pads in pixels, so that the margins match figure_height_for.
+        fig.get_layout_engine().set(h_pad=2 / 72, hspace=0.0, w_pad=2 / 72)
         self._cursors = [ax.axvline(0.0, color=CURSOR_COLOUR, lw=1.3, animated=True, visible=False)
                          for ax in axs]
         self._background = None
@@ -364,6 +380,8 @@ class Timeline:
         self._cursor_px = new
         if not xs:
             return
+        from matplotlib.transforms import Bbox
+
         fb = self.figure.bbox
         pad = 4.0
         canvas.blit(Bbox([[max(fb.x0, min(xs) - pad), fb.y0], [min(fb.x1, max(xs) + pad), fb.y1]]))
@@ -386,7 +404,7 @@ class Timeline:
         """What the strips show at ``t`` s: ``t``, ``step``; per leg dicts ``contact``,
         ``normal_force_N``, ``friction_use`` (None out of contact); ``height_m``,
         ``roll_deg``, ``pitch_deg``, ``yaw_deg``, ``speed_m_s`` (the plan sampled at t by
-        its step rule, ``export.sample_plan``); and, when known, the step's
+        its step rule, ``sampler.sample_plan``); and, when known, the step's
         ``position_defect_m`` and ``rotation_defect_deg``."""
         d = self.data
         t = float(np.clip(t, d.tk[0], d.tk[-1]))

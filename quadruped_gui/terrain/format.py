@@ -27,7 +27,7 @@ def check_keys(d: dict, known, path: str) -> None:
         if key in known:
             continue
         near = difflib.get_close_matches(str(key), known, n=1)
-        hint = f"did you mean {path}.{near[0]}?" if near else "known keys: " + ", ".join(known)
+        hint = f"did you mean {path}.{near[0]}?" if near else "expected one of " + ", ".join(known)
         raise InputError(f"{path}.{key}: unknown key ({hint})")
 
 

@@ -404,15 +404,15 @@ def test_an_error_message_does_not_move_the_fields(app):
     field = sp.setting_fields["max_iter"]
     type_in(field, "-5")
     pump(app.root, 0.1)
-    assert "max iterations" in sp.messages.get()
-    label = sp.messages.label
-    assert label.winfo_reqwidth() <= sp.messages.frame.winfo_width() + 2
-    assert label.winfo_reqheight() <= sp.messages.frame.winfo_height() + 2
+    assert "max iterations" in sp.settings_messages.get()  # under the settings, in the Solver tab
+    label = sp.settings_messages.label
+    assert label.winfo_reqwidth() <= sp.settings_messages.frame.winfo_width() + 2
+    assert label.winfo_reqheight() <= sp.settings_messages.frame.winfo_height() + 2
 
 
 def test_max_iterations_zero_is_accepted_as_in_files(app):
     type_in(app.solve_panel.setting_fields["max_iter"], "0")
-    assert app.doc.settings["max_iter"] == 0 and app.solve_panel.messages.get() == ""
+    assert app.doc.settings["max_iter"] == 0 and app.solve_panel.settings_messages.get() == ""
 
 
 def test_good_model_value_and_adjust_inertia_and_default_each_undo(app):
@@ -578,6 +578,39 @@ def test_open_bad_file_shows_message_and_keeps_scenario(app, tmp_path):
     assert not app.open_path(str(bad))
     assert app.errors and "timing" in app.errors[-1][1]
     assert app.doc.to_dict() == before
+
+
+def test_open_file_with_an_unknown_key_or_a_newer_format_shows_the_cli_message(app, tmp_path):
+    d = json.loads((ROOT / "examples" / "walk.json").read_text())
+    d["final"]["positon"] = [2, 1, 0.42]
+    bad = tmp_path / "typo.json"
+    bad.write_text(json.dumps(d))
+    before = app.doc.to_dict()
+    assert not app.open_path(str(bad))
+    assert app.errors[-1][1] == f"{bad}: final.positon: unknown key (did you mean final.position?)"
+    assert app.doc.to_dict() == before
+    newer = tmp_path / "newer.json"
+    newer.write_text(json.dumps({**d, "format": "quadruped-gui/scenario@2"}))
+    assert not app.open_path(str(newer))
+    assert "written by a newer quadruped-gui" in app.errors[-1][1] and app.doc.to_dict() == before
+    result = tmp_path / "typo.result.json"
+    result.write_text(json.dumps({"format": "quadruped-gui/result@1", "statuss": "optimal"}))
+    assert not app.open_result(str(result))
+    assert app.errors[-1][1] == f"{result}: statuss: unknown key (did you mean status?)"
+    assert app.doc.to_dict() == before and app.doc.plan is None
+
+
+def test_a_result_opened_then_saved_opens_again(app, tmp_path):
+    from plans import stepped_plan
+    from quadruped_gui.files.results import file_dict
+
+    first = tmp_path / "a.result.json"
+    first.write_text(json.dumps(file_dict(stepped_plan())))
+    assert app.open_result(str(first)), app.errors
+    second = tmp_path / "b.result.json"
+    assert app.save_result(str(second))
+    assert json.loads(second.read_text()) == json.loads(first.read_text())
+    assert app.open_result(str(second)), app.errors
 
 
 def test_save_and_reopen_round_trip_and_modified_mark(app, tmp_path):
