@@ -36,7 +36,7 @@ PACKAGE = ROOT / "quadruped_gui"
 DOCS = sorted([ROOT / "README.md", ROOT / "BENCHMARKS.md", *(ROOT / "docs").rglob("*.md")])
 TIMEOUT = 120
 SHELLS = ("sh", "bash")
-PREFIXES = ("quadruped_gui", "tests", "benchmarks", "docs", "examples")
+PREFIXES = ("quadruped_gui", "tests", "benchmarks", "docs", "examples", "tools")
 # the file formats' top-level keys: `model.mass`, `timing.dt`, … are keys, not code
 FILE_KEYS = {"model", "timing", "initial", "final", "solver", "gait", "presets", "vary", "options",
              "problem", "multipliers", "failure", "scenario"}
