@@ -19,9 +19,13 @@ from __future__ import annotations
 
 import argparse
 import logging
+import logging.handlers
+import os
 import signal
 import sys
+import time
 import tkinter as tk
+import traceback
 from pathlib import Path
 from tkinter import filedialog, messagebox, ttk
 
@@ -32,7 +36,7 @@ from .errors import InputError
 from .files.results import file_dict, load_result
 from .files.scenario import Scenario, load_scenario, save_scenario, write_json_atomic
 from .gui.worker import make_solver
-from .gui.background import warm_up_checker
+from .gui.background import abandon_checker, warm_up_checker
 from .gui.document import Document
 from .gui.export_menu import ExportActions
 from .gui.keys import WindowKeys, bind_select_all
@@ -42,6 +46,7 @@ from .gui.model_form import ModelForm
 from .gui.motion_form import MotionForm
 from .gui.reach_marks import ReachMarks
 from .gui.recent import RecentFiles
+from .gui.recovery import RecoveryFile, left_over, state_dir
 from .gui.replay_bar import ReplayBar
 from .gui.report_panel import ReportPanel
 from .gui.solve_panel import SolvePanel
@@ -57,6 +62,8 @@ log = logging.getLogger(__name__)
 SCENARIO_FILETYPES = [("Scenario files", "*.json"), ("All files", "*")]
 RESULT_FILETYPES = [("Result files", "*.result.json"), ("JSON files", "*.json"), ("All files", "*")]
 TICK_MS = 250  # lets Python run signal handlers (SIGTERM) while Tk waits for events
+RECOVERY_DELAY = 1.0  # s from an edit to its recovery file (the tick writes it)
+END_SIGNALS = ("SIGTERM", "SIGHUP", "SIGINT")  # write the recovery file and end at once
 MIN_SIZE = (1024, 612)  # the window's inside; with the menu bar about 1024 × 640
 
 KEYS = (  # what Help › Keys lists: each entry's keys are bound in App._bind_keys
@@ -108,12 +115,15 @@ class App:
         self.suggest_search = None  # Tools › Suggest gaits: gait_search.suggest (tests replace it)
         self.suggest_dialog: SuggestDialog | None = None
         self._jobs: dict[str, str | None] = {}
+        self.recovery = RecoveryFile()  # the unsaved edits, where a kill cannot lose them
+        self._recovery_due: float | None = None
         # Dialogs (tests replace these).
         self.ask_open_path = lambda title, filetypes: filedialog.askopenfilename(
             parent=root, title=title, filetypes=filetypes)
         self.ask_save_path = lambda title, initial, filetypes: filedialog.asksaveasfilename(
             parent=root, title=title, filetypes=filetypes, defaultextension=".json", initialfile=initial)
         self.ask_yes_no_cancel = lambda title, text: messagebox.askyesnocancel(title, text, parent=root)
+        self.ask_yes_no = lambda title, text: messagebox.askyesno(title, text, parent=root)
         self.show_error = lambda title, text: messagebox.showerror(title, text, parent=root)
 
         root.title("quadruped-gui")
@@ -124,6 +134,7 @@ class App:
         self._build_menus()
         self._bind_keys()
         root.protocol("WM_DELETE_WINDOW", self.quit)
+        root.report_callback_exception = self._callback_failed
         self.doc.subscribe(self._doc_changed)
         self._doc_changed(frozenset({"file", "history", "plan"}))
         self._jobs["warm"] = root.after(400, self._warm_up)
@@ -295,6 +306,8 @@ class App:
 
     # The document ----------------------------------------------------------------------
     def _doc_changed(self, changes) -> None:
+        if changes - {"plan", "attempt", "history"} and self._recovery_due is None:
+            self._recovery_due = time.monotonic() + RECOVERY_DELAY
         if {"file", "name", "history", "loaded"} & changes:
             self._update_title()
             self._update_edit_menu()
@@ -419,6 +432,7 @@ class App:
             self.show_error("Cannot save the scenario", f"{path}: {e}")
             return False
         self.doc.mark_saved(str(path))
+        self.refresh_recovery()  # saved: nothing left to recover
         self.recent.add(path, "scenario")
         return True
 
@@ -536,10 +550,81 @@ class App:
         self.suggest_dialog = SuggestDialog(self.root, self.doc, self.suggest_search, before_start=self.commit_all)
         return self.suggest_dialog
 
+    # Recovery and errors --------------------------------------------------------------
+    def refresh_recovery(self) -> None:
+        """The recovery file now: the edits when there are unsaved ones, else none."""
+        self._recovery_due = None
+        if self.doc.modified:
+            self.recovery.keep(self.doc.to_dict(), self.doc.path)
+        else:
+            self.recovery.remove()
+
+    def offer_recovery(self) -> bool:
+        """At start: the newest edits left by a window that was killed, offered back
+        (yes: they are edited here, unsaved). The file is removed either way."""
+        found = left_over(self.recovery.path.parent)
+        if not found:
+            return False
+        r = found[0]
+        name = Path(r.file).name if r.file else "an untitled scenario"
+        when = time.strftime("%H:%M:%S on %d %b %Y", time.localtime(r.written))
+        restore = self.ask_yes_no("Recover unsaved changes",
+                                  f"quadruped-gui ended at {when} with unsaved changes to {name}.\n\n"
+                                  "Restore them? (No discards them.)")
+        if restore:
+            saved = None
+            if r.file and Path(r.file).exists():
+                try:
+                    saved = load_scenario(r.file)
+                except InputError:
+                    saved = None
+            self.replay_bar.stop()
+            self.doc.restore(r.scenario, r.file, saved)
+            self.refresh_recovery()  # this window's file holds them before the old one goes
+        r.discard()
+        return bool(restore)
+
+    def _callback_failed(self, exc, value, tb) -> None:
+        """An exception in a Tk callback: logged with its traceback and shown; the window
+        goes on."""
+        log.error("unexpected error in the window\n%s", "".join(traceback.format_exception(exc, value, tb)))
+        if self._closing:
+            return
+        try:
+            self.show_error("Unexpected error",
+                            f"{exc.__name__}: {value}\n\nThe window goes on; the details are in the log "
+                            f"({state_dir() / LOG_NAME}). Saving your work now is wise.")
+        except Exception:
+            log.exception("could not show the error")
+
+    def end_now(self, signum: int = signal.SIGTERM) -> None:
+        """A kill (SIGTERM, SIGHUP, SIGINT): the recovery file written at once, the solver's
+        child told to end, and this process gone, without waiting for anything."""
+        try:
+            self.refresh_recovery()
+            self.layout.save()
+        finally:
+            for stop in (getattr(self.worker, "abandon", None), abandon_checker):
+                if stop is not None:
+                    try:
+                        stop()
+                    except Exception:
+                        pass
+            logging.shutdown()
+            for stream in (sys.stdout, sys.stderr):
+                try:
+                    stream.flush()
+                except (OSError, ValueError, AttributeError):
+                    pass
+            os._exit(0)
+
     # Closing ---------------------------------------------------------------------------
     def _tick(self) -> None:
-        """A periodic no-op: Python runs pending signal handlers between Tk events only
-        when Python code runs, so an idle window would ignore SIGTERM without it."""
+        """Writes the recovery file when due; and Python runs pending signal handlers
+        between Tk events only when Python code runs (where the wake-up pipe of
+        ``install_signal_handlers`` is missing, an idle window would ignore SIGTERM)."""
+        if self._recovery_due is not None and time.monotonic() >= self._recovery_due and not self._closing:
+            self.refresh_recovery()
         self._jobs["tick"] = None if self._closing else self.root.after(TICK_MS, self._tick)
 
     def quit(self) -> None:
@@ -551,6 +636,7 @@ class App:
         if self._closing:
             return
         self._closing = True
+        self.recovery.remove()  # closed by the user: saved, or the changes let go
         self.layout.save()
         for job in self._jobs.values():
             if job is not None:
@@ -581,10 +667,56 @@ def window_size(screen_w: int, screen_h: int) -> tuple[int, int]:
     return min(1600, screen_w - 20), min(1000, screen_h - 90)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Open the window (``args.scenario``, ``args.worker``); returns the exit code."""
+LOG_NAME = "gui.log"
+
+
+def _log_to_state_dir() -> None:
+    """Warnings and errors also go to ``gui.log`` in the state folder (1 MB, one old)."""
+    try:
+        folder = state_dir()
+        folder.mkdir(parents=True, exist_ok=True)
+        handler = logging.handlers.RotatingFileHandler(folder / LOG_NAME, maxBytes=1 << 20, backupCount=1,
+                                                       encoding="utf-8")
+    except OSError:
+        return
+    handler.setLevel(logging.WARNING)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    logging.getLogger().addHandler(handler)
+
+
+def install_signal_handlers(root: tk.Tk, app: App) -> None:
+    """SIGTERM, SIGHUP and SIGINT end the window at once (``App.end_now``). Tk waits for
+    events in C, where Python's handlers cannot run: the signal's byte on a wake-up
+    pipe wakes Tk, and Python runs the handler as soon as the pipe's callback runs."""
+    try:
+        r, w = os.pipe()
+        os.set_blocking(r, False)
+        os.set_blocking(w, False)
+        signal.set_wakeup_fd(w)
+
+        def drain(*_):
+            try:
+                os.read(r, 512)
+            except OSError:
+                pass
+
+        root.tk.createfilehandler(r, tk.READABLE, drain)
+    except (ValueError, OSError, AttributeError, tk.TclError):  # no pipe here: the tick runs them
+        pass
+    for name in END_SIGNALS:
+        if hasattr(signal, name):
+            try:
+                signal.signal(getattr(signal, name), lambda signum, _frame: app.end_now(signum))
+            except (ValueError, OSError):  # not the main thread, or no signals here
+                pass
+
+
+def run(args: argparse.Namespace, on_ready=None) -> int:
+    """Open the window (``args.scenario``, ``args.worker``); returns the exit code.
+    ``on_ready(app)`` runs once the window is up (scripts that drive it)."""
     if not logging.getLogger().handlers:
         logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    _log_to_state_dir()
     scenario, path = None, None
     if args.scenario:
         try:
@@ -602,10 +734,10 @@ def run(args: argparse.Namespace) -> int:
     app = App(root, scenario, path, worker_kind=args.worker)
     if path:
         app.recent.add(path, "scenario")
-    try:  # a polite kill closes like the window's close button (without asking)
-        signal.signal(signal.SIGTERM, lambda *_: root.after(0, app.close))
-    except (ValueError, OSError):  # not the main thread, or no signals here
-        pass
+    install_signal_handlers(root, app)
+    root.after(150, app.offer_recovery)
+    if on_ready is not None:
+        root.after(200, lambda: on_ready(app))
     root.mainloop()
     return 0
 

@@ -23,3 +23,11 @@ def config_dir(tmp_path_factory, monkeypatch):
     path = tmp_path_factory.mktemp("config")
     monkeypatch.setenv("QUADRUPED_GUI_CONFIG_DIR", str(path))
     return path
+
+
+@pytest.fixture(autouse=True)
+def state_dir(tmp_path_factory, monkeypatch):
+    """The window's recovery files and log go to a temporary folder, never the user's."""
+    path = tmp_path_factory.mktemp("state")
+    monkeypatch.setenv("QUADRUPED_GUI_STATE_DIR", str(path))
+    return path

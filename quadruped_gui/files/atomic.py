@@ -16,9 +16,10 @@ def _umask() -> int:
     return mask
 
 
-def write_atomic(path: str | os.PathLike, write: Callable[[str], None]) -> None:
+def write_atomic(path: str | os.PathLike, write: Callable[[str], None], mode: int | None = None) -> None:
     """Call ``write(tmp_path)`` to write a temporary file next to ``path``, then move it
-    into place. The temporary file is removed when ``write`` fails."""
+    into place. The temporary file is removed when ``write`` fails. ``mode``: the
+    file's permissions (default 0666 minus the umask)."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
     os.close(fd)
@@ -26,7 +27,7 @@ def write_atomic(path: str | os.PathLike, write: Callable[[str], None]) -> None:
         write(tmp)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())
+        os.chmod(tmp, 0o666 & ~_umask() if mode is None else mode)
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -36,12 +37,12 @@ def write_atomic(path: str | os.PathLike, write: Callable[[str], None]) -> None:
         raise
 
 
-def write_text_atomic(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` (UTF-8) atomically."""
+def write_text_atomic(path: str | os.PathLike, text: str, mode: int | None = None) -> None:
+    """Write ``text`` (UTF-8) atomically (``mode`` as in ``write_atomic``)."""
     def write(tmp: str) -> None:
         with open(tmp, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)
-    write_atomic(path, write)
+    write_atomic(path, write, mode)
 
 
 def check_output_path(path: str | os.PathLike, option: str, suffixes: tuple[str, ...] | None = None) -> str:

@@ -20,6 +20,7 @@ Where no child can be started the thread computes it as before.
 from __future__ import annotations
 
 import logging
+import os
 import multiprocessing as mp
 import queue
 import threading
@@ -67,6 +68,20 @@ def _check_of_result(result: dict) -> CheckReport:
     return check_result(validated(result))
 
 
+def _exit_with_parent() -> None:
+    """In the checker child: end at once when the window's process is gone (a pool's
+    worker holds both ends of its job pipe, so it would wait for jobs forever)."""
+    parent = mp.parent_process()
+    if parent is None:
+        return
+
+    def watch():
+        parent.join()
+        os._exit(0)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
 class Checker:
     """One spawned child process that runs ``check_result`` for the window's threads."""
 
@@ -79,7 +94,7 @@ class Checker:
         with self._guard:
             if self._pool is None and not self._failed:
                 try:
-                    self._pool = mp.get_context("spawn").Pool(1)
+                    self._pool = mp.get_context("spawn").Pool(1, initializer=_exit_with_parent)
                 except (OSError, ValueError, RuntimeError) as e:  # no processes here: threads it is
                     log.info("no checker process (%s); checking in a thread", e)
                     self._failed = True
@@ -90,6 +105,16 @@ class Checker:
         pool = self._get()
         if pool is not None:
             pool.apply_async(int, (0,))
+
+    def abandon(self) -> None:
+        """This process is ending now: the child is told to end (SIGTERM), not waited for
+        (one still importing would reach its parent watch only after its imports)."""
+        pool = self._pool  # kept referenced: dropping a pool runs its (blocking) finaliser
+        for proc in getattr(pool, "_pool", ()):  # the pool's worker processes
+            try:
+                proc.terminate()
+            except (OSError, AttributeError, ValueError):
+                pass
 
     def call(self, fn: Callable, *args):
         """``fn(*args)`` (a module-level function) computed in the child, the calling
@@ -113,6 +138,11 @@ _CHECKER = Checker()
 
 def warm_up_checker() -> None:
     _CHECKER.warm_up()
+
+
+def abandon_checker() -> None:
+    """The window's process is ending now: its checker child is told to end."""
+    _CHECKER.abandon()
 
 
 def _slim(d: dict) -> dict:

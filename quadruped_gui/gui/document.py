@@ -240,6 +240,13 @@ class Document:
     def new(self) -> None:
         self.load(default_scenario(), None)
 
+    def restore(self, scenario: Scenario, path: str | None, saved: Scenario | None) -> None:
+        """Edits recovered after a kill: ``scenario`` is edited, ``path`` its file, and it
+        is modified unless it equals ``saved`` (the file as it is now; None: no file)."""
+        self._load(scenario, path)
+        self._saved = saved.to_dict() if saved is not None else None
+        self._notify(ASPECTS)
+
     def mark_saved(self, path: str) -> None:
         """The scenario was written to ``path`` (a first save names an untitled scenario)."""
         if self._state.name == "untitled":

@@ -266,6 +266,13 @@ class ProcessSolver:
         if self._busy and self._cancel_deadline is None:
             self._cancel_deadline = time.monotonic() + self.cancel_grace
 
+    def abandon(self) -> None:
+        """This process is ending now: the child is told to end (SIGTERM), not waited for
+        (it also ends by itself when this process is gone)."""
+        proc, self._proc = self._proc, None
+        if proc is not None and proc.is_alive():
+            proc.terminate()
+
     def close(self, timeout: float = 1.0) -> None:
         """Stop the child: cancel, ask it to end, terminate it if it does not in time."""
         proc = self._proc
