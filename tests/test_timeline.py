@@ -243,3 +243,23 @@ def test_a_canvas_attached_later_keeps_the_blitting(plan):
     tl.set_cursor(0.5)
     tl.blit()
     assert not np.array_equal(_buffer(tl), clean)
+
+
+def test_a_foot_in_contact_bearing_no_load_has_no_friction_use():
+    """Solver noise over a 0 N foot (0.0001 N normal, 1.08 × μ of it tangential) was
+    drawn as friction use 1.08, above the pyramid's line: it is not drawn now."""
+    d = stepped_plan()
+    a = d["arrays"]
+    u = np.array(a["u"], float).reshape(-1, 4, 3)
+    mu = d["model"]["friction"]
+    k, i = next((k, i) for k in range(len(u)) for i in range(4) if a["contact"][k, i])
+    u[k, i] = (1.08 * mu * 1e-4, 0.0, 1e-4)
+    a["u"] = u.reshape(a["u"].shape)
+    tl = Timeline(d, strips=("force", "friction"), fidelity=False)
+    t = float(a["t"][k]) + 0.01
+    v = tl.values_at(t)
+    leg = LEGS[i]
+    assert v["contact"][leg] and v["friction_use"][leg] is None
+    assert f"{leg} 0 N " in tl.readout(t) + " " and "1.08" not in tl.readout(t)
+    assert np.isnan(tl.data.friction[k, i])
+    assert np.nanmax(tl.data.friction) < 1.0 + 1e-6  # the others as solved

@@ -63,6 +63,10 @@ def figure_height_for(strips: Sequence[str], plot_px: float, dpi: float = 100.0)
     plots = plot_px / min(ratios) * sum(ratios)
     return int(math.ceil(plots + (FIGURE_TOP_PX + FIGURE_BOTTOM_PX + STRIP_GAP_PX * (len(ratios) - 1)) * scale))
 CURSOR_COLOUR = "#111111"
+# A foot in contact bearing less than this carries no load: its friction use (the
+# solver's tangential noise over ~0 N, e.g. 1.08) is not drawn, as out of contact.
+UNLOADED_N = 0.5  # N (what the readout rounds to "0 N")
+UNLOADED_BW = 0.005  # of the body weight
 FORMATS = (".png", ".svg", ".pdf")
 
 
@@ -108,15 +112,17 @@ class TimelineData:
         fn = f[:, :, 2]
         ft = np.maximum(np.abs(f[:, :, 0]), np.abs(f[:, :, 1]))
         c = contact[:-1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            use = np.where(c & (fn > 1e-9), ft / (mu * fn), np.nan)
+        weight = float(d["model"]["mass"]) * float(d["model"]["gravity"])
+        loaded = c & (fn >= max(UNLOADED_N, UNLOADED_BW * weight))
+        with np.errstate(divide="ignore", invalid="ignore"):  # tangential solver noise over ~0 N
+            use = np.where(loaded, ft / (mu * fn), np.nan)
         slots, slot_time, per_cycle = _slots(d, c)
         if fidelity is None:
             from ..verify.check import step_defects
             fidelity = step_defects(d)
         return cls(t=s.t, p=s.p, v=s.v, euler=s.euler_zyx_deg, tk=tk, fn=fn, friction=use, contact=c,
                    slots=slots, slot_time=slot_time, slots_per_cycle=per_cycle,
-                   weight=float(d["model"]["mass"]) * float(d["model"]["gravity"]), mu=mu,
+                   weight=weight, mu=mu,
                    fidelity=fidelity or None, result=d)
 
     def step_at(self, t: float) -> int:
