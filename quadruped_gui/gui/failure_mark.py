@@ -4,8 +4,8 @@ A solve that ends without converging carries ``result["failure"]`` (group, t in 
 knot, leg "LF" … or None, value, unit, hint; see ``results.failure_words``).  The
 outcome sentence names it; this marks the time on the grid: a red dashed vertical line
 at t over the leg's row when the failure names a leg, else over all four rows, with a
-small label.  The mark goes at the next solve that ends, or when another scenario is
-opened.
+small label.  A cancelled solve did not fail: no mark.  The mark goes at the next solve
+that ends, or when another scenario is opened.
 """
 
 from __future__ import annotations
@@ -34,7 +34,8 @@ class FailureMark:
 
     def on_result(self, result: dict) -> None:
         """A solve ended with ``result`` (the result dict)."""
-        failure = result.get("failure") if result.get("status") not in ("optimal", "acceptable") else None
+        failed = result.get("status") not in ("optimal", "acceptable", "cancelled")  # a Cancel is no failure
+        failure = result.get("failure") if failed else None
         ok = isinstance(failure, dict) and isinstance(failure.get("t"), (int, float))
         self.set_failure(dict(failure) if ok else None)
 

@@ -44,3 +44,21 @@ def test_the_speed_list_shows_the_multipliers(app):
     rb.play()
     assert rb.clock.speed == SPEEDS["fast"]
     rb.pause()
+
+
+def test_a_cancelled_solve_leaves_no_fails_here_mark(app):
+    """A Cancel is the user's stop, not a failure: no red mark (there was one, at the
+    largest violation of the iterate where it stopped)."""
+    sp, fm = app.solve_panel, app.failure_mark
+    fm.on_result({"status": "max_iter", "failure": {"group": "dynamics", "t": 0.4, "knot": 8, "leg": None,
+                                                    "value": 0.3, "unit": "m", "hint": None}})
+    assert fm.line_coords() is not None
+    assert app.start_solve()
+    app.cancel_solve()
+    sp.handle(("done", {"format": "quadruped-gui/result@1", "status": "cancelled", "iterations": 3,
+                        "message": "Cancelled after 3 iterations.", "scenario": app.doc.to_dict(),
+                        "failure": {"group": "dynamics", "t": 0.6, "knot": 12, "leg": "LF", "value": 0.2,
+                                    "unit": "m", "hint": None}}))
+    pump(app.root)
+    assert fm.line_coords() is None and not app.grid_panel.canvas.find_withtag("failure-mark")
+    assert "fails here" not in app.outcome
