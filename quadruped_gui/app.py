@@ -95,7 +95,7 @@ MOUSE = (
     ("grid: left click", "toggle a cell"),
     ("grid: right drag", "paint contact (or swing) on every cell crossed"),
     ("grid: middle click", "switch painting between contact and swing"),
-    ("grid: click on the ruler", "replay from that time"),
+    ("grid: click on the ruler", "move the replay to that time"),
     ("grid: wheel / Ctrl+wheel", "scroll / zoom the grid"),
     ("timeline: click or drag", "move the replay to that time"),
     ("timeline: hover", "the values under the pointer"),

@@ -78,6 +78,7 @@ MAX_CELL_WIDTH = 96
 BORDER = "#37474f"
 PLAYHEAD = "#00c853"
 CUSTOM = "(custom)"
+RULER_HINT = "click: the replay moves here (▶ plays on from it)"  # what a click on the ruler does
 
 
 def nice_time_step(px_per_s: float, min_px: float = 48.0) -> float:
@@ -407,7 +408,7 @@ class GridPanel:
             if event.y < RULER_HEIGHT and cx >= LABEL_WIDTH:
                 t = (cx - LABEL_WIDTH) / self._cell_w * self.timing.gait_period
                 if t <= self.timing.total_time:
-                    self.hover_var.set(f"t = {t:.2f} s · click to replay from here")
+                    self.hover_var.set(f"t = {t:.2f} s · {RULER_HINT}")
                     return
             self.hover_var.set("")
             return
@@ -432,6 +433,7 @@ class GridPanel:
             cells = self.cells.copy()
             cells[cell] = not cells[cell]
             self.doc.set_cells(cells, "toggle a cell")
+            self.hover_var.set(self.describe(*cell))  # the cell's new state, before the pointer moves
 
     def _paint_press(self, event) -> None:
         self._drag += 1
@@ -456,3 +458,5 @@ class GridPanel:
         for leg, slot in cells:
             grid[leg, slot] = self.paint_contact
         self.doc.set_cells(grid, "paint", merge=("paint", self._drag))
+        if cells:
+            self.hover_var.set(self.describe(*list(cells)[-1]))

@@ -62,3 +62,31 @@ def test_a_cancelled_solve_leaves_no_fails_here_mark(app):
     pump(app.root)
     assert fm.line_coords() is None and not app.grid_panel.canvas.find_withtag("failure-mark")
     assert "fails here" not in app.outcome
+
+
+def test_the_rulers_hover_text_says_what_a_click_does(app):
+    """It said "click to replay from here" while a click only moves the replay there."""
+    matching_plan(app, 4.0, 81)  # the default scenario lasts 4 s
+    gp, rb = app.grid_panel, app.replay_bar
+    x = int(round(gp.x_of_time(2.0) - gp.canvas.canvasx(0)))
+    gp.canvas.event_generate("<Motion>", x=x, y=5)
+    text = gp.hover_var.get()
+    assert text.startswith("t = 2.0") and "replay moves here" in text and "replay from here" not in text
+    gp.canvas.event_generate("<ButtonPress-1>", x=x, y=5)
+    pump(app.root)
+    assert rb.clock.time() == pytest.approx(2.0, abs=0.05) and not rb.clock.playing  # moved, not playing
+    from quadruped_gui.app import MOUSE
+    assert dict(MOUSE)["grid: click on the ruler"] == "move the replay to that time"
+
+
+def test_the_grids_hover_text_follows_a_click_at_once(app):
+    """Right after a click toggled a cell, the hover line still gave its old state."""
+    gp = app.grid_panel
+    x, y = (int(v) for v in gp.cell_centre(0, 1))
+    before = "contact" if app.doc.cells[0, 1] else "swing"
+    after = "swing" if before == "contact" else "contact"
+    gp.canvas.event_generate("<Motion>", x=x, y=y)
+    assert gp.hover_var.get().endswith(before)
+    gp.canvas.event_generate("<ButtonPress-1>", x=x, y=y)
+    assert app.doc.cells[0, 1] == (after == "contact")
+    assert gp.hover_var.get().startswith("LF · slot 2 of") and gp.hover_var.get().endswith(after)
