@@ -286,6 +286,12 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> No
     from xdisplay import VirtualDisplay, screenshot
 
     out.mkdir(parents=True, exist_ok=True)
+    # A fresh settings folder: each size opens with its default layout (not the user's,
+    # nor the one the previous size left), and the user's settings stay untouched.
+    import tempfile
+    settings = Path(tempfile.mkdtemp(prefix="quadruped-gui-shots-"))
+    os.environ["QUADRUPED_GUI_CONFIG_DIR"] = str(settings / "config")
+    os.environ["QUADRUPED_GUI_STATE_DIR"] = str(settings / "state")
     for sw, sh in sizes:
         vd = VirtualDisplay(sw, sh)
         vd.start()

@@ -42,6 +42,8 @@ class Canvas3D:
         self.hover_var = tk.StringVar(value="")
         self.hover = ttk.Label(self.frame, textvariable=self.hover_var, anchor="w")
         self.hover.grid(row=1, column=0, sticky="ew")
+        # A line longer than the view wraps instead of being cut (a narrow window).
+        self.hover.bind("<Configure>", lambda e: self.hover.configure(wraplength=max(e.width - 4, 100)), add="+")
         self.frame.rowconfigure(0, weight=1)
         self.frame.columnconfigure(0, weight=1)
 

@@ -1,7 +1,8 @@
 """The window's pane sizes: the default split (the 3D view keeps ``MIN_CANVAS`` px, the
 timeline's two default strips get ``GOOD_STRIP`` px each when the screen allows, never
 less than ``timeline_panel.MIN_STRIP``), remembered across runs in the configuration
-folder (``layout.json``), and View › Reset layout.
+folder (``layout.json``, with the window size they were set in: they apply to a window of
+about that size only), and View › Reset layout.
 
     ┌ menus ────────────────────────────────────────────────┬───────────────────────────┐
     │ 3D view: toolbar rows, canvas, hint                    │ START · progress · outcome│
@@ -27,6 +28,7 @@ SIDE_WIDTH = 480  # px of the side panel at first
 MIN_CANVAS = 250  # px of 3D canvas kept when the screen allows
 GOOD_STRIP = 80  # px per default strip when the screen allows
 BIG_STRIP = 120  # px per default strip at most at first (a large screen)
+SAME_WINDOW = 0.03  # remembered pane sizes apply to a window within 3 % of the one they were set in
 FORMAT = "quadruped-gui/layout@1"
 
 
@@ -82,9 +84,10 @@ class Layout:
         h = col.winfo_height()
         lower = self.default_lower(h)
         side = self.default_side()
-        if saved:
+        if saved and self.same_window(saved.get("window"), (app.upper.winfo_width(), h)):
             lower = saved.get("lower", lower)
-            side = saved.get("side")
+            side = saved.get("side", side)
+        if saved:
             tab = saved.get("lower_tab")
             if tab in ("Gait grid", "Timeline"):
                 app.lower.select(0 if tab == "Gait grid" else 1)
@@ -93,6 +96,15 @@ class Layout:
         w = app.upper.winfo_width()
         side = int(min(max(side, 300), w - 400))
         app.upper.sashpos(0, w - side)
+
+    @staticmethod
+    def same_window(saved, now) -> bool:
+        """Sizes remembered in a window of ``saved`` (width, view column height) px apply
+        to one of ``now`` only when it is about as large: a side panel remembered on a
+        large screen would squeeze a small one's 3D view and replay bar."""
+        if not (isinstance(saved, (list, tuple)) and len(saved) == 2):
+            return False
+        return all(abs(a - b) <= SAME_WINDOW * b for a, b in zip(saved, now))
 
     def reset(self) -> None:
         """View › Reset layout: the default split, and nothing remembered."""
@@ -108,7 +120,8 @@ class Layout:
     def current(self) -> dict:
         app = self.app
         col = app.view_column
-        return {"format": FORMAT, "lower": col.winfo_height() - col.sashpos(0),
+        return {"format": FORMAT, "window": [app.upper.winfo_width(), col.winfo_height()],
+                "lower": col.winfo_height() - col.sashpos(0),
                 "side": app.upper.winfo_width() - app.upper.sashpos(0),
                 "lower_tab": app.lower.tab(app.lower.select(), "text")}
 
@@ -122,6 +135,9 @@ class Layout:
         out = {k: d[k] for k in ("lower", "side") if isinstance(d.get(k), int) and d[k] > 0}
         if isinstance(d.get("lower_tab"), str):
             out["lower_tab"] = d["lower_tab"]
+        w = d.get("window")
+        if isinstance(w, list) and len(w) == 2 and all(isinstance(v, int) and v > 0 for v in w):
+            out["window"] = w
         return out
 
     def save(self) -> None:

@@ -19,7 +19,7 @@ import queue
 import threading
 import tkinter as tk
 from dataclasses import replace
-from tkinter import ttk
+from tkinter import font as tkfont, ttk
 from typing import Callable
 
 from ..errors import InputError
@@ -33,6 +33,7 @@ log = logging.getLogger(__name__)
 POLL_MS = 100
 DEFAULT_BUDGET = 24
 DEFAULT_SHOWN = 5
+HEADING_PAD = 20  # px around a column header's text (the theme's padding and a margin)
 
 
 def apply_gait(doc: Document, scenario: Scenario, label: str = "suggested gait") -> bool:
@@ -105,10 +106,13 @@ class SuggestDialog:
         self.status.grid(row=3, column=0, columnspan=4, sticky="w")
         cols = ("rank", "gait", "period", "score", "iterations")
         self.table = ttk.Treeview(f, columns=cols, show="headings", height=shown, selectmode="browse")
+        heading_font = tkfont.nametofont("TkHeadingFont")
         for col, head, width in zip(cols, ("#", "move type per cycle", "gait T (s)", "objective", "iterations"),
                                     (30, 250, 80, 90, 80), strict=True):
             self.table.heading(col, text=head)
-            self.table.column(col, width=width, anchor="w" if col == "gait" else "e", stretch=col == "gait")
+            width = max(width, heading_font.measure(head) + HEADING_PAD)  # the header never cut
+            self.table.column(col, width=width, minwidth=width, anchor="w" if col == "gait" else "e",
+                              stretch=col == "gait")
         self.table.grid(row=4, column=0, columnspan=4, sticky="nsew", pady=(6, 0))
         self.table.bind("<Double-1>", lambda e: self.apply_selected())
         self.table.bind("<<TreeviewSelect>>", lambda e: self._update_buttons())

@@ -32,8 +32,7 @@ from .widgets import ERROR_COLOUR, Tooltip
 OVERLAY_LABELS = {"forces": "force arrows", "pyramids": "friction pyramids", "support": "support polygon",
                   "com": "CoM ground projection", "swing": "swing-foot paths",
                   "ghost": "ghost of the previous plan"}
-HINT = ("left-drag rotates · right-drag pans · wheel zooms · double right-click resets · "
-        "drag the goal ring to move it")
+HINT = "drag rotates · right-drag pans · wheel zooms · double right-click resets · drag the goal ring"  # one line at 1024 px
 
 
 def fitted_ranges(points: np.ndarray) -> tuple[float, float, float]:

@@ -157,3 +157,34 @@ def test_a_solve_that_did_not_converge_brings_its_report_and_view_anyway_into_vi
     assert inside_window(app, rp.view_button) and inside_window(app, rp.title_label)
     text = rp.text_widget
     assert text.yview() == pytest.approx((0.0, 1.0)), "the report needs scrolling"
+
+
+def assert_replay_bar_and_hint_in_view(app) -> None:
+    bar = app.replay_bar.frame
+    for w in bar.winfo_children():  # every control: the buttons, slider, time, speed, overlays, loop
+        if w.winfo_manager():
+            assert inside_window(app, w), (w.winfo_class(), w.winfo_x(), w.winfo_width(), bar.winfo_width())
+            assert w.winfo_width() >= min(w.winfo_reqwidth(), 40) - 1, (w.winfo_class(), w.winfo_width())
+    hover = app.view.canvas3d.hover
+    assert inside_window(app, hover)
+    assert hover.winfo_reqwidth() <= hover.winfo_width() + 1, "the hint line is cut"
+
+
+def test_at_1024x640_the_replay_bar_and_the_hint_line_are_whole_even_after_a_larger_window(config_dir):
+    """Pane sizes remembered on a 1366 px screen (a wide side panel) were applied as
+    they were at 1024 px: the side panel took ~470 px, the 3D canvas ~160 px, and the
+    replay bar's time, the overlays button and the hint line were cut off."""
+    with running_app("thread", "1346x678+0+0") as app:
+        pump(app.root, 0.3)
+        app.upper.sashpos(0, app.upper.sashpos(0) - 40)  # a wider side panel
+        pump(app.root, 0.1)
+        wide_side = app.upper.winfo_width() - app.upper.sashpos(0)
+    assert wide_side >= 500
+    with running_app("thread", "1024x612+0+0") as app:
+        pump(app.root, 0.3)
+        w = app.upper.winfo_width()
+        assert w - app.upper.sashpos(0) <= 0.36 * w + 2  # the default for this window, not the remembered one
+        heights = default_plan_view(app)
+        assert min(heights.values()) >= 60, heights
+        assert app.view.canvas3d.canvas.winfo_height() >= 190
+        assert_replay_bar_and_hint_in_view(app)

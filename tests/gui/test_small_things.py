@@ -90,3 +90,17 @@ def test_the_grids_hover_text_follows_a_click_at_once(app):
     gp.canvas.event_generate("<ButtonPress-1>", x=x, y=y)
     assert app.doc.cells[0, 1] == (after == "contact")
     assert gp.hover_var.get().startswith("LF · slot 2 of") and gp.hover_var.get().endswith(after)
+
+
+def test_the_suggest_dialogs_headers_are_whole(app):
+    """The "iterations" header was cut (its 80 px column narrower than the word)."""
+    import tkinter.font as tkfont
+
+    d = app.suggest_gaits()
+    pump(app.root, 0.2)
+    t = d.table
+    font = tkfont.nametofont("TkHeadingFont")
+    for col in t["columns"]:
+        assert t.column(col, "width") >= font.measure(t.heading(col, "text")) + 12, col
+    assert sum(t.column(c, "width") for c in t["columns"]) <= t.winfo_width() + 1  # all in view
+    d.close()
