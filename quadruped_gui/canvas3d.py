@@ -65,6 +65,8 @@ class Canvas3D:
         self._legend_item = None
         self.view: View | None = None  # fitted at the first draw
         self._auto_view = True  # refit on resize until the user moves the view
+        self.frame_points = np.zeros((0, 3))  # what "fit" frames besides the robots and the path
+        self.user_moved = False  # the user rotated, panned or zoomed since the last fit
         self._items: dict[tuple, int] = {}
         self._coords: dict[int, tuple] = {}
         self._styles: dict[int, dict] = {}
@@ -134,6 +136,8 @@ class Canvas3D:
             pts.append(np.asarray(r.feet, float).reshape(-1, 3))
         if self.path is not None:
             pts.append(np.asarray(self.path, float).reshape(-1, 3))
+        if len(self.frame_points):
+            pts.append(np.asarray(self.frame_points, float).reshape(-1, 3))
         if not pts:
             return np.zeros((0, 3))
         pts = np.vstack(pts)
@@ -149,7 +153,15 @@ class Canvas3D:
         self.view = fitted_view(self.ranges, w, h, azimuth=az, elevation=el,
                                 focus=pts if len(pts) else None)
         self._auto_view = False
+        self.user_moved = False
         self.request_redraw()
+
+    def fit_unless_moved(self) -> bool:
+        """A new plan: "fit" again unless the user moved the camera since the last fit."""
+        if self.user_moved:
+            return False
+        self.fit()
+        return True
 
     def look_from(self, preset: str) -> None:
         """A camera preset ("3D", "top", "side", "front") over the whole world box."""
@@ -345,6 +357,7 @@ class Canvas3D:
         dx, dy = event.x - self._drag[0], event.y - self._drag[1]
         self._drag = (event.x, event.y)
         self.set_view(self.view.rotated(dx, dy, self.sensitivity))
+        self.user_moved = True
 
     def _pan_drag(self, event) -> None:
         if self._drag is None or self.view is None:
@@ -353,12 +366,14 @@ class Canvas3D:
         dx, dy = event.x - self._drag[0], event.y - self._drag[1]
         self._drag = (event.x, event.y)
         self.set_view(self.view.panned(dx, dy, self.sensitivity))
+        self.user_moved = True
 
     def _zoom(self, event, notches: int) -> None:
         if self.view is None:
             return
         self.set_view(self.view.zoomed(notches, at=(event.x, event.y), size=self._canvas_size(),
                                        sensitivity=self.sensitivity))
+        self.user_moved = True
 
     def set_hint(self, text: str) -> None:
         self.hint = text

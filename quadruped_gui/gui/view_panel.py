@@ -119,9 +119,17 @@ class ViewPanel:
         self._preview = {"initial": doc.initial, "final": doc.final}
         self._preview_model: Model | None = None
         self.goal_marker = GoalMarker(self.canvas3d, doc, goal=lambda: self._preview["final"])
+        self._fitted_plan = None  # the plan the view was last fitted to
+        self._plan_points = None  # (plan, its path and feet (N, 3)) for "fit"
         doc.subscribe(self._changed)
         self.fit_ranges(shrink=True)
         self.show_preview()
+        self.frame.after_idle(self._first_fit)
+
+    def _first_fit(self) -> None:
+        """The first view frames the robot and its goal (not the whole world box)."""
+        if not self.canvas3d.user_moved:
+            self.canvas3d.fit()
 
     # Document → view -------------------------------------------------------------------
     def _changed(self, changes) -> None:
@@ -136,6 +144,28 @@ class ViewPanel:
             self.fit_ranges(shrink=False)
         if not self.replaying:
             self.show_preview()
+        plan = self.doc.plan
+        if "plan" in changes and plan is not None and plan is not self._fitted_plan:
+            self._fitted_plan = plan
+            self._update_frame_points()
+            self.canvas3d.fit_unless_moved()  # a new plan is framed unless the user moved the camera
+
+    def _update_frame_points(self) -> None:
+        """What "fit" frames: the start and the goal (bodies and feet standing), and the
+        plan's whole path and every foot position along it."""
+        model = self._preview_model or self.doc.model
+        pts = []
+        for pose in (self._preview["initial"], self._preview["final"]):
+            r = RobotPose.standing(model, pose.position, pose.quat)
+            pts += [np.asarray(r.position, float).reshape(1, 3), np.asarray(r.feet, float).reshape(-1, 3)]
+        plan = self.doc.plan
+        if plan is not None:
+            if self._plan_points is None or self._plan_points[0] is not plan:
+                tr = plan.trajectory
+                s = tr.samples(np.linspace(0.0, tr.duration, 4 * len(tr.t)))
+                self._plan_points = (plan, np.vstack([tr.com_path(), s.p, s.feet.reshape(-1, 3)]))
+            pts.append(self._plan_points[1])
+        self.canvas3d.frame_points = np.vstack(pts)
 
     def preview_pose(self, which: str, pose: Pose) -> None:
         """A pose being typed (not yet in the document)."""
@@ -150,6 +180,7 @@ class ViewPanel:
 
     def show_preview(self) -> None:
         """The edited scenario: goal (ghost), start, and the plan's path."""
+        self._update_frame_points()
         self.replaying = False
         self._t = None
         self.canvas3d.set_overlays((), None)
