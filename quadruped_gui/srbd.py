@@ -336,6 +336,9 @@ class Model:
     ``force_limit_factor`` bounds every force component by ``factor · m · g``.
     ``swing_height`` (m, ≥ 0; 0 = no requirement): every swing lifts its foot at least
     this high above the ground at its middle knot (see ``swing``).
+    ``swing_clearance`` (m, ≥ 0) and ``max_stance_slope_deg`` (degrees, in (0, 90)) act on
+    terrain only (``nlp.terrain_groups``): a swing foot's least height above the surface,
+    and the steepest ground a stance foot may stand on.
     """
 
     mass: float = DEFAULT_MASS
@@ -349,6 +352,8 @@ class Model:
     friction: float = DEFAULT_FRICTION
     force_limit_factor: float = DEFAULT_FORCE_LIMIT_FACTOR
     swing_height: float = 0.0
+    swing_clearance: float = 0.0
+    max_stance_slope_deg: float = 30.0
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -362,6 +367,12 @@ class Model:
         set_(self, "swing_height", _number("swing height", self.swing_height, positive=False))
         if self.swing_height < 0.0:
             raise InputError(f"swing height: must be ≥ 0, got {self.swing_height:g}")
+        set_(self, "swing_clearance", _number("swing clearance", self.swing_clearance, positive=False))
+        if self.swing_clearance < 0.0:
+            raise InputError(f"swing clearance: must be ≥ 0, got {self.swing_clearance:g}")
+        set_(self, "max_stance_slope_deg", _number("max stance slope", self.max_stance_slope_deg))
+        if not self.max_stance_slope_deg < 90.0:
+            raise InputError(f"max stance slope: must be below 90°, got {self.max_stance_slope_deg:g}")
         size = _vector("body size", self.body_size, 3)
         for name, s in zip(("length x", "width y", "height z"), size):
             if s <= 0.0:

@@ -155,3 +155,14 @@ def test_normal_and_tangent_jacobians_match_finite_differences(name):
     assert np.abs(np.einsum("ni,ni->n", n, t1)).max() < 1e-14 and np.abs(np.einsum("ni,ni->n", n, t2)).max() < 1e-14
     for k, dt in ((0, dt1), (1, dt2)):
         assert np.abs(dt - fd(lambda a, b: t.tangents(a, b)[k], x, y)).max() < 1e-5 * (1 + np.abs(dt).max())
+
+
+@pytest.mark.parametrize("name", sorted(TERRAINS))
+def test_third_derivatives_match_finite_differences_of_the_hessian(name):
+    t = terrain_from_dict(TERRAINS[name])
+    x, y = points_near_edges(t, 600, np.random.default_rng(11))
+    third = t.third(x, y)
+    scale = 1.0 + np.abs(third).max()
+    assert np.abs(third - fd(t.hessian, x, y)).max() < 1e-4 * scale
+    assert np.allclose(third, np.swapaxes(third, -1, -3)) and np.allclose(third, np.swapaxes(third, -1, -2))
+    assert np.abs(third).max() > 10.0                                  # the sample reaches into the bands

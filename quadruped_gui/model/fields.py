@@ -126,6 +126,9 @@ MODEL_FIELDS: tuple[ModelField, ...] = (
     F("force_limit_factor", ("force_limit_factor",), "force limit", "× m g", positive=True,
       omit_default=True),
     F("swing_height", ("swing_height",), "swing height", "m", lo=0.0, omit_default=True),
+    F("swing_clearance", ("swing_clearance",), "swing clearance", "m", lo=0.0, omit_default=True),
+    F("max_stance_slope_deg", ("max_stance_slope_deg",), "max stance slope", "°", positive=True, hi=89.0,
+      omit_default=True),
 )
 del F
 FIELDS_BY_KEY = {f.key: f for f in MODEL_FIELDS}

@@ -20,7 +20,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import InputError
-from .height_map import ramp, step, window
+from .height_map import ramp, step, step3, window, window3
 
 REQUIRED = "required"
 MAX_STEPS = 100
@@ -103,6 +103,10 @@ class Feature:
     def profile(self, u: np.ndarray, e: float):
         raise NotImplementedError
 
+    def profile3(self, u: np.ndarray, e: float) -> np.ndarray:
+        """g‴(u), the third derivative of ``profile``."""
+        raise NotImplementedError
+
     # ---- derived
 
     def _axes(self) -> tuple[float, float]:
@@ -133,6 +137,21 @@ class Feature:
             return h, grad, None
         hess_local = np.stack([np.stack([g2 * w, g1 * w1], -1), np.stack([g1 * w1, g * w2], -1)], -2)
         return h, grad, jac.T @ hess_local @ jac
+
+    def third(self, x, y, e: float) -> np.ndarray:
+        """This feature's share of the third derivatives of the height, S + (2, 2, 2)."""
+        u, v = self.local(x, y)
+        g = (*self.profile(u, e), self.profile3(u, e))
+        w = (*window(v, -self.half_width, self.half_width, e), window3(v, -self.half_width, self.half_width, e))
+        local = np.empty(np.shape(u) + (2, 2, 2))
+        for a in range(2):
+            for b in range(2):
+                for c in range(2):
+                    nv = a + b + c  # how many of the three derivatives are across (v)
+                    local[..., a, b, c] = g[3 - nv] * w[nv]
+        cs, sn = self._axes()
+        jac = np.array([[cs, sn], [-sn, cs]])
+        return np.einsum("...abc,ai,bj,ck->...ijk", local, jac, jac, jac)
 
     def contains(self, x, y) -> np.ndarray:
         """S booleans: the point lies on the feature's sharp footprint (edges included)."""
@@ -212,6 +231,10 @@ class Box(Feature):
         lo, hi = self.u_extent
         return tuple(self.height * p for p in window(u, lo, hi, e))
 
+    def profile3(self, u, e):
+        lo, hi = self.u_extent
+        return self.height * window3(u, lo, hi, e)
+
 
 @dataclass(frozen=True)
 class Stairs(Feature):
@@ -243,6 +266,10 @@ class Stairs(Feature):
         top = step(u - self.count * self.run, e)
         return tuple(self.rise * (sum(r[k] for r in risers) - self.count * top[k]) for k in range(3))
 
+    def profile3(self, u, e):
+        return self.rise * (sum(step3(u - i * self.run, e) for i in range(self.count))
+                            - self.count * step3(u - self.count * self.run, e))
+
 
 @dataclass(frozen=True)
 class Ramp(Feature):
@@ -265,6 +292,10 @@ class Ramp(Feature):
         a, b, drop = ramp(u, e), ramp(u - self.length, e), step(u - self.length, e)
         return tuple(slope * (a[k] - b[k]) - self.rise * drop[k] for k in range(3))
 
+    def profile3(self, u, e):
+        slope = self.rise / self.length  # the kink's third derivative is the step's second
+        return slope * (step(u, e)[2] - step(u - self.length, e)[2]) - self.rise * step3(u - self.length, e)
+
 
 @dataclass(frozen=True)
 class Gap(Feature):
@@ -284,6 +315,9 @@ class Gap(Feature):
 
     def profile(self, u, e):
         return tuple(-self.depth * p for p in window(u, 0.0, self.length, e))
+
+    def profile3(self, u, e):
+        return -self.depth * window3(u, 0.0, self.length, e)
 
 
 KINDS = {cls.kind: cls for cls in (Box, Stairs, Ramp, Gap)}

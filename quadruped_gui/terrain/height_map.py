@@ -33,6 +33,23 @@ def step(d: np.ndarray, e: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return value, first, second
 
 
+def step3(d: np.ndarray, e: float) -> np.ndarray:
+    """The third derivative of ``step`` in ``d`` (zero for the sharp step): for the
+    derivatives of the slope and of the normal (``HeightMap.third``)."""
+    d = np.asarray(d, dtype=float)
+    if e <= 0.0:
+        return np.zeros_like(d)
+    t = np.clip(d / e + 0.5, 0.0, 1.0)
+    inside = (d > -0.5 * e) & (d < 0.5 * e)
+    return np.where(inside, 60.0 * (1.0 - 6.0 * t + 6.0 * t * t) / e ** 3, 0.0)
+
+
+def window3(v: np.ndarray, lo: float, hi: float, e: float) -> np.ndarray:
+    """The third derivative of ``window`` in ``v``."""
+    v = np.asarray(v, dtype=float)
+    return step3(v - lo, e) - step3(v - hi, e)
+
+
 def ramp(d: np.ndarray, e: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The blended kink ``max(d, 0)``: the integral of ``step`` from −∞ to ``d``, so exactly 0
     for d ≤ −e/2 and d for d ≥ e/2 (m): (value, d/dd, d²/dd²)."""
@@ -75,6 +92,11 @@ class HeightMap:
     def evaluate(self, x, y, order: int = 2):
         """(h S, ∇h S + (2,), ∇²h S + (2, 2)) at the points; the derivatives beyond ``order``
         are None."""
+        raise NotImplementedError
+
+    def third(self, x, y) -> np.ndarray:
+        """S + (2, 2, 2): the third derivatives ``∂³h/∂x_i∂x_j∂x_k`` (for the derivatives
+        of the slope and of the normal in the optimiser's terrain rows)."""
         raise NotImplementedError
 
     def gaps_at(self, x, y) -> np.ndarray:

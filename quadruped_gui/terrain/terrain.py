@@ -50,6 +50,13 @@ class Terrain(HeightMap):
                 hess += fH
         return h, grad, hess
 
+    def third(self, x, y) -> np.ndarray:
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        out = np.zeros(x.shape + (2, 2, 2))
+        for f in self.features:
+            out += f.third(x, y, self.edge_smoothing)
+        return out
+
     def gaps_at(self, x, y) -> np.ndarray:
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         out = np.full(x.shape, -1)
