@@ -10,7 +10,7 @@ EXAMPLES = ROOT / "examples"
 
 def make_scenario(total_time=1.0, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=None, gait=None,
                   start=(1.0, 1.0, 0.42), start_euler=(0.0, 0.0, 0.0), goal=(1.3, 1.0, 0.42),
-                  goal_euler=(0.0, 0.0, 0.0), model=None, name="test"):
+                  goal_euler=(0.0, 0.0, 0.0), model=None, name="test", terrain=None):
     d = {"format": "quadruped-gui/scenario@1", "name": name,
          "timing": {"total_time": total_time, "cycle_period": cycle_period,
                     "gait_period": gait_period, "dt": dt},
@@ -23,6 +23,8 @@ def make_scenario(total_time=1.0, cycle_period=0.5, gait_period=0.25, dt=0.05, p
         d["presets"] = presets or ["trot"] * n
     if model is not None:
         d["model"] = model
+    if terrain is not None:
+        d["terrain"] = terrain
     return scenario_from_dict(json.loads(json.dumps(d)))
 
 

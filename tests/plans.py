@@ -91,3 +91,21 @@ def solved_result(transcription="euler"):
         assert r.status == "optimal", r.message
         _SOLVED[transcription] = json.dumps(result_to_dict(scn, r, opts))
     return json.loads(_SOLVED[transcription])
+
+
+_SOLVED_TERRAIN: dict = {}
+
+
+def solved_terrain_result():
+    """A verified result on terrain: a 1.5 s trot from (1.5, 1, 0.42) up the 8 cm kerb
+    (``terrains.KERB``, its edge at x = 2 m) to (2.1, 1, 0.50), swing clearance 3 cm;
+    solved once per test process. A fresh JSON-able dict each call."""
+    if not _SOLVED_TERRAIN:
+        from terrains import KERB
+        from quadruped_gui.trajopt import solve
+        scn = make_scenario(total_time=1.5, start=(1.5, 1.0, 0.42), goal=(2.1, 1.0, 0.50),
+                            model={"swing_clearance": 0.03}, terrain=KERB, name="kerb")
+        r = solve(scn)
+        assert r.status == "optimal", r.message
+        _SOLVED_TERRAIN["kerb"] = json.dumps(result_to_dict(scn, r))
+    return json.loads(_SOLVED_TERRAIN["kerb"])

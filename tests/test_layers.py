@@ -100,7 +100,9 @@ def test_no_import_cycles_counting_imports_inside_functions():
 
 
 def test_the_verifier_imports_nothing_else_of_ours():
-    assert imports_of("quadruped_gui.verify.check") <= {"quadruped_gui", "quadruped_gui.verify"}
+    # (check reads the terrain with the verifier's own height function, never the optimiser's)
+    assert imports_of("quadruped_gui.verify.check") <= {"quadruped_gui", "quadruped_gui.verify",
+                                                       "quadruped_gui.verify.terrain_height"}
     assert imports_of("quadruped_gui.verify.terrain_height") <= {"quadruped_gui", "quadruped_gui.verify"}
 
 
@@ -147,6 +149,6 @@ def test_a_layer_loads_no_module_it_must_not(statement, forbidden):
 
 def test_the_verifier_loads_nothing_else_of_ours_in_a_fresh_interpreter():
     assert ours(loaded_after("import quadruped_gui.verify.check")) == {
-        "quadruped_gui", "quadruped_gui.verify", "quadruped_gui.verify.check"}
+        "quadruped_gui", "quadruped_gui.verify", "quadruped_gui.verify.check", "quadruped_gui.verify.terrain_height"}
     assert ours(loaded_after("import quadruped_gui.verify.terrain_height")) == {
         "quadruped_gui", "quadruped_gui.verify", "quadruped_gui.verify.terrain_height"}

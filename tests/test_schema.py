@@ -79,7 +79,8 @@ def eval_path(d, path):
     (("model", "inertia"), "ixz", "model.inertia.ixz: unknown key (did you mean model.inertia.xz?)"),
     (("model", "feet"), "leg_heigth", "model.feet.leg_heigth: unknown key (did you mean model.feet.leg_height?)"),
     (("solver",), "hesian", "solver.hesian: unknown key (did you mean solver.hessian?)"),
-    ((), "terrain", "terrain: unknown key (expected one of format, name, description, notes, model,"),
+    ((), "terain", "terain: unknown key (did you mean terrain?)"),
+    ((), "volcano", "volcano: unknown key (expected one of format, name, description, notes, model,"),
 ])
 def test_a_misspelt_key_is_named_with_the_nearest_known_key(path, key, message):
     with pytest.raises(InputError) as e:
@@ -227,8 +228,9 @@ def test_cli_solve_refuses_the_misspelt_scenario_of_the_issue(tmp_path):
     fixes = [("timing.dtt: unknown key (did you mean timing.dt?)", lambda: d["timing"].pop("dtt")),
              ("final.positon: unknown key (did you mean final.position?)", lambda: d["final"].pop("positon")),
              ("finall: unknown key (did you mean final?)", lambda: d.pop("finall")),
-             ("terrain: unknown key (expected one of format, name,", lambda: d.pop("terrain")),
-             ("model.masss: unknown key (did you mean model.mass?)", lambda: d.pop("model"))]
+             ("model.masss: unknown key (did you mean model.mass?)", lambda: d.pop("model")),
+             # a known key since the terrain was wired: its value is checked after every key
+             ("terrain: expected an object, got 'flat'", lambda: d.pop("terrain"))]
     for message, fix in fixes:  # in file order, one at a time
         p.write_text(json.dumps(d))
         r = run_solve(p)

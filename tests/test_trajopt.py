@@ -86,13 +86,26 @@ def test_whole_problem_jacobian_and_hessian_match_finite_differences(seed, unit_
 
 
 GROUPS = [("euler", "dynamics"), ("accurate", "dynamics"), ("euler", "final_orientation"),
-          ("euler", "no_slip"), ("euler", "friction"), ("euler", "kinematics"), ("euler", "unit_quaternion")]
+          ("euler", "no_slip"), ("euler", "friction"), ("euler", "kinematics"), ("euler", "unit_quaternion"),
+          ("terrain", "terrain_contact"), ("terrain", "stance_slope"), ("terrain", "stance_gap"),
+          ("terrain", "swing_clearance"), ("terrain", "terrain_friction")]
+
+#: a terrain under the group problem's feet: a turned box, a ramp and a gap whose blended
+#: edges (2 cm wide here) the randomised feet reach, so the derivatives are seen in them
+FD_TERRAIN = {"edge_smoothing": 0.3, "features": [
+    {"kind": "box", "center": [1.25, 0.85], "size": [0.5, 0.6], "height": 0.06, "yaw_deg": 20.0},
+    {"kind": "ramp", "start": [0.6, 1.3], "direction_deg": 10.0, "width": 1.0, "length": 0.8, "rise": 0.1},
+    {"kind": "gap", "start": [1.0, 0.9], "direction_deg": 90.0, "width": 0.2, "length": 0.3, "depth": 0.05}]}
 
 
 def _group_problem(transcription="euler"):
-    scn = make_scenario(total_time=0.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot"],
-                        goal=(1.2, 1.1, 0.45), goal_euler=(30.0, 5.0, -5.0))
-    return QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=True, transcription=transcription))
+    terrain = transcription == "terrain"
+    scn = make_scenario(total_time=1.0 if terrain else 0.5, cycle_period=0.5, gait_period=0.25, dt=0.05,
+                        presets=["trot"] * (2 if terrain else 1), goal=(1.2, 1.1, 0.45), goal_euler=(30.0, 5.0, -5.0),
+                        model={"swing_clearance": 0.02, "swing_height": 0.04} if terrain else None,
+                        terrain=FD_TERRAIN if terrain else None)
+    return QuadrupedNLP(scn, SolveOptions(unit_quaternion_constraint=True,
+                                          transcription="euler" if terrain else transcription))
 
 
 def _dense(blocks, raw, shape):

@@ -78,7 +78,8 @@ def resolved_model(model: Model) -> dict:
     return {"mass": model.mass, "gravity": model.gravity, "inertia": model.inertia_matrix.tolist(),
             "friction": model.friction, "force_limit": model.force_limit,
             "nominal_feet": model.nominal_feet.tolist(), "foot_lower": model.foot_lower.tolist(),
-            "foot_upper": model.foot_upper.tolist(), "swing_height": model.swing_height}
+            "foot_upper": model.foot_upper.tolist(), "swing_height": model.swing_height,
+            "swing_clearance": model.swing_clearance, "max_stance_slope_deg": model.max_stance_slope_deg}
 
 
 def result_to_dict(scenario: Scenario, result, options=None) -> dict:

@@ -1,7 +1,7 @@
 """Scenario files (``"format": "quadruped-gui/scenario@1"``): read, validate, write.
 
 A scenario is everything the user designs: the robot, the timing, the start and goal
-poses and the gait grid.  Every problem in a file is reported as one ``InputError``
+poses, the gait grid and the ground (``terrain``, ``terrain.format``; flat when absent).  Every problem in a file is reported as one ``InputError``
 whose message names the key (``model.inertia.xy: expected a number``).
 """
 
@@ -21,6 +21,7 @@ from ..schedule.gait import GaitGrid, Timing
 from ..model.fields import model_from_dict, model_to_dict  # noqa: F401  (the file's model object)
 from .solver_settings import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, validate_settings  # noqa: F401  (for other modules)
 from ..srbd import Model, euler_zyx_to_quat
+from ..terrain import FLAT, Terrain, terrain_from_dict, terrain_to_dict
 
 SCENARIO_FORMAT = schema.FORMATS["scenario"]
 #: Keys a scenario may hold beyond the motion itself, kept in ``Scenario.extra``.
@@ -57,11 +58,14 @@ class Scenario:
     final: Pose
     grid: GaitGrid
     extra: dict = field(default_factory=dict)  # the optional keys: "solver", "description", "notes"
+    terrain: Terrain = FLAT  # the ground (``terrain``; flat at z = 0 when the file has no ``terrain``)
 
     def to_dict(self) -> dict:
         d = {"format": SCENARIO_FORMAT, "name": self.name, "model": model_to_dict(self.model),
              "timing": self.timing.to_dict(), "initial": self.initial.to_dict(),
              "final": self.final.to_dict(), "gait": self.grid.to_strings()}
+        if not self.terrain.is_flat:
+            d["terrain"] = terrain_to_dict(self.terrain)
         for k, v in self.extra.items():
             d.setdefault(k, v)
         return d
@@ -141,14 +145,15 @@ def scenario_from_dict(d) -> Scenario:
         grid = GaitGrid.from_presets(timing, presets)
     else:
         raise InputError("gait: missing (give \"gait\" rows or \"presets\", one per cycle)")
+    terrain = terrain_from_dict(d["terrain"]) if "terrain" in d else FLAT
     for key, pose in (("initial", initial), ("final", final)):
-        if pose.position[2] <= 0.0:
+        if terrain.is_flat and pose.position[2] <= 0.0:
             raise InputError(f"{key}.position: the CoM must be above the ground (z > 0), "
                              f"got z = {pose.position[2]:g}")
     extra = {k: d[k] for k in OPTIONAL_KEYS if k in d}
     if "solver" in extra:
         extra["solver"] = solver_settings(extra["solver"])
-    return Scenario(name, model, timing, initial, final, grid, extra)
+    return Scenario(name, model, timing, initial, final, grid, extra, terrain)
 
 
 def check_gait(scenario: Scenario) -> None:

@@ -76,6 +76,7 @@ SCENARIO: dict = {
     "initial": _pose(), "final": _pose(),
     "gait": VALUE, "presets": VALUE,
     "solver": _solver(),
+    "terrain": VALUE,  # checked, key by key, by terrain.format.terrain_from_dict
 }
 
 #: A result file (``files/results.py``): the scenario as solved, the resolved robot, the
@@ -88,7 +89,8 @@ RESULT: dict = {
     "warm_start": VALUE,  # whether the window's solve started from the previous plan
     "scenario": SCENARIO,
     "model": {k: VALUE for k in ("mass", "gravity", "inertia", "friction", "force_limit", "nominal_feet",
-                                 "foot_lower", "foot_upper", "swing_height")},
+                                 "foot_lower", "foot_upper", "swing_height", "swing_clearance",
+                                 "max_stance_slope_deg")},
     "initial": _pose(), "final": _pose(),
     "dt": VALUE, "quaternion_step": VALUE, "transcription": VALUE,
     "t": VALUE, "x": VALUE, "u": VALUE, "contact": VALUE, "mid": VALUE,

@@ -50,7 +50,26 @@ def locate_failure(nlp, z: np.ndarray) -> dict:
         g = next(g for g in nlp.groups if g.name == name)
         k, leg, unit = g.locate(row)
     return {"group": name, "t": float(k * nlp.dt), "knot": int(k), "leg": None if leg is None else LEGS[leg],
-            "value": value, "unit": unit, "hint": ""}
+            "value": value, "unit": unit, "hint": _terrain_words(nlp, z, name, k, leg)}
+
+
+#: the groups of a foot's terrain rows (nlp/terrain_groups.py) and what their violation means
+_TERRAIN_ROWS = {"stance_gap": "would stand in", "stance_slope": "would stand on too steep ground on",
+                 "terrain_contact": "is off the surface of", "swing_clearance": "cuts into"}
+
+
+def _terrain_words(nlp, z, group: str, k: int, leg) -> str:
+    """``LF at t = 1.20 s would stand in terrain.features[0] (gap)`` when the largest
+    violation is a foot's terrain row, else ""."""
+    terrain = getattr(nlp, "terrain", None)
+    if group not in _TERRAIN_ROWS or leg is None or terrain is None or terrain.is_flat:
+        return ""
+    from ..schedule.reach import feature_name, feature_under
+    xs, _ = nlp.lay.split(z)
+    x, y = xs[k, FEET0 + 3 * leg], xs[k, FEET0 + 3 * leg + 1]
+    j = feature_under(terrain, float(x), float(y))
+    where = feature_name(terrain, j) if j is not None else "the ground"
+    return f"{LEGS[leg]} at t = {k * nlp.dt:.2f} s {_TERRAIN_ROWS[group]} {where}"
 
 
 def _planted_phases(contact: np.ndarray) -> int | None:
@@ -124,7 +143,7 @@ def hints(nlp, failure: dict) -> str:
     """A sentence (or "") on a simple bound that explains the failure."""
     sc, model, dt = nlp.scenario, nlp.model, nlp.dt
     contact = nlp.contact
-    out = []
+    out = [failure["hint"]] if failure.get("hint") else []  # (a terrain row's words, locate_failure)
     dist = float(np.linalg.norm(np.subtract(sc.final.position[:2], sc.initial.position[:2])))
     n_cycles = sc.timing.n_cycles
     phases = _planted_phases(contact)

@@ -26,7 +26,7 @@ import numpy as np
 
 from .. import srbd
 from ..errors import InputError
-from ..schedule.reach import check_reach
+from ..schedule.reach import check_reach, stance_on
 from ..files.solver_settings import validate_settings
 from ..schedule.swing import swing_mid_knots, swing_runs
 from ..files.scenario import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, Scenario, check_gait
@@ -35,6 +35,7 @@ from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, No
 from . import ipopt_c, kernels
 from .accurate import N_MID, AccurateDynamics, mid_guess
 from .sparse import INF, Assembler, Layout
+from .terrain_groups import terrain_groups, terrain_guess
 
 log = logging.getLogger(__name__)
 
@@ -164,6 +165,10 @@ class QuadrupedNLP:
                                     Kinematics(lay, model)]
         if options.unit_quaternion_constraint:
             self.groups.append(UnitQuaternion(lay))
+        self.terrain = scenario.terrain
+        if not self.terrain.is_flat:  # the ground rows in their terrain forms (terrain_groups)
+            self.groups = [g for g in self.groups if not isinstance(g, Friction)]
+            self.groups += terrain_groups(lay, self.contact, model, self.terrain)
         self.offsets = np.cumsum([0] + [g.n for g in self.groups])
         self.m = int(self.offsets[-1])
         cl, cu = zip(*(g.bounds() for g in self.groups))
@@ -238,20 +243,20 @@ class QuadrupedNLP:
         xu = np.full((K, NX), INF)
         feet_l = xl[:, FEET].reshape(K, N_LEGS, 3)
         feet_u = xu[:, FEET].reshape(K, N_LEGS, 3)
-        feet_l[:, :, 2] = 0.0
-        feet_u[:, :, 2] = np.where(self.contact, 0.0, INF)
-        if model.swing_height > 0.0:  # each swing's middle free knot lifts the foot
+        feet_l[:, :, 2] = 0.0 if self.terrain.is_flat else -INF  # (on terrain: rows, terrain_groups)
+        feet_u[:, :, 2] = np.where(self.contact & self.terrain.is_flat, 0.0, INF)
+        if model.swing_height > 0.0 and self.terrain.is_flat:  # each swing's middle free knot lifts the foot
             for k, i in swing_mid_knots(self.contact):
                 feet_l[k, i, 2] = model.swing_height
         start = np.concatenate([sc.initial.position, np.zeros(3), self.q_start, np.zeros(3),
-                                model.stance(sc.initial.position, self.q_start).ravel()])
+                                stance_on(model, self.terrain, sc.initial.position, self.q_start).ravel()])
         xl[0] = xu[0] = start
         for sl, val in ((P, sc.final.position), (V, np.zeros(3)),
-                        (FEET, model.stance(sc.final.position, self.q_goal).ravel())):
+                        (FEET, stance_on(model, self.terrain, sc.final.position, self.q_goal).ravel())):
             xl[-1, sl] = xu[-1, sl] = val
         lim = model.force_limit
         c = self.contact[:-1, :, None]
-        ul = np.where(c, np.array([-lim, -lim, 0.0]), 0.0).reshape(K - 1, NU)
+        ul = np.where(c, np.array([-lim, -lim, 0.0 if self.terrain.is_flat else -lim]), 0.0).reshape(K - 1, NU)
         uu = np.where(c, np.full(3, lim), 0.0).reshape(K - 1, NU)
         yl = np.full(self.lay.n - self.lay.n_xu, -INF)
         return (np.concatenate([xl.ravel(), ul.ravel(), yl]),
@@ -293,6 +298,8 @@ class QuadrupedNLP:
                 feet[k, i, 2] = model.swing_height * np.sin(np.pi * (k - a + 1) / (b - a + 2)) / np.sin(
                     np.pi * ((a + b) // 2 - a + 1) / (b - a + 2))
         xs[:, FEET] = feet.reshape(K, 12)
+        if not self.terrain.is_flat:
+            terrain_guess(self.terrain, xs, self.contact, model)
         us = np.zeros((K - 1, N_LEGS, 3))
         nc = self.contact[:-1].sum(axis=1)
         us[:, :, 2] = np.where(self.contact[:-1], model.weight / np.maximum(nc, 1)[:, None], 0.0)
@@ -406,7 +413,7 @@ class QuadrupedNLP:
         x_scaling[self.lay.n_x:self.lay.n_xu] = s  # the forces (``Layout.split``)
         g_scaling = np.ones(self.m)
         for off, g in zip(self.offsets, self.groups):
-            if isinstance(g, Friction):
+            if isinstance(g, Friction) or getattr(g, "force_rows", False):
                 g_scaling[off:off + g.n] = s
         return x_scaling, g_scaling
 

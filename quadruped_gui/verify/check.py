@@ -21,7 +21,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import terrain_height as _th
+
 DEFAULT_TOL = 1e-6
+#: interior points of the segment between consecutive knots of a swing at which a swing
+#: foot must be above the surface (docs/problem.md, "Terrain")
+SWING_SAMPLES = 4
 
 
 def _qmul(a, b):
@@ -184,6 +189,12 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
     swing_height = float(m.get("swing_height", 0.0) or 0.0)
     if swing_height > 0.0:
         viol["swing height"] = 0.0
+    terrain = (d.get("scenario") or {}).get("terrain")
+    on_terrain = bool(terrain and terrain.get("features"))
+    if on_terrain:
+        for name in ("terrain contact", "terrain slope", "terrain gap",
+                     "swing clearance", "terrain friction"):
+            viol[name] = 0.0
 
     # Start and goal.
     for key, k, name in (("initial", 0, "initial state"), ("final", K - 1, "final state")):
@@ -198,7 +209,7 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
         if k == 0:
             note(name, np.abs(xk[10:13]).max(), "initial angular velocity")
         feet = pos + nom @ r.T
-        feet[:, 2] = 0.0
+        feet[:, 2] = _th.height(terrain, feet[:, 0], feet[:, 1]) if on_terrain else 0.0
         note(name, np.abs(xk[13:25].reshape(4, 3) - feet).max(), f"{key} feet")
 
     states_next = []
@@ -227,7 +238,21 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
         states_next.append(s)
         for i in range(4):
             fi = f[i]
-            if contact[k, i]:
+            if contact[k, i] and on_terrain:  # the pyramid on the normal, towr's tangents
+                pi = feet[i]
+                n = _th.normal(terrain, pi[0], pi[1])
+                _, grad = _th.height_and_gradient(terrain, pi[0], pi[1])
+                t1 = np.array([1.0, 0.0, grad[0]]) / math.sqrt(1.0 + grad[0] ** 2)
+                t2 = np.array([0.0, 1.0, grad[1]]) / math.sqrt(1.0 + grad[1] ** 2)
+                fn = float(fi @ n)
+                note("forces", max(0.0, -fn), f"step {k} leg {i}: pulling (f·n < 0)")
+                note("forces", max(0.0, fn - flim), f"step {k} leg {i}: f·n above the force limit")
+                note("terrain friction", max(abs(float(fi @ t1)) - mu * fn, abs(float(fi @ t2)) - mu * fn, 0.0),
+                     f"step {k} leg {i}")
+                if contact[k + 1, i]:
+                    note("no slip", np.abs(xn[13 + 3 * i:15 + 3 * i] - xk[13 + 3 * i:15 + 3 * i]).max(),
+                         f"step {k} leg {i}")
+            elif contact[k, i]:
                 note("forces", max(0.0, -fi[2]), f"step {k} leg {i}: pulling")
                 note("friction", max(abs(fi[0]) - mu * fi[2], abs(fi[1]) - mu * fi[2], 0.0), f"step {k} leg {i}")
                 if contact[k + 1, i]:
@@ -243,11 +268,17 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
         r = _qrot(xk[6:10])
         for i in range(4):
             foot = xk[13 + 3 * i:16 + 3 * i]
-            note("ground", max(0.0, -foot[2]), f"knot {k} leg {i}: below ground")
-            if contact[k, i]:
+            if on_terrain:
+                pass  # the terrain rows below
+            else:
+                note("ground", max(0.0, -foot[2]), f"knot {k} leg {i}: below ground")
+            if contact[k, i] and not on_terrain:
                 note("ground", abs(foot[2]), f"knot {k} leg {i}: not on the ground in contact")
             rel = r.T @ (foot - xk[0:3])
             note("kinematics", max(0.0, (lo[i] - rel).max(), (rel - hi[i]).max()), f"knot {k} leg {i}")
+
+    if on_terrain:
+        _terrain_rows(terrain, x, contact, m, note)
 
     if swing_height > 0.0:  # every swing with a free knot lifts its foot that high at some knot
         for i in range(4):
@@ -261,7 +292,8 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
                     e += 1
                 free = range(max(k, 1), min(e, K - 2) + 1)
                 if len(free):
-                    top = max(x[j, 13 + 3 * i + 2] for j in free)
+                    top = max(x[j, 13 + 3 * i + 2] - (float(_th.height(terrain, x[j, 13 + 3 * i], x[j, 14 + 3 * i]))
+                                                      if on_terrain else 0.0) for j in free)
                     note("swing height", max(0.0, swing_height - top), f"leg {i} swing from knot {free[0]}")
                 k = e + 1
 
@@ -270,6 +302,45 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
     rot_def = np.array([_qangle_deg(nxt[k, 6:10], x[k + 1, 6:10]) for k in range(K - 1)])
     rate_def = np.abs(nxt[:, 10:13] - x[1:, 10:13]).max(axis=1)
     return CheckReport(viol, tol, pos_def, rot_def, where, rate_def, transcription)
+
+
+def _terrain_rows(terrain, x, contact, m, note) -> None:
+    """The terrain's rows, re-evaluated with ``terrain_height`` (docs/problem.md, "Terrain"):
+    stance feet on the surface, on ground within the slope limit and in no gap; swing feet
+    at least the clearance above it at the knots and at ``SWING_SAMPLES`` interior points of
+    each segment between consecutive knots (the clearance between two free swing knots,
+    the surface itself from or to a stance knot or the fixed start or goal feet)."""
+    K = len(x)
+    clearance = float(m.get("swing_clearance", 0.0) or 0.0)
+    slope_limit = float(m.get("max_stance_slope_deg", 30.0))
+    feet = x[:, 13:25].reshape(K, 4, 3)
+    h = _th.height(terrain, feet[:, :, 0], feet[:, :, 1])
+    slope = _th.slope_deg(terrain, feet[:, :, 0], feet[:, :, 1])
+    gap = _th.in_gap(terrain, feet[:, :, 0], feet[:, :, 1])
+    for k in range(K):
+        for i in range(4):
+            above = float(feet[k, i, 2] - h[k, i])
+            if contact[k, i] or k in (0, K - 1):
+                note("terrain contact", abs(above), f"knot {k} leg {i}: {above:+.3g} m off the surface")
+            if contact[k, i]:
+                note("terrain slope", max(0.0, float(slope[k, i]) - slope_limit),
+                     f"knot {k} leg {i}: ground sloping {slope[k, i]:.1f}° (degrees over the limit)")
+                note("terrain gap", 1.0 if gap[k, i] else 0.0, f"knot {k} leg {i} stands in a gap")
+            elif 0 < k < K - 1:
+                note("swing clearance", max(0.0, clearance - above),
+                     f"knot {k} leg {i}: {above:.3g} m above the surface")
+    s = np.arange(1, SWING_SAMPLES + 1) / (SWING_SAMPLES + 1)
+    for k in range(K - 1):
+        for i in range(4):
+            if contact[k, i] and contact[k + 1, i]:
+                continue
+            both = not contact[k, i] and not contact[k + 1, i] and k > 0 and k + 1 < K - 1
+            need = clearance if both else 0.0
+            pts = (1.0 - s)[:, None] * feet[k, i] + s[:, None] * feet[k + 1, i]
+            gap_h = _th.height(terrain, pts[:, 0], pts[:, 1])
+            worst = float(np.max(need - (pts[:, 2] - gap_h)))
+            note("swing clearance", max(0.0, worst), f"between knots {k} and {k + 1}, leg {i}: "
+                 f"{-worst + need:.3g} m above the surface")
 
 
 def step_defects(d: dict, substeps: int = 20) -> dict:

@@ -1,0 +1,498 @@
+"""The terrain rows of the NLP (docs/problem.md, "Terrain"): the flat-ground rules in their
+terrain forms, for a scenario whose ``terrain`` has features (flat scenarios build none of
+these, so their problem is the one they always had).
+
+* ``TerrainContact``: a foot in stance on the surface, ``p_z − h(p_x, p_y) = 0`` (replacing
+  the bound z = 0), every knot of a contact run whose feet are free;
+* ``StanceSlope``: ``|∇h|² ≤ tan² θ_max`` at each stance foothold (``max_stance_slope_deg``),
+  one row per contact run (its foothold does not move);
+* ``StanceGap``: no foothold over a gap's strip or its blended rim, per gap and contact
+  run, a row that pushes a foot out of the gap along its length (see the class);
+* ``SwingClearance``: ``p_z − h(p_x, p_y) ≥ c`` at every free swing knot (c =
+  ``swing_clearance``, and at least ``swing_height`` at each swing's middle knot) and at
+  ``N_SAMPLES`` interior points of the straight segment between consecutive knots of a
+  swing (c = ``swing_clearance`` between two free swing knots, 0 from or to a stance knot
+  or the fixed start or goal feet);
+* ``TerrainFriction``: the pyramid on the normal n with towr's tangents t1, t2 at the
+  foothold: ``0 ≤ f·n ≤ force limit``, ``±f·t_i − μ f·n ≤ 0`` (replacing ``Friction``).
+
+The values come from the terrain's height map (``terrain.HeightMap``: height, gradient,
+Hessian and third derivatives, all analytic); the blocks are numpy (no compiled kernels
+for these groups yet).  ``place_feet`` puts a plan's feet on the terrain (the initial
+guess and the warm start).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..schedule.reach import feature_name, feature_under  # noqa: F401  (for diagnose)
+from ..srbd import FEET, FEET0, N_LEGS
+from ..terrain import Gap, Terrain
+from ..terrain.height_map import window
+from .groups import Group
+from .sparse import INF, Block, Layout
+
+#: interior points sampled on the segment between consecutive knots of a swing
+N_SAMPLES = 4
+
+
+def gap_terrain(terrain: Terrain) -> Terrain:
+    """The gaps of ``terrain`` alone (the same edge smoothing)."""
+    return Terrain(terrain.edge_smoothing, tuple(f for f in terrain.features if isinstance(f, Gap)))
+
+
+def solid_terrain(terrain: Terrain) -> Terrain:
+    """``terrain`` without its gaps: the ground a swing foot or the body passes over."""
+    return Terrain(terrain.edge_smoothing, tuple(f for f in terrain.features if not isinstance(f, Gap)))
+
+
+def _unit(m, dm, d2m):
+    """``n = m/|m|`` (N, 3), ``∂n`` (N, 3, 2) and ``∂²n`` (N, 3, 2, 2) from ``m`` and its
+    first and second derivatives in (x, y)."""
+    r = np.linalg.norm(m, axis=-1)
+    n = m / r[:, None]
+    a = np.einsum("ni,nia->na", m, dm)                                  # m·m_a
+    d = dm / r[:, None, None] - m[:, :, None] * a[:, None, :] / r[:, None, None] ** 3
+    b = np.einsum("nia,nib->nab", dm, dm) + np.einsum("ni,niab->nab", m, d2m)  # m_a·m_b + m·m_ab
+    r3, r5 = r[:, None, None, None] ** 3, r[:, None, None, None] ** 5
+    d2 = (d2m / r[:, None, None, None]
+          - (dm[:, :, :, None] * a[:, None, None, :] + dm[:, :, None, :] * a[:, None, :, None]) / r3
+          - m[:, :, None, None] * b[:, None, :, :] / r3
+          + 3.0 * m[:, :, None, None] * (a[:, :, None] * a[:, None, :])[:, None, :, :] / r5)
+    return n, d, d2
+
+
+def frame(terrain: Terrain, x, y):
+    """At points (N,): ``[n, t1, t2]`` (N, 3, 3), their derivatives (N, 3, 3, 2) and
+    second derivatives (N, 3, 3, 2, 2) in (x, y)."""
+    _, g, hess = terrain.evaluate(x, y, order=2)
+    third = terrain.third(x, y)
+    N = len(x)
+    out = []
+    m = np.concatenate([-g, np.ones((N, 1))], axis=1)
+    dm = np.zeros((N, 3, 2))
+    dm[:, :2] = -hess
+    d2m = np.zeros((N, 3, 2, 2))
+    d2m[:, :2] = -third
+    out.append(_unit(m, dm, d2m))
+    for i in range(2):
+        m = np.zeros((N, 3))
+        m[:, i] = 1.0
+        m[:, 2] = g[:, i]
+        dm = np.zeros((N, 3, 2))
+        dm[:, 2] = hess[:, i]
+        d2m = np.zeros((N, 3, 2, 2))
+        d2m[:, 2] = third[:, i]
+        out.append(_unit(m, dm, d2m))
+    return tuple(np.stack([o[j] for o in out], axis=1) for j in range(3))
+
+
+def _stance_knots(contact: np.ndarray):
+    """(k, i) of every stance knot with a free foot (not the first or last knot)."""
+    K = len(contact)
+    k, i = np.nonzero(contact)
+    keep = (k > 0) & (k < K - 1)
+    return k[keep], i[keep]
+
+
+def _run_knots(contact: np.ndarray):
+    """(k, i): one free knot per contact run (its first free one); runs on the first or
+    last knot hold the fixed start or goal feet and are left out."""
+    K = len(contact)
+    ks, legs = [], []
+    for i in range(N_LEGS):
+        c = contact[:, i]
+        k = 0
+        while k < K:
+            if not c[k]:
+                k += 1
+                continue
+            e = k
+            while e + 1 < K and c[e + 1]:
+                e += 1
+            if k > 0 and e < K - 1:
+                ks.append(k)
+                legs.append(i)
+            k = e + 1
+    order = np.lexsort((legs, ks))
+    return np.array(ks, int)[order], np.array(legs, int)[order]
+
+
+class _PointRows(Group):
+    """Rows ``c · (p_z − h(p_x, p_y))``-like on one foot per row: shared set-up."""
+
+    def _feet(self, xs):
+        return xs[:, FEET].reshape(-1, N_LEGS, 3)[self.k, self.i]
+
+    def locate(self, row):
+        return int(self.k[row]), int(self.i[row]), "m"
+
+    def row_keys(self):
+        return self.k.copy(), self.i.copy()
+
+
+class TerrainContact(_PointRows):
+    """``p_z − h(p_x, p_y) = 0`` for every stance knot k (free feet) and leg i."""
+
+    name = "terrain_contact"
+
+    def __init__(self, lay: Layout, contact: np.ndarray, terrain: Terrain):
+        super().__init__()
+        self.terrain = terrain
+        self.k, self.i = _stance_knots(contact)
+        self.n = len(self.k)
+        col = lay.x(self.k, FEET0) + 3 * self.i
+        self.jac = {"foot": Block(np.arange(self.n), col, 1, 3)}
+        self.hess = {"xy": Block(col, col, 2, 2, "lower")}
+
+    def values(self, xs, us):
+        p = self._feet(xs)
+        return p[:, 2] - self.terrain.height(p[:, 0], p[:, 1])
+
+    def jac_parts(self, xs, us):
+        p = self._feet(xs)
+        g = self.terrain.gradient(p[:, 0], p[:, 1])
+        return {"foot": np.concatenate([-g, np.ones((self.n, 1))], axis=1)[:, None, :]}
+
+    def hess_parts(self, xs, us, lam):
+        p = self._feet(xs)
+        return {"xy": -lam[:, None, None] * self.terrain.hessian(p[:, 0], p[:, 1])}
+
+
+class StanceSlope(_PointRows):
+    """``h_x² + h_y² ≤ tan² θ_max`` at one knot of every contact run (its foothold)."""
+
+    name = "stance_slope"
+
+    def __init__(self, lay: Layout, contact: np.ndarray, terrain: Terrain, max_slope_deg: float):
+        super().__init__()
+        self.terrain = terrain
+        self.limit = float(np.tan(np.radians(max_slope_deg)) ** 2)
+        self.k, self.i = _run_knots(contact)
+        self.n = len(self.k)
+        col = lay.x(self.k, FEET0) + 3 * self.i
+        self.jac = {"xy": Block(np.arange(self.n), col, 1, 2)}
+        self.hess = {"xy": Block(col, col, 2, 2, "lower")}
+
+    def bounds(self):
+        return np.full(self.n, -INF), np.full(self.n, self.limit)
+
+    def locate(self, row):
+        return int(self.k[row]), int(self.i[row]), ""
+
+    def values(self, xs, us):
+        p = self._feet(xs)
+        g = self.terrain.gradient(p[:, 0], p[:, 1])
+        return (g * g).sum(axis=1)
+
+    def jac_parts(self, xs, us):
+        p = self._feet(xs)
+        _, g, hess = self.terrain.evaluate(p[:, 0], p[:, 1])
+        return {"xy": 2.0 * np.einsum("nab,na->nb", hess, g)[:, None, :]}
+
+    def hess_parts(self, xs, us, lam):
+        p = self._feet(xs)
+        _, g, hess = self.terrain.evaluate(p[:, 0], p[:, 1])
+        third = self.terrain.third(p[:, 0], p[:, 1])
+        h = np.einsum("nka,nkb->nab", hess, hess) + np.einsum("nk,nkab->nab", g, third)
+        return {"xy": 2.0 * lam[:, None, None] * h}
+
+
+class StanceGap(_PointRows):
+    """For every gap and one knot of every contact run, in the gap's frame (u along it from
+    its start, v across; length L, half width b, centre c = L/2, margin m = edge_smoothing/2)::
+
+        w(v) · ((L/2 + m)² − (u − c)²) ≤ 0
+
+    with ``w`` the gap's blended band across: a foothold over the gap's strip (widened by the
+    margin, where the rim is blended) is refused, and the row's gradient points out of the
+    gap along its length wherever the foot is in it (the gap's floor itself is flat)."""
+
+    name = "stance_gap"
+
+    def __init__(self, lay: Layout, contact: np.ndarray, terrain: Terrain):
+        super().__init__()
+        self.terrain = terrain
+        self.gaps = [(j, f) for j, f in enumerate(terrain.features) if isinstance(f, Gap)]
+        k, i = _run_knots(contact)
+        G = len(self.gaps)
+        self.k, self.i = np.repeat(k, G), np.repeat(i, G)
+        self.gap = np.tile(np.arange(G), len(k))
+        self.n = len(self.k)
+        col = lay.x(self.k, FEET0) + 3 * self.i
+        self.jac = {"xy": Block(np.arange(self.n), col, 1, 2)}
+        self.hess = {"xy": Block(col, col, 2, 2, "lower")}
+
+    def bounds(self):
+        return np.full(self.n, -INF), np.zeros(self.n)
+
+    def feature(self, row: int) -> int:
+        """The index (in ``terrain.features``) of the gap of row ``row``."""
+        return self.gaps[self.gap[row]][0]
+
+    def _parts(self, xs, order):
+        p = self._feet(xs)
+        val = np.zeros(self.n)
+        grad = np.zeros((self.n, 2))
+        hess = np.zeros((self.n, 2, 2))
+        m = 0.5 * self.terrain.edge_smoothing
+        for g, (_, f) in enumerate(self.gaps):
+            r = self.gap == g
+            u, v = f.local(p[r, 0], p[r, 1])
+            w, w1, w2 = window(v, -f.half_width, f.half_width, self.terrain.edge_smoothing)
+            du = u - 0.5 * f.length
+            q, q1 = (0.5 * f.length + m) ** 2 - du * du, -2.0 * du
+            val[r] = w * q
+            if order < 1:
+                continue
+            c, s = f._axes()
+            jac = np.array([[c, s], [-s, c]])
+            grad[r] = np.stack([w * q1, w1 * q], axis=-1) @ jac
+            if order < 2:
+                continue
+            local = np.stack([np.stack([-2.0 * w, w1 * q1], -1), np.stack([w1 * q1, w2 * q], -1)], -2)
+            hess[r] = jac.T @ local @ jac
+        return val, grad, hess
+
+    def values(self, xs, us):
+        return self._parts(xs, 0)[0]
+
+    def jac_parts(self, xs, us):
+        return {"xy": self._parts(xs, 1)[1][:, None, :]}
+
+    def hess_parts(self, xs, us, lam):
+        return {"xy": lam[:, None, None] * self._parts(xs, 2)[2]}
+
+    def row_keys(self):
+        return self.k.copy(), (len(self.gaps) * self.i + self.gap)
+
+    def locate(self, row):
+        return int(self.k[row]), int(self.i[row]), "m²"
+
+
+def swing_rows(contact: np.ndarray, clearance: float, swing_height: float = 0.0):
+    """The clearance rows of a gait: knot rows ``(k, i, c)`` (free swing knots) and
+    segment rows ``(k, i, s, c)`` (interior points ``s = j/(N_SAMPLES+1)`` of the segment
+    from knot k to k+1 of a foot in swing at either end)."""
+    K = len(contact)
+    knot = []
+    for i in range(N_LEGS):
+        k = 0
+        while k < K:
+            if contact[k, i]:
+                k += 1
+                continue
+            e = k
+            while e + 1 < K and not contact[e + 1, i]:
+                e += 1
+            free = [j for j in range(k, e + 1) if 0 < j < K - 1]
+            mid = (max(k, 1) + min(e, K - 2)) // 2
+            for j in free:
+                knot.append((j, i, max(clearance, swing_height) if j == mid else clearance))
+            k = e + 1
+    seg = []
+    for k in range(K - 1):
+        for i in range(N_LEGS):
+            if contact[k, i] and contact[k + 1, i]:
+                continue
+            # (the first and last knots hold the fixed start and goal feet, on the ground)
+            both_swing = not contact[k, i] and not contact[k + 1, i] and k > 0 and k + 1 < K - 1
+            c = clearance if both_swing else 0.0
+            for j in range(1, N_SAMPLES + 1):
+                seg.append((k, i, j / (N_SAMPLES + 1), c))
+    knot.sort()
+    return knot, seg
+
+
+class SwingClearance(Group):
+    """``p_z − h(p_x, p_y) ≥ c`` for swing feet at the knots and between them (``swing_rows``)."""
+
+    name = "swing_clearance"
+
+    def __init__(self, lay: Layout, contact: np.ndarray, terrain: Terrain, clearance: float,
+                 swing_height: float = 0.0):
+        super().__init__()
+        self.terrain = terrain
+        knot, seg = swing_rows(contact, clearance, swing_height)
+        self.kk = np.array([r[0] for r in knot], int)
+        self.ki = np.array([r[1] for r in knot], int)
+        self.sk = np.array([r[0] for r in seg], int)
+        self.si = np.array([r[1] for r in seg], int)
+        self.s = np.array([r[2] for r in seg], float)
+        self.lower = np.array([r[2] for r in knot] + [r[3] for r in seg], float)
+        nk, ns = len(knot), len(seg)
+        self.nk = nk
+        self.n = nk + ns
+        ck = lay.x(self.kk, FEET0) + 3 * self.ki
+        c0 = lay.x(self.sk, FEET0) + 3 * self.si
+        c1 = lay.x(self.sk + 1, FEET0) + 3 * self.si
+        rk, rs = np.arange(nk), nk + np.arange(ns)
+        self.jac = {"knot": Block(rk, ck, 1, 3), "seg0": Block(rs, c0, 1, 3), "seg1": Block(rs, c1, 1, 3)}
+        self.hess = {"knot": Block(ck, ck, 2, 2, "lower"), "seg00": Block(c0, c0, 2, 2, "lower"),
+                     "seg11": Block(c1, c1, 2, 2, "lower"), "seg10": Block(c1, c0, 2, 2)}
+
+    def bounds(self):
+        return self.lower.copy(), np.full(self.n, INF)
+
+    def _points(self, xs):
+        feet = xs[:, FEET].reshape(-1, N_LEGS, 3)
+        pk = feet[self.kk, self.ki]
+        s = self.s[:, None]
+        ps = (1.0 - s) * feet[self.sk, self.si] + s * feet[self.sk + 1, self.si]
+        return np.concatenate([pk, ps])
+
+    def locate(self, row):
+        if row < self.nk:
+            return int(self.kk[row]), int(self.ki[row]), "m"
+        return int(self.sk[row - self.nk]), int(self.si[row - self.nk]), "m"
+
+    def values(self, xs, us):
+        p = self._points(xs)
+        return p[:, 2] - self.terrain.height(p[:, 0], p[:, 1])
+
+    def jac_parts(self, xs, us):
+        p = self._points(xs)
+        d = np.concatenate([-self.terrain.gradient(p[:, 0], p[:, 1]), np.ones((self.n, 1))], axis=1)[:, None, :]
+        s = self.s[:, None, None]
+        return {"knot": d[:self.nk], "seg0": (1.0 - s) * d[self.nk:], "seg1": s * d[self.nk:]}
+
+    def hess_parts(self, xs, us, lam):
+        p = self._points(xs)
+        h = -lam[:, None, None] * self.terrain.hessian(p[:, 0], p[:, 1])
+        s = self.s[:, None, None]
+        hs = h[self.nk:]
+        return {"knot": h[:self.nk], "seg00": (1.0 - s) ** 2 * hs, "seg11": s * s * hs,
+                "seg10": s * (1.0 - s) * hs}
+
+
+class TerrainFriction(Group):
+    """For every leg i in contact during interval k, with ``n, t1, t2`` at its foot at knot k::
+
+        0 ≤ f·n ≤ force limit,   ±f·t1 − μ f·n ≤ 0,   ±f·t2 − μ f·n ≤ 0
+    """
+
+    name = "terrain_friction"
+    #: linear in the forces: scaled with them (``QuadrupedNLP.scaling``)
+    force_rows = True
+    _SIGNS = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+
+    def __init__(self, lay: Layout, contact: np.ndarray, terrain: Terrain, mu: float, force_limit: float):
+        super().__init__()
+        self.terrain, self.mu, self.force_limit = terrain, float(mu), float(force_limit)
+        k, i = np.nonzero(contact[:-1])
+        self.k, self.i = k, i
+        N = len(k)
+        self.n = 5 * N
+        # rows [f·n, f·t1 − μ f·n, −f·t1 − μ f·n, f·t2 − μ f·n, −f·t2 − μ f·n] = C [n, t1, t2] f
+        self.C = self._SIGNS.copy()
+        self.C[1:, 0] = -self.mu
+        r = 5 * np.arange(N)
+        fcol = lay.u(k, 3 * i)
+        pcol = lay.x(k, FEET0) + 3 * i
+        self.jac = {"f": Block(r, fcol, 5, 3), "xy": Block(r, pcol, 5, 2)}
+        self.hess = {"f/xy": Block(fcol, pcol, 3, 2), "xy": Block(pcol, pcol, 2, 2, "lower")}
+
+    def bounds(self):
+        lo = np.tile([0.0, -INF, -INF, -INF, -INF], len(self.k))
+        hi = np.tile([self.force_limit, 0.0, 0.0, 0.0, 0.0], len(self.k))
+        return lo, hi
+
+    def row_keys(self):
+        return np.repeat(self.k, 5), (5 * self.i[:, None] + np.arange(5)).ravel()
+
+    def locate(self, row):
+        return int(self.k[row // 5]), int(self.i[row // 5]), "N"
+
+    def _args(self, xs, us):
+        p = xs[:, FEET].reshape(-1, N_LEGS, 3)[self.k, self.i]
+        f = us.reshape(-1, N_LEGS, 3)[self.k, self.i]
+        return p, f
+
+    def values(self, xs, us):
+        p, f = self._args(xs, us)
+        if not len(p):
+            return np.zeros(0)
+        fr, _, _ = frame(self.terrain, p[:, 0], p[:, 1])
+        return np.einsum("rj,njc,nc->nr", self.C, fr, f).ravel()
+
+    def jac_parts(self, xs, us):
+        p, f = self._args(xs, us)
+        fr, d, _ = frame(self.terrain, p[:, 0], p[:, 1])
+        return {"f": np.einsum("rj,njc->nrc", self.C, fr), "xy": np.einsum("rj,njca,nc->nra", self.C, d, f)}
+
+    def hess_parts(self, xs, us, lam):
+        p, f = self._args(xs, us)
+        _, d, d2 = frame(self.terrain, p[:, 0], p[:, 1])
+        w = lam.reshape(-1, 5) @ self.C                                    # (N, 3): weights of n, t1, t2
+        return {"f/xy": np.einsum("nj,njca->nca", w, d), "xy": np.einsum("nj,njcab,nc->nab", w, d2, f)}
+
+
+def terrain_groups(lay: Layout, contact: np.ndarray, model, terrain: Terrain) -> list[Group]:
+    """The terrain rows of a problem, in the order they are appended (docs/problem.md)."""
+    out = [TerrainContact(lay, contact, terrain),
+           StanceSlope(lay, contact, terrain, model.max_stance_slope_deg)]
+    if any(isinstance(f, Gap) for f in terrain.features):
+        out.append(StanceGap(lay, contact, terrain))
+    out += [SwingClearance(lay, contact, terrain, model.swing_clearance, model.swing_height),
+            TerrainFriction(lay, contact, terrain, model.friction, model.force_limit)]
+    return [g for g in out if g.n > 0]
+
+
+def off_gaps(terrain: Terrain, xy: np.ndarray, margin: float) -> np.ndarray:
+    """Points (N, 2) moved out of every gap (widened by ``margin``) to its nearer end
+    along the gap's direction: footholds for a first guess."""
+    xy = np.array(xy, float)
+    for f in terrain.features:
+        if not isinstance(f, Gap):
+            continue
+        u, v = f.local(xy[:, 0], xy[:, 1])
+        inside = (u > -margin) & (u < f.length + margin) & (np.abs(v) < f.half_width + margin)
+        to = np.where(u < 0.5 * f.length, -margin, f.length + margin)
+        c, s = f._axes()
+        du = np.where(inside, to - u, 0.0)
+        xy[:, 0] += du * c
+        xy[:, 1] += du * s
+    return xy
+
+
+def place_feet(terrain: Terrain, xs: np.ndarray, contact: np.ndarray, clearance: float,
+               lift: np.ndarray | None = None) -> None:
+    """In place on ``xs`` (K, 25): stance feet on the surface under them, swing feet
+    ``clearance`` (+ ``lift`` (K, 4) m, if given) above the solid ground (gaps left out)
+    under them; the first and last knot are left as they are (fixed by the bounds)."""
+    K = len(xs)
+    feet = xs[:, FEET].reshape(K, N_LEGS, 3)
+    solid = solid_terrain(terrain)
+    inner = slice(1, K - 1)
+    f = feet[inner]
+    on = contact[inner]
+    h = terrain.height(f[..., 0], f[..., 1])
+    hs = solid.height(f[..., 0], f[..., 1])
+    up = clearance + (0.0 if lift is None else lift[inner])
+    f[..., 2] = np.where(on, h, np.maximum(hs, h) + up)
+    xs[inner, FEET] = f.reshape(-1, 3 * N_LEGS)
+
+
+
+def terrain_guess(terrain: Terrain, xs: np.ndarray, contact: np.ndarray, model) -> None:
+    """In place on the flat initial guess ``xs`` (K, 25) (feet z: 0 in stance, the swing
+    lift in swing): the body at its nominal height above the solid ground under it (its
+    height over the start's and the goal's ground interpolated), the footholds moved out of
+    the gaps and put on the surface, the swing feet ``swing_clearance`` plus their lift
+    above it (``place_feet``)."""
+    K = len(xs)
+    solid = solid_terrain(terrain)
+    p = xs[:, 0:3]
+    h = solid.height(p[:, 0], p[:, 1])
+    s = np.linspace(0.0, 1.0, K)
+    p[:, 2] += h - ((1.0 - s) * h[0] + s * h[-1])
+    feet = xs[:, FEET].reshape(K, N_LEGS, 3)
+    lift = np.where(contact, 0.0, feet[..., 2])
+    margin = terrain.edge_smoothing + 0.03
+    inner = feet[1:K - 1]
+    on = contact[1:K - 1]
+    moved = off_gaps(terrain, inner[on][:, :2], margin)
+    inner[on, :2] = moved
+    xs[1:K - 1, FEET] = inner.reshape(-1, 3 * N_LEGS)
+    place_feet(terrain, xs, contact, model.swing_clearance, lift)
