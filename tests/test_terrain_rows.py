@@ -194,3 +194,19 @@ def test_a_force_outside_its_pyramid_on_the_normal_fails_terrain_friction():
     f = plan.u[k, 3 * i:3 * i + 3]
     f[1] = -1.05 * float(plan.d["model"]["friction"]) * f[2]
     assert_fails_naming(plan.report(), "terrain friction")
+
+
+def test_the_warm_start_puts_a_flat_plans_feet_on_the_new_terrain():
+    from quadruped_gui.nlp import warmstart
+    from plans import solved_result
+    flat = solved_result()
+    kerb = {"edge_smoothing": 0.02, "features": [{"kind": "box", "center": [1.7, 1.0], "size": [0.8, 3.0],
+                                                   "height": 0.04}]}
+    nlp = QuadrupedNLP(make_scenario(goal=(1.3, 1.1, 0.42), goal_euler=(20.0, 0.0, 0.0),
+                                     model={"swing_height": 0.05}, terrain=kerb))
+    start = warmstart.prepare(flat, nlp)
+    feet = start.x[1:-1, 13:25].reshape(-1, 4, 3)
+    h = nlp.terrain.height(feet[..., 0], feet[..., 1])
+    on = nlp.contact[1:-1]
+    np.testing.assert_allclose(feet[..., 2][on], h[on], atol=1e-12)
+    assert (feet[..., 2][~on] >= h[~on]).all() and np.abs(h[on]).max() > 0.03  # some on the block

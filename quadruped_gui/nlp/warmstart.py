@@ -297,6 +297,11 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     t_new = nlp.scenario.timing.times
     x, u = map_plan(src["t"], src["x"], src["u"], t_new, nlp.contact, nlp.model.weight,
                     contact_old=src["contact"])
+    terrain = getattr(nlp, "terrain", None)
+    if terrain is not None and not terrain.is_flat:  # the feet onto the new terrain (terrain_groups)
+        from .terrain_groups import place_feet
+        lift = np.where(nlp.contact, 0.0, x[:, FEET0:].reshape(nlp.K, N_LEGS, 3)[..., 2])
+        place_feet(terrain, x, nlp.contact, nlp.model.swing_clearance, lift)
     z = np.concatenate([x.ravel(), u.ravel()])
     if nlp.lay.n_mid:
         from .accurate import mid_guess
