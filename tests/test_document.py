@@ -202,3 +202,23 @@ def test_a_solve_that_did_not_converge_is_kept_aside_and_can_be_viewed():
     doc.set_attempt(bad, sent)
     doc.set_plan(fake_result(sent), sent)  # a converged solve: the attempt is stale
     assert doc.attempt is None
+
+
+def test_a_terrain_scenario_keeps_its_terrain_through_edits_save_and_the_plan_key():
+    """The window does not edit the terrain yet, but it must never drop it: the edited
+    scenario, its file and what a plan was solved for all carry it."""
+    from terrains import KERB
+    from quadruped_gui.files.scenario import scenario_from_dict
+    from quadruped_gui.gui.document import solve_key
+
+    d = default_scenario().to_dict()
+    d["terrain"] = KERB
+    doc = Document(scenario_from_dict(d))
+    assert doc.to_dict()["terrain"] == scenario_from_dict(d).to_dict()["terrain"]
+    assert not doc.modified
+    doc.set_name("kerb edited")
+    assert doc.to_dict()["terrain"] == scenario_from_dict(d).to_dict()["terrain"]
+    assert not doc.scenario().terrain.is_flat
+    flat = default_scenario().to_dict()
+    assert solve_key(doc.to_dict())["terrain"] == doc.to_dict()["terrain"]
+    assert solve_key(flat)["terrain"] is None

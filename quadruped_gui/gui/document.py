@@ -21,7 +21,7 @@ Listeners
 ---------
 ``subscribe(fn)`` registers ``fn(changes)``; ``changes`` is a frozenset of aspect names
 (``ASPECTS``) saying what changed: ``"model"``, ``"timing"``, ``"grid"``, ``"poses"``,
-``"settings"``, ``"name"``, ``"file"`` (path or saved snapshot, so the title),
+``"settings"``, ``"terrain"``, ``"name"``, ``"file"`` (path or saved snapshot, so the title),
 ``"plan"`` (the plan or whether it is current), ``"attempt"`` (a solve ended
 without converging), ``"history"`` (undo/redo labels),
 ``"loaded"`` (a new scenario replaced the old one).
@@ -50,10 +50,11 @@ from ..schedule.gait import GaitGrid, Timing
 from ..files.scenario import Pose, Scenario, scenario_from_dict
 from ..files.solver_settings import SETTINGS_BY_KEY, default_settings, full_settings
 from ..srbd import Model
+from ..terrain.terrain import FLAT, Terrain
 
 log = logging.getLogger(__name__)
 
-ASPECTS = ("model", "timing", "grid", "poses", "settings", "name", "file", "plan", "attempt", "history",
+ASPECTS = ("model", "timing", "grid", "poses", "settings", "terrain", "name", "file", "plan", "attempt", "history",
            "loaded")
 UNDO_LIMIT = 200
 
@@ -70,7 +71,7 @@ def default_scenario() -> Scenario:
 def solve_key(scenario_dict: dict) -> dict:
     """What a plan depends on: the model, timing, poses, gait and every solver setting
     (not the name or other keys)."""
-    d = {k: scenario_dict.get(k) for k in ("model", "timing", "initial", "final", "gait")}
+    d = {k: scenario_dict.get(k) for k in ("model", "timing", "initial", "final", "gait", "terrain")}
     d["solver"] = full_settings(scenario_dict.get("solver"))
     return d
 
@@ -87,6 +88,7 @@ class _State:
     cells: np.ndarray  # (4, slots) bool, read-only
     settings: tuple  # sorted (key, value) pairs
     memory: GaitGrid | None = None  # cells beyond a horizon that was shortened
+    terrain: Terrain = FLAT  # the ground the scenario is planned over (kept as opened)
 
     def differences(self, other: "_State") -> set[str]:
         out = set()
@@ -102,6 +104,8 @@ class _State:
             out.add("grid")
         if self.settings != other.settings:
             out.add("settings")
+        if self.terrain != other.terrain:
+            out.add("terrain")
         return out
 
 
@@ -207,7 +211,7 @@ class Document:
         if "solver" in extra or settings != default_settings():
             extra["solver"] = settings
         s = self._state
-        return Scenario(s.name, s.model, s.timing, s.initial, s.final, self.grid, extra)
+        return Scenario(s.name, s.model, s.timing, s.initial, s.final, self.grid, extra, s.terrain)
 
     def to_dict(self) -> dict:
         return self.scenario().to_dict()
@@ -223,7 +227,8 @@ class Document:
         self.extra = extra
         self.path = str(path) if path is not None else None
         self._state = _State(scenario.name, scenario.model, scenario.timing, scenario.initial,
-                             scenario.final, _frozen(scenario.grid.cells), tuple(sorted(settings.items())))
+                             scenario.final, _frozen(scenario.grid.cells), tuple(sorted(settings.items())),
+                             terrain=scenario.terrain)
         self._undo.clear()
         self._redo.clear()
         self._open_merge = None
