@@ -6,11 +6,12 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --thread 20     # also measure a worker *thread* for 20 s
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
     python benchmarks/bench_gui.py --cancel-check  # only: Cancel, the plan check in a process vs a thread
+    python benchmarks/bench_gui.py --startup [OTHER_TREE]   # only: start-up, median of 5 (and the ratio)
 
 Targets: Tk latency p99 < 50 ms while the 20 s, dt 0.01
 trot solves; Cancel within 1 s; a frame in < 5 ms (median) with the overlays off; replay
-≥ 30 fps with the timeline visible and within 2 % of real time at 1×; the window up within
-1.5 s of the command. The replay is measured with the timeline hidden and shown, and
+≥ 30 fps with the timeline visible and within 2 % of real time at 1×; a usable window
+(mapped, first frame drawn, F5 accepted) within 1.0 s of the command. The replay is measured with the timeline hidden and shown, and
 the 3D overlays off and on, in the same run.
 """
 
@@ -103,25 +104,82 @@ def wait_for_window(name: str = "quadruped-gui", timeout: float = 20.0) -> None:
         time.sleep(0.02)
 
 
-def measure_startup(runs: int = 3) -> list[float]:
-    """Seconds from the command to a visible window, ``python -m quadruped_gui``."""
-    if shutil.which("xdotool") is None:
-        return []
-    times = []
+# Run in a fresh interpreter with a tree's package first on sys.path: opens the window as
+# ``python -m quadruped_gui`` does (``app.run``), and prints, as ``time.monotonic()``
+# stamps (one clock for every process), when the window was mapped, when the first frame
+# was drawn (every idle task done: geometry, the 3D view's drawing) with the 3D view
+# holding a robot, and when F5 was accepted (its binding ran: the app left its idle
+# state). Then it cancels and closes.
+STARTUP_CHILD = r"""
+import json, sys, time, tkinter as tk
+from quadruped_gui import app as A
+marks = {}
+init = A.App.__init__
+def wrapped(self, root, *a, **k):
+    init(self, root, *a, **k)
+    app = self
+    def mapped(e):
+        if e.widget is root and "mapped" not in marks:
+            marks["mapped"] = time.monotonic()
+            root.after(0, drawn)
+    def drawn():
+        root.update_idletasks()
+        if not app.view.canvas3d.canvas.find_all():
+            root.after(5, drawn)
+            return
+        marks["drawn"] = time.monotonic()
+        (root.focus_get() or root).event_generate("<F5>", when="now")
+        if app.state.name != "IDLE":
+            marks["f5"] = time.monotonic()
+        print(json.dumps(marks), flush=True)
+        app.cancel_solve()
+        root.after(50, app.quit)
+    root.bind("<Map>", mapped, add="+")
+A.App.__init__ = wrapped
+sys.exit(A.main([]))
+"""
+
+
+def startup_once(tree: Path) -> dict[str, float]:
+    """Seconds from the command to: mapped, first frame drawn, F5 accepted (``ready``)."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    t0 = time.monotonic()
+    out = subprocess.run([sys.executable, "-c", STARTUP_CHILD], cwd=tree, env=env, capture_output=True,
+                         text=True, timeout=60)
+    import json
+    line = next((ln for ln in out.stdout.splitlines() if ln.startswith("{")), None)
+    if line is None:
+        raise RuntimeError(f"start-up run in {tree} printed no times: {out.stderr[-400:]}")
+    marks = {k: v - t0 for k, v in json.loads(line).items()}
+    marks["ready"] = max(marks["drawn"], marks.get("f5", float("inf")))
+    return marks
+
+
+def measure_startup(trees=(ROOT,), runs: int = 5) -> dict[Path, list[dict]]:
+    """``runs`` start-ups of each tree, interleaved (the shared machine's load falls on
+    each alike)."""
+    res: dict[Path, list[dict]] = {Path(t): [] for t in trees}
     for _ in range(runs):
-        t0 = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-m", "quadruped_gui"], cwd=ROOT,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        try:
-            wait_for_window()
-            times.append(time.perf_counter() - t0)
-        finally:
-            proc.terminate()
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-    return times
+        for tree in res:
+            res[tree].append(startup_once(tree))
+    return res
+
+
+def startup_rows(res: dict[Path, list[dict]]) -> list[tuple]:
+    rows = []
+    med = {}
+    for tree, runs in res.items():
+        med[tree] = {k: statistics.median(r[k] for r in runs) for k in ("mapped", "drawn", "ready")}
+        label = "this tree" if tree == ROOT else str(tree)
+        rows.append((f"start-up, {label}: mapped / first frame / F5 accepted (median of {len(runs)})",
+                     f"{med[tree]['mapped']:.2f} / {med[tree]['drawn']:.2f} / {med[tree]['ready']:.2f} s",
+                     "ready ≤ 1.0 s"))
+        rows.append(("  each run's F5 accepted", " ".join(f"{r['ready']:.2f}" for r in runs), ""))
+    trees = list(res)
+    for other in trees[1:]:
+        rows.append((f"start-up ratio {other} / {trees[0]} (F5 accepted)",
+                     f"{med[other]['ready'] / med[trees[0]]['ready']:.2f}", ""))
+    return rows
 
 
 def solve_in_app(app, scenario, timeout=300.0):
@@ -401,6 +459,10 @@ def main(argv=None) -> int:
                     help="also measure a worker thread for S seconds of the long solve")
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
     ap.add_argument("--size", metavar="WxH", help="with --screenshots: only this screen size")
+    ap.add_argument("--startup", nargs="*", metavar="TREE",
+                    help="only: start-up to a usable window, median of 5; with TREEs, this tree and each "
+                         "of those (other checkouts) interleaved, and the ratios")
+    ap.add_argument("--runs", type=int, default=5, help="with --startup: runs of each tree (default 5)")
     ap.add_argument("--cancel-check", action="store_true",
                     help="only: Cancel a 1001-knot solve, the plan check in a process vs a thread")
     args = ap.parse_args(argv)
@@ -428,6 +490,10 @@ def main(argv=None) -> int:
         from quadruped_gui.files.scenario import load_scenario
 
         rows = []
+        if args.startup is not None:
+            trees = [ROOT] + [Path(t).resolve() for t in args.startup]
+            print_rows(startup_rows(measure_startup(trees, args.runs)))
+            return 0
         if args.cancel_check:
             root = tk.Tk()
             root.geometry("1560x960+0+0")
@@ -438,10 +504,7 @@ def main(argv=None) -> int:
             app.close()
             print_rows(rows)
             return 0
-        st = measure_startup()
-        if st:
-            rows.append(("start-up to visible window (median of 3)", f"{statistics.median(st):.2f} s",
-                         "< 1.5 s"))
+        rows += startup_rows(measure_startup())
 
         root = tk.Tk()
         root.geometry("1560x960+0+0")

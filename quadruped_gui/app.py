@@ -51,7 +51,7 @@ from .gui.replay_bar import ReplayBar
 from .gui.report_panel import ReportPanel
 from .gui.solve_panel import SolvePanel
 from .gui.suggest_gaits import SuggestDialog
-from .gui.timeline_panel import TimelinePanel
+from .gui.timeline_panel import TimelinePanel, preload_matplotlib
 from .gui.view_panel import ViewPanel
 from .gui.widgets import ScrollFrame
 from .gui.layout import SIDE_WIDTH, Layout
@@ -526,6 +526,7 @@ class App:
             except Exception:
                 log.exception("could not start the solver process")
             warm_up_checker()  # the process that checks plans off the Tk thread's GIL
+            preload_matplotlib()  # the timeline's, not needed for the first frame
 
     def start_solve(self) -> bool:
         return self.solve_panel.start()

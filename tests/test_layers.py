@@ -133,6 +133,8 @@ FORBIDDEN = [
     ("import quadruped_gui.outputs.export", DISPLAY | NLP),
     ("import quadruped_gui.outputs.timeline", DISPLAY | NLP),
     ("import quadruped_gui.outputs.animate", DISPLAY | NLP),
+    # the window's first frame needs no matplotlib: the timeline loads it (preload_matplotlib)
+    ("import quadruped_gui.app", {"matplotlib"}),
     # the command line imports a command's module when that command runs
     ("import quadruped_gui.cli", DISPLAY | NLP | {"numpy", "quadruped_gui.outputs", "quadruped_gui.studies"}),
 ]

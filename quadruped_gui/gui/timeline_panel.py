@@ -11,6 +11,9 @@ figure scrolls when its strips, each at least ``MIN_STRIP`` px, do not fit.
   not converge tinted red, and the header says which.
 * The fidelity strip needs ``check``'s RK4 integration of every step (seconds on long
   plans): it is computed in a background thread and the strip appears when it is done.
+* matplotlib is not needed for the window's first frame: the figure is made when the
+  panel is first shown or a plan arrives (``figure``), and ``preload_matplotlib``
+  imports it in a thread meanwhile, once the window is up.
 """
 
 from __future__ import annotations
@@ -18,10 +21,8 @@ from __future__ import annotations
 import logging
 import tkinter as tk
 from tkinter import ttk
+import threading
 from typing import Callable, Sequence
-
-from matplotlib.backends.backend_tkagg import FigureCanvasTkAgg
-from matplotlib.figure import Figure
 
 from ..outputs.report import CONVERGED, NOT_CONVERGED_MARK
 from ..outputs.timeline import STRIPS, Timeline, figure_height_for
@@ -38,6 +39,22 @@ STALE_FACE = "#e6e6e6"
 UNCONVERGED_FACE = "#fdecea"
 EMPTY_TEXT = "The timeline of the plan shows here after START (or File › Open result…)."
 HINT = "click or drag on the timeline to move the replay · hover for the values"
+
+
+def preload_matplotlib() -> threading.Thread:
+    """Import matplotlib's figure and Agg renderer in a daemon thread (about half of
+    the window's import time), so that the timeline's first show does not wait for it.
+    The Tk backend itself is imported on the main thread when the figure is made."""
+    def load():
+        try:
+            import matplotlib.backends.backend_agg  # noqa: F401
+            import matplotlib.figure  # noqa: F401
+        except Exception:  # the figure's own import reports it, where it is needed
+            log.debug("preloading matplotlib failed", exc_info=True)
+
+    t = threading.Thread(target=load, name="preload-matplotlib", daemon=True)
+    t.start()
+    return t
 
 
 class TimelinePanel:
@@ -86,24 +103,61 @@ class TimelinePanel:
         self.vbar = ttk.Scrollbar(self.body, orient="vertical", command=self.scroller.yview)
         self.scroller.configure(yscrollcommand=self.vbar.set)
         self.scroller.pack(side="left", fill="both", expand=True)
-        self.figure = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
-        self.canvas = FigureCanvasTkAgg(self.figure, master=self.scroller)
-        self.widget = self.canvas.get_tk_widget()
-        self.widget.configure(width=width, height=height, highlightthickness=0)
-        self._window = self.scroller.create_window(0, 0, window=self.widget, anchor="nw")
+        self._size = (width, height, dpi)
+        self._figure = self._canvas = self._widget = None  # made by _make_figure
         self.scroller.bind("<Configure>", lambda e: self._fit())
-        for seq, step in (("<Button-4>", -1), ("<Button-5>", 1)):
-            self.widget.bind(seq, lambda e, s=step: self._scroll(s), add="+")
-        self.widget.bind("<MouseWheel>", lambda e: self._scroll(-1 if e.delta > 0 else 1), add="+")
-        self.canvas.mpl_connect("draw_event", self._counted)
-        self.canvas.mpl_connect("button_press_event", self._press)
-        self.canvas.mpl_connect("button_release_event", self._release)
-        self.canvas.mpl_connect("motion_notify_event", self._motion)
-        self.canvas.mpl_connect("figure_leave_event", lambda e: self.hover_var.set(HINT))
+        self.frame.bind("<Map>", self._mapped, add="+")  # first shown: the figure
         doc.subscribe(self._changed)
         self._plan = doc.plan
         self._current = doc.plan_current
-        self._build()
+        if self._plan is not None:
+            self._build()
+
+    # The figure (made on first use) -----------------------------------------------------
+    @property
+    def figure(self):
+        """The matplotlib ``Figure`` (made, with its Tk canvas, on first use)."""
+        if self._figure is None:
+            self._make_figure()
+        return self._figure
+
+    @property
+    def canvas(self):
+        """The ``FigureCanvasTkAgg`` holding ``figure``."""
+        self.figure
+        return self._canvas
+
+    @property
+    def widget(self):
+        """The Tk widget of ``canvas``."""
+        self.figure
+        return self._widget
+
+    def _mapped(self, event=None) -> None:
+        if self._figure is None:
+            self._make_figure()
+
+    def _make_figure(self) -> None:
+        from matplotlib.backends.backend_tkagg import FigureCanvasTkAgg
+        from matplotlib.figure import Figure
+
+        width, height, dpi = self._size
+        self._figure = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+        self._canvas = FigureCanvasTkAgg(self._figure, master=self.scroller)
+        self._widget = self._canvas.get_tk_widget()
+        self._widget.configure(width=width, height=height, highlightthickness=0)
+        self._window = self.scroller.create_window(0, 0, window=self._widget, anchor="nw")
+        for seq, step in (("<Button-4>", -1), ("<Button-5>", 1)):
+            self._widget.bind(seq, lambda e, s=step: self._scroll(s), add="+")
+        self._widget.bind("<MouseWheel>", lambda e: self._scroll(-1 if e.delta > 0 else 1), add="+")
+        self._canvas.mpl_connect("draw_event", self._counted)
+        self._canvas.mpl_connect("button_press_event", self._press)
+        self._canvas.mpl_connect("button_release_event", self._release)
+        self._canvas.mpl_connect("motion_notify_event", self._motion)
+        self._canvas.mpl_connect("figure_leave_event", lambda e: self.hover_var.set(HINT))
+        if self._plan is None:
+            self._empty(EMPTY_TEXT)
+        self._fit()
 
     # State -----------------------------------------------------------------------------
     @property
@@ -138,7 +192,10 @@ class TimelinePanel:
         self._fidelity_pending = False
         plan = self._plan
         if plan is None:
-            self._empty(EMPTY_TEXT)
+            if self._figure is None:  # made when first shown, with this text
+                self._update_status()
+            else:
+                self._empty(EMPTY_TEXT)
             return
         try:
             d = plan_validated(plan)
@@ -230,14 +287,14 @@ class TimelinePanel:
     def needed_height(self) -> int:
         """The figure height (px) at which every strip drawn has ``MIN_STRIP`` px."""
         strips = self.timeline.strips if self.timeline is not None else ()
-        return figure_height_for(strips, MIN_STRIP, self.figure.dpi) if strips else 0
+        return figure_height_for(strips, MIN_STRIP, self._size[2]) if strips else 0
 
     def _fit(self) -> None:
         """The figure fills the room given, or is as tall as its strips need and scrolls."""
         sc = self.scroller
         w, h = sc.winfo_width(), sc.winfo_height()
-        if w < 20:
-            return  # not laid out yet: its first <Configure> fits it
+        if w < 20 or self._figure is None:
+            return  # not laid out or not made yet: its first <Configure> or _make_figure fits it
         need = self.needed_height()
         scrolls = need > h
         if scrolls and not self.vbar.winfo_ismapped():
@@ -283,7 +340,7 @@ class TimelinePanel:
         if tl is None:
             return
         tl.set_cursor(self._t)
-        if not tl.cursor_on_screen and self.widget.winfo_ismapped():
+        if not tl.cursor_on_screen and self._widget.winfo_ismapped():
             tl.blit()
             self.blits += 1
 
