@@ -6,6 +6,7 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --thread 20     # also measure a worker *thread* for 20 s
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
     python benchmarks/bench_gui.py --cancel-check  # only: Cancel, the plan check in a process vs a thread
+    python benchmarks/bench_gui.py --live          # only: live edit → new plan, where the time goes
     python benchmarks/bench_gui.py --startup [OTHER_TREE]   # only: start-up, median of 5 (and the ratio)
 
 Targets: Tk latency p99 < 50 ms while the 20 s, dt 0.01
@@ -332,6 +333,119 @@ def panel_configurations(app):
     return rows
 
 
+LIVE_STAGES = (
+    ("debounce", "commit → the live solve's START (debounce)"),
+    ("start", "START: fields, gait and reach checks, warm start, sent to the solver"),
+    ("solver", "solver (its own solve_seconds)"),
+    ("transfer", "the solver's other time, the transfer back, the 40 ms poll"),
+    ("accept", "result accepted: trajectory, plan listeners (view, grid, timeline, report)"),
+    ("idle", "Tk's redraw at idle time (3D canvas, timeline figure)"),
+    ("total", "commit → first frame of the new plan drawn"),
+)
+
+
+def live_edits(app, example: Path):
+    """The example's two live edits, each committed then timed to the new plan's first
+    frame: a goal drag (Shift + left drag in the 3D view, 0.1 m, released) and a grid
+    cell clicked (the first leg's second slot). Yields (edit, stage → seconds, listener
+    name → seconds)."""
+    from quadruped_gui.gui.logic import AppState
+
+    app.open_path(str(example))
+    assert solve_in_app(app, app.doc.scenario())
+    app.replay_bar.loop_var.set(True)
+    app.solve_panel.live.set(True)
+    app.replay_bar.play(from_start=True)  # the previous plan plays meanwhile
+    panel, doc, root = app.solve_panel, app.doc, app.root
+    marks: dict[str, float] = {}
+    listeners: dict[str, float] = {}
+    start, handle = panel.start, panel.handle
+
+    def timed_start():
+        marks.setdefault("start0", time.perf_counter())
+        ok = start()
+        marks.setdefault("start1", time.perf_counter())
+        return ok
+
+    def timed_handle(msg):
+        if msg[0] != "done":
+            return handle(msg)
+        marks["done"] = time.perf_counter()
+        marks["solver"] = float(msg[1].get("solve_seconds", 0.0))
+        handle(msg)
+        marks["accepted"] = time.perf_counter()
+        root.after_idle(lambda: marks.setdefault("drawn", time.perf_counter()))
+
+    def wrap(fn):
+        name = getattr(fn, "__qualname__", repr(fn))
+
+        def timed(changes):
+            t0 = time.perf_counter()
+            fn(changes)
+            if "done" in marks and "accepted" not in marks:
+                listeners[name] = listeners.get(name, 0.0) + time.perf_counter() - t0
+        return timed
+
+    saved = list(doc._listeners)
+    doc._listeners[:] = [wrap(fn) for fn in saved]
+    panel.start, panel.handle = timed_start, timed_handle
+    try:
+        for edit in ("goal drag", "cell click"):
+            marks.clear()
+            listeners.clear()
+            run_until(root, lambda: False, 0.3)
+            if edit == "goal drag":
+                c = app.view.canvas3d.canvas
+                x, y = c.winfo_width() // 2, c.winfo_height() // 2
+                c.event_generate("<ButtonPress-1>", x=x, y=y, state=0x1)
+                for i in range(1, 6):
+                    c.event_generate("<B1-Motion>", x=x + 4 * i, y=y, state=0x101)
+                    root.update()
+                    time.sleep(0.02)
+                marks["commit"] = time.perf_counter()
+                c.event_generate("<ButtonRelease-1>", x=x + 20, y=y, state=0x101)
+            else:
+                gp = app.grid_panel
+                cx, cy = gp.cell_centre(0, 1)
+                marks["commit"] = time.perf_counter()
+                gp.canvas.event_generate("<ButtonPress-1>", x=int(cx), y=int(cy))
+                gp.canvas.event_generate("<ButtonRelease-1>", x=int(cx), y=int(cy))
+            ok = run_until(root, lambda: "drawn" in marks and app.state is AppState.DONE, 120)
+            if not ok or not doc.plan_current:
+                raise RuntimeError(f"{example.name} {edit}: no current plan ({app.outcome})")
+            st = {"debounce": marks["start0"] - marks["commit"], "start": marks["start1"] - marks["start0"],
+                  "solver": marks["solver"], "transfer": marks["done"] - marks["start1"] - marks["solver"],
+                  "accept": marks["accepted"] - marks["done"], "idle": marks["drawn"] - marks["accepted"],
+                  "total": marks["drawn"] - marks["commit"]}
+            yield edit, st, dict(listeners)
+    finally:
+        doc._listeners[:] = saved
+        panel.start, panel.handle = start, handle
+        app.solve_panel.live.set(False)
+        app.replay_bar.pause()
+
+
+def live_rows(app, examples) -> list[tuple]:
+    """Medians over the examples' goal drags and cell edits of each stage (``LIVE_STAGES``)."""
+    runs, per_listener, lines = [], {}, []
+    for ex in examples:
+        for edit, st, ls in live_edits(app, ex):
+            runs.append(st)
+            for k, v in ls.items():
+                per_listener.setdefault(k, []).append(v)
+            lines.append((f"  {ex.stem}, {edit}: total / solver", f"{st['total'] * 1000:.0f} / "
+                          f"{st['solver'] * 1000:.0f} ms", f"over by {(st['total'] - st['solver']) * 1000:.0f} ms"))
+    rows = []
+    for key, label in LIVE_STAGES:
+        rows.append((f"live edit: {label}", f"{statistics.median(r[key] for r in runs) * 1000:.0f} ms",
+                     f"median of {len(runs)}"))
+    over = statistics.median(r["total"] - r["solver"] for r in runs)
+    rows.append(("live edit: total − solver", f"{over * 1000:.0f} ms", "≤ 500 ms"))
+    for name, v in sorted(per_listener.items(), key=lambda kv: -statistics.median(kv[1]))[:6]:
+        rows.append((f"  accept: {name}", f"{statistics.median(v) * 1000:.1f} ms", "median"))
+    return rows + lines
+
+
 def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> None:
     """For each screen size: idle-WxH.png (a new window), grid-WxH.png (a painted grid,
     a goal being typed), replay-WxH.png (mid-replay), each of the whole screen with the
@@ -463,6 +577,9 @@ def main(argv=None) -> int:
                     help="only: start-up to a usable window, median of 5; with TREEs, this tree and each "
                          "of those (other checkouts) interleaved, and the ratios")
     ap.add_argument("--runs", type=int, default=5, help="with --startup: runs of each tree (default 5)")
+    ap.add_argument("--live", action="store_true",
+                    help="only: live edits (the examples' goal drags and cell clicks) to the new plan's first "
+                         "frame, the stages' medians")
     ap.add_argument("--cancel-check", action="store_true",
                     help="only: Cancel a 1001-knot solve, the plan check in a process vs a thread")
     args = ap.parse_args(argv)
@@ -493,6 +610,16 @@ def main(argv=None) -> int:
         if args.startup is not None:
             trees = [ROOT] + [Path(t).resolve() for t in args.startup]
             print_rows(startup_rows(measure_startup(trees, args.runs)))
+            return 0
+        if args.live:
+            root = tk.Tk()
+            root.geometry("1346x678+0+0")
+            app = App(root, worker_kind="process")
+            root.update()
+            run_until(root, lambda: False, 1.5)  # the solver child starts
+            examples = sorted(p for p in (ROOT / "examples").glob("*.json"))
+            print_rows(live_rows(app, examples))
+            app.close()
             return 0
         if args.cancel_check:
             root = tk.Tk()

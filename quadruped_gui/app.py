@@ -161,7 +161,8 @@ class App:
         # The replay bar is packed first, at the bottom, so it never gets squeezed out.
         self.view_column = ttk.PanedWindow(left, orient="vertical")
         self.view = ViewPanel(self.view_column, doc, width=600, height=300)
-        self.replay_bar = ReplayBar(left, doc, draw_frame=self._draw_frame, on_stop=self._replay_stopped)
+        self.replay_bar = ReplayBar(left, doc, draw_frame=self._draw_frame, on_stop=self._replay_stopped,
+                                    play_stale=lambda: self.solve_panel.live.on)
         self.replay_bar.frame.pack(side="bottom", fill="x", pady=(2, 2))
         self.view_column.pack(side="top", fill="both", expand=True)
         self.view_column.add(self.view.frame, weight=1)
@@ -181,6 +182,7 @@ class App:
         self.solve_panel = SolvePanel(side, doc, self.worker, commit_all=self.commit_all,
                                       on_state=self._update_controls, settings_parent=tabs["Solver"].inner)
         self.solve_panel.frame.pack(side="top", fill="x")
+        self.solve_panel.live.var.trace_add("write", lambda *_: self.replay_bar.refresh())
         self.side.pack(side="top", fill="both", expand=True)
         self.motion_form = MotionForm(tabs["Motion"].inner, doc, on_preview=self.view.preview_pose)
         self.motion_form.frame.pack(fill="x")

@@ -276,6 +276,11 @@ class Document:
         """Close the current merged step (the paint button was released)."""
         self._open_merge = None
 
+    @property
+    def merging(self) -> bool:
+        """True while a merged step is open (a drag or paint stroke not yet released)."""
+        return self._open_merge is not None
+
     def set_name(self, name: str) -> bool:
         return self._edit("rename", replace(self._state, name=str(name)))
 

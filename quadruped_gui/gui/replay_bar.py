@@ -1,7 +1,9 @@
 """The replay bar: play/pause, loop, speed, the time slider and the time shown.
 
-It replays the document's plan only while the plan is current (solved for the edited
-scenario); an out-of-date plan cannot be played. Each frame calls ``draw_frame(t)``
+It replays the document's plan while the plan is current (solved for the edited
+scenario); an out-of-date plan is played only while ``play_stale()`` says so (live
+mode: the previous plan plays, greyed, until the new one arrives, which then plays on
+from the same time). Each frame calls ``draw_frame(t)``
 (the 3D view and the grid's playhead draw it); ``on_stop()`` runs when the replay
 leaves the plan (back to the preview of the edited scenario).
 """
@@ -27,8 +29,9 @@ class ReplayBar:
     """In ``self.frame``: replay of ``doc.plan`` at the chosen speed, in real time."""
 
     def __init__(self, parent, doc: Document, draw_frame: Callable[[float], None],
-                 on_stop: Callable[[], None] = lambda: None):
+                 on_stop: Callable[[], None] = lambda: None, play_stale: Callable[[], bool] = lambda: False):
         self.doc, self.draw_frame, self.on_stop = doc, draw_frame, on_stop
+        self.play_stale = play_stale
         self.clock: ReplayClock | None = None
         self.stats: dict = {}
         self.active = False  # frames of the plan are on screen (not the preview)
@@ -70,7 +73,11 @@ class ReplayBar:
     # The plan --------------------------------------------------------------------------
     @property
     def can_play(self) -> bool:
-        return self.doc.plan is not None and self.doc.plan_current
+        return self.doc.plan is not None and (self.doc.plan_current or bool(self.play_stale()))
+
+    def refresh(self) -> None:
+        """``play_stale`` may have changed (live mode toggled): play or stop accordingly."""
+        self._changed({"plan"})
 
     @property
     def playing(self) -> bool:
@@ -86,6 +93,8 @@ class ReplayBar:
         plan = self.doc.plan
         if plan is not None and (self.clock is None or self._plan is not plan):
             resume = self._resume_at if "loaded" not in changes else None
+            if resume is None and "loaded" not in changes and self.playing:
+                resume = self.clock.time()  # the new plan plays on from where the old one was
             self._resume_at = None
             self._plan = plan
             self.stop(to_preview=False)
@@ -108,6 +117,8 @@ class ReplayBar:
             if self.playing:
                 self._resume_at = self.clock.time()
             self.stop()
+        elif self.active and not self.playing and self.clock is not None:
+            self._draw(self.clock.time())  # paused: the frame again, greyed or not
         self._update_controls()
 
     def _update_controls(self) -> None:

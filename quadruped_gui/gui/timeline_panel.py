@@ -66,7 +66,7 @@ class TimelinePanel:
                  strips: Sequence[str] = WINDOW_STRIPS, width: int = 600, height: int = 190, dpi: float = 100.0):
         self.doc, self.on_seek = doc, on_seek
         self.frame = ttk.Frame(parent)
-        self.timeline: Timeline | None = None
+        self._timeline: Timeline | None = None
         self.full_draws = 0  # full figure draws so far (the benchmark and tests read it)
         self.blits = 0  # cursor blits so far
         self._plan = None
@@ -74,6 +74,8 @@ class TimelinePanel:
         self._t: float | None = None
         self._dragging = False
         self._fidelity_pending = False
+        self._pending: str | None = None  # "build" or "redraw" waiting (_later)
+        self._pending_job = None
         self.bg = Background(self.frame)
 
         head = ttk.Frame(self.frame)
@@ -113,12 +115,22 @@ class TimelinePanel:
         if self._plan is not None:
             self._build()
 
+    @property
+    def timeline(self) -> Timeline | None:
+        """The plan's ``Timeline`` (built now if it waits for the panel to be shown)."""
+        if self._pending == "build":
+            self.flush()
+        return self._timeline
+
     # The figure (made on first use) -----------------------------------------------------
     @property
     def figure(self):
-        """The matplotlib ``Figure`` (made, with its Tk canvas, on first use)."""
+        """The matplotlib ``Figure`` (made, with its Tk canvas, on first use; what waits
+        for the panel to be shown is drawn on it first)."""
         if self._figure is None:
             self._make_figure()
+        if self._pending is not None:
+            self.flush()
         return self._figure
 
     @property
@@ -136,6 +148,8 @@ class TimelinePanel:
     def _mapped(self, event=None) -> None:
         if self._figure is None:
             self._make_figure()
+        if self._pending is not None and self._pending_job is None:
+            self._do_pending()
 
     def _make_figure(self) -> None:
         from matplotlib.backends.backend_tkagg import FigureCanvasTkAgg
@@ -167,7 +181,8 @@ class TimelinePanel:
 
     @property
     def fidelity_ready(self) -> bool:
-        return self.timeline is not None and self.timeline.data.fidelity is not None
+        tl = self.timeline
+        return tl is not None and tl.data.fidelity is not None
 
     def _counted(self, event) -> None:
         self.full_draws += 1
@@ -179,16 +194,52 @@ class TimelinePanel:
         if plan is not self._plan:
             self._plan = plan
             self._current = self.doc.plan_current
-            self._build()
+            self._later("build")
         elif plan is not None and self.doc.plan_current != self._current:
             self._current = self.doc.plan_current
+            self._later("redraw")
+
+    def _later(self, what: str) -> None:
+        """A build (new plan) or a redraw (its tint): hidden, when the panel is next
+        shown; shown, once Tk has drawn the 3D view's frame (the figure takes far longer
+        to draw: a live edit's new plan is on screen first)."""
+        if self._pending != "build":
+            self._pending = what
+        if self._figure is None or not self.frame.winfo_ismapped():
+            if self._timeline is not None and what == "build":
+                self._timeline.close()  # no longer the plan's: nothing may read it
+                self._timeline = None
+            return
+        if self._pending_job is None:
+            self._pending_job = self.frame.after_idle(
+                lambda: setattr(self, "_pending_job", self.frame.after(0, self._do_pending)))
+
+    def _do_pending(self) -> None:
+        self._pending_job = None
+        what, self._pending = self._pending, None
+        if what == "build":
+            self._build()
+        elif what == "redraw":
             self._redraw()
+
+    def flush(self) -> None:
+        """Build or redraw now what waits (tests and exports read the figure)."""
+        if self._pending_job is not None:
+            try:
+                self.frame.after_cancel(self._pending_job)
+            except tk.TclError:
+                pass
+            self._pending_job = None
+        if self._pending is not None:
+            if self._figure is None:
+                self._make_figure()
+            self._do_pending()
 
     def _build(self) -> None:
         """A new plan (or none): a new timeline on the same figure."""
-        if self.timeline is not None:
-            self.timeline.close()
-            self.timeline = None
+        if self._timeline is not None:
+            self._timeline.close()
+            self._timeline = None
         self._fidelity_pending = False
         plan = self._plan
         if plan is None:
@@ -205,7 +256,7 @@ class TimelinePanel:
         report = plan.extra.get("check")
         fid = fidelity_of(report) if report is not None else False
         try:
-            self.timeline = Timeline(d, self._drawable(self.strips, fid is not False), figure=self.figure,
+            self._timeline = Timeline(d, self._drawable(self.strips, fid is not False), figure=self.figure,
                                      fidelity=fid)
         except Exception as e:  # a plan the figure cannot show must not break the window
             log.exception("timeline of the plan failed")
@@ -218,10 +269,10 @@ class TimelinePanel:
         self._redraw(rebuild=False)
 
     def _fidelity_done(self, plan, report) -> None:
-        if plan is not self._plan or self.timeline is None:
+        if plan is not self._plan or self._timeline is None:
             return
         self._fidelity_pending = False
-        self.timeline.data.fidelity = fidelity_of(report)
+        self._timeline.data.fidelity = fidelity_of(report)
         if "fidelity" in self.strips:
             self._redraw()
         else:
@@ -248,7 +299,7 @@ class TimelinePanel:
     def _update_status(self, extra: str = "") -> None:
         plan = self._plan
         text, colour = "", STALE_COLOUR
-        if plan is not None and self.timeline is not None:
+        if plan is not None and self._timeline is not None:
             status = str(plan.result.get("status", "?"))
             parts = []
             if status not in CONVERGED:
@@ -267,7 +318,7 @@ class TimelinePanel:
     def _redraw(self, rebuild: bool = True) -> None:
         """Full redraw: the strips again (after ``set_strips``), the out-of-date and
         not-converged tints, then one draw at idle time."""
-        tl = self.timeline
+        tl = self._timeline
         if tl is None:
             return
         if rebuild:
@@ -286,7 +337,7 @@ class TimelinePanel:
     # Size ------------------------------------------------------------------------------
     def needed_height(self) -> int:
         """The figure height (px) at which every strip drawn has ``MIN_STRIP`` px."""
-        strips = self.timeline.strips if self.timeline is not None else ()
+        strips = self._timeline.strips if self._timeline is not None else ()
         return figure_height_for(strips, MIN_STRIP, self._size[2]) if strips else 0
 
     def _fit(self) -> None:
@@ -336,7 +387,7 @@ class TimelinePanel:
     def set_time(self, t: float | None) -> None:
         """Move the replay cursor to ``t`` s (None hides it): only the cursor is drawn."""
         self._t = None if t is None else float(t)
-        tl = self.timeline
+        tl = self._timeline
         if tl is None:
             return
         tl.set_cursor(self._t)
@@ -346,9 +397,9 @@ class TimelinePanel:
 
     # Pointer ---------------------------------------------------------------------------
     def _time_of(self, event) -> float | None:
-        if self.timeline is None or event.x is None:
+        if self._timeline is None or event.x is None:
             return None
-        return self.timeline.time_at(event.x)  # matplotlib's x: figure pixels
+        return self._timeline.time_at(event.x)  # matplotlib's x: figure pixels
 
     def _press(self, event) -> None:
         if event.button != 1:
@@ -375,8 +426,8 @@ class TimelinePanel:
 
     def readout(self, t: float) -> str:
         """One line: the values at ``t`` of the strips shown (``Timeline.values_at``)."""
-        v = self.timeline.values_at(t)
-        shown = self.timeline.strips
+        v = self._timeline.values_at(t)
+        shown = self._timeline.strips
         parts = [f"t {v['t']:.3f} s (step {v['step']})"]
         if "contact" in shown:
             parts.append("contact " + " ".join(leg for leg in LEGS if v["contact"][leg]) or "none")

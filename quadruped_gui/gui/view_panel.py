@@ -200,7 +200,9 @@ class ViewPanel:
         self.replaying = True
         pos, quat, feet, contact = plan.trajectory.sample(t)
         cv = self.canvas3d
-        cv.robots = [RobotPose(tuple(pos), tuple(quat), tuple(map(tuple, feet)), tuple(bool(c) for c in contact))]
+        # A plan for earlier edits (live mode plays it until the new one arrives): greyed.
+        cv.robots = [RobotPose(tuple(pos), tuple(quat), tuple(map(tuple, feet)), tuple(bool(c) for c in contact),
+                               ghost=not self.doc.plan_current)]
         cv.path = plan.trajectory.com_path()
         cv.path_current = self.doc.plan_current
         self._t = float(t)

@@ -186,19 +186,60 @@ def test_a_playing_replay_plays_on_with_the_new_plan_of_a_live_edit(fake_app):
     assert rb.playing
     app.solve_panel.live.set(True)
     type_in(app.motion_form.fields["final.px"], "2.4")
-    assert not rb.playing  # the plan on screen is not for the edited goal any more
-    was = rb._resume_at
-    assert was is not None and was > 0.0
+    # The previous plan plays on, greyed, until the new one arrives.
+    assert not app.doc.plan_current
+    pump(app.root, 0.05)
+    assert rb.playing and rb.can_play
+    assert all(r.ghost for r in app.view.canvas3d.robots)
+    was = rb.clock.time()
+    assert was > 0.0
     assert pump(app.root, until=lambda: idle(app) and app.doc.plan_current, timeout=30)
     assert app.doc.plan.result["scenario"]["final"]["position"][0] == 2.4
     assert rb.playing and rb.active  # on with the new plan, from about where it was
     assert rb.clock.time() >= min(was, rb.duration) - 1e-9
+    pump(app.root, 0.05)
+    assert not any(r.ghost for r in app.view.canvas3d.robots)  # the new plan: not greyed
     # A paused replay stays paused when the next plan comes.
     rb.pause()
     type_in(app.motion_form.fields["final.px"], "2.5")
     assert rb._resume_at is None  # it was paused
     assert pump(app.root, until=lambda: idle(app) and app.doc.plan_current, timeout=30)
     assert not rb.playing
+
+
+def _click_cell(app):
+    gp = app.grid_panel
+    x, y = gp.cell_centre(0, 1)
+    gp.canvas.event_generate("<ButtonPress-1>", x=int(x), y=int(y))
+    gp.canvas.event_generate("<ButtonRelease-1>", x=int(x), y=int(y))
+
+
+def _finer(app):
+    from quadruped_gui.schedule.gait import Timing
+    t = app.doc.timing
+    app.doc.set_timing(Timing(t.total_time, t.cycle_period, t.gait_period, t.dt / 2))
+
+
+LIVE_EDITS = {
+    "grid cell": _click_cell,
+    "timing": _finer,
+    "model field": lambda app: type_in(app.model_form.fields["mass"], "13"),
+    "solver setting": lambda app: app.doc.set_setting("max_iter", 333),
+}
+
+
+@pytest.mark.parametrize("edit", list(LIVE_EDITS))
+def test_live_mode_re_solves_after_every_edit_that_changes_the_plan(fake_app, edit):
+    app = fake_app
+    assert app.start_solve()
+    assert pump(app.root, until=lambda: idle(app) and app.doc.plan_current, timeout=30)
+    app.solve_panel.live.set(True)
+    starts = app.solve_panel.live.starts
+    LIVE_EDITS[edit](app)
+    assert not app.doc.plan_current
+    assert pump(app.root, until=lambda: idle(app) and app.doc.plan_current, timeout=30)
+    assert app.solve_panel.live.starts == starts + 1
+    assert len(app.fake.calls) == 2
 
 
 def test_live_mode_off_does_not_solve(fake_app):
