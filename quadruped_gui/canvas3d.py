@@ -12,7 +12,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .scene.scene3d import (BACKGROUND, OverlayState, Primitive, RobotPose, View, fitted_view, overlay_scene, paint_order, project, robot_scene, static_scene)
+from .scene.scene3d import (BACKGROUND, OverlayState, Primitive, RobotPose, View, fitted_view, overlay_scene,
+                            overlay_sizes, force_scale_text, paint_order, project, robot_scene, static_scene)
 from .srbd import Model
 
 log = logging.getLogger(__name__)
@@ -95,7 +96,9 @@ class Canvas3D:
     def set_overlays(self, overlays: Sequence[str], state: OverlayState | None, mu: float = 1.0,
                      force_scale: float | None = None, legend: str = "") -> None:
         """Draw ``overlays`` (``scene3d.OVERLAYS`` names) of ``state`` (None: none) at the
-        next draw, with ``legend`` in the lower left corner."""
+        next draw, with ``legend`` in the lower left corner. ``force_scale`` None: the
+        arrows, pyramids and line widths follow the view's zoom (``overlay_sizes``) and
+        the legend says the arrows' scale."""
         self.overlays = tuple(overlays)
         self.overlay_state = state
         self.overlay_mu = float(mu)
@@ -221,8 +224,10 @@ class Canvas3D:
         pts = np.vstack([spts, rpts]) if len(rpts) else spts
         prims = sprims + rprims
         if self.overlays and self.overlay_state is not None:
+            sizes = self.overlay_sizes()
             opts, oprims = overlay_scene(self.model, self.overlay_state, self.overlays, self.overlay_mu,
-                                         self.force_scale, start=len(pts))
+                                         sizes.force_scale, start=len(pts), pyramid_height=sizes.pyramid_height,
+                                         width_scale=sizes.width_scale)
             if len(opts):
                 pts = np.vstack([pts, opts])
                 prims = prims + oprims
@@ -284,19 +289,34 @@ class Canvas3D:
                 c.tag_raise(item)
             self._order = ids
 
+    def overlay_sizes(self):
+        """``scene3d.OverlaySizes`` of the view shown (``force_scale`` as set, if set)."""
+        sizes = overlay_sizes(self.view.zoom if self.view is not None else 100.0, self.model.weight)
+        if self.force_scale is not None:
+            sizes = replace(sizes, force_scale=self.force_scale)
+        return sizes
+
+    def shown_legend(self) -> str:
+        """The legend drawn: ``legend``, and the force arrows' scale when it follows the view."""
+        parts = [self.legend] if self.legend else []
+        if "forces" in self.overlays and self.overlay_state is not None and self.force_scale is None:
+            parts.append(force_scale_text(self.overlay_sizes().force_scale, self.model.weight))
+        return " · ".join(parts)
+
     def _draw_legend(self, h: int) -> None:
         c = self.canvas
-        if not self.legend:
+        legend = self.shown_legend()
+        if not legend:
             if self._legend_item is not None:
                 c.delete(self._legend_item)
                 self._legend_item = None
             return
         if self._legend_item is None:
-            self._legend_item = c.create_text(8, h - 6, anchor="sw", text=self.legend, fill="#263238",
+            self._legend_item = c.create_text(8, h - 6, anchor="sw", text=legend, fill="#263238",
                                               font=("TkDefaultFont", 9))
         else:
             c.coords(self._legend_item, 8, h - 6)
-            c.itemconfigure(self._legend_item, text=self.legend)
+            c.itemconfigure(self._legend_item, text=legend)
         c.tag_raise(self._legend_item)
 
     def _geometry(self, pr: Primitive, uv, depth) -> tuple[tuple, dict]:

@@ -22,7 +22,7 @@ from ..canvas3d import AXIS_RANGE, PRESETS, Canvas3D
 from ..errors import InputError
 from ..files.scenario import Pose
 from ..scene.sampler import overlay_state_at
-from ..scene.scene3d import DEFAULT_FORCE_SCALE_BW, OVERLAYS, RobotPose, force_scale_text
+from ..scene.scene3d import OVERLAYS, RobotPose
 from ..srbd import Model
 from .background import plan_validated
 from .document import Document
@@ -256,15 +256,10 @@ class ViewPanel:
                 ghost = plan_validated(prev)
             except Exception:
                 ghost = None
-        model = cv.model
-        weight = model.weight
-        scale = DEFAULT_FORCE_SCALE_BW / weight
-        legend = mark
-        if "forces" in on:
-            legend.append(force_scale_text(scale, weight))
+        legend = mark  # the canvas adds the force arrows' scale: it follows the view's zoom
         if "ghost" in on and ghost is None:
             legend.append("ghost: no previous plan yet (it is the plan a new START replaces)")
-        cv.set_overlays(on, overlay_state_at(d, t, ghost), float(d["model"]["friction"]), scale,
+        cv.set_overlays(on, overlay_state_at(d, t, ghost), float(d["model"]["friction"]), None,
                         " · ".join(legend))
 
     # Strip -----------------------------------------------------------------------------

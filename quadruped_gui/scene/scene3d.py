@@ -466,6 +466,32 @@ def force_arrows(feet, forces, scale: float, start: int = 0) -> tuple[np.ndarray
     return sb.array(), _offset(sb.prims, start)
 
 
+ARROW_BW_PX = 70.0  # on screen: a force of the body weight, at the view's zoom
+PYRAMID_PX = 30.0  # on screen: a friction pyramid's height
+LINE_WIDTH_PX_PER_M = 200.0  # the zoom (px per m) at which overlay lines have their nominal width
+
+
+@dataclass(frozen=True)
+class OverlaySizes:
+    """Overlay sizes for a view: ``force_scale`` m per N, ``pyramid_height`` m and
+    ``width_scale`` (a factor on the overlays' line widths)."""
+
+    force_scale: float
+    pyramid_height: float
+    width_scale: float
+
+
+def overlay_sizes(px_per_m: float, weight: float) -> OverlaySizes:
+    """Sizes that read at a zoom of ``px_per_m`` (``View.zoom``): a body-weight arrow
+    about ``ARROW_BW_PX`` long and pyramids about ``PYRAMID_PX`` tall on screen (within
+    bounds in metres, so that extreme zooms stay sensible), lines wider when zoomed in."""
+    m_per_px = 1.0 / max(float(px_per_m), 1e-9)
+    arrow_bw = min(max(ARROW_BW_PX * m_per_px, 0.05), 2.0)
+    pyramid = min(max(PYRAMID_PX * m_per_px, 0.03), 0.6)
+    width = min(max(float(px_per_m) / LINE_WIDTH_PX_PER_M, 0.75), 2.0)
+    return OverlaySizes(arrow_bw / float(weight), pyramid, width)
+
+
 def force_scale_text(scale: float, weight: float) -> str:
     """The legend of ``force_arrows``: how long an arrow of the body weight is."""
     return f"force arrows: {scale * weight:.2f} m = body weight ({weight:.0f} N)"
@@ -609,9 +635,11 @@ class OverlayState:
 
 
 def overlay_scene(model: Model, state: OverlayState, overlays: Sequence[str], mu: float,
-                  force_scale: float | None = None, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+                  force_scale: float | None = None, start: int = 0, pyramid_height: float = PYRAMID_HEIGHT,
+                  width_scale: float = 1.0) -> tuple[np.ndarray, list[Primitive]]:
     """The overlays named in ``overlays`` (from ``OVERLAYS``); ``force_scale`` m per N
-    (default ``DEFAULT_FORCE_SCALE_BW / (m g)``)."""
+    (default ``DEFAULT_FORCE_SCALE_BW / (m g)``), pyramids ``pyramid_height`` m tall,
+    line widths times ``width_scale`` (``overlay_sizes`` gives the three for a view)."""
     unknown = [o for o in overlays if o not in OVERLAYS]
     if unknown:
         raise ValueError(f"unknown overlays {unknown}; expected some of {OVERLAYS}")
@@ -631,10 +659,14 @@ def overlay_scene(model: Model, state: OverlayState, overlays: Sequence[str], mu
     if "swing" in overlays and state.plan_x is not None:
         add(swing_paths(state.plan_x, state.plan_contact, n))
     if "pyramids" in overlays:
-        add(friction_pyramids(state.feet, state.contact, mu, start=n))
+        add(friction_pyramids(state.feet, state.contact, mu, height=pyramid_height, start=n))
     if "forces" in overlays:
         add(force_arrows(state.feet, state.forces, scale, n))
     if "ghost" in overlays and state.ghost is not None:
         add(ghost_plan(model, state.ghost, state.ghost_path, n))
     pts = [p for p, _ in parts if len(p)]
-    return (np.vstack(pts) if pts else np.zeros((0, 3))), [pr for _, prims in parts for pr in prims]
+    prims = [pr for _, ps in parts for pr in ps]
+    if width_scale != 1.0:
+        prims = [replace(p, style={**p.style, "width": max(1, round(p.style["width"] * width_scale))})
+                 if "width" in p.style else p for p in prims]
+    return (np.vstack(pts) if pts else np.zeros((0, 3))), prims
