@@ -51,7 +51,7 @@ from .gui.replay_bar import ReplayBar
 from .gui.report_panel import ReportPanel
 from .gui.solve_panel import SolvePanel
 from .gui.suggest_gaits import SuggestDialog
-from .gui.timeline_panel import TimelinePanel
+from .gui.timeline_panel import TimelinePanel, preload_matplotlib
 from .gui.view_panel import ViewPanel
 from .gui.widgets import ScrollFrame
 from .gui.layout import SIDE_WIDTH, Layout
@@ -161,7 +161,8 @@ class App:
         # The replay bar is packed first, at the bottom, so it never gets squeezed out.
         self.view_column = ttk.PanedWindow(left, orient="vertical")
         self.view = ViewPanel(self.view_column, doc, width=600, height=300)
-        self.replay_bar = ReplayBar(left, doc, draw_frame=self._draw_frame, on_stop=self._replay_stopped)
+        self.replay_bar = ReplayBar(left, doc, draw_frame=self._draw_frame, on_stop=self._replay_stopped,
+                                    play_stale=lambda: self.solve_panel.live.on)
         self.replay_bar.frame.pack(side="bottom", fill="x", pady=(2, 2))
         self.view_column.pack(side="top", fill="both", expand=True)
         self.view_column.add(self.view.frame, weight=1)
@@ -181,6 +182,7 @@ class App:
         self.solve_panel = SolvePanel(side, doc, self.worker, commit_all=self.commit_all,
                                       on_state=self._update_controls, settings_parent=tabs["Solver"].inner)
         self.solve_panel.frame.pack(side="top", fill="x")
+        self.solve_panel.live.var.trace_add("write", lambda *_: self.replay_bar.refresh())
         self.side.pack(side="top", fill="both", expand=True)
         self.motion_form = MotionForm(tabs["Motion"].inner, doc, on_preview=self.view.preview_pose)
         self.motion_form.frame.pack(fill="x")
@@ -526,6 +528,7 @@ class App:
             except Exception:
                 log.exception("could not start the solver process")
             warm_up_checker()  # the process that checks plans off the Tk thread's GIL
+            preload_matplotlib()  # the timeline's, not needed for the first frame
 
     def start_solve(self) -> bool:
         return self.solve_panel.start()

@@ -11,6 +11,9 @@ figure scrolls when its strips, each at least ``MIN_STRIP`` px, do not fit.
   not converge tinted red, and the header says which.
 * The fidelity strip needs ``check``'s RK4 integration of every step (seconds on long
   plans): it is computed in a background thread and the strip appears when it is done.
+* matplotlib is not needed for the window's first frame: the figure is made when the
+  panel is first shown or a plan arrives (``figure``), and ``preload_matplotlib``
+  imports it in a thread meanwhile, once the window is up.
 """
 
 from __future__ import annotations
@@ -18,10 +21,8 @@ from __future__ import annotations
 import logging
 import tkinter as tk
 from tkinter import ttk
+import threading
 from typing import Callable, Sequence
-
-from matplotlib.backends.backend_tkagg import FigureCanvasTkAgg
-from matplotlib.figure import Figure
 
 from ..outputs.report import CONVERGED, NOT_CONVERGED_MARK
 from ..outputs.timeline import STRIPS, Timeline, figure_height_for
@@ -40,6 +41,22 @@ EMPTY_TEXT = "The timeline of the plan shows here after START (or File › Open 
 HINT = "click or drag on the timeline to move the replay · hover for the values"
 
 
+def preload_matplotlib() -> threading.Thread:
+    """Import matplotlib's figure and Agg renderer in a daemon thread (about half of
+    the window's import time), so that the timeline's first show does not wait for it.
+    The Tk backend itself is imported on the main thread when the figure is made."""
+    def load():
+        try:
+            import matplotlib.backends.backend_agg  # noqa: F401
+            import matplotlib.figure  # noqa: F401
+        except Exception:  # the figure's own import reports it, where it is needed
+            log.debug("preloading matplotlib failed", exc_info=True)
+
+    t = threading.Thread(target=load, name="preload-matplotlib", daemon=True)
+    t.start()
+    return t
+
+
 class TimelinePanel:
     """In ``self.frame``: the timeline of ``doc.plan``. ``on_seek(t)`` is called with
     the time (s) clicked or dragged to. ``set_time(t)`` moves the cursor (each replay
@@ -49,7 +66,7 @@ class TimelinePanel:
                  strips: Sequence[str] = WINDOW_STRIPS, width: int = 600, height: int = 190, dpi: float = 100.0):
         self.doc, self.on_seek = doc, on_seek
         self.frame = ttk.Frame(parent)
-        self.timeline: Timeline | None = None
+        self._timeline: Timeline | None = None
         self.full_draws = 0  # full figure draws so far (the benchmark and tests read it)
         self.blits = 0  # cursor blits so far
         self._plan = None
@@ -57,6 +74,8 @@ class TimelinePanel:
         self._t: float | None = None
         self._dragging = False
         self._fidelity_pending = False
+        self._pending: str | None = None  # "build" or "redraw" waiting (_later)
+        self._pending_job = None
         self.bg = Background(self.frame)
 
         head = ttk.Frame(self.frame)
@@ -86,24 +105,73 @@ class TimelinePanel:
         self.vbar = ttk.Scrollbar(self.body, orient="vertical", command=self.scroller.yview)
         self.scroller.configure(yscrollcommand=self.vbar.set)
         self.scroller.pack(side="left", fill="both", expand=True)
-        self.figure = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
-        self.canvas = FigureCanvasTkAgg(self.figure, master=self.scroller)
-        self.widget = self.canvas.get_tk_widget()
-        self.widget.configure(width=width, height=height, highlightthickness=0)
-        self._window = self.scroller.create_window(0, 0, window=self.widget, anchor="nw")
+        self._size = (width, height, dpi)
+        self._figure = self._canvas = self._widget = None  # made by _make_figure
         self.scroller.bind("<Configure>", lambda e: self._fit())
-        for seq, step in (("<Button-4>", -1), ("<Button-5>", 1)):
-            self.widget.bind(seq, lambda e, s=step: self._scroll(s), add="+")
-        self.widget.bind("<MouseWheel>", lambda e: self._scroll(-1 if e.delta > 0 else 1), add="+")
-        self.canvas.mpl_connect("draw_event", self._counted)
-        self.canvas.mpl_connect("button_press_event", self._press)
-        self.canvas.mpl_connect("button_release_event", self._release)
-        self.canvas.mpl_connect("motion_notify_event", self._motion)
-        self.canvas.mpl_connect("figure_leave_event", lambda e: self.hover_var.set(HINT))
+        self.frame.bind("<Map>", self._mapped, add="+")  # first shown: the figure
         doc.subscribe(self._changed)
         self._plan = doc.plan
         self._current = doc.plan_current
-        self._build()
+        if self._plan is not None:
+            self._build()
+
+    @property
+    def timeline(self) -> Timeline | None:
+        """The plan's ``Timeline`` (built now if it waits for the panel to be shown)."""
+        if self._pending == "build":
+            self.flush()
+        return self._timeline
+
+    # The figure (made on first use) -----------------------------------------------------
+    @property
+    def figure(self):
+        """The matplotlib ``Figure`` (made, with its Tk canvas, on first use; what waits
+        for the panel to be shown is drawn on it first)."""
+        if self._figure is None:
+            self._make_figure()
+        if self._pending is not None:
+            self.flush()
+        return self._figure
+
+    @property
+    def canvas(self):
+        """The ``FigureCanvasTkAgg`` holding ``figure``."""
+        self.figure
+        return self._canvas
+
+    @property
+    def widget(self):
+        """The Tk widget of ``canvas``."""
+        self.figure
+        return self._widget
+
+    def _mapped(self, event=None) -> None:
+        if self._figure is None:
+            self._make_figure()
+        if self._pending is not None and self._pending_job is None:
+            self._do_pending()
+
+    def _make_figure(self) -> None:
+        from matplotlib.backends.backend_tkagg import FigureCanvasTkAgg
+        from matplotlib.figure import Figure
+
+        width, height, dpi = self._size
+        self._figure = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+        self._canvas = FigureCanvasTkAgg(self._figure, master=self.scroller)
+        self._widget = self._canvas.get_tk_widget()
+        self._widget.configure(width=width, height=height, highlightthickness=0)
+        self._window = self.scroller.create_window(0, 0, window=self._widget, anchor="nw")
+        for seq, step in (("<Button-4>", -1), ("<Button-5>", 1)):
+            self._widget.bind(seq, lambda e, s=step: self._scroll(s), add="+")
+        self._widget.bind("<MouseWheel>", lambda e: self._scroll(-1 if e.delta > 0 else 1), add="+")
+        self._canvas.mpl_connect("draw_event", self._counted)
+        self._canvas.mpl_connect("button_press_event", self._press)
+        self._canvas.mpl_connect("button_release_event", self._release)
+        self._canvas.mpl_connect("motion_notify_event", self._motion)
+        self._canvas.mpl_connect("figure_leave_event", lambda e: self.hover_var.set(HINT))
+        if self._plan is None:
+            self._empty(EMPTY_TEXT)
+        self._fit()
 
     # State -----------------------------------------------------------------------------
     @property
@@ -113,7 +181,8 @@ class TimelinePanel:
 
     @property
     def fidelity_ready(self) -> bool:
-        return self.timeline is not None and self.timeline.data.fidelity is not None
+        tl = self.timeline
+        return tl is not None and tl.data.fidelity is not None
 
     def _counted(self, event) -> None:
         self.full_draws += 1
@@ -125,20 +194,59 @@ class TimelinePanel:
         if plan is not self._plan:
             self._plan = plan
             self._current = self.doc.plan_current
-            self._build()
+            self._later("build")
         elif plan is not None and self.doc.plan_current != self._current:
             self._current = self.doc.plan_current
+            self._later("redraw")
+
+    def _later(self, what: str) -> None:
+        """A build (new plan) or a redraw (its tint): hidden, when the panel is next
+        shown; shown, once Tk has drawn the 3D view's frame (the figure takes far longer
+        to draw: a live edit's new plan is on screen first)."""
+        if self._pending != "build":
+            self._pending = what
+        if self._figure is None or not self.frame.winfo_ismapped():
+            if self._timeline is not None and what == "build":
+                self._timeline.close()  # no longer the plan's: nothing may read it
+                self._timeline = None
+            return
+        if self._pending_job is None:
+            self._pending_job = self.frame.after_idle(
+                lambda: setattr(self, "_pending_job", self.frame.after(0, self._do_pending)))
+
+    def _do_pending(self) -> None:
+        self._pending_job = None
+        what, self._pending = self._pending, None
+        if what == "build":
+            self._build()
+        elif what == "redraw":
             self._redraw()
+
+    def flush(self) -> None:
+        """Build or redraw now what waits (tests and exports read the figure)."""
+        if self._pending_job is not None:
+            try:
+                self.frame.after_cancel(self._pending_job)
+            except tk.TclError:
+                pass
+            self._pending_job = None
+        if self._pending is not None:
+            if self._figure is None:
+                self._make_figure()
+            self._do_pending()
 
     def _build(self) -> None:
         """A new plan (or none): a new timeline on the same figure."""
-        if self.timeline is not None:
-            self.timeline.close()
-            self.timeline = None
+        if self._timeline is not None:
+            self._timeline.close()
+            self._timeline = None
         self._fidelity_pending = False
         plan = self._plan
         if plan is None:
-            self._empty(EMPTY_TEXT)
+            if self._figure is None:  # made when first shown, with this text
+                self._update_status()
+            else:
+                self._empty(EMPTY_TEXT)
             return
         try:
             d = plan_validated(plan)
@@ -148,7 +256,7 @@ class TimelinePanel:
         report = plan.extra.get("check")
         fid = fidelity_of(report) if report is not None else False
         try:
-            self.timeline = Timeline(d, self._drawable(self.strips, fid is not False), figure=self.figure,
+            self._timeline = Timeline(d, self._drawable(self.strips, fid is not False), figure=self.figure,
                                      fidelity=fid)
         except Exception as e:  # a plan the figure cannot show must not break the window
             log.exception("timeline of the plan failed")
@@ -161,10 +269,10 @@ class TimelinePanel:
         self._redraw(rebuild=False)
 
     def _fidelity_done(self, plan, report) -> None:
-        if plan is not self._plan or self.timeline is None:
+        if plan is not self._plan or self._timeline is None:
             return
         self._fidelity_pending = False
-        self.timeline.data.fidelity = fidelity_of(report)
+        self._timeline.data.fidelity = fidelity_of(report)
         if "fidelity" in self.strips:
             self._redraw()
         else:
@@ -191,7 +299,7 @@ class TimelinePanel:
     def _update_status(self, extra: str = "") -> None:
         plan = self._plan
         text, colour = "", STALE_COLOUR
-        if plan is not None and self.timeline is not None:
+        if plan is not None and self._timeline is not None:
             status = str(plan.result.get("status", "?"))
             parts = []
             if status not in CONVERGED:
@@ -210,7 +318,7 @@ class TimelinePanel:
     def _redraw(self, rebuild: bool = True) -> None:
         """Full redraw: the strips again (after ``set_strips``), the out-of-date and
         not-converged tints, then one draw at idle time."""
-        tl = self.timeline
+        tl = self._timeline
         if tl is None:
             return
         if rebuild:
@@ -229,15 +337,15 @@ class TimelinePanel:
     # Size ------------------------------------------------------------------------------
     def needed_height(self) -> int:
         """The figure height (px) at which every strip drawn has ``MIN_STRIP`` px."""
-        strips = self.timeline.strips if self.timeline is not None else ()
-        return figure_height_for(strips, MIN_STRIP, self.figure.dpi) if strips else 0
+        strips = self._timeline.strips if self._timeline is not None else ()
+        return figure_height_for(strips, MIN_STRIP, self._size[2]) if strips else 0
 
     def _fit(self) -> None:
         """The figure fills the room given, or is as tall as its strips need and scrolls."""
         sc = self.scroller
         w, h = sc.winfo_width(), sc.winfo_height()
-        if w < 20:
-            return  # not laid out yet: its first <Configure> fits it
+        if w < 20 or self._figure is None:
+            return  # not laid out or not made yet: its first <Configure> or _make_figure fits it
         need = self.needed_height()
         scrolls = need > h
         if scrolls and not self.vbar.winfo_ismapped():
@@ -279,19 +387,19 @@ class TimelinePanel:
     def set_time(self, t: float | None) -> None:
         """Move the replay cursor to ``t`` s (None hides it): only the cursor is drawn."""
         self._t = None if t is None else float(t)
-        tl = self.timeline
+        tl = self._timeline
         if tl is None:
             return
         tl.set_cursor(self._t)
-        if not tl.cursor_on_screen and self.widget.winfo_ismapped():
+        if not tl.cursor_on_screen and self._widget.winfo_ismapped():
             tl.blit()
             self.blits += 1
 
     # Pointer ---------------------------------------------------------------------------
     def _time_of(self, event) -> float | None:
-        if self.timeline is None or event.x is None:
+        if self._timeline is None or event.x is None:
             return None
-        return self.timeline.time_at(event.x)  # matplotlib's x: figure pixels
+        return self._timeline.time_at(event.x)  # matplotlib's x: figure pixels
 
     def _press(self, event) -> None:
         if event.button != 1:
@@ -318,8 +426,8 @@ class TimelinePanel:
 
     def readout(self, t: float) -> str:
         """One line: the values at ``t`` of the strips shown (``Timeline.values_at``)."""
-        v = self.timeline.values_at(t)
-        shown = self.timeline.strips
+        v = self._timeline.values_at(t)
+        shown = self._timeline.strips
         parts = [f"t {v['t']:.3f} s (step {v['step']})"]
         if "contact" in shown:
             parts.append("contact " + " ".join(leg for leg in LEGS if v["contact"][leg]) or "none")
