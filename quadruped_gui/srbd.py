@@ -149,15 +149,37 @@ def _rot_quadratic_tensor() -> np.ndarray:
 ROT_C = _rot_quadratic_tensor()
 QUAT_BASIS_LEFT = quat_left(np.eye(4))  # (4, 4, 4): L(e_a), with L(q) = Σ_a q_a L(e_a)
 
+# The derivatives of the rotation's quadratic form, R(q)_ij = qᵀ C_ij q, for all knots at
+# once: C contracted as one matrix product each (an einsum of three operands loops in
+# Python-speed C).  The NLP's groups use these; the compiled kernels use ROT_C itself.
+_C_IJ_AB = ROT_C.reshape(9, 16)                        # (i j) × (a b)
+_C_JB_AI = ROT_C.transpose(1, 3, 2, 0).reshape(12, 12)  # (j b) × (a i)
+_C_IB_JA = ROT_C.transpose(0, 3, 1, 2).reshape(12, 12)  # (i b) × (j a)
+
+
+def _outer(a, b):
+    """Outer products ready to be contracted: (..., p), (..., r) → (..., p·r)."""
+    return (a[..., :, None] * b[..., None, :]).reshape(a.shape[:-1] + (a.shape[-1] * b.shape[-1],))
+
 
 def rot_t_apply(q: np.ndarray, w: np.ndarray) -> np.ndarray:
     """``R(q)ᵀ w`` for (..., 4) quaternions and (..., 3) vectors."""
     return np.einsum("...ji,...j->...i", quat_to_rot(q), w)
 
 
-def rot_t_apply_dq(q: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Jacobian ``∂(R(q)ᵀ w)/∂q`` (..., 3, 4): row j, column a = 2 Σ_i w_i (C_ij q)_a."""
-    return 2.0 * np.einsum("ijab,...i,...b->...ja", ROT_C, w, q)
+def rot_t_dq(w: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``∂(R(q)ᵀ w)/∂q`` (..., 3, 4): row j, column a = 2 Σ_ib C_ijab w_i q_b; w (..., 3), q (..., 4)."""
+    return 2.0 * (_outer(w, q) @ _C_IB_JA).reshape(w.shape[:-1] + (3, 4))
+
+
+def rot_qq(u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``Σ_ij u_i w_j C_ij`` (..., 4, 4): half the Hessian in q of ``uᵀ R(q) w``; u, w (..., 3)."""
+    return (_outer(u, w) @ _C_IJ_AB).reshape(u.shape[:-1] + (4, 4))
+
+
+def rot_wq(w: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``[a, i] = Σ_jb C_ijab w_j q_b`` (..., 4, 3): half of ∂²(τᵀR(q)w)/∂q∂τ; w (..., 3), q (..., 4)."""
+    return (_outer(w, q) @ _C_JB_AI).reshape(w.shape[:-1] + (4, 3))
 
 
 def quat_exp(phi: np.ndarray) -> np.ndarray:
@@ -172,14 +194,15 @@ def quat_exp(phi: np.ndarray) -> np.ndarray:
 
 # The exponential quaternion step ``e = exp(½ ω dt)`` and its derivatives (for the NLP).
 
-_SERIES_BELOW = 0.1
+#: below this angle (rad) ``sinc_terms`` uses its series (also the compiled kernels' switch)
+SERIES_BELOW = 0.1
 
 
 def sinc_terms(theta: np.ndarray):
     """``s = sinθ/θ``, ``a = s'/θ``, ``b = a'/θ`` (each (N,)), by series near θ = 0."""
     th = np.asarray(theta, dtype=float)
     t2 = th * th
-    small = th < _SERIES_BELOW
+    small = th < SERIES_BELOW
     safe = np.where(small, 1.0, th)
     sn, cs = np.sin(safe), np.cos(safe)
     s = np.where(small, 1.0 - t2 / 6.0 + t2 * t2 / 120.0 - t2 ** 3 / 5040.0, sn / safe)
@@ -532,5 +555,5 @@ def jacobians(model: Model, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, n
         b[:, W, 3 * i:3 * i + 3] = inv @ rt @ rh[:, i]
     iw = w @ inertia.T
     a[:, W, W] = inv @ (hat(iw) - hat(w) @ inertia)
-    a[:, W, Q] = inv @ rot_t_apply_dq(q, tau)
+    a[:, W, Q] = inv @ rot_t_dq(tau, q)
     return a, b

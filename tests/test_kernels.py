@@ -103,10 +103,14 @@ def test_a_plan_of_another_width_is_refused_not_written_past():
     dyn = nlp.groups[0]
     xs, us = nlp.lay.split(nlp.initial_guess())
     pos = nlp._jac_plan[0][1]
-    with pytest.raises(ValueError, match="wrong shape"):
+    with pytest.raises(ValueError, match="declared blocks"):
         dyn.add_jacobian(xs, us, pos[:, :-1].copy(), np.zeros(nlp.jac.nnz))
+    with pytest.raises(ValueError, match="declared blocks"):
+        dyn.add_jacobian(xs, us, np.concatenate([pos, pos[:, :1]], axis=1), np.zeros(nlp.jac.nnz))
     with pytest.raises(ValueError, match="wrong shape"):
         dyn.add_jacobian(xs, us, pos[:-1].copy(), np.zeros(nlp.jac.nnz))
+    with pytest.raises(ValueError, match="wrong shape"):
+        dyn.add_jacobian(xs, us, np.zeros((len(pos), kernels.LOC_ENTRIES + 1), np.int64), np.zeros(nlp.jac.nnz))
 
 
 def test_warm_up_runs_every_kernel():

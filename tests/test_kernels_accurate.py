@@ -143,11 +143,15 @@ def test_a_plan_of_another_width_is_refused_not_written_past():
     ys = nlp.lay.split_mid(z)
     pj, ph = nlp._jac_plan[0][1], nlp._hess_plan[0][1]
     lam = np.zeros(dyn.n)
-    for bad in (pj[:, :-1].copy(), pj[:-1].copy(), ph.copy()):
-        with pytest.raises(ValueError, match="wrong shape"):
+    # a plan narrower or wider than the kernel's entries: its group's declared blocks
+    # changed without it; fewer knots than the steps, or wider than its scratch: the plan
+    for bad, why in ((pj[:, :-1].copy(), "declared blocks"), (pj[:-1].copy(), "wrong shape"),
+                     (ph.copy(), "declared blocks")):
+        with pytest.raises(ValueError, match=why):
             dyn.add_jacobian(xs, us, ys, bad, np.zeros(nlp.jac.nnz))
-    for bad in (ph[:, :-1].copy(), ph[:-1].copy(), pj.copy()):
-        with pytest.raises(ValueError, match="wrong shape"):
+    for bad, why in ((ph[:, :-1].copy(), "declared blocks"), (ph[:-1].copy(), "wrong shape"),
+                     (pj.copy(), "declared blocks")):
+        with pytest.raises(ValueError, match=why):
             dyn.add_hessian(xs, us, ys, lam, bad, np.zeros(nlp.hess.nnz))
 
 

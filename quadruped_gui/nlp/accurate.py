@@ -34,21 +34,15 @@ from .. import srbd
 from ..srbd import FEET, FEET0, N_LEGS, P, P0, Q, Q0, V, V0, W, W0, Model
 from . import kernels
 from .groups import Group
-from .sparse import Block, Layout, take_blocks
-
-N_MID = 7  # midpoint variables per interval: q_m (4), ω_m (3)
-NROWS = 20
-R_P, R_V, R_Q, R_W, R_Q_MID = 0, 3, 6, 10, 16  # row offsets; ω and ω_m rows are 10..15
+from .sparse import (MID_Q0, MID_W0, N_MID, NROWS_ACCURATE as NROWS, R_P, R_Q, R_Q_MID, R_V, R_W, R_W_MID,
+                     Block, Layout, take_blocks)
 
 # The three evaluation points of the rate g: 0, the midpoint, the end.  ``c``: the CoM
 # position used for the torque is ``p_k + c v_k + d g⃗`` (see the module docstring).
 POINTS = ("0", "m", "1")
 
 
-# Constant tensors as matrices, so that the contractions below are matrix products.
-_C_TQ = srbd.ROT_C.reshape(9, 16)                                   # (i j), (a b)
-_C_MQ = srbd.ROT_C.transpose(1, 3, 2, 0).reshape(12, 12)            # (j b), (a i)
-_C_WQ = srbd.ROT_C.transpose(0, 3, 1, 2).reshape(12, 12)            # (i b), (j a)
+# L(e_a) as a matrix, so that ``quat_step_cross`` is one matrix product.
 _QBL = srbd.QUAT_BASIS_LEFT.transpose(1, 0, 2).reshape(4, 16)       # j, (a i)
 
 
@@ -57,15 +51,6 @@ def _cross(a, b):
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def _outer(a, b):
-    return (a[:, :, None] * b[:, None, :]).reshape(len(a), -1)
-
-
-def rot_t_apply_dq(q, w):
-    """``∂(R(q)ᵀ w)/∂q`` (N, 3, 4), as ``srbd.rot_t_apply_dq``, by one matrix product."""
-    return 2.0 * (_outer(w, q) @ _C_WQ).reshape(len(q), 3, 4)
 
 
 def quat_step_cross(lam, je):
@@ -94,7 +79,7 @@ def rate_jacobian(model: Model, pos, q, w, feet, us) -> dict:
     def legs_side_by_side(blocks):  # (N, 4, 3, 3) → (N, 3, 12)
         return np.swapaxes(blocks, 1, 2).reshape(n, 3, 3 * N_LEGS)
 
-    return {"pos": m @ fh.sum(axis=1), "q": inv @ rot_t_apply_dq(q, tau),
+    return {"pos": m @ fh.sum(axis=1), "q": inv @ srbd.rot_t_dq(tau, q),
             "w": inv @ (srbd.hat(w @ inertia.T) - srbd.hat(w) @ inertia),
             "feet": legs_side_by_side(-m[:, None] @ fh), "f": legs_side_by_side(m[:, None] @ rh)}
 
@@ -108,8 +93,8 @@ def rate_hessian(model: Model, pos, q, w, feet, us, lam) -> dict:
     mu = lam @ model.inertia_inv.T
     f = us.reshape(n, N_LEGS, 3)
     tau = _cross(feet.reshape(n, N_LEGS, 3) - pos[:, None, :], f).sum(axis=1)
-    h_qq = 2.0 * (_outer(tau, mu) @ _C_TQ).reshape(n, 4, 4)
-    g_qt = 2.0 * (_outer(mu, q) @ _C_MQ).reshape(n, 4, 3)  # ∂²/∂q∂τ (N, 4, 3)
+    h_qq = 2.0 * srbd.rot_qq(tau, mu)
+    g_qt = 2.0 * srbd.rot_wq(mu, q)  # ∂²/∂q∂τ (N, 4, 3)
     fh = srbd.hat(f)
     rh = srbd.hat(feet.reshape(n, N_LEGS, 3) - pos[:, None, :])
     nuh = srbd.hat(np.einsum("kij,kj->ki", srbd.quat_to_rot(q), mu))
@@ -149,8 +134,8 @@ class AccurateDynamics(Group):
         # torque centre p_k + c v_k + d g⃗ and the (q, ω) variables of each point
         self.c = {"0": 0.0, "m": 0.5 * h, "1": h}
         self.d = {"0": 0.0 * grav, "m": h * h / 8.0 * grav, "1": h * h / 2.0 * grav}
-        self.qcol = {"0": x0 + Q0, "m": y0, "1": x1 + Q0}
-        self.wcol = {"0": x0 + W0, "m": y0 + 4, "1": x1 + W0}
+        self.qcol = {"0": x0 + Q0, "m": y0 + MID_Q0, "1": x1 + Q0}
+        self.wcol = {"0": x0 + W0, "m": y0 + MID_W0, "1": x1 + W0}
         # weights of g_s in the ω rows and in the ω_m rows
         self.alpha = {"0": h / 6.0, "m": 4.0 * h / 6.0, "1": h / 6.0}
         self.beta = {"0": h / 8.0, "m": 0.0, "1": -h / 8.0}
@@ -165,7 +150,7 @@ class AccurateDynamics(Group):
             **{f"v/f{i}": B(r[ks[i]] + R_V, u0[ks[i]] + 3 * i, 3, 3, "diag") for i in legs},
             "q/q1": B(r + R_Q, x1 + Q0, 4, 4, "diag"), "q/q0": B(r + R_Q, x0 + Q0, 4, 4),
             **{f"q/w{s}": B(r + R_Q, self.wcol[s], 4, 3) for s in POINTS},
-            "qm/qm": B(r + R_Q_MID, y0, 4, 4, "diag"), "qm/q0": B(r + R_Q_MID, x0 + Q0, 4, 4),
+            "qm/qm": B(r + R_Q_MID, y0 + MID_Q0, 4, 4, "diag"), "qm/q0": B(r + R_Q_MID, x0 + Q0, 4, 4),
             **{f"qm/w{s}": B(r + R_Q_MID, self.wcol[s], 4, 3) for s in POINTS},
             **{f"w/w{s}": B(rw, self.wcol[s], 6, 3) for s in POINTS},
             **{f"w/q{s}": B(rw, self.qcol[s], 6, 4) for s in POINTS},
@@ -217,8 +202,8 @@ class AccurateDynamics(Group):
     def _args(self, xs, us, ys):
         x0, x1 = xs[:-1], xs[1:]
         pos = {s: x0[:, P] + self.c[s] * x0[:, V] + self.d[s] for s in POINTS}
-        q = {"0": x0[:, Q], "m": ys[:, 0:4], "1": x1[:, Q]}
-        w = {"0": x0[:, W], "m": ys[:, 4:7], "1": x1[:, W]}
+        q = {"0": x0[:, Q], "m": ys[:, MID_Q0:MID_Q0 + 4], "1": x1[:, Q]}
+        w = {"0": x0[:, W], "m": ys[:, MID_W0:MID_W0 + 3], "1": x1[:, W]}
         return pos, q, w, x0[:, FEET]
 
     def _stacked(self, fn, pos, q, w, feet, us, *extra):
@@ -257,7 +242,7 @@ class AccurateDynamics(Group):
         c[:, R_V:R_V + 3] = x1[:, V] - x0[:, V] - h * acc
         c[:, R_Q:R_Q + 4] = x1[:, Q] - srbd.quat_mul(x0[:, Q], e1)
         c[:, R_W:R_W + 3] = w["1"] - w["0"] - sum(self.alpha[s] * g[s] for s in POINTS)
-        c[:, R_W + 3:R_W + 6] = w["m"] - 0.5 * (w["0"] + w["1"]) - sum(self.beta[s] * g[s] for s in POINTS)
+        c[:, R_W_MID:R_W_MID + 3] = w["m"] - 0.5 * (w["0"] + w["1"]) - sum(self.beta[s] * g[s] for s in POINTS)
         c[:, R_Q_MID:R_Q_MID + 4] = q["m"] - srbd.quat_mul(x0[:, Q], em)
         return c.ravel()
 
@@ -310,7 +295,7 @@ class AccurateDynamics(Group):
         h = self.dt
         pos, q, w, feet = self._args(xs, us, ys)
         lam = lam.reshape(self.N, NROWS)
-        lw, lwm = lam[:, R_W:R_W + 3], lam[:, R_W + 3:R_W + 6]
+        lw, lwm = lam[:, R_W:R_W + 3], lam[:, R_W_MID:R_W_MID + 3]
         lq, lqm = lam[:, R_Q:R_Q + 4], lam[:, R_Q_MID:R_Q_MID + 4]
         parts = {}
         # rate terms: the multiplier of g_s is −(α_s λ_ω + β_s λ_m)

@@ -28,33 +28,6 @@ from . import kernels
 from .sparse import INF, Block, Layout, take_blocks
 
 
-# The quadratic form R(q)_ij = qᵀ C_ij q (srbd.ROT_C, (3, 3, 4, 4)) contracted as matrix
-# products over all knots at once (einsum with three operands loops in Python-speed C).
-_C_IJ_AB = srbd.ROT_C.reshape(9, 16)                        # (i j) × (a b)
-_C_JB_AI = srbd.ROT_C.transpose(1, 3, 2, 0).reshape(12, 12)  # (j b) × (a i)
-_C_IB_JA = srbd.ROT_C.transpose(0, 3, 1, 2).reshape(12, 12)  # (i b) × (j a)
-
-
-def _outer(a, b):
-    """Σ-ready outer products: (..., p), (..., r) → (..., p·r)."""
-    return (a[..., :, None] * b[..., None, :]).reshape(a.shape[:-1] + (a.shape[-1] * b.shape[-1],))
-
-
-def rot_qq(u, w):
-    """``Σ_ij u_i w_j C_ij`` (..., 4, 4): the Hessian in q of ``uᵀ R(q) w`` over 2; u, w (..., 3)."""
-    return (_outer(u, w) @ _C_IJ_AB).reshape(u.shape[:-1] + (4, 4))
-
-
-def rot_wq(w, q):
-    """``[a, i] = Σ_jb C_ijab w_j q_b`` (..., 4, 3): ∂²(τᵀR(q)w)/∂q∂τ over 2; w (..., 3), q (..., 4)."""
-    return (_outer(w, q) @ _C_JB_AI).reshape(w.shape[:-1] + (4, 3))
-
-
-def rot_t_dq(w, q):
-    """``∂(R(q)ᵀ w)/∂q`` (..., 3, 4) (as ``srbd.rot_t_apply_dq``); w (..., 3), q (..., 4)."""
-    return 2.0 * (_outer(w, q) @ _C_IB_JA).reshape(w.shape[:-1] + (3, 4))
-
-
 class Group:
     """One constraint group: rows, bounds, values, Jacobian and Hessian blocks by name."""
 
@@ -212,8 +185,8 @@ class Dynamics(Group):
         # ω rows: λᵀ(−dt I⁻¹(Rᵀτ − ω×Iω)) = μᵀ(Rᵀτ − ω×Iω), μ = −dt I⁻¹ λ_ω
         mu = -dt * lam[:, W] @ model.inertia_inv.T
         tau = srbd.torque(x0, us)
-        h_qq = 2.0 * rot_qq(tau, mu)
-        g_qt = 2.0 * rot_wq(mu, q)  # ∂²/∂q∂τ (N, 4, 3)
+        h_qq = 2.0 * srbd.rot_qq(tau, mu)
+        g_qt = 2.0 * srbd.rot_wq(mu, q)  # ∂²/∂q∂τ (N, 4, 3)
         fh = srbd.hat(f)
         rh = srbd.hat(feet - p[:, None, :])
         nu = np.einsum("kij,kj->ki", srbd.quat_to_rot(q), mu)  # R μ
@@ -383,7 +356,7 @@ class Kinematics(Group):
         rel = self._rel(xs)
         q = xs[:, Q]
         rt = np.swapaxes(srbd.quat_to_rot(q), -1, -2)
-        dq = rot_t_dq(rel, q[:, None, :])  # (K, 4, 3, 4)
+        dq = srbd.rot_t_dq(rel, q[:, None, :])  # (K, 4, 3, 4)
         out = {}
         for i in range(N_LEGS):
             out.update({f"{i}/q": dq[:, i], f"{i}/p": -rt, f"{i}/foot": rt})
@@ -393,8 +366,8 @@ class Kinematics(Group):
         rel = self._rel(xs)
         q = xs[:, Q]
         lam = lam.reshape(self.K, N_LEGS, 3)
-        h_qq = 2.0 * rot_qq(rel, lam)  # (K, 4, 4, 4), per leg
-        g = 2.0 * rot_wq(lam, q[:, None, :])  # (K, 4, 4, 3)
+        h_qq = 2.0 * srbd.rot_qq(rel, lam)  # (K, 4, 4, 4), per leg
+        g = 2.0 * srbd.rot_wq(lam, q[:, None, :])  # (K, 4, 4, 3)
         out = {}
         for i in range(N_LEGS):
             out.update({f"{i}/qq": h_qq[:, i], f"{i}/qfoot": g[:, i], f"{i}/qp": -g[:, i]})

@@ -39,7 +39,8 @@ import threading
 
 import numpy as np
 
-from ..srbd import _SERIES_BELOW, QUAT_BASIS_LEFT, ROT_C  # the series' switch of srbd.sinc_terms
+from ..srbd import FEET0, N_LEGS, NB, NU, NX, P0, Q0, QUAT_BASIS_LEFT, ROT_C, SERIES_BELOW, V0, W0
+from .sparse import MID_Q0, MID_W0, N_MID, NROWS_ACCURATE, R_Q_MID, R_W_MID
 
 log = logging.getLogger(__name__)
 
@@ -49,11 +50,11 @@ _broken = False  # numba was tried and could not compile the kernels
 _activating = threading.Lock()
 
 ENV = "QUADRUPED_GUI_KERNELS"
-# Entries per knot of each kernel's blocks (the widths of their scatter plans); a kernel
-# refuses a plan of another width (its groups' declared blocks changed without it).
-DYNAMICS_JAC, DYNAMICS_HESS = 164, 208
-KINEMATICS_JAC, KINEMATICS_HESS = 120, 136
-ACCURATE_JAC, ACCURATE_HESS = 457, 567
+#: Room for one knot's entries, more than any kernel writes.  The widths of the scatter
+#: plans come from the groups' declared blocks (``scatter_plan``); a kernel that writes
+#: another number of entries per knot than its plan holds raises (its group's blocks
+#: changed without it).
+LOC_ENTRIES = 1024
 _QBL = np.ascontiguousarray(QUAT_BASIS_LEFT)  # (4, 4, 4): L(e_a)
 
 
@@ -146,7 +147,7 @@ def _jit(fn):
 @_jit
 def _sinc_terms(th):
     t2 = th * th
-    if th < _SERIES_BELOW:
+    if th < SERIES_BELOW:
         return (1.0 - t2 / 6.0 + t2 * t2 / 120.0 - t2 ** 3 / 5040.0,
                 -1.0 / 3.0 + t2 / 30.0 - t2 * t2 / 840.0,
                 1.0 / 15.0 - t2 / 210.0 + t2 * t2 / 7560.0)
@@ -244,25 +245,34 @@ def _mm(a, b, scale, loc, c):
 def _leg_rel(x, leg, out):
     """out (3,) = p_leg − p of the state x (25,)."""
     for i in range(3):
-        out[i] = x[13 + 3 * leg + i] - x[i]
+        out[i] = x[FEET0 + 3 * leg + i] - x[P0 + i]
 
 
 @_jit
 def _force_sum(u, out):
     """out (3,) = Σ_i f_i of the forces u (12,)."""
     for i in range(3):
-        out[i] = u[i] + u[3 + i] + u[6 + i] + u[9 + i]
+        out[i] = 0.0
+        for leg in range(N_LEGS):
+            out[i] += u[3 * leg + i]
 
 
 @_jit
-def _check_plan(pos, width, n):
-    if pos.shape[1] != width or pos.shape[0] < n:
+def _check_plan(pos, n):
+    if pos.shape[0] < n or pos.shape[1] > LOC_ENTRIES:
         raise ValueError("scatter plan of the wrong shape")
+
+
+@_jit
+def _check_count(pos_k, c):
+    if c != pos_k.shape[0]:
+        raise ValueError("a kernel's entries per knot differ from its group's declared blocks")
 
 
 @_jit
 def _scatter(pos_k, loc, c, out):
     """Add one knot's local values loc[:c] at their places pos_k in out."""
+    _check_count(pos_k, c)
     for j in range(c):
         out[pos_k[j]] += loc[j]
 
@@ -271,10 +281,10 @@ def _scatter(pos_k, loc, c, out):
 def _torque_about(pos, x0, u, tau):
     """τ = Σ (p_i − pos) × f_i, the feet of the state x0 (25,), forces u (12,)."""
     tau[0] = tau[1] = tau[2] = 0.0
-    for leg in range(4):
-        rx = x0[13 + 3 * leg] - pos[0]
-        ry = x0[14 + 3 * leg] - pos[1]
-        rz = x0[15 + 3 * leg] - pos[2]
+    for leg in range(N_LEGS):
+        rx = x0[FEET0 + 3 * leg] - pos[0]
+        ry = x0[FEET0 + 3 * leg + 1] - pos[1]
+        rz = x0[FEET0 + 3 * leg + 2] - pos[2]
         fx, fy, fz = u[3 * leg], u[3 * leg + 1], u[3 * leg + 2]
         tau[0] += ry * fz - rz * fy
         tau[1] += rz * fx - rx * fz
@@ -320,31 +330,33 @@ def dynamics_values(xs, us, dt, mass, gravity, inertia, inv, out):
     r = np.empty((3, 3))
     tau = np.empty(3)
     wdot = np.empty(3)
+    sf = np.empty(3)
     for k in range(n):
         x0, x1, u = xs[k], xs[k + 1], us[k]
-        o = 13 * k
+        o = NB * k  # the rows are laid out as the body states
+        _force_sum(u, sf)
         for i in range(3):
-            out[o + i] = x1[i] - x0[i] - dt * x0[3 + i]
-            acc = (u[i] + u[3 + i] + u[6 + i] + u[9 + i]) / mass
+            out[o + P0 + i] = x1[P0 + i] - x0[P0 + i] - dt * x0[V0 + i]
+            acc = sf[i] / mass
             if i == 2:
                 acc -= gravity
-            out[o + 3 + i] = x1[3 + i] - x0[3 + i] - dt * acc
-        _exp_step(x0[10:13], dt, e, je)
-        _quat_mul(x0[6:10], e, qe)
+            out[o + V0 + i] = x1[V0 + i] - x0[V0 + i] - dt * acc
+        _exp_step(x0[W0:W0 + 3], dt, e, je)
+        _quat_mul(x0[Q0:Q0 + 4], e, qe)
         for j in range(4):
-            out[o + 6 + j] = x1[6 + j] - qe[j]
-        _torque_about(x0, x0, u, tau)  # about the CoM p = x0[0:3]
-        _rate(tau, x0[6:10], x0[10:13], inertia, inv, r, wdot)
+            out[o + Q0 + j] = x1[Q0 + j] - qe[j]
+        _torque_about(x0[P0:P0 + 3], x0, u, tau)  # about the CoM
+        _rate(tau, x0[Q0:Q0 + 4], x0[W0:W0 + 3], inertia, inv, r, wdot)
         for i in range(3):
-            out[o + 10 + i] = x1[10 + i] - x0[10 + i] - dt * wdot[i]
+            out[o + W0 + i] = x1[W0 + i] - x0[W0 + i] - dt * wdot[i]
 
 
 @_jit
 def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
     """Add the Jacobian of ``Dynamics`` (its blocks in declared order) into ``out``."""
-    _check_plan(pos, DYNAMICS_JAC, us.shape[0])
+    _check_plan(pos, us.shape[0])
     n = us.shape[0]
-    loc = np.empty(pos.shape[1])
+    loc = np.empty(LOC_ENTRIES)
     e = np.empty(4)
     je = np.empty((4, 3))
     lq = np.empty((4, 4))
@@ -359,13 +371,13 @@ def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
     sf = np.empty(3)
     for k in range(n):
         x0, u = xs[k], us[k]
-        q, w = x0[6:10], x0[10:13]
+        q, w = x0[Q0:Q0 + 4], x0[W0:W0 + 3]
         c = 0
         for val in (1.0, -1.0, -dt, 1.0, -1.0):           # p/p1 p/p0 p/v0 v/v1 v/v0 (diag 3)
             for i in range(3):
                 loc[c] = val
                 c += 1
-        for i in range(12):                                # v/f0 … v/f3 (diag 3)
+        for i in range(3 * N_LEGS):                        # v/f0 … v/f3 (diag 3)
             loc[c] = -dt / mass
             c += 1
         for i in range(4):                                 # q/q1 (diag 4)
@@ -402,7 +414,7 @@ def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
                 a = inv[i, 0] * m3[0, j] + inv[i, 1] * m3[1, j] + inv[i, 2] * m3[2, j]
                 loc[c] = (-1.0 if i == j else 0.0) - dt * a
                 c += 1
-        _torque_about(x0, x0, u, tau)                                # w/q0 = −dt I⁻¹ ∂(Rᵀτ)/∂q
+        _torque_about(x0[P0:P0 + 3], x0, u, tau)                                # w/q0 = −dt I⁻¹ ∂(Rᵀτ)/∂q
         _rot_t_dq(tau, q, dq, 1.0)
         for i in range(3):
             for j in range(4):
@@ -416,10 +428,10 @@ def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
         _force_sum(u, sf)
         _hat(sf, h)
         c = _mm(m3, h, -dt, loc, c)
-        for leg in range(4):                               # w/foot_i = dt I⁻¹Rᵀ hat(f_i)
+        for leg in range(N_LEGS):                               # w/foot_i = dt I⁻¹Rᵀ hat(f_i)
             _hat(u[3 * leg:3 * leg + 3], h)
             c = _mm(m3, h, dt, loc, c)
-        for leg in range(4):                               # w/f_i = −dt I⁻¹Rᵀ hat(p_i − p)
+        for leg in range(N_LEGS):                               # w/f_i = −dt I⁻¹Rᵀ hat(p_i − p)
             _leg_rel(x0, leg, rel)
             _hat(rel, h)
             c = _mm(m3, h, -dt, loc, c)
@@ -431,9 +443,9 @@ def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
 @_jit
 def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
     """Add ``Σ λ ∇²c`` of ``Dynamics`` (its Hessian blocks in declared order) into ``out``."""
-    _check_plan(pos, DYNAMICS_HESS, us.shape[0])
+    _check_plan(pos, us.shape[0])
     n = us.shape[0]
-    loc = np.empty(pos.shape[1])
+    loc = np.empty(LOC_ENTRIES)
     e = np.empty(4)
     je = np.empty((4, 3))
     lq = np.empty((4, 4))
@@ -451,11 +463,11 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
     sf = np.empty(3)
     for k in range(n):
         x0, u = xs[k], us[k]
-        lk = lam[13 * k:13 * k + 13]
-        q, w = x0[6:10], x0[10:13]
+        lk = lam[NB * k:NB * k + NB]
+        q, w = x0[Q0:Q0 + 4], x0[W0:W0 + 3]
         for j in range(3):   # μ = −dt I⁻¹ λ_ω (as lam @ inv.T)
-            mu[j] = -dt * (lk[10] * inv[j, 0] + lk[11] * inv[j, 1] + lk[12] * inv[j, 2])
-        _torque_about(x0, x0, u, tau)
+            mu[j] = -dt * (lk[W0] * inv[j, 0] + lk[W0 + 1] * inv[j, 1] + lk[W0 + 2] * inv[j, 2])
+        _torque_about(x0[P0:P0 + 3], x0, u, tau)
         for a in range(4):
             for b in range(4):
                 acc = 0.0
@@ -477,10 +489,10 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
         _force_sum(u, sf)                                  # q0p0 = g Σ hat(f_i)
         _hat(sf, h)
         c = _mm(g, h, 1.0, loc, c)
-        for leg in range(4):                               # q0foot_i = −g hat(f_i)
+        for leg in range(N_LEGS):                               # q0foot_i = −g hat(f_i)
             _hat(u[3 * leg:3 * leg + 3], h)
             c = _mm(g, h, -1.0, loc, c)
-        for leg in range(4):                               # q0f_i = g hat(p_i − p)
+        for leg in range(N_LEGS):                               # q0f_i = g hat(p_i − p)
             _leg_rel(x0, leg, rel)
             _hat(rel, h)
             c = _mm(g, h, 1.0, loc, c)
@@ -488,12 +500,12 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
         for i in range(3):
             nu[i] = r[i, 0] * mu[0] + r[i, 1] * mu[1] + r[i, 2] * mu[2]
         _hat(nu, h)
-        for leg in range(4):                               # foot_i f_i = −hat(ν)
+        for leg in range(N_LEGS):                               # foot_i f_i = −hat(ν)
             for i in range(3):
                 for j in range(3):
                     loc[c] = -h[i, j]
                     c += 1
-        for leg in range(4):                               # p0 f_i = hat(ν)
+        for leg in range(N_LEGS):                               # p0 f_i = hat(ν)
             for i in range(3):
                 for j in range(3):
                     loc[c] = h[i, j]
@@ -508,7 +520,7 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
                 hww[i, j] = acc
         _quat_left(q, lq)
         for i in range(4):
-            wts[i] = lq[0, i] * lk[6] + lq[1, i] * lk[7] + lq[2, i] * lk[8] + lq[3, i] * lk[9]
+            wts[i] = lq[0, i] * lk[Q0] + lq[1, i] * lk[Q0 + 1] + lq[2, i] * lk[Q0 + 2] + lq[3, i] * lk[Q0 + 3]
         s, a_, b_ = _exp_step(w, dt, e, je)
         cc = 0.5 * dt
         phi0, phi1, phi2 = cc * w[0], cc * w[1], cc * w[2]
@@ -527,8 +539,8 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
                 c += 1
         for a in range(4):                                 # q0w0[a, l] = −Σ_ji L(e_a)[j, i] λ_q,j je[i, l]
             for i in range(4):
-                wts[i] = (_QBL[a, 0, i] * lk[6] + _QBL[a, 1, i] * lk[7]
-                          + _QBL[a, 2, i] * lk[8] + _QBL[a, 3, i] * lk[9])
+                wts[i] = (_QBL[a, 0, i] * lk[Q0] + _QBL[a, 1, i] * lk[Q0 + 1]
+                          + _QBL[a, 2, i] * lk[Q0 + 2] + _QBL[a, 3, i] * lk[Q0 + 3])
             for l in range(3):
                 loc[c] = -(wts[0] * je[0, l] + wts[1] * je[1, l] + wts[2] * je[2, l] + wts[3] * je[3, l])
                 c += 1
@@ -561,16 +573,16 @@ def _acc_points(x0, x1, y, h, gravity, pos, qs, ws):
         cs = 0.5 * h * a                       # 0, h/2, h
         ds = (0.0, h * h / 8.0, h * h / 2.0)[a]
         for i in range(3):
-            pos[a, i] = x0[i] + cs * x0[3 + i]
+            pos[a, i] = x0[P0 + i] + cs * x0[V0 + i]
         pos[a, 2] -= ds * gravity
     for j in range(4):
-        qs[0, j] = x0[6 + j]
-        qs[1, j] = y[j]
-        qs[2, j] = x1[6 + j]
+        qs[0, j] = x0[Q0 + j]
+        qs[1, j] = y[MID_Q0 + j]
+        qs[2, j] = x1[Q0 + j]
     for i in range(3):
-        ws[0, i] = x0[10 + i]
-        ws[1, i] = y[4 + i]
-        ws[2, i] = x1[10 + i]
+        ws[0, i] = x0[W0 + i]
+        ws[1, i] = y[MID_W0 + i]
+        ws[2, i] = x1[W0 + i]
 
 
 @_jit
@@ -633,6 +645,7 @@ def _exp_step_hess(w, dt, wts, out):
 @_jit
 def _scatter_present(pos_k, loc, c, out):
     """``_scatter``, leaving out the entries whose place is −1 (blocks not declared at this knot)."""
+    _check_count(pos_k, c)
     for j in range(c):
         p = pos_k[j]
         if p >= 0:
@@ -657,22 +670,24 @@ def accurate_values(xs, us, ys, dt, mass, gravity, inertia, inv, out):
     e = np.empty(4)
     je = np.empty((4, 3))
     qe = np.empty(4)
+    sf = np.empty(3)
     alpha, beta, _, _ = _acc_weights(h)
     for k in range(n):
         x0, x1, u, y = xs[k], xs[k + 1], us[k], ys[k]
-        o = 20 * k
+        o = NROWS_ACCURATE * k  # rows p, v, q, ω as the body states, then ω_m, q_m
         _acc_points(x0, x1, y, h, gravity, pos, qs, ws)
+        _force_sum(u, sf)
         for i in range(3):
-            acc = (u[i] + u[3 + i] + u[6 + i] + u[9 + i]) / mass
+            acc = sf[i] / mass
             if i == 2:
                 acc -= gravity
-            out[o + i] = x1[i] - x0[i] - h * x0[3 + i] - 0.5 * h * h * acc
-            out[o + 3 + i] = x1[3 + i] - x0[3 + i] - h * acc
+            out[o + P0 + i] = x1[P0 + i] - x0[P0 + i] - h * x0[V0 + i] - 0.5 * h * h * acc
+            out[o + V0 + i] = x1[V0 + i] - x0[V0 + i] - h * acc
         _psi(ws, h, psi1, psim)
         _exp_step(psi1, h, e, je)
-        _quat_mul(x0[6:10], e, qe)
+        _quat_mul(x0[Q0:Q0 + 4], e, qe)
         for j in range(4):
-            out[o + 6 + j] = x1[6 + j] - qe[j]
+            out[o + Q0 + j] = x1[Q0 + j] - qe[j]
         for i in range(3):
             ga[i] = 0.0
             gb[i] = 0.0
@@ -683,12 +698,12 @@ def accurate_values(xs, us, ys, dt, mass, gravity, inertia, inv, out):
                 ga[i] += alpha[a] * g[i]
                 gb[i] += beta[a] * g[i]
         for i in range(3):
-            out[o + 10 + i] = ws[2, i] - ws[0, i] - ga[i]
-            out[o + 13 + i] = ws[1, i] - 0.5 * (ws[0, i] + ws[2, i]) - gb[i]
+            out[o + W0 + i] = ws[2, i] - ws[0, i] - ga[i]
+            out[o + R_W_MID + i] = ws[1, i] - 0.5 * (ws[0, i] + ws[2, i]) - gb[i]
         _exp_step(psim, h, e, je)
-        _quat_mul(x0[6:10], e, qe)
+        _quat_mul(x0[Q0:Q0 + 4], e, qe)
         for j in range(4):
-            out[o + 16 + j] = y[j] - qe[j]
+            out[o + R_Q_MID + j] = y[MID_Q0 + j] - qe[j]
 
 
 @_jit
@@ -696,10 +711,10 @@ def accurate_jacobian(xs, us, ys, dt, mass, gravity, inertia, inv, pos_plan, out
     """Add the Jacobian of ``AccurateDynamics`` (its blocks in declared order, each
     per-leg block at every step, left out where its plan entry is −1) into ``out``."""
     n = us.shape[0]
-    _check_plan(pos_plan, ACCURATE_JAC, n)
+    _check_plan(pos_plan, n)
     h = dt
     alpha, beta, cpt, jm = _acc_weights(h)
-    loc = np.empty(pos_plan.shape[1])
+    loc = np.empty(LOC_ENTRIES)
     pos = np.empty((3, 3))
     qs = np.empty((3, 4))
     ws = np.empty((3, 3))
@@ -734,14 +749,14 @@ def accurate_jacobian(xs, us, ys, dt, mass, gravity, inertia, inv, pos_plan, out
             for i in range(3):
                 loc[c] = val
                 c += 1
-        for i in range(12):                                # p/f0 … p/f3 (diag 3)
+        for i in range(3 * N_LEGS):                        # p/f0 … p/f3 (diag 3)
             loc[c] = -0.5 * h * h / mass
             c += 1
         for val in (1.0, -1.0):                            # v/v1 v/v0 (diag 3)
             for i in range(3):
                 loc[c] = val
                 c += 1
-        for i in range(12):                                # v/f0 … v/f3 (diag 3)
+        for i in range(3 * N_LEGS):                        # v/f0 … v/f3 (diag 3)
             loc[c] = -h / mass
             c += 1
         for i in range(4):                                 # q/q1 (diag 4)
@@ -832,18 +847,18 @@ def accurate_jacobian(xs, us, ys, dt, mass, gravity, inertia, inv, pos_plan, out
             for j in range(3):
                 ma[i, j] = alpha[0] * ms[0, i, j] + alpha[1] * ms[1, i, j] + alpha[2] * ms[2, i, j]
                 mb[i, j] = beta[0] * ms[0, i, j] + beta[1] * ms[1, i, j] + beta[2] * ms[2, i, j]
-        for leg in range(4):                               # w/foot_i = Σ_s (α_s, β_s) M_s hat(f_i)
+        for leg in range(N_LEGS):                               # w/foot_i = Σ_s (α_s, β_s) M_s hat(f_i)
             _hat(u[3 * leg:3 * leg + 3], h3)
             c = _mm(ma, h3, 1.0, loc, c)
             c = _mm(mb, h3, 1.0, loc, c)
-        for leg in range(4):                               # w/f_i = −Σ_s (α_s, β_s) M_s hat(p_i − pos_s)
+        for leg in range(N_LEGS):                               # w/f_i = −Σ_s (α_s, β_s) M_s hat(p_i − pos_s)
             for i in range(3):
                 for j in range(3):
                     ta[i, j] = 0.0
                     tb[i, j] = 0.0
             for a in range(3):
                 for i in range(3):
-                    rel[i] = x0[13 + 3 * leg + i] - pos[a, i]
+                    rel[i] = x0[FEET0 + 3 * leg + i] - pos[a, i]
                 _hat(rel, h3)
                 for i in range(3):
                     for j in range(3):
@@ -866,10 +881,10 @@ def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
     """Add ``Σ λ ∇²c`` of ``AccurateDynamics`` (its Hessian blocks in declared order,
     left out where the plan entry is −1) into ``out``."""
     n = us.shape[0]
-    _check_plan(pos_plan, ACCURATE_HESS, n)
+    _check_plan(pos_plan, n)
     h = dt
     alpha, beta, cpt, jm = _acc_weights(h)
-    loc = np.empty(pos_plan.shape[1])
+    loc = np.empty(LOC_ENTRIES)
     pos = np.empty((3, 3))
     qs = np.empty((3, 4))
     ws = np.empty((3, 3))
@@ -899,7 +914,7 @@ def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
     qw = np.empty((3, 4, 3))     # q_k–ω_s
     for k in range(n):
         x0, x1, u, y = xs[k], xs[k + 1], us[k], ys[k]
-        lk = lam[20 * k:20 * k + 20]
+        lk = lam[NROWS_ACCURATE * k:NROWS_ACCURATE * (k + 1)]
         _acc_points(x0, x1, y, h, gravity, pos, qs, ws)
         _force_sum(u, sf)
         for i in range(3):
@@ -918,7 +933,7 @@ def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
             for j in range(3):
                 mu[j] = 0.0
                 for l in range(3):
-                    mu[j] -= (alpha[a] * lk[10 + l] + beta[a] * lk[13 + l]) * inv[j, l]
+                    mu[j] -= (alpha[a] * lk[W0 + l] + beta[a] * lk[R_W_MID + l]) * inv[j, l]
             _torque_about(pos[a], x0, u, tau)
             for i_a in range(4):                           # q_s q_s (lower)
                 for b in range(i_a + 1):
@@ -939,11 +954,11 @@ def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
             c = _mm(g, h3, 1.0, loc, c)                    # q_s p0 = g hat(F)
             if a > 0:
                 c = _mm(g, h3, cpt[a], loc, c)             # q_s v0 = c_s g hat(F)
-            for leg in range(4):
+            for leg in range(N_LEGS):
                 _hat(u[3 * leg:3 * leg + 3], h3)           # q_s foot_i = −g hat(f_i)
                 c = _mm(g, h3, -1.0, loc, c)
                 for i in range(3):                         # q_s f_i = g hat(p_i − pos_s)
-                    rel[i] = x0[13 + 3 * leg + i] - pos[a, i]
+                    rel[i] = x0[FEET0 + 3 * leg + i] - pos[a, i]
                 _hat(rel, h3)
                 c = _mm(g, h3, 1.0, loc, c)
             _rot(q, r)                                     # ν_s = R(q_s) μ_s
@@ -961,7 +976,7 @@ def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
                     for l in range(3):
                         acc += mh[i, l] * inertia[l, j] - inertia[i, l] * mh[l, j]
                     ww[a, a, i, j] += acc
-        for leg in range(4):                               # foot_i f_i, p0 f_i, v0 f_i
+        for leg in range(N_LEGS):                               # foot_i f_i, p0 f_i, v0 f_i
             for i in range(3):
                 for j in range(3):
                     loc[c] = -nsum[i, j]
@@ -979,7 +994,7 @@ def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
         _psi1_jac(ws, h, j1)
         _quat_left(qs[0], lq)
         for step in range(2):
-            o = 6 if step == 0 else 16
+            o = Q0 if step == 0 else R_Q_MID
             psi = psi1 if step == 0 else psim
             _exp_step(psi, h, e, je)
             for i in range(4):                             # L(q_k)ᵀ λ
@@ -1042,28 +1057,28 @@ def kinematics_values(xs, out):
     r = np.empty((3, 3))
     for k in range(xs.shape[0]):
         x = xs[k]
-        _rot(x[6:10], r)
-        for leg in range(4):
-            r0 = x[13 + 3 * leg] - x[0]
-            r1 = x[14 + 3 * leg] - x[1]
-            r2 = x[15 + 3 * leg] - x[2]
+        _rot(x[Q0:Q0 + 4], r)
+        for leg in range(N_LEGS):
+            r0 = x[FEET0 + 3 * leg] - x[P0]
+            r1 = x[FEET0 + 3 * leg + 1] - x[P0 + 1]
+            r2 = x[FEET0 + 3 * leg + 2] - x[P0 + 2]
             for i in range(3):
-                out[12 * k + 3 * leg + i] = r[0, i] * r0 + r[1, i] * r1 + r[2, i] * r2
+                out[3 * N_LEGS * k + 3 * leg + i] = r[0, i] * r0 + r[1, i] * r1 + r[2, i] * r2
 
 
 @_jit
 def kinematics_jacobian(xs, pos, out):
-    _check_plan(pos, KINEMATICS_JAC, xs.shape[0])
-    loc = np.empty(pos.shape[1])
+    _check_plan(pos, xs.shape[0])
+    loc = np.empty(LOC_ENTRIES)
     r = np.empty((3, 3))
     rel = np.empty(3)
     dq = np.empty((3, 4))
     for k in range(xs.shape[0]):
         x = xs[k]
-        q = x[6:10]
+        q = x[Q0:Q0 + 4]
         _rot(q, r)
         c = 0
-        for leg in range(4):
+        for leg in range(N_LEGS):
             _leg_rel(x, leg, rel)
             _rot_t_dq(rel, q, dq, 1.0)                     # {leg}/q
             for i in range(3):
@@ -1083,15 +1098,15 @@ def kinematics_jacobian(xs, pos, out):
 
 @_jit
 def kinematics_hessian(xs, lam, pos, out):
-    _check_plan(pos, KINEMATICS_HESS, xs.shape[0])
-    loc = np.empty(pos.shape[1])
+    _check_plan(pos, xs.shape[0])
+    loc = np.empty(LOC_ENTRIES)
     rel = np.empty(3)
     for k in range(xs.shape[0]):
         x = xs[k]
-        q = x[6:10]
+        q = x[Q0:Q0 + 4]
         c = 0
-        for leg in range(4):
-            lk = lam[12 * k + 3 * leg:12 * k + 3 * leg + 3]
+        for leg in range(N_LEGS):
+            lk = lam[3 * (N_LEGS * k + leg):3 * (N_LEGS * k + leg) + 3]
             _leg_rel(x, leg, rel)
             for a in range(4):                             # {leg}/qq (lower): 2 Σ_ij rel_i λ_j C_ijab
                 for b in range(a + 1):
@@ -1117,24 +1132,20 @@ def kinematics_hessian(xs, lam, pos, out):
 
 
 def _exercise() -> None:
-    """Call every kernel once on a two-knot problem (compiles or loads each)."""
-    xs = np.zeros((2, 25))
-    xs[:, 6] = 1.0
-    us = np.zeros((1, 12))
-    eye = np.eye(3)
-    lam13, lam12 = np.zeros(13), np.zeros(24)
-    dynamics_values(xs, us, 0.05, 1.0, 9.81, eye, eye, np.empty(13))
-    dynamics_jacobian(xs, us, 0.05, 1.0, eye, eye, np.zeros((1, DYNAMICS_JAC), np.int64), np.zeros(1))
-    dynamics_hessian(xs, us, lam13, 0.05, eye, eye, np.zeros((1, DYNAMICS_HESS), np.int64), np.zeros(1))
-    kinematics_values(xs, np.empty(24))
-    kinematics_jacobian(xs, np.zeros((2, KINEMATICS_JAC), np.int64), np.zeros(1))
-    kinematics_hessian(xs, lam12, np.zeros((2, KINEMATICS_HESS), np.int64), np.zeros(1))
-    ys = np.zeros((1, 7))
-    ys[:, 0] = 1.0
-    accurate_values(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, np.empty(20))
-    accurate_jacobian(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, np.zeros((1, ACCURATE_JAC), np.int64), np.zeros(1))
-    accurate_hessian(xs, us, ys, np.zeros(20), 0.05, 9.81, eye, eye, np.zeros((1, ACCURATE_HESS), np.int64),
-                     np.zeros(1))
+    """Call every kernel once on a problem of no steps (compiles each, or loads it from
+    numba's cache: the types are those of a real problem's arrays)."""
+    xs, us, ys = np.zeros((1, NX)), np.zeros((0, NU)), np.zeros((0, N_MID))
+    eye, lam, out = np.eye(3), np.zeros(0), np.zeros(0)
+    plan = np.zeros((0, 0), np.int64)
+    dynamics_values(xs, us, 0.05, 1.0, 9.81, eye, eye, out)
+    dynamics_jacobian(xs, us, 0.05, 1.0, eye, eye, plan, out)
+    dynamics_hessian(xs, us, lam, 0.05, eye, eye, plan, out)
+    kinematics_values(xs[:0], out)
+    kinematics_jacobian(xs[:0], plan, out)
+    kinematics_hessian(xs[:0], lam, plan, out)
+    accurate_values(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, out)
+    accurate_jacobian(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, plan, out)
+    accurate_hessian(xs, us, ys, lam, 0.05, 9.81, eye, eye, plan, out)
 
 
 def warm_up() -> None:

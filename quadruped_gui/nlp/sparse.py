@@ -14,9 +14,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..srbd import NU, NX
+from ..srbd import NB, NU, NX, P0, Q0, V0, W0
 
 INF = 1e20  # IPOPT's "no bound"
+
+# The accurate transcription's layout (``accurate``; its compiled kernels take the same).
+#: midpoint variables per interval ``y_k = [q_m (4), ω_m (3)]`` and their offsets
+N_MID = 7
+MID_Q0, MID_W0 = 0, 4
+#: its dynamics rows per interval: ``[p, v, q, ω]`` at the body states' offsets (``srbd``),
+#: then ``ω_m`` (3) and ``q_m`` (4)
+R_P, R_V, R_Q, R_W = P0, V0, Q0, W0
+R_W_MID = NB
+R_Q_MID = R_W_MID + 3
+NROWS_ACCURATE = R_Q_MID + 4
 
 
 @functools.lru_cache(maxsize=None)
