@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schedule.contacts import runs
 from ..srbd import FEET0, LEGS, NU, NX, Q0, V0, W0
 
 
@@ -69,18 +70,7 @@ def _planted_phases(contact: np.ndarray) -> int | None:
 
 def _flights(contact: np.ndarray) -> list[tuple[int, int]]:
     """Runs of steps (k0, k1) with no foot on the ground at knots k0 … k1 − 1."""
-    air = ~contact[:-1].any(axis=1)
-    runs, k = [], 0
-    while k < len(air):
-        if air[k]:
-            e = k
-            while e + 1 < len(air) and air[e + 1]:
-                e += 1
-            runs.append((k, e + 1))
-            k = e + 1
-        else:
-            k += 1
-    return runs
+    return [(a, b + 1) for a, b in runs(~contact[:-1].any(axis=1))]
 
 
 def _segment_distance(c: np.ndarray, pts: np.ndarray) -> float:

@@ -28,6 +28,7 @@ from .. import srbd
 from ..errors import InputError
 from ..schedule.reach import check_reach
 from ..files.solver_settings import validate_settings
+from ..schedule.contacts import hold_planted
 from ..schedule.swing import swing_mid_knots, swing_runs
 from ..files.scenario import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, Scenario, check_gait
 from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
@@ -272,19 +273,7 @@ class QuadrupedNLP:
         xs[:-1, W] = 2.0 * phi / tf
         feet = xs[:, None, P] + np.einsum("kij,lj->kli", srbd.quat_to_rot(q), model.nominal_feet)
         feet[:, :, 2] = 0.0
-        for i in range(N_LEGS):  # hold a foot still through each contact run
-            c = self.contact[:, i]
-            k = 0
-            while k < K:
-                if c[k]:
-                    e = k
-                    while e + 1 < K and c[e + 1]:
-                        e += 1
-                    anchor = 0 if k == 0 else (K - 1 if e == K - 1 else (k + e) // 2)
-                    feet[k:e + 1, i] = feet[anchor, i]
-                    k = e + 1
-                else:
-                    k += 1
+        hold_planted(feet, self.contact)  # each foot still through each contact run
         if model.swing_height > 0.0:  # lift each swing in a half sine through its bound
             for i, a, b in swing_runs(self.contact):
                 k = np.arange(a, b + 1)

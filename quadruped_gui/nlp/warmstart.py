@@ -8,8 +8,8 @@ the goal at the end when the total time changes:
   force of the old interval its start falls in;
 * the quaternion by slerp between neighbouring knots;
 * each foot in contact on the new grid sits on the ground and is held still through
-  each contact run (at its value at the run's start, middle or end, as the initial
-  guess does), swing feet stay above the ground;
+  each contact run at its planted knot's value (``schedule.contacts``, the rule the
+  initial guess uses), swing feet stay above the ground;
 * swing legs get zero force; where the legs in contact changed, the old net force is
   shared over the legs now down (the momentum step still holds); where there was none
   (a flight before), each leg down gets its share of the weight.
@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import srbd
+from ..schedule.contacts import hold_planted
 from ..srbd import FEET0, NU, NX, N_LEGS, Q0, V0, W0
 
 #: normalised times that agree to this count as the same knot
@@ -109,13 +110,6 @@ def interpolate_quaternions(s_old: np.ndarray, q: np.ndarray, s_new: np.ndarray)
     return out
 
 
-def contact_runs(c: np.ndarray):
-    """``(first, last)`` knot of every run of True in a (K,) bool array."""
-    c = np.asarray(c, dtype=bool)
-    edges = np.diff(np.concatenate([[0], c.astype(np.int8), [0]]))
-    return list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1))
-
-
 def map_plan(t_old, x_old, u_old, t_new, contact_new, weight: float,
              contact_old=None) -> tuple[np.ndarray, np.ndarray]:
     """A plan ``x_old`` (K_o, 25), ``u_old`` (K_o−1, 12) at knot times ``t_old`` (K_o,)
@@ -135,12 +129,8 @@ def map_plan(t_old, x_old, u_old, t_new, contact_new, weight: float,
         x[:, W0:W0 + 3] *= scale
     x[:, Q0:Q0 + 4] = interpolate_quaternions(s_old, x_old[:, Q0:Q0 + 4], s_new)
     feet = x[:, FEET0:].reshape(K, N_LEGS, 3)
-    for i in range(N_LEGS):
-        for a, b in contact_runs(contact_new[:, i]):
-            anchor = 0 if a == 0 else (K - 1 if b == K - 1 else (a + b) // 2)
-            feet[a:b + 1, i] = feet[anchor, i]
-            feet[a:b + 1, i, 2] = 0.0
-    feet[:, :, 2] = np.maximum(feet[:, :, 2], 0.0)
+    hold_planted(feet, contact_new)
+    feet[:, :, 2] = np.where(contact_new, 0.0, np.maximum(feet[:, :, 2], 0.0))
     # forces are held through each interval (explicit Euler): each new interval takes the
     # force of the old interval its start falls in
     j = np.clip(np.searchsorted(s_old[:-1], s_new[:-1] + SAME_TIME, side="right") - 1, 0, len(u_old) - 1)

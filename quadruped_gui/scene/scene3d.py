@@ -29,7 +29,7 @@ from typing import Sequence
 import numpy as np
 
 from ..srbd import LEGS, Model, quat_to_rot
-from ..schedule.swing import swing_spans
+from ..schedule.contacts import swing_spans
 
 log = logging.getLogger(__name__)
 

@@ -15,25 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..srbd import FEET, N_LEGS
-
-
-def swing_spans(contact: np.ndarray) -> list[tuple[int, int, int]]:
-    """Every maximal run of swing knots as (leg, first, last), contact (K, 4) bool."""
-    contact = np.asarray(contact, bool)
-    K = contact.shape[0]
-    out = []
-    for i in range(contact.shape[1]):
-        k = 0
-        while k < K:
-            if contact[k, i]:
-                k += 1
-                continue
-            e = k
-            while e + 1 < K and not contact[e + 1, i]:
-                e += 1
-            out.append((i, k, e))
-            k = e + 1
-    return out
+from .contacts import swing_spans
 
 
 def swing_runs(contact: np.ndarray) -> list[tuple[int, int, int]]:
