@@ -1,32 +1,34 @@
 """Compiled per-knot kernels of the dynamics (Euler and accurate) and the foot boxes (numba).
 
-The numpy code of ``groups`` computes each Jacobian and Hessian block for all knots in
-one array operation; on the examples' 20–60 knots that is mostly numpy's per-call
-overhead (hundreds of small operations per evaluation, 0.5–1 ms; BENCHMARKS "Compiled
-kernels").  These kernels compute the same numbers in one loop over the knots and add
-them straight into IPOPT's value buffers.
+The numpy code of ``groups`` and ``accurate`` computes each Jacobian and Hessian block
+for all knots in one array operation; on the examples' few dozen knots that is mostly
+numpy's per-call overhead.  These kernels compute the same numbers in one loop over the
+knots and add them straight into IPOPT's value buffers.
 
-The numpy blocks stay the definition: a kernel writes, per knot, the entries of its
-group's blocks in the blocks' declared order (dense blocks row by row, ``diag`` blocks
-their diagonal, ``lower`` blocks ``np.tril_indices`` order), and ``scatter_plan`` maps
-those onto the assembled structure.  Blocks declared at fewer knots than their
-group's others (the accurate dynamics' per-leg blocks, at the steps where the leg
-pushes) are written at every knot and left out where the plan holds −1.
-``tests/test_kernels.py`` and ``tests/test_kernels_accurate.py`` compare every kernel
-with the numpy blocks on random points.
+The numpy blocks are the definition and the kernels follow them: the state's layout is
+``srbd``'s (``P0``, ``V0``, ``Q0``, ``W0``, ``FEET0``, ``NB``, ``N_LEGS``), the accurate
+transcription's rows and midpoints are ``sparse``'s, and a kernel writes, per knot, the
+entries of its group's declared blocks in their declared order (dense blocks row by row,
+``diag`` blocks their diagonal, ``lower`` blocks ``np.tril_indices`` order).
+``scatter_plan`` maps those onto the assembled structure, its width taken from the
+declared blocks: a kernel whose count of entries differs raises.  Blocks declared at
+fewer knots than their group's others (the accurate dynamics' per-leg blocks, at the
+steps where the leg pushes) are written at every knot and left out where the plan holds
+−1.  ``tests/test_kernels.py`` and ``tests/test_kernels_accurate.py`` compare every
+kernel with the numpy blocks on random points.
 
-Loading them costs a process about 0.5–1 s once (numba's import and start-up, the
-compiled code read from numba's disk cache; the first run after installing compiles
-them, about 20 s) and saves 1–7 ms per iteration on the examples, so they are used
-(``use_for``) in the processes that load them ahead of their solves (``warm_up``: the
-window's solver process, study workers) and for problems of ``MIN_KNOTS`` knots or more,
-where one solve repays the load; elsewhere (a single small solve from the command line)
-the numpy blocks run.  ``QUADRUPED_GUI_KERNELS=numba`` uses them always,
-``QUADRUPED_GUI_KERNELS=numpy`` never; without numba installed, or where it cannot
-compile them (a warning in the log), the numpy blocks run.
-The two paths give the same numbers to the last bits or so, and IPOPT's path can
-differ by a few iterations between them (as it does for a 1e-12 change of the start:
-BENCHMARKS "Compiled kernels").
+Loading them costs a process a fixed start-up (numba's import and its first dispatch,
+the compiled code read from numba's disk cache; the first run after installing compiles
+them), and they save a little per iteration, so they are used (``use_for``) in the
+processes that load them ahead of their solves (``warm_up``: the window's solver
+process, study workers) and for problems of ``MIN_KNOTS`` knots or more, where one solve
+repays the load; elsewhere (a single small solve from the command line) the numpy blocks
+run.  Why both paths stay, with the figures: docs/decisions/maths-once.md.
+``QUADRUPED_GUI_KERNELS=numba`` uses them always, ``QUADRUPED_GUI_KERNELS=numpy``
+never; without numba installed, or where it cannot compile them (a warning in the log),
+the numpy blocks run.  The two paths give the same numbers to the last bits or so, and
+IPOPT's path can differ by a few iterations between them (as it does for a 1e-12
+change of the start).
 """
 
 from __future__ import annotations
