@@ -251,12 +251,19 @@ def _leg_rel(x, leg, out):
 
 
 @_jit
+def _force_axis(u, i):
+    """Σ_legs f_leg[i] of the forces u (12,)."""
+    acc = 0.0
+    for leg in range(N_LEGS):
+        acc += u[3 * leg + i]
+    return acc
+
+
+@_jit
 def _force_sum(u, out):
     """out (3,) = Σ_i f_i of the forces u (12,)."""
     for i in range(3):
-        out[i] = 0.0
-        for leg in range(N_LEGS):
-            out[i] += u[3 * leg + i]
+        out[i] = _force_axis(u, i)
 
 
 @_jit
@@ -280,13 +287,13 @@ def _scatter(pos_k, loc, c, out):
 
 
 @_jit
-def _torque_about(pos, x0, u, tau):
-    """τ = Σ (p_i − pos) × f_i, the feet of the state x0 (25,), forces u (12,)."""
+def _torque_about(cx, cy, cz, x0, u, tau):
+    """τ = Σ (p_i − c) × f_i about the point c = (cx, cy, cz), the feet of the state x0 (25,), forces u (12,)."""
     tau[0] = tau[1] = tau[2] = 0.0
     for leg in range(N_LEGS):
-        rx = x0[FEET0 + 3 * leg] - pos[0]
-        ry = x0[FEET0 + 3 * leg + 1] - pos[1]
-        rz = x0[FEET0 + 3 * leg + 2] - pos[2]
+        rx = x0[FEET0 + 3 * leg] - cx
+        ry = x0[FEET0 + 3 * leg + 1] - cy
+        rz = x0[FEET0 + 3 * leg + 2] - cz
         fx, fy, fz = u[3 * leg], u[3 * leg + 1], u[3 * leg + 2]
         tau[0] += ry * fz - rz * fy
         tau[1] += rz * fx - rx * fz
@@ -332,14 +339,12 @@ def dynamics_values(xs, us, dt, mass, gravity, inertia, inv, out):
     r = np.empty((3, 3))
     tau = np.empty(3)
     wdot = np.empty(3)
-    sf = np.empty(3)
     for k in range(n):
         x0, x1, u = xs[k], xs[k + 1], us[k]
         o = NB * k  # the rows are laid out as the body states
-        _force_sum(u, sf)
         for i in range(3):
             out[o + P0 + i] = x1[P0 + i] - x0[P0 + i] - dt * x0[V0 + i]
-            acc = sf[i] / mass
+            acc = _force_axis(u, i) / mass
             if i == 2:
                 acc -= gravity
             out[o + V0 + i] = x1[V0 + i] - x0[V0 + i] - dt * acc
@@ -347,7 +352,7 @@ def dynamics_values(xs, us, dt, mass, gravity, inertia, inv, out):
         _quat_mul(x0[Q0:Q0 + 4], e, qe)
         for j in range(4):
             out[o + Q0 + j] = x1[Q0 + j] - qe[j]
-        _torque_about(x0[P0:P0 + 3], x0, u, tau)  # about the CoM
+        _torque_about(x0[P0], x0[P0 + 1], x0[P0 + 2], x0, u, tau)  # about the CoM
         _rate(tau, x0[Q0:Q0 + 4], x0[W0:W0 + 3], inertia, inv, r, wdot)
         for i in range(3):
             out[o + W0 + i] = x1[W0 + i] - x0[W0 + i] - dt * wdot[i]
@@ -416,7 +421,7 @@ def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
                 a = inv[i, 0] * m3[0, j] + inv[i, 1] * m3[1, j] + inv[i, 2] * m3[2, j]
                 loc[c] = (-1.0 if i == j else 0.0) - dt * a
                 c += 1
-        _torque_about(x0[P0:P0 + 3], x0, u, tau)                                # w/q0 = −dt I⁻¹ ∂(Rᵀτ)/∂q
+        _torque_about(x0[P0], x0[P0 + 1], x0[P0 + 2], x0, u, tau)                                # w/q0 = −dt I⁻¹ ∂(Rᵀτ)/∂q
         _rot_t_dq(tau, q, dq, 1.0)
         for i in range(3):
             for j in range(4):
@@ -469,7 +474,7 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
         q, w = x0[Q0:Q0 + 4], x0[W0:W0 + 3]
         for j in range(3):   # μ = −dt I⁻¹ λ_ω (as lam @ inv.T)
             mu[j] = -dt * (lk[W0] * inv[j, 0] + lk[W0 + 1] * inv[j, 1] + lk[W0 + 2] * inv[j, 2])
-        _torque_about(x0[P0:P0 + 3], x0, u, tau)
+        _torque_about(x0[P0], x0[P0 + 1], x0[P0 + 2], x0, u, tau)
         for a in range(4):
             for b in range(4):
                 acc = 0.0
@@ -672,15 +677,13 @@ def accurate_values(xs, us, ys, dt, mass, gravity, inertia, inv, out):
     e = np.empty(4)
     je = np.empty((4, 3))
     qe = np.empty(4)
-    sf = np.empty(3)
     alpha, beta, _, _ = _acc_weights(h)
     for k in range(n):
         x0, x1, u, y = xs[k], xs[k + 1], us[k], ys[k]
         o = NROWS_ACCURATE * k  # rows p, v, q, ω as the body states, then ω_m, q_m
         _acc_points(x0, x1, y, h, gravity, pos, qs, ws)
-        _force_sum(u, sf)
         for i in range(3):
-            acc = sf[i] / mass
+            acc = _force_axis(u, i) / mass
             if i == 2:
                 acc -= gravity
             out[o + P0 + i] = x1[P0 + i] - x0[P0 + i] - h * x0[V0 + i] - 0.5 * h * h * acc
@@ -694,7 +697,7 @@ def accurate_values(xs, us, ys, dt, mass, gravity, inertia, inv, out):
             ga[i] = 0.0
             gb[i] = 0.0
         for a in range(3):
-            _torque_about(pos[a], x0, u, tau)
+            _torque_about(pos[a, 0], pos[a, 1], pos[a, 2], x0, u, tau)
             _rate(tau, qs[a], ws[a], inertia, inv, r, g)
             for i in range(3):
                 ga[i] += alpha[a] * g[i]
@@ -804,7 +807,7 @@ def accurate_jacobian(xs, us, ys, dt, mass, gravity, inertia, inv, pos_plan, out
             for i in range(3):
                 for j in range(3):
                     gw[a, i, j] = inv[i, 0] * ma[0, j] + inv[i, 1] * ma[1, j] + inv[i, 2] * ma[2, j]
-            _torque_about(pos[a], x0, u, tau)
+            _torque_about(pos[a, 0], pos[a, 1], pos[a, 2], x0, u, tau)
             _rot_t_dq(tau, qs[a], dq, 1.0)
             for i in range(3):
                 for j in range(4):
@@ -936,7 +939,7 @@ def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
                 mu[j] = 0.0
                 for l in range(3):
                     mu[j] -= (alpha[a] * lk[W0 + l] + beta[a] * lk[R_W_MID + l]) * inv[j, l]
-            _torque_about(pos[a], x0, u, tau)
+            _torque_about(pos[a, 0], pos[a, 1], pos[a, 2], x0, u, tau)
             for i_a in range(4):                           # q_s q_s (lower)
                 for b in range(i_a + 1):
                     acc = 0.0

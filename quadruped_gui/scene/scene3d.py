@@ -28,7 +28,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..srbd import LEGS, Model, quat_to_rot
+from ..srbd import LEGS, Model, foot_slice, quat_to_rot
 from ..schedule.contacts import swing_spans
 
 log = logging.getLogger(__name__)
@@ -567,7 +567,7 @@ def swing_paths(x: np.ndarray, contact: np.ndarray, start: int = 0) -> tuple[np.
     x = np.asarray(x, float)
     sb = SceneBuilder()
     for n, (i, a, b) in enumerate(swing_phases(contact)):
-        path = x[a:b + 1, 13 + 3 * i:16 + 3 * i]
+        path = x[a:b + 1, foot_slice(i)]
         if len(path) < 2:
             continue
         idx = tuple(sb.add_points(path))
