@@ -129,3 +129,29 @@ def test_from_entries_builds_symmetric_inertia():
     assert m.inertia_matrix[0, 2] == -0.2
     with pytest.raises(InputError, match="Ixy"):
         Model.from_entries(ixx=1.0, iyy=2.0, izz=3.0, ixy="x")
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_rotation_derivatives_match_finite_differences(seed):
+    # the contractions of R(q)_ij = qᵀ C_ij q that the NLP's groups use (srbd.rot_t_dq,
+    # rot_qq, rot_wq), on a non-unit q (the quadratic form as it is), per knot of a batch
+    rng = np.random.default_rng(seed)
+    q, w, u = rng.normal(size=(5, 4)), rng.normal(size=(5, 3)), rng.normal(size=(5, 3))
+    h = 1e-6
+    eye4 = np.eye(4)
+    fd_dq = np.stack([(srbd.rot_t_apply(q + h * e, w) - srbd.rot_t_apply(q - h * e, w)) / (2 * h) for e in eye4], axis=-1)
+    np.testing.assert_allclose(srbd.rot_t_dq(w, q), fd_dq, atol=1e-8)
+
+    def urw(qq):  # uᵀ R(q) w per knot
+        return np.einsum("ki,kij,kj->k", u, srbd.quat_to_rot(qq), w)
+    fd_qq = np.empty((5, 4, 4))
+    s = 0.1  # uᵀ R(q) w is quadratic in q: central differences are exact for any step
+    for a in range(4):
+        for b in range(4):
+            ea, eb = s * eye4[a], s * eye4[b]
+            fd_qq[:, a, b] = (urw(q + ea + eb) - urw(q + ea - eb) - urw(q - ea + eb) + urw(q - ea - eb)) / (4 * s * s)
+    np.testing.assert_allclose(2.0 * srbd.rot_qq(u, w), fd_qq, atol=1e-9)
+    # rot_wq: ∂²(τᵀ R(q) w)/∂q∂τ over 2 = ∂(R(q) w)/∂q transposed, R(q) w = (R(q)ᵀ)ᵀ w
+    fd_rw = np.stack([(np.einsum("kij,kj->ki", srbd.quat_to_rot(q + h * e), w)
+                       - np.einsum("kij,kj->ki", srbd.quat_to_rot(q - h * e), w)) / (2 * h) for e in eye4], axis=1)
+    np.testing.assert_allclose(2.0 * srbd.rot_wq(w, q), fd_rw, atol=1e-8)
