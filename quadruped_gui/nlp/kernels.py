@@ -274,6 +274,8 @@ def _check_plan(pos, n):
 
 @_jit
 def _check_count(pos_k, c):
+    """Before a kernel's first scatter: its entries per knot (the same at every knot) must be
+    its plan's width."""
     if c != pos_k.shape[0]:
         raise ValueError("a kernel's entries per knot differ from its group's declared blocks")
 
@@ -281,7 +283,6 @@ def _check_count(pos_k, c):
 @_jit
 def _scatter(pos_k, loc, c, out):
     """Add one knot's local values loc[:c] at their places pos_k in out."""
-    _check_count(pos_k, c)
     for j in range(c):
         out[pos_k[j]] += loc[j]
 
@@ -442,6 +443,8 @@ def dynamics_jacobian(xs, us, dt, mass, inertia, inv, pos, out):
             _leg_rel(x0, leg, rel)
             _hat(rel, h)
             c = _mm(m3, h, -dt, loc, c)
+        if k == 0:
+            _check_count(pos[0], c)
         _scatter(pos[k], loc, c, out)
 
 
@@ -551,6 +554,8 @@ def dynamics_hessian(xs, us, lam, dt, inertia, inv, pos, out):
             for l in range(3):
                 loc[c] = -(wts[0] * je[0, l] + wts[1] * je[1, l] + wts[2] * je[2, l] + wts[3] * je[3, l])
                 c += 1
+        if k == 0:
+            _check_count(pos[0], c)
         _scatter(pos[k], loc, c, out)
 
 
@@ -652,7 +657,6 @@ def _exp_step_hess(w, dt, wts, out):
 @_jit
 def _scatter_present(pos_k, loc, c, out):
     """``_scatter``, leaving out the entries whose place is −1 (blocks not declared at this knot)."""
-    _check_count(pos_k, c)
     for j in range(c):
         p = pos_k[j]
         if p >= 0:
@@ -878,6 +882,8 @@ def accurate_jacobian(xs, us, ys, dt, mass, gravity, inertia, inv, pos_plan, out
                 for j in range(3):
                     loc[c] = -tb[i, j]
                     c += 1
+        if k == 0:
+            _check_count(pos_plan[0], c)
         _scatter_present(pos_plan[k], loc, c, out)
 
 
@@ -1051,6 +1057,8 @@ def accurate_hessian(xs, us, ys, lam, dt, gravity, inertia, inv, pos_plan, out):
                 for l in range(3):
                     loc[c] = qw[s, i_a, l]
                     c += 1
+        if k == 0:
+            _check_count(pos_plan[0], c)
         _scatter_present(pos_plan[k], loc, c, out)
 
 
@@ -1098,6 +1106,8 @@ def kinematics_jacobian(xs, pos, out):
                 for j in range(3):
                     loc[c] = r[j, i]
                     c += 1
+        if k == 0:
+            _check_count(pos[0], c)
         _scatter(pos[k], loc, c, out)
 
 
@@ -1133,6 +1143,8 @@ def kinematics_hessian(xs, lam, pos, out):
             for j in range(12):                            # {leg}/qp = −qfoot
                 loc[c] = -loc[start + j]
                 c += 1
+        if k == 0:
+            _check_count(pos[0], c)
         _scatter(pos[k], loc, c, out)
 
 
