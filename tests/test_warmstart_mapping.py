@@ -8,6 +8,7 @@ import pytest
 from plans import solved_result
 from quadruped_gui.files.scenario import scenario_from_dict
 from quadruped_gui.nlp import warmstart
+from quadruped_gui.schedule.contacts import runs
 from quadruped_gui.trajopt import QuadrupedNLP
 
 #: another gait on the same four slots (LF LH RF RH rows): legs down change in every
@@ -73,12 +74,12 @@ def test_a_planted_foot_stays_where_the_plan_had_it(edit):
     ratio = (nlp.K - 1) // (len(x_old) - 1)
     checked = 0
     for i in range(4):
-        for a, b in warmstart.contact_runs(c_old[:, i]):  # the old plan held the foot at feet_old[a]
+        for a, b in runs(c_old[:, i]):  # the old plan held the foot at feet_old[a]
             new = np.arange(ratio * a, ratio * b + 1)
             new = new[nlp.contact[new, i]]
             if edit == "another gait":  # only the new runs that lie inside the old one
                 new = [k for k in new if all(ratio * a <= j <= ratio * b
-                                             for r in warmstart.contact_runs(nlp.contact[:, i])
+                                             for r in runs(nlp.contact[:, i])
                                              if r[0] <= k <= r[1] for j in r)]
             for k in new:
                 np.testing.assert_allclose(feet[k, i], feet_old[a, i], rtol=0.0, atol=1e-9)
