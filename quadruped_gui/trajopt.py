@@ -15,10 +15,10 @@ from .nlp.problem import (STATUS_OF_IPOPT, WARM_START_OPTIONS, QuadrupedNLP, Sol
 from .nlp.solve import solve  # noqa: F401
 from .nlp.sparse import INF, Assembler, Block, Layout  # noqa: F401
 from .files.results import summary_message  # noqa: F401
-from .files.scenario import check_gait  # noqa: F401
+from .schedule.gait import refuse_impossible_gait  # noqa: F401
 from .srbd import exp_step, exp_step_hessian  # noqa: F401
 
-__all__ = ["solve", "solve_options", "SolveOptions", "SolveResult", "QuadrupedNLP", "summary_message", "check_gait",
+__all__ = ["solve", "solve_options", "SolveOptions", "SolveResult", "QuadrupedNLP", "summary_message", "refuse_impossible_gait",
            "STATUS_OF_IPOPT", "exp_step", "exp_step_hessian", "Layout", "Block", "Assembler", "INF",
            "Group", "Dynamics", "FinalOrientation", "NoSlip", "Friction", "Kinematics", "UnitQuaternion",
            "Regulariser", "WARM_START_OPTIONS", "check_linear_solver", "linear_solver_available"]

@@ -156,16 +156,6 @@ def scenario_from_dict(d) -> Scenario:
     return Scenario(name, model, timing, initial, final, grid, extra, terrain)
 
 
-def check_gait(scenario: Scenario) -> None:
-    """Refuse, before any solve, gaits that can have no solution (``InputError``)."""
-    cells = scenario.grid.cells
-    if not cells.any():
-        raise InputError("gait: no foot is ever in contact; paint contacts on the grid or apply a move type")
-    if not cells[:, -1].any():
-        raise InputError("gait: every foot is in the air in the last gait slot; the robot cannot come to "
-                         "rest at the goal out of a flight, so put at least one foot down there")
-
-
 def load_json(path: str | os.PathLike, what: str = "file") -> dict:
     """Read a JSON file; unreadable or malformed files raise ``InputError``."""
     path = Path(path)

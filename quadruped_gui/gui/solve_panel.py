@@ -22,9 +22,9 @@ import numpy as np
 
 from .logic import AppState, SolveSession, controls_for
 from ..errors import InputError
-from ..schedule.reach import check_reach
+from ..schedule.reach import refuse_unreachable_poses
 from ..files.solver_settings import SOLVER_SETTINGS
-from ..trajopt import check_gait
+from ..schedule.gait import refuse_impossible_gait
 from .document import Document
 from .live import LiveMode
 from .widgets import STALE_COLOUR, Field, MessageLine, Tooltip, commit_fields
@@ -185,8 +185,8 @@ class SolvePanel:
             return False
         scenario = self.doc.scenario()
         try:
-            check_gait(scenario)
-            check_reach(scenario)  # the legs must reach the ground at the start and goal
+            refuse_impossible_gait(scenario.grid)
+            refuse_unreachable_poses(scenario)  # the legs must reach the ground at the start and goal
         except InputError as e:
             self.show_message(f"Cannot solve: {e}")
             return False

@@ -23,7 +23,7 @@ from tkinter import font as tkfont, ttk
 from typing import Callable
 
 from ..errors import InputError
-from ..schedule.reach import check_reach
+from ..schedule.reach import refuse_unreachable_poses
 from ..files.scenario import Scenario
 from .document import Document, _frozen
 from .widgets import ERROR_COLOUR, INFO_COLOUR
@@ -142,7 +142,7 @@ class SuggestDialog:
         self.budget = budget
         scenario = self.doc.scenario()
         try:
-            check_reach(scenario)  # no gait can help a start or goal the legs cannot stand in
+            refuse_unreachable_poses(scenario)  # no gait can help a start or goal the legs cannot stand in
         except InputError as e:
             self._say(f"Cannot search: {e}", error=True)
             return False

@@ -26,11 +26,12 @@ import numpy as np
 
 from .. import srbd
 from ..errors import InputError
-from ..schedule.reach import check_reach, stance_on
+from ..schedule.reach import refuse_unreachable_poses, stance_on
 from ..files.solver_settings import validate_settings
 from ..schedule.contacts import hold_planted
 from ..schedule.swing import swing_mid_knots, swing_runs
-from ..files.scenario import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, Scenario, check_gait
+from ..files.scenario import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, Scenario
+from ..schedule.gait import refuse_impossible_gait
 from ..srbd import FEET, N_LEGS, NU, NX, P, Q, V, W
 from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, NoSlip, Regulariser, UnitQuaternion)
 from . import ipopt_c, kernels
@@ -143,8 +144,8 @@ class QuadrupedNLP:
     """The trajectory optimisation problem of a scenario, as a cyipopt problem object."""
 
     def __init__(self, scenario: Scenario, options: SolveOptions = SolveOptions()):
-        check_gait(scenario)
-        check_reach(scenario)
+        refuse_impossible_gait(scenario.grid)
+        refuse_unreachable_poses(scenario)
         self.scenario = scenario
         self.options = options
         self.model = model = scenario.model

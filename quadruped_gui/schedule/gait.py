@@ -301,3 +301,13 @@ class GaitGrid:
     def knot_contacts(self) -> np.ndarray:
         """(K, 4) bool: leg i in contact at knot k (and during the interval from it)."""
         return self.cells[:, self.timing.knot_slots()].T.copy()
+
+
+def refuse_impossible_gait(grid: GaitGrid) -> None:
+    """Refuse, before any solve, gaits that can have no solution (``InputError``)."""
+    cells = grid.cells
+    if not cells.any():
+        raise InputError("gait: no foot is ever in contact; paint contacts on the grid or apply a move type")
+    if not cells[:, -1].any():
+        raise InputError("gait: every foot is in the air in the last gait slot; the robot cannot come to "
+                         "rest at the goal out of a flight, so put at least one foot down there")

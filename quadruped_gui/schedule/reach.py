@@ -152,7 +152,7 @@ def feet_outside(model: Model, position, quat) -> list[str]:
     return [LEGS[i] for i in np.nonzero(bad)[0]]
 
 
-def check_reach(scenario) -> None:
+def refuse_unreachable_poses(scenario) -> None:
     """Refuse, before any solve, a start or goal the legs cannot stand in (``InputError``
     whose message names the key; several problems are joined by "; ")."""
     from ..errors import InputError
