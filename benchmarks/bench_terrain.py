@@ -1,0 +1,81 @@
+"""Terrain benchmark: each terrain example against the same gait on flat ground.
+
+    python benchmarks/bench_terrain.py                 # the four terrain examples, median of 3
+    python benchmarks/bench_terrain.py --repeats 1 --only kerb
+
+The flat twin of an example is the same file without its ``terrain`` key and with its goal
+z lowered by the terrain height under the goal (so the body stands as high above the
+ground as it does on the terrain). The two are solved interleaved (flat, terrain, flat,
+terrain, …) in one process with the compiled kernels, as the window's solver process does;
+the table gives the iterations and the median wall time of each, and the ratio of the
+medians (terrain / flat). The issue's target is a ratio ≤ 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from quadruped_gui.files.scenario import scenario_from_dict  # noqa: E402
+from quadruped_gui.nlp import kernels  # noqa: E402
+from quadruped_gui.terrain import terrain_from_dict  # noqa: E402
+from quadruped_gui.trajopt import solve  # noqa: E402
+
+TERRAIN_EXAMPLES = ("kerb", "stairs", "ramp", "gap")
+
+
+def flat_twin(d: dict) -> dict:
+    """The example without its terrain, its goal z lowered by the terrain height under it."""
+    flat = copy.deepcopy(d)
+    terrain = terrain_from_dict(flat.pop("terrain"))
+    x, y, z = flat["final"]["position"]
+    h = float(terrain.evaluate(x, y, order=0)[0])
+    flat["final"]["position"] = [x, y, z - h]
+    flat["name"] = d["name"] + " (flat)"
+    return flat
+
+
+def timed(scn):
+    t0 = time.perf_counter()
+    r = solve(scn)
+    return time.perf_counter() - t0, r
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--only", choices=TERRAIN_EXAMPLES, action="append")
+    args = ap.parse_args(argv)
+    kernels.warm_up()
+    print("| example | flat iterations | flat s | terrain iterations | terrain s | ratio |")
+    print("|---|---|---|---|---|---|")
+    worst = 0.0
+    for name in args.only or TERRAIN_EXAMPLES:
+        d = json.loads((ROOT / "examples" / f"{name}.json").read_text())
+        pair = {"flat": scenario_from_dict(flat_twin(d)), "terrain": scenario_from_dict(d)}
+        times = {"flat": [], "terrain": []}
+        its = {}
+        for _ in range(args.repeats):
+            for kind, scn in pair.items():
+                t, r = timed(scn)
+                if r.status != "optimal":
+                    print(f"{name} ({kind}): {r.status}: {r.message}", file=sys.stderr)
+                times[kind].append(t)
+                its[kind] = r.iterations
+        tf, tt = statistics.median(times["flat"]), statistics.median(times["terrain"])
+        worst = max(worst, tt / tf)
+        print(f"| {name} | {its['flat']} | {tf:.2f} | {its['terrain']} | {tt:.2f} | {tt / tf:.2f} |")
+    print(f"\nlargest ratio {worst:.2f} (target ≤ 2), median of {args.repeats} interleaved runs")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
