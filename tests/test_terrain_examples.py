@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from builders import EXAMPLES, ROOT
@@ -76,3 +77,17 @@ def test_export_plot_and_animate_run_on_a_terrain_result(terrain_result, command
     assert code == 0, stderr
     assert (tmp_path / name).stat().st_size > 0
     assert "Traceback" not in stderr
+
+
+def test_animate_draws_the_terrain_faces_under_the_robot(terrain_result):
+    from quadruped_gui.outputs.animate import Replay
+    from quadruped_gui.scene.scene3d import GROUND
+    d = json.loads(terrain_result.read_text())
+    pts, prims = Replay(d, size=(240, 180)).static
+    faces = [p for p in prims if p.key[0] == "feature"]
+    kinds = {p.key[2] for p in faces}
+    assert kinds == {"top", "riser"} and all(p.layer == GROUND for p in faces)
+    top = next(p for p in faces if p.key[2] == "top")
+    np.testing.assert_allclose(pts[list(top.idx), 2], 0.08, atol=1e-6)  # the kerb's top at its height
+    del d["scenario"]["terrain"]
+    assert not [p for p in Replay(d, size=(240, 180)).static[1] if p.key[0] == "feature"]

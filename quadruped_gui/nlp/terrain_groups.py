@@ -119,6 +119,51 @@ def _run_knots(contact: np.ndarray):
     return np.array(ks, int)[order], np.array(legs, int)[order]
 
 
+class Evaluated:
+    """A terrain whose height with its gradient and Hessian, its third derivatives and its
+    ``frame`` are computed once per set of points: IPOPT asks a group's values, Jacobian
+    and Hessian at the same iterate, and each would evaluate the features again. One slot
+    per quantity (the last points asked); any other attribute is the terrain's."""
+
+    def __init__(self, terrain: Terrain):
+        self.terrain = terrain
+        self._last = {}
+
+    def __getattr__(self, name):
+        return getattr(self.__dict__["terrain"], name)
+
+    def _get(self, what, x, y, compute):
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        key = (x.shape, x.tobytes(), y.tobytes())
+        hit = self._last.get(what)
+        if hit is None or hit[0] != key:
+            hit = self._last[what] = (key, compute(x, y))
+        return hit[1]
+
+    def evaluate(self, x, y, order: int = 2):
+        return self._get("evaluate", x, y, lambda a, b: self.terrain.evaluate(a, b, order=2))
+
+    def height(self, x, y):
+        return self.evaluate(x, y)[0]
+
+    def gradient(self, x, y):
+        return self.evaluate(x, y)[1]
+
+    def hessian(self, x, y):
+        return self.evaluate(x, y)[2]
+
+    def third(self, x, y):
+        return self._get("third", x, y, self.terrain.third)
+
+    def frame(self, x, y):
+        return self._get("frame", x, y, lambda a, b: frame(self, a, b))
+
+
+def _frame(terrain, x, y):
+    """``frame`` through the terrain's cache when it has one (``Evaluated``)."""
+    return terrain.frame(x, y) if isinstance(terrain, Evaluated) else frame(terrain, x, y)
+
+
 class _PointRows(Group):
     """Rows ``c · (p_z − h(p_x, p_y))``-like on one foot per row: shared set-up."""
 
@@ -413,29 +458,30 @@ class TerrainFriction(Group):
         p, f = self._args(xs, us)
         if not len(p):
             return np.zeros(0)
-        fr, _, _ = frame(self.terrain, p[:, 0], p[:, 1])
+        fr, _, _ = _frame(self.terrain, p[:, 0], p[:, 1])
         return np.einsum("rj,njc,nc->nr", self.C, fr, f).ravel()
 
     def jac_parts(self, xs, us):
         p, f = self._args(xs, us)
-        fr, d, _ = frame(self.terrain, p[:, 0], p[:, 1])
+        fr, d, _ = _frame(self.terrain, p[:, 0], p[:, 1])
         return {"f": np.einsum("rj,njc->nrc", self.C, fr), "xy": np.einsum("rj,njca,nc->nra", self.C, d, f)}
 
     def hess_parts(self, xs, us, lam):
         p, f = self._args(xs, us)
-        _, d, d2 = frame(self.terrain, p[:, 0], p[:, 1])
+        _, d, d2 = _frame(self.terrain, p[:, 0], p[:, 1])
         w = lam.reshape(-1, 5) @ self.C                                    # (N, 3): weights of n, t1, t2
         return {"f/xy": np.einsum("nj,njca->nca", w, d), "xy": np.einsum("nj,njcab,nc->nab", w, d2, f)}
 
 
 def terrain_groups(lay: Layout, contact: np.ndarray, model, terrain: Terrain) -> list[Group]:
     """The terrain rows of a problem, in the order they are appended (docs/problem.md)."""
-    out = [TerrainContact(lay, contact, terrain),
-           StanceSlope(lay, contact, terrain, model.max_stance_slope_deg)]
+    ev = Evaluated  # each group its own cache: their points differ
+    out = [TerrainContact(lay, contact, ev(terrain)),
+           StanceSlope(lay, contact, ev(terrain), model.max_stance_slope_deg)]
     if any(isinstance(f, Gap) for f in terrain.features):
         out.append(StanceGap(lay, contact, terrain))
-    out += [SwingClearance(lay, contact, terrain, model.swing_clearance, model.swing_height),
-            TerrainFriction(lay, contact, terrain, model.friction, model.force_limit)]
+    out += [SwingClearance(lay, contact, ev(terrain), model.swing_clearance, model.swing_height),
+            TerrainFriction(lay, contact, ev(terrain), model.friction, model.force_limit)]
     return [g for g in out if g.n > 0]
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..scene.sampler import overlay_state_at, robot_pose_at, validated
+from ..scene.terrain_scene import terrain_scene
 from ..scene.scene3d import (BACKGROUND, DEFAULT_FORCE_SCALE_BW, OVERLAYS, Primitive, View, fitted_view, force_scale_text, overlay_scene, paint_order, project, robot_scene, static_scene)
 from ..srbd import Model
 
@@ -204,7 +205,12 @@ class Replay:
         bottom = BOTTOM_BAND if "forces" in self.overlays else 0
         view = fitted_view(self.ranges, size[0], size[1] - TOP_BAND - bottom, focus=focus, margin=0.92)
         self.view = replace(view, pan=(view.pan[0], view.pan[1] + (TOP_BAND - bottom) / 2.0))
-        self.static = static_scene(self.ranges, True)
+        spts, sprims = static_scene(self.ranges, True)
+        terrain = self.d["scenario_obj"].terrain
+        if not terrain.is_flat:  # the features. faces, under the robot
+            tpts, tprims = terrain_scene(terrain, start=len(spts))
+            spts, sprims = np.vstack([spts, tpts]), sprims + tprims
+        self.static = spts, sprims
 
     def scene_at(self, t: float) -> tuple[np.ndarray, list[Primitive]]:
         """Points and primitives of the replay at ``t`` s (static, robot, overlays)."""
