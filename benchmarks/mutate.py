@@ -90,15 +90,18 @@ MUTATIONS = [
       T_VALUES),
     # --- the compiled kernels ---
     M("kernel dynamics: ω row with + dt ω̇", "nlp/kernels.py",
-      "out[o + 10 + i] = x1[10 + i] - x0[10 + i] - dt * wdot[i]",
-      "out[o + 10 + i] = x1[10 + i] - x0[10 + i] + dt * wdot[i]", T_VALUES),
+      "out[o + W0 + i] = x1[W0 + i] - x0[W0 + i] - dt * wdot[i]",
+      "out[o + W0 + i] = x1[W0 + i] - x0[W0 + i] + dt * wdot[i]", T_VALUES),
     M("kernel kinematics: R instead of Rᵀ", "nlp/kernels.py",
-      "out[12 * k + 3 * leg + i] = r[0, i] * r0 + r[1, i] * r1 + r[2, i] * r2",
-      "out[12 * k + 3 * leg + i] = r[i, 0] * r0 + r[i, 1] * r1 + r[i, 2] * r2", T_VALUES),
+      "out[3 * N_LEGS * k + 3 * leg + i] = r[0, i] * r0 + r[1, i] * r1 + r[2, i] * r2",
+      "out[3 * N_LEGS * k + 3 * leg + i] = r[i, 0] * r0 + r[i, 1] * r1 + r[i, 2] * r2", T_VALUES),
     # --- the checker ---
     M("check: no slip compares y only", "verify/check.py",
-      "np.abs(xn[13 + 3 * i:15 + 3 * i] - xk[13 + 3 * i:15 + 3 * i]).max()",
-      "np.abs(xn[14 + 3 * i:15 + 3 * i] - xk[14 + 3 * i:15 + 3 * i]).max()", T_TAMPER),
+      "mu * fi[2], 0.0), f\"step {k} leg {i}\")\n                if contact[k + 1, i]:\n"
+      "                    note(\"no slip\", np.abs(xn[13 + 3 * i:15 + 3 * i] - xk[13 + 3 * i:15 + 3 * i]).max()",
+      "mu * fi[2], 0.0), f\"step {k} leg {i}\")\n                if contact[k + 1, i]:\n"
+      "                    note(\"no slip\", np.abs(xn[14 + 3 * i:15 + 3 * i] - xk[14 + 3 * i:15 + 3 * i]).max()",
+      T_TAMPER),
     M("check: unit norm error squared", "verify/check.py",
       'note("unit quaternion", abs(float(np.dot(xk[6:10], xk[6:10])) - 1.0)',
       'note("unit quaternion", abs(float(np.dot(xk[6:10], xk[6:10])) - 1.0) ** 2', T_TAMPER),
@@ -131,7 +134,8 @@ MUTATIONS = [
       'np.searchsorted(s_old[:-1], s_new[:-1] + SAME_TIME, side="right") - 1',
       'np.searchsorted(s_old[:-1], s_new[:-1], side="left") - 1', T_WARM, "test_warmstart.py"),
     M("warm start: a foot down on the new grid keeps its old height", "nlp/warmstart.py",
-      "feet[a:b + 1, i, 2] = 0.0", "feet[a:b + 1, i, 2] = feet[anchor, i, 2]", T_WARM, "test_warmstart.py"),
+      "feet[:, :, 2] = np.where(contact_new, 0.0, np.maximum(feet[:, :, 2], 0.0))",
+      "feet[:, :, 2] = np.maximum(feet[:, :, 2], 0.0)", T_WARM, "test_warmstart.py"),
     M("warm start: velocities not rescaled with the total time", "nlp/warmstart.py",
       "x[:, V0:V0 + 3] *= scale", "x[:, V0:V0 + 3] *= 1.0", T_WARM, "test_warmstart.py"),
     M("warm start: unchanged intervals lose their exact forces", "nlp/warmstart.py",
@@ -151,9 +155,20 @@ MUTATIONS = [
     M("schedule: swings may start at the fixed first knot", "schedule/swing.py",
       "runs = ((i, max(k, 1), min(e, K - 2))", "runs = ((i, max(k, 0), min(e, K - 2))", "test_swing.py"),
     M("files: a CoM below the ground accepted", "files/scenario.py",
-      "if pose.position[2] <= 0.0:", "if pose.position[2] <= -1.0:", "test_scenario.py"),
+      "if terrain.is_flat and pose.position[2] <= 0.0:", "if terrain.is_flat and pose.position[2] <= -1.0:",
+      "test_scenario.py"),
     M("files: a failed atomic write leaves its temporary file", "files/atomic.py",
       "        try:\n            os.unlink(tmp)", "        try:\n            pass", "test_scenario.py"),
+    # --- the terrain ---
+    M("check: terrain friction twice as loose", "verify/check.py",
+      "max(abs(float(fi @ t1)) - mu * fn, abs(float(fi @ t2)) - mu * fn, 0.0)",
+      "max(abs(float(fi @ t1)) - 2 * mu * fn, abs(float(fi @ t2)) - 2 * mu * fn, 0.0)", "test_terrain_rows.py"),
+    M("check: swing clearance between knots not sampled", "verify/check.py",
+      "s = np.arange(1, SWING_SAMPLES + 1) / (SWING_SAMPLES + 1)", "s = np.arange(0) / 1.0",
+      "test_terrain_rows.py"),
+    M("terrain rows: segment samples at the knots only", "nlp/terrain_groups.py",
+      "                seg.append((k, i, j / (N_SAMPLES + 1), c))", "                seg.append((k, i, 0.0, c))",
+      "test_terrain_rows.py"),
 ]
 
 
