@@ -249,6 +249,9 @@ def main():
         scn = load_scenario(path)
         if args.only and scn.name not in args.only:
             continue
+        if not scn.terrain.is_flat:  # the reference writes the flat-ground NLP only
+            print(f"| {scn.name} | not compared: the reference has no terrain rows |")
+            continue
         nlp = QuadrupedNLP(scn, options)
         ref = ReferenceNLP(nlp, options)
         agree = agreement(nlp, ref)
