@@ -75,9 +75,11 @@ KEYS = (  # what Help › Keys lists: each entry's keys are bound in App._bind_k
     ("Ctrl+Z", "undo the last edit"),
     ("Ctrl+Shift+Z, Ctrl+Y", "redo"),
     ("Ctrl+N / Ctrl+O", "new scenario / open a scenario"),
+    ("Ctrl+Shift+N", "a new window, on a new scenario"),
     ("Ctrl+S / Ctrl+Shift+S", "save / save as"),
     ("Ctrl+R", "save the result"),
-    ("Ctrl+Q", "quit"),
+    ("Ctrl+W", "close this window (the last one: quit)"),
+    ("Ctrl+Q", "quit: close every window"),
     ("F1", "this list"),
 )
 FIELD_KEYS = (  # what the fields and Tab do (Tk's own bindings and keys.bind_select_all)
@@ -102,12 +104,52 @@ MOUSE = (
 )
 
 
-class App:
-    """The application window on a ``tk.Tk`` root, editing a ``Document``."""
+class Windows:
+    """The process's windows: the first on the ``tk.Tk`` root, each other on a
+    ``tk.Toplevel`` of it (File › New window). Each has its own document, undo, solver and
+    recovery file; the Tk root lives as long as one of them does (hidden once its own
+    window closed), so that ``mainloop`` returns when the last one closes."""
 
-    def __init__(self, root: tk.Tk, scenario: Scenario | None = None, path: str | None = None,
-                 worker_kind: str = "process", worker=None, recent: RecentFiles | None = None):
+    def __init__(self, tk_root: tk.Tk, worker_kind: str = "process"):
+        self.tk_root = tk_root
+        self.worker_kind = worker_kind
+        self.new_worker = lambda: make_solver(self.worker_kind)  # a new window's solver (tests replace it)
+        self.apps: list[App] = []
+        tk_root.report_callback_exception = self._callback_failed
+
+    @property
+    def open(self) -> list[App]:
+        """The windows not closed yet, oldest first."""
+        return [a for a in self.apps if not a._closing]
+
+    def _callback_failed(self, exc, value, tb) -> None:
+        """An exception in a Tk callback: shown by the window that has the focus (else the
+        newest open one)."""
+        live = self.open
+        if not live:
+            log.error("unexpected error after the windows closed\n%s",
+                      "".join(traceback.format_exception(exc, value, tb)))
+            return
+        focus = None
+        try:
+            w = self.tk_root.focus_get()
+            focus = w.winfo_toplevel() if w is not None else None
+        except (tk.TclError, KeyError):
+            pass
+        owner = next((a for a in live if a.root is focus), live[-1])
+        owner._callback_failed(exc, value, tb)
+
+
+class App:
+    """One application window on a ``tk.Tk`` root (the first) or a ``tk.Toplevel`` of it
+    (``new_window``), editing a ``Document``."""
+
+    def __init__(self, root: tk.Misc, scenario: Scenario | None = None, path: str | None = None,
+                 worker_kind: str = "process", worker=None, recent: RecentFiles | None = None,
+                 windows: Windows | None = None):
         self.root = root
+        self.windows = windows if windows is not None else Windows(root, worker_kind)
+        self.windows.apps.append(self)
         self.doc = Document(scenario, path)
         self.worker = worker if worker is not None else make_solver(worker_kind)
         self.recent = recent if recent is not None else RecentFiles()
@@ -133,8 +175,7 @@ class App:
         self._build()
         self._build_menus()
         self._bind_keys()
-        root.protocol("WM_DELETE_WINDOW", self.quit)
-        root.report_callback_exception = self._callback_failed
+        root.protocol("WM_DELETE_WINDOW", self.close_window)
         self.doc.subscribe(self._doc_changed)
         self._doc_changed(frozenset({"file", "history", "plan"}))
         self._jobs["warm"] = root.after(400, self._warm_up)
@@ -217,6 +258,7 @@ class App:
         bar = tk.Menu(self.root)
         m = self.file_menu = tk.Menu(bar, tearoff=False)
         m.add_command(label="New", accelerator="Ctrl+N", command=self.new_scenario)
+        m.add_command(label="New window", accelerator="Ctrl+Shift+N", command=self.new_window)
         m.add_command(label="Open scenario…", accelerator="Ctrl+O", command=self.open_dialog)
         self.recent_menu = tk.Menu(m, tearoff=False, postcommand=self._fill_recent)
         m.add_cascade(label="Open recent", menu=self.recent_menu)
@@ -228,6 +270,7 @@ class App:
         m.add_separator()
         self.exports.add_to_menu(m)  # Export CSV…, Save timeline plot…, Export GIF…
         m.add_separator()
+        m.add_command(label="Close window", accelerator="Ctrl+W", command=self.close_window)
         m.add_command(label="Quit", accelerator="Ctrl+Q", command=self.quit)
         bar.add_cascade(label="File", menu=m)
 
@@ -286,8 +329,10 @@ class App:
             "Ctrl+Z": (("<Control-z>",), self.undo, False),
             "Ctrl+Shift+Z, Ctrl+Y": (("<Control-Z>", "<Control-y>"), self.redo, False),
             "Ctrl+N / Ctrl+O": (("<Control-n>", "<Control-o>"), (self.new_scenario, self.open_dialog), False),
+            "Ctrl+Shift+N": (("<Control-N>",), self.new_window, False),
             "Ctrl+S / Ctrl+Shift+S": (("<Control-s>", "<Control-S>"), (self.save, self.save_as), False),
             "Ctrl+R": (("<Control-r>",), self.save_result_dialog, False),
+            "Ctrl+W": (("<Control-w>",), self.close_window, False),
             "Ctrl+Q": (("<Control-q>",), self.quit, False),
             "F1": (("<F1>",), self.show_help, False),
         }
@@ -480,23 +525,39 @@ class App:
         return True
 
     def _fill_recent(self) -> None:
+        """File › Open recent: each file, opened here; then the same list, each opened in a
+        new window."""
         m = self.recent_menu
         m.delete(0, "end")
+        if getattr(self, "recent_new_menu", None) is None:
+            self.recent_new_menu = tk.Menu(m, tearoff=False)
+        mn = self.recent_new_menu
+        mn.delete(0, "end")
         items = self.recent.items()
         if not items:
             m.add_command(label="(none yet)", state="disabled")
         for kind, path in items:
             label = f"{Path(path).name}   ({kind}, {Path(path).parent})"
             m.add_command(label=label, command=lambda k=kind, p=path: self.open_recent(k, p))
+            mn.add_command(label=label, command=lambda k=kind, p=path: self.open_recent(k, p, new_window=True))
+        if items:
+            m.add_separator()
+            m.add_cascade(label="In a new window", menu=mn)
 
-    def open_recent(self, kind: str, path: str) -> bool:
-        if not self._confirm_discard("opening another file"):
+    def open_recent(self, kind: str, path: str, new_window: bool = False) -> bool:
+        """A recent file, opened here (after asking about unsaved changes) or in a new
+        window (this one left as it is)."""
+        if not new_window and not self._confirm_discard("opening another file"):
             return False
         if not Path(path).exists():
             self.recent.remove(path)
             self.show_error("Cannot open", f"{path}: the file is gone (removed from the list)")
             return False
-        return self.open_result(path) if kind == "result" else self.open_path(path)
+        target = self.new_window() if new_window else self
+        ok = target.open_result(path) if kind == "result" else target.open_path(path)
+        if new_window and not ok:
+            target.close()
+        return ok
 
     # Help ------------------------------------------------------------------------------
     def show_help(self) -> None:
@@ -601,13 +662,23 @@ class App:
             log.exception("could not show the error")
 
     def end_now(self, signum: int = signal.SIGTERM) -> None:
-        """A kill (SIGTERM, SIGHUP, SIGINT): the recovery file written at once, the solver's
-        child told to end, and this process gone, without waiting for anything."""
+        """A kill (SIGTERM, SIGHUP, SIGINT): every window's recovery file written at once,
+        the solvers' children told to end, and this process gone, without waiting for
+        anything."""
+        live = self.windows.open or [self]
         try:
-            self.refresh_recovery()
-            self.layout.save()
+            for app in live:
+                try:
+                    app.refresh_recovery()
+                except Exception:
+                    log.exception("could not write a recovery file")
+            try:
+                live[-1].layout.save()
+            except (tk.TclError, OSError):
+                pass
         finally:
-            for stop in (getattr(self.worker, "abandon", None), abandon_checker):
+            stops = [getattr(a.worker, "abandon", None) for a in live] + [abandon_checker]
+            for stop in stops:
                 if stop is not None:
                     try:
                         stop()
@@ -630,12 +701,37 @@ class App:
             self.refresh_recovery()
         self._jobs["tick"] = None if self._closing else self.root.after(TICK_MS, self._tick)
 
-    def quit(self) -> None:
-        if self._confirm_discard("quitting"):
+    def new_window(self, scenario: Scenario | None = None, path: str | None = None) -> "App":
+        """File › New window: another window on a new scenario (or ``scenario``), with its
+        own document, undo, solver and recovery file."""
+        top = tk.Toplevel(self.windows.tk_root, class_="quadruped-gui")
+        w, h = window_size(top.winfo_screenwidth(), top.winfo_screenheight())
+        top.geometry(f"{w}x{h}")
+        app = App(top, scenario, path, worker=self.windows.new_worker(), recent=self.recent,
+                  windows=self.windows)
+        app.suggest_search = self.suggest_search
+        top.lift()
+        return app
+
+    def close_window(self) -> bool:
+        """Close this window, after asking about its unsaved changes; the last one quits."""
+        if self._confirm_discard("closing the window"):
             self.close()
+            return True
+        return False
+
+    def quit(self) -> bool:
+        """Close every window, each asked about its unsaved changes (a Cancel stops)."""
+        live = self.windows.open
+        for app in [self] + [a for a in live if a is not self]:
+            if not app._closing and not app._confirm_discard("quitting"):
+                return False
+            app.close()
+        return True
 
     def close(self) -> None:
-        """End everything: loops, the solve (its process is stopped), the window."""
+        """End this window: loops, the solve (its process is stopped), the window. The
+        last window open takes the Tk root with it (``mainloop`` returns)."""
         if self._closing:
             return
         self._closing = True
@@ -658,8 +754,23 @@ class App:
             self.worker.close()
         except Exception:
             log.exception("closing the solver failed")
+        self._destroy_window()
+
+    def _destroy_window(self) -> None:
+        tk_root, others = self.windows.tk_root, self.windows.open
         try:
-            self.root.destroy()
+            if not others:
+                tk_root.destroy()  # the last window: the Tk root (and mainloop) ends
+            elif self.root is tk_root:
+                # The first window, others open: its widgets go and the root hides.
+                keep = {str(a.root) for a in others}
+                for child in tk_root.winfo_children():
+                    if str(child) not in keep:
+                        child.destroy()
+                tk_root.configure(menu="")
+                tk_root.withdraw()
+            else:
+                self.root.destroy()
         except tk.TclError:
             pass
 
