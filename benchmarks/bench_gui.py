@@ -7,6 +7,7 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
     python benchmarks/bench_gui.py --cancel-check  # only: Cancel, the plan check in a process vs a thread
     python benchmarks/bench_gui.py --live          # only: live edit → new plan, where the time goes
+    python benchmarks/bench_gui.py --frames [--profile 300]   # only: frame draw, timeline / overlays
     python benchmarks/bench_gui.py --startup [OTHER_TREE]   # only: start-up, median of 5 (and the ratio)
 
 Targets: Tk latency p99 < 50 ms while the 20 s, dt 0.01
@@ -333,6 +334,36 @@ def panel_configurations(app):
     return rows
 
 
+def frame_rows(app, profile: int = 0) -> list[tuple]:
+    """``--frames``: the walk example solved twice (the first plan is the ghost), then
+    ``panel_configurations``; with ``profile``, that many frames with the timeline shown
+    and every overlay on under cProfile (printed, top 25 by own time)."""
+    from quadruped_gui.files.scenario import load_scenario
+    from quadruped_gui.gui.logic import AppState
+    from quadruped_gui.scene.scene3d import OVERLAYS
+
+    solve_in_app(app, load_scenario(ROOT / "examples" / "walk.json"))
+    assert app.start_solve()
+    run_until(app.root, lambda: app.state is AppState.DONE, 120)
+    app.timeline_panel.bg.wait(60)
+    rows = panel_configurations(app)
+    if profile:
+        import cProfile
+        import pstats
+
+        app.lower.select(1)
+        for name in OVERLAYS:
+            app.view.overlay_vars[name].set(True)
+        app.view.overlays_changed()
+        run_until(app.root, lambda: False, 0.5)
+        prof = cProfile.Profile()
+        prof.enable()
+        frame_times(app, profile)
+        prof.disable()
+        pstats.Stats(prof).sort_stats("tottime").print_stats(25)
+    return rows
+
+
 LIVE_STAGES = (
     ("debounce", "commit → the live solve's START (debounce)"),
     ("start", "START: fields, gait and reach checks, warm start, sent to the solver"),
@@ -580,6 +611,12 @@ def main(argv=None) -> int:
     ap.add_argument("--live", action="store_true",
                     help="only: live edits (the examples' goal drags and cell clicks) to the new plan's first "
                          "frame, the stages' medians")
+    ap.add_argument("--frames", action="store_true",
+                    help="only: frame draw (walk example) with the timeline hidden / shown and the overlays "
+                         "off / on, the replay's fps")
+    ap.add_argument("--profile", type=int, default=0, metavar="N",
+                    help="with --frames: also profile N frames with the timeline shown and the overlays on "
+                         "(cProfile, the top 25 by own time)")
     ap.add_argument("--cancel-check", action="store_true",
                     help="only: Cancel a 1001-knot solve, the plan check in a process vs a thread")
     args = ap.parse_args(argv)
@@ -619,6 +656,15 @@ def main(argv=None) -> int:
             run_until(root, lambda: False, 1.5)  # the solver child starts
             examples = sorted(p for p in (ROOT / "examples").glob("*.json"))
             print_rows(live_rows(app, examples))
+            app.close()
+            return 0
+        if args.frames:
+            root = tk.Tk()
+            root.geometry("1346x678+0+0")
+            app = App(root, worker_kind="process")
+            root.update()
+            run_until(root, lambda: False, 1.5)
+            print_rows(frame_rows(app, args.profile))
             app.close()
             return 0
         if args.cancel_check:

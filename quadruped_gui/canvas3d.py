@@ -26,6 +26,42 @@ AXIS_RANGE = (5.0, 100.0)
 PRESETS = {"3D": (-35.0, 22.0), "top": (0.0, 90.0), "side": (-90.0, 0.0), "front": (0.0, 0.0)}
 
 
+MAX_HIDDEN = 200  # canvas items kept hidden for primitives that may come back
+
+
+def restack_moves(old: Sequence[int], new: Sequence[int]) -> list[tuple[int, int | None]]:
+    """The fewest restacks that turn the stacking ``old`` (bottom to top) into ``new``:
+    (item, the item to go just above, or None: to the bottom), in order. The items of
+    ``new`` on a longest run kept in ``old``'s order stay; each other item goes just above
+    its predecessor in ``new``. Items not in ``old`` (new ones, created on top) move too."""
+    where = {item: n for n, item in enumerate(old)}
+    seq = [(where[item], k) for k, item in enumerate(new) if item in where]
+    # Longest increasing subsequence of the old positions (patience sorting).
+    tails: list[int] = []  # tails[j]: index into seq ending the best run of length j+1
+    back = [-1] * len(seq)
+    for j, (pos, _) in enumerate(seq):
+        lo, hi = 0, len(tails)
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if seq[tails[mid]][0] < pos:
+                lo = mid + 1
+            else:
+                hi = mid
+        back[j] = tails[lo - 1] if lo else -1
+        if lo == len(tails):
+            tails.append(j)
+        else:
+            tails[lo] = j
+    keep = set()
+    j = tails[-1] if tails else -1
+    while j >= 0:
+        keep.add(seq[j][1])
+        j = back[j]
+    if len(keep) == len(new) and len(old) == len(new):
+        return []
+    return [(item, new[k - 1] if k else None) for k, item in enumerate(new) if k not in keep]
+
+
 class Canvas3D:
     """The 3D view: a ``tk.Canvas`` with a hover line below it, inside ``self.frame``.
 
@@ -72,6 +108,11 @@ class Canvas3D:
         self._coords: dict[int, tuple] = {}
         self._styles: dict[int, dict] = {}
         self._order: list[int] = []
+        self.restacked = False  # the last draw created or restacked items (what is drawn over them rises)
+        self.raises = 0  # items restacked, all draws (a draw that changes nothing restacks none)
+        self._legend_shown: tuple | None = None
+        self._hidden: dict[tuple, int] = {}  # items hidden, by key, for primitives that may come back
+        self._flags: tuple | None = None  # what the last draw showed (axes, robot, points, overlays, robots)
         self._static: tuple | None = None
         self._hover_pts: tuple | None = None
         self._pending = None
@@ -253,41 +294,102 @@ class Canvas3D:
         return dt
 
     def _sync(self, prims, uv, depth, order) -> None:
+        """The canvas items made to show ``prims`` in ``order``: each kept item moved
+        (``coords``) or restyled only when that changed, new ones created, gone ones
+        deleted, and only the items whose place in the stacking changed restacked (every
+        Tk call repaints the item's area at idle time)."""
         c = self.canvas
+        call, path = c.tk.call, c._w
         seen = set()
         ids = []
+        created = False
+        geometry = self._frame_geometry(uv)
         for n in order:
             pr = prims[n]
             item = self._items.get(pr.key)
-            coords, style = self._geometry(pr, uv, depth)
+            if item is None and pr.key in self._hidden:  # back: shown again (its style differs)
+                item = self._items[pr.key] = self._hidden.pop(pr.key)
+            coords, style = geometry(pr)
             if item is None:
                 item = self._create(pr.kind, coords, style)
                 self._items[pr.key] = item
                 self._coords[item] = coords
                 self._styles[item] = style
+                created = True
             else:
                 if coords != self._coords[item]:
                     if coords:
-                        c.coords(item, *coords)
+                        call(path, "coords", item, *coords)
                     self._coords[item] = coords
                 if style != self._styles[item]:
                     c.itemconfigure(item, **style)
                     self._styles[item] = style
             seen.add(pr.key)
             ids.append(item)
-        for key in [k for k in self._items if k not in seen]:
-            item = self._items.pop(key)
+        # Items not drawn this frame while the view shows the same things (a foot's contact
+        # mark or force arrow in swing) are hidden and set aside, to be shown again later,
+        # not deleted and created anew. Those a toggle (axes, robot, overlays) took away,
+        # the overlays set aside at a toggle, and all when many: deleted.
+        flags = (self.show_axes, self.show_robot, self.show_points, tuple(sorted(self.overlays)),
+                 len(self.robots))
+        gone = [k for k in self._items if k not in seen]
+        toggled = flags != self._flags
+        self._flags = flags
+        drop = gone if toggled or len(gone) + len(self._hidden) > MAX_HIDDEN else []
+        if toggled:
+            drop = drop + [k for k in self._hidden if k[:1] == ("overlay",)]
+        elif len(self._hidden) + len(gone) > MAX_HIDDEN:
+            drop = drop + list(self._hidden)
+        for key in drop:
+            item = self._items.pop(key, None) or self._hidden.pop(key)
             c.delete(item)
             self._coords.pop(item, None)
             self._styles.pop(item, None)
-        if ids != self._order:
-            # Restack only from the first item whose position changed.
-            first = 0
-            while first < min(len(ids), len(self._order)) and ids[first] == self._order[first]:
-                first += 1
-            for item in ids[first:]:
-                c.tag_raise(item)
-            self._order = ids
+        for key in gone:
+            if key not in self._items:
+                continue
+            item = self._hidden[key] = self._items.pop(key)
+            if self._styles[item].get("state") != "hidden":
+                call(path, "itemconfigure", item, "-state", "hidden")
+                self._styles[item] = {**self._styles[item], "state": "hidden"}
+        moved = restack_moves(self._order, ids)
+        for item, below in moved:
+            if below is None:
+                call(path, "lower", item)
+            else:
+                call(path, "raise", item, below)
+        self.raises += len(moved)
+        self._order = ids
+        self.restacked = created or bool(moved)  # the items drawn over the scene go back on top
+
+    @staticmethod
+    def _frame_geometry(uv):
+        """``geometry(pr)`` → (coords, style) of one primitive under the projection
+        ``uv`` (N, 2): rounded and checked for all points at once."""
+        finite = np.isfinite(uv).all(axis=1).tolist()
+        raw = uv.tolist()
+        rounded = np.round(uv, 1).tolist()
+
+        def geometry(pr: Primitive) -> tuple[tuple, dict]:
+            style = dict(pr.style)
+            idx = pr.idx
+            if not all([finite[i] for i in idx]):
+                style["state"] = "hidden"
+                return (), style
+            style["state"] = "normal"
+            if pr.kind in ("point", "mark"):
+                u, v = raw[idx[0]]
+                r = pr.radius
+                coords = (round(u - r, 1), round(v - r, 1), round(u + r, 1), round(v + r, 1))
+            else:
+                coords = tuple([a for i in idx for a in rounded[i]])
+            if pr.kind == "text":
+                style["text"] = pr.text
+            elif pr.kind == "polygon":
+                style.setdefault("stipple", "")
+            return coords, style
+
+        return geometry
 
     def overlay_sizes(self):
         """``scene3d.OverlaySizes`` of the view shown (``force_scale`` as set, if set)."""
@@ -314,29 +416,14 @@ class Canvas3D:
         if self._legend_item is None:
             self._legend_item = c.create_text(8, h - 6, anchor="sw", text=legend, fill="#263238",
                                               font=("TkDefaultFont", 9))
-        else:
+            self._legend_shown = (h, legend)
+            return
+        if self._legend_shown != (h, legend):
             c.coords(self._legend_item, 8, h - 6)
             c.itemconfigure(self._legend_item, text=legend)
-        c.tag_raise(self._legend_item)
-
-    def _geometry(self, pr: Primitive, uv, depth) -> tuple[tuple, dict]:
-        pts = uv[list(pr.idx)]
-        style = dict(pr.style)
-        if not np.all(np.isfinite(pts)):
-            style["state"] = "hidden"
-            return (), style
-        style["state"] = "normal"
-        if pr.kind in ("point", "mark"):
-            u, v = pts[0]
-            r = pr.radius
-            coords = (u - r, v - r, u + r, v + r)
-        else:
-            coords = tuple(float(a) for a in pts.ravel())
-        if pr.kind == "text":
-            style["text"] = pr.text
-        if pr.kind == "polygon":
-            style.setdefault("stipple", "")
-        return tuple(round(a, 1) for a in coords), style
+            self._legend_shown = (h, legend)
+        if self.restacked:
+            c.tag_raise(self._legend_item)
 
     def _create(self, kind: str, coords: tuple, style: dict) -> int:
         c = self.canvas

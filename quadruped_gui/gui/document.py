@@ -372,8 +372,12 @@ class Document:
 
     # The plan --------------------------------------------------------------------------
     def key(self) -> dict:
-        """``solve_key`` of the edited scenario."""
-        return solve_key(self.to_dict())
+        """``solve_key`` of the edited scenario (kept while the state is the same object:
+        the replay asks for it on every frame)."""
+        memo = getattr(self, "_key_memo", None)
+        if memo is None or memo[0] is not self._state or memo[1] is not self.extra:
+            memo = self._key_memo = (self._state, self.extra, solve_key(self.to_dict()))
+        return dict(memo[2])
 
     @property
     def plan_current(self) -> bool:

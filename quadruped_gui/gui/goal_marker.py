@@ -137,6 +137,7 @@ class GoalMarker:
                    "stem": len(pts["ring"]) + 4}
         uv_all, _ = project(self.cv.view.matrix(width, height), world)
         self._ring_uv = self._centre_uv = None
+        created = False
         for name, a, b, style in shapes:
             uv = uv_all[offsets[name] + a:offsets[name] + b]
             item = self._items.get(name)
@@ -148,6 +149,7 @@ class GoalMarker:
             coords = tuple(round(float(v), 1) for v in uv.ravel())
             if item is None:
                 item = self._items[name] = c.create_line(*coords, tags=(TAG,), **style)
+                created = True
                 self._drawn[item] = (coords, style)
             elif self._drawn.get(item) != (coords, style):
                 c.coords(item, *coords)
@@ -157,7 +159,8 @@ class GoalMarker:
                 self._ring_uv = uv
             if name == "stem":
                 self._centre_uv = (float(uv[0, 0]), float(uv[0, 1]))
-        c.tag_raise(TAG)
+        if created or getattr(self.cv, "restacked", True):  # over the scene (a raise repaints its area)
+            c.tag_raise(TAG)
 
     def hit(self, u: float, v: float) -> bool:
         """True when the screen point (px) is on the marker (inside its ring or near its centre)."""

@@ -415,17 +415,17 @@ def paint_order(prims: Sequence[Primitive], depth: np.ndarray, eye_above_ground:
     """Indices of ``prims`` in drawing order: ground layer first when the eye is above the
     ground (else last), and inside the 3D layer far-to-near by the mean depth of each
     primitive's points (points a hair nearer than the lines that end on them)."""
-    space, ground = [], []
-    for n, pr in enumerate(prims):
-        if pr.layer == GROUND:
-            ground.append(n)
-        else:
-            d = float(np.mean(depth[list(pr.idx)]))
-            if pr.kind in ("point", "text"):
-                d -= 1e-6
-            space.append((-d, n))
-    space.sort()
-    far_to_near = [n for _, n in space]
+    ground = [n for n, pr in enumerate(prims) if pr.layer == GROUND]
+    space = [n for n, pr in enumerate(prims) if pr.layer != GROUND]
+    if space:  # the mean depths of all primitives at once
+        lengths = np.array([len(prims[n].idx) for n in space])
+        flat = np.fromiter((i for n in space for i in prims[n].idx), dtype=np.intp, count=int(lengths.sum()))
+        starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+        d = np.add.reduceat(np.asarray(depth, float)[flat], starts) / lengths
+        d -= 1e-6 * np.array([prims[n].kind in ("point", "text") for n in space])
+        far_to_near = [space[j] for j in np.argsort(-d, kind="stable").tolist()]
+    else:
+        far_to_near = []
     # Terrain polygon under the grid lines and marks.
     ground.sort(key=lambda n: 0 if prims[n].kind == "polygon" else 1)
     return ground + far_to_near if eye_above_ground else far_to_near + ground
@@ -446,8 +446,15 @@ FORCE_COLOUR = "#009e73"  # apart from the leg colours, so an arrow along a leg 
 _TINY_FORCE = 1e-6  # N
 
 
+def _moved(p: Primitive, key=None, idx=None, style=None) -> Primitive:
+    """``p`` with a new key, indices or style (``dataclasses.replace``, without its cost
+    on the hundred primitives of every frame)."""
+    return Primitive(p.key if key is None else key, p.kind, p.idx if idx is None else idx, p.layer,
+                     p.style if style is None else style, p.radius, p.text, p.label)
+
+
 def _offset(prims: list[Primitive], start: int) -> list[Primitive]:
-    return [replace(p, idx=tuple(start + i for i in p.idx)) for p in prims]
+    return [_moved(p, idx=tuple([start + i for i in p.idx])) for p in prims]
 
 
 def force_arrows(feet, forces, scale: float, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
@@ -607,7 +614,7 @@ def ghost_plan(model: Model, pose: RobotPose, path: np.ndarray | None = None,
     """Another plan's robot (dashed grey, no contact marks) and its CoM path (N, 3), keyed
     apart from the robots of ``robot_scene``."""
     pts, prims = robot_scene(model, [replace(pose, ghost=True, contact=None)], True, False, None, start)
-    prims = [replace(p, key=("overlay", "ghost") + p.key) for p in prims]
+    prims = [_moved(p, key=("overlay", "ghost") + p.key) for p in prims]
     if path is not None and len(path) >= 2:
         sb = SceneBuilder()
         idx = tuple(start + len(pts) + i for i in sb.add_points(np.asarray(path, float).reshape(-1, 3)))
@@ -667,6 +674,6 @@ def overlay_scene(model: Model, state: OverlayState, overlays: Sequence[str], mu
     pts = [p for p, _ in parts if len(p)]
     prims = [pr for _, ps in parts for pr in ps]
     if width_scale != 1.0:
-        prims = [replace(p, style={**p.style, "width": max(1, round(p.style["width"] * width_scale))})
+        prims = [_moved(p, style={**p.style, "width": max(1, round(p.style["width"] * width_scale))})
                  if "width" in p.style else p for p in prims]
     return (np.vstack(pts) if pts else np.zeros((0, 3))), prims
