@@ -20,9 +20,8 @@ reads says so (``written by a newer quadruped-gui``) instead of failing on its n
 from __future__ import annotations
 
 import dataclasses
-import difflib
 
-from ..errors import InputError
+from ..errors import InputError, unknown_key_message
 from ..model.fields import MODEL_FIELDS
 from ..schedule.gait import Timing
 from .solver_settings import SOLVER_SETTINGS
@@ -122,16 +121,6 @@ def register(kind: str, key: str, node=VALUE) -> None:
             raise ValueError(f"{kind}: {p} in {key} is not an object of the format")
         tree = nxt
     tree[last] = node
-
-
-def unknown_key_message(path: str, key: str, known) -> str:
-    """``final.positon: unknown key (did you mean final.position?)``, or the list of the
-    known keys when none is near."""
-    known = list(known)
-    near = difflib.get_close_matches(key, known, n=1)
-    if near:
-        return f"{path}{key}: unknown key (did you mean {path}{near[0]}?)"
-    return f"{path}{key}: unknown key (expected one of {', '.join(known)})"
 
 
 def check_keys(d, node, path: str = "") -> None:

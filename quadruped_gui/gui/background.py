@@ -20,7 +20,6 @@ Where no child can be started the thread computes it as before.
 from __future__ import annotations
 
 import logging
-import os
 import multiprocessing as mp
 import queue
 import threading
@@ -29,6 +28,7 @@ from typing import Callable
 
 from ..verify.check import CheckReport, check_result
 from ..outputs.export import validated
+from .processes import exit_with_parent
 
 log = logging.getLogger(__name__)
 
@@ -68,18 +68,6 @@ def _check_of_result(result: dict) -> CheckReport:
     return check_result(validated(result))
 
 
-def _exit_with_parent() -> None:
-    """In the checker child: end at once when the window's process is gone (a pool's
-    worker holds both ends of its job pipe, so it would wait for jobs forever)."""
-    parent = mp.parent_process()
-    if parent is None:
-        return
-
-    def watch():
-        parent.join()
-        os._exit(0)
-
-    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
 class Checker:
@@ -94,7 +82,7 @@ class Checker:
         with self._guard:
             if self._pool is None and not self._failed:
                 try:
-                    self._pool = mp.get_context("spawn").Pool(1, initializer=_exit_with_parent)
+                    self._pool = mp.get_context("spawn").Pool(1, initializer=exit_with_parent)
                 except (OSError, ValueError, RuntimeError) as e:  # no processes here: threads it is
                     log.info("no checker process (%s); checking in a thread", e)
                     self._failed = True

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import logging
 import multiprocessing as mp
-import os
 import queue
 import threading
 import time
@@ -35,6 +34,7 @@ from .. import trajopt
 from ..errors import InputError
 from ..files.results import result_to_dict
 from ..files.scenario import scenario_from_dict
+from .processes import exit_with_parent
 
 log = logging.getLogger(__name__)
 
@@ -136,17 +136,6 @@ class ThreadSolver:
             self._thread.join(timeout)
 
 
-def _exit_with_parent() -> None:
-    """Child process: end at once when the window's process is gone (killed, crashed)."""
-    parent = mp.parent_process()
-    if parent is None:
-        return
-
-    def watch():
-        parent.join()
-        os._exit(0)
-
-    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
 def _warm_up() -> None:
@@ -163,7 +152,7 @@ def _serve(jobs, out, stop, solve: SolveFunction | None) -> None:
     edits), then run jobs until ``None`` arrives.  The kernels load beside the jobs, not
     before them: the first time after installing, numba compiles them (about 20 s), and
     a solve started meanwhile runs the numpy blocks instead of waiting (``kernels.use_for``)."""
-    _exit_with_parent()
+    exit_with_parent()
     threading.Thread(target=_warm_up, name="solver-warm-up", daemon=True).start()
     while True:
         job = jobs.get()

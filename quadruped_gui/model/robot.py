@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, refuse_unknown_keys
 from ..srbd import LEGS
 
 JOINTS = ("haa", "hfe", "kfe")
@@ -181,15 +181,6 @@ class Robot:
 # --------------------------------------------------------------------------------------
 # Reading and writing.
 
-def _check_keys(d: dict, known, path: str) -> None:
-    for key in d:
-        if key in known:
-            continue
-        near = difflib.get_close_matches(str(key), list(known), n=1)
-        hint = f"did you mean {path}{near[0]}?" if near else "expected one of " + ", ".join(known)
-        raise InputError(f"{path}{key}: unknown key ({hint})")
-
-
 def _object(d, path: str) -> dict:
     if not isinstance(d, dict):
         raise InputError(f"{path.rstrip('.')}: expected an object, got {d!r}")
@@ -229,7 +220,7 @@ def _text(x, name: str) -> str:
 
 def joint_from_dict(d, path: str) -> Joint:
     d = _object(d, path)
-    _check_keys(d, JOINT_KEYS, path)
+    refuse_unknown_keys(d, JOINT_KEYS, path)
     lower = _number(_get(d, "lower", path), path + "lower")
     upper = _number(_get(d, "upper", path), path + "upper")
     if not lower < upper:
@@ -246,12 +237,12 @@ def joint_from_dict(d, path: str) -> Joint:
 
 def leg_from_dict(d, name: str, path: str) -> Leg:
     d = _object(d, path)
-    _check_keys(d, LEG_KEYS, path)
+    refuse_unknown_keys(d, LEG_KEYS, path)
     knee = _get(d, "knee", path)
     if knee not in KNEES:
         raise InputError(f"{path}knee: expected one of {', '.join(KNEES)}, got {knee!r}")
     joints = _object(_get(d, "joints", path), path + "joints")
-    _check_keys(joints, JOINTS, path + "joints.")
+    refuse_unknown_keys(joints, JOINTS, path + "joints.")
     leg = Leg(name=name,
               hip=_vector(_get(d, "hip", path), path + "hip", 3),
               foot=_vector(_get(d, "foot", path), path + "foot", 3),
@@ -272,17 +263,17 @@ def robot_from_dict(d, path: str = "") -> Robot:
     """A ``Robot`` from a robot file's object; ``InputError`` naming the key path at fault
     (prefixed with ``path``, e.g. ``"model."``)."""
     d = _object(d, path)
-    _check_keys(d, ROBOT_KEYS, path)
+    refuse_unknown_keys(d, ROBOT_KEYS, path)
     inertia = _object(_get(d, "inertia", path), path + "inertia")
-    _check_keys(inertia, INERTIA_KEYS, path + "inertia.")
+    refuse_unknown_keys(inertia, INERTIA_KEYS, path + "inertia.")
     entries = tuple(_number(_get(inertia, k, path + "inertia."), f"{path}inertia.{k}") for k in INERTIA_KEYS)
     legs = _object(_get(d, "legs", path), path + "legs")
-    _check_keys(legs, LEGS, path + "legs.")
+    refuse_unknown_keys(legs, LEGS, path + "legs.")
     missing = [g for g in LEGS if g not in legs]
     if missing:
         raise InputError(f"{path}legs.{missing[0]}: missing (a robot has legs {', '.join(LEGS)})")
     source = _object(d.get("source", {}), path + "source")
-    _check_keys(source, SOURCE_KEYS, path + "source.")
+    refuse_unknown_keys(source, SOURCE_KEYS, path + "source.")
     robot = Robot(id=_text(_get(d, "id", path), path + "id"),
                   name=_text(d.get("name", d.get("id", "")), path + "name"),
                   mass=_number(_get(d, "mass", path), path + "mass", positive=True),

@@ -10,9 +10,8 @@ is flat ground (``terrain.FLAT``).
 
 from __future__ import annotations
 
-import difflib
 
-from ..errors import InputError
+from ..errors import InputError, refuse_unknown_keys
 from .features import KINDS, REQUIRED
 from .terrain import DEFAULT_EDGE_SMOOTHING, Terrain
 
@@ -20,15 +19,8 @@ TERRAIN_KEYS = ("edge_smoothing", "features")
 
 
 def check_keys(d: dict, known, path: str) -> None:
-    """``InputError`` for the first key of ``d`` not in ``known``, naming ``path.key`` and the
-    nearest known key when one is close (``difflib.get_close_matches``)."""
-    known = list(known)
-    for key in d:
-        if key in known:
-            continue
-        near = difflib.get_close_matches(str(key), known, n=1)
-        hint = f"did you mean {path}.{near[0]}?" if near else "expected one of " + ", ".join(known)
-        raise InputError(f"{path}.{key}: unknown key ({hint})")
+    """``InputError`` for the first key of ``d`` not in ``known`` (``path``: the object's path)."""
+    refuse_unknown_keys(d, known, f"{path}.")
 
 
 def _object(value, path: str) -> dict:
