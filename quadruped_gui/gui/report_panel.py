@@ -24,6 +24,9 @@ log = logging.getLogger(__name__)
 EMPTY_TEXT = "The report of a solve (or of an opened result) shows here."
 
 
+FONT_SIZES = (8, 7, 6)  # points of the report's text, largest first: the first at which it fits
+
+
 class ReportPanel:
     """In ``self.frame``: a read-only text of the report (``text()``), the line over it
     (``title_var``), and "view it anyway" for a solve that did not converge."""
@@ -50,7 +53,7 @@ class ReportPanel:
         # A real monospace family (a ("TkFixedFont", 9) tuple would name no family), so
         # check's table keeps its columns.
         mono = tkfont.nametofont("TkFixedFont").copy()
-        mono.configure(size=8)  # check's rows (about 75 characters) fit the side panel unwrapped
+        mono.configure(size=FONT_SIZES[0])  # check's rows (about 75 characters) fit the side panel unwrapped
         bold = mono.copy()
         bold.configure(weight="bold")
         self._fonts = (mono, bold)
@@ -65,6 +68,8 @@ class ReportPanel:
         self.text_widget.tag_configure("bad", foreground=ERROR_COLOUR)
         self.text_widget.tag_configure("dim", foreground="#607080")
         self._set_text([(EMPTY_TEXT, "dim")])
+        self._fit_width = None
+        self.text_widget.bind("<Configure>", self._resized, add="+")
         doc.subscribe(self._changed)
         self._changed(frozenset({"plan", "attempt"}))
 
@@ -155,6 +160,25 @@ class ReportPanel:
         for i, (line, tag) in enumerate(lines):
             t.insert("end", line + ("\n" if i < len(lines) - 1 else ""), tag or ())
         t.configure(state="disabled")
+        self.fit()
+
+    def _resized(self, event) -> None:
+        if (event.width, event.height) != self._fit_width:
+            self._fit_width = (event.width, event.height)
+            self.fit()
+
+    def fit(self) -> None:
+        """The largest of ``FONT_SIZES`` at which the whole report shows without
+        scrolling (a narrow side panel, as at 1024 px, wraps its rows), else the smallest."""
+        t = self.text_widget
+        if t.winfo_height() <= 1:
+            return
+        for size in FONT_SIZES:
+            for font in self._fonts:
+                font.configure(size=size)
+            t.update_idletasks()
+            if t.yview() == (0.0, 1.0):
+                break
 
     def text(self) -> str:
         return self.text_widget.get("1.0", "end-1c")

@@ -142,7 +142,13 @@ def test_the_pane_sizes_are_remembered_and_view_reset_layout_restores_the_defaul
         assert not (config_dir / "layout.json").exists()
 
 
-def test_a_solve_that_did_not_converge_brings_its_report_and_view_anyway_into_view(app):
+@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0"])
+def test_a_solve_that_did_not_converge_brings_its_report_and_view_anyway_into_view(config_dir, geometry):
+    with running_app("thread", geometry) as app:
+        report_of_a_solve_that_did_not_converge_in_view(app)
+
+
+def report_of_a_solve_that_did_not_converge_in_view(app):
     open_plan(app)
     sp = app.solve_panel
     app.side.select(0)
@@ -157,6 +163,11 @@ def test_a_solve_that_did_not_converge_brings_its_report_and_view_anyway_into_vi
     assert inside_window(app, rp.view_button) and inside_window(app, rp.title_label)
     text = rp.text_widget
     assert text.yview() == pytest.approx((0.0, 1.0)), "the report needs scrolling"
+    rp.view_attempt()  # viewed anyway: the report of the motion now replayed, whole too
+    app.report_panel.bg.wait(60)
+    pump(app.root, 0.3)
+    assert "not converged" in rp.title_var.get()
+    assert text.yview() == pytest.approx((0.0, 1.0)), "the viewed report needs scrolling"
 
 
 def assert_replay_bar_and_hint_in_view(app) -> None:
