@@ -55,10 +55,13 @@ class SolvePanel:
         self.frame = f = ttk.Frame(parent, padding=(6, 2))
         buttons = ttk.Frame(f)
         buttons.grid(row=0, column=0, sticky="w")
-        self.start_button = ttk.Button(buttons, text="START", style="Start.TButton", command=self.start)
+        # Narrower than ttk's 11 characters: the row (with live and cold) fits a side panel
+        # 360 px wide, as at 1024 px.
+        self.start_button = ttk.Button(buttons, text="START", style="Start.TButton", command=self.start,
+                                       width=-8)
         self.start_button.pack(side="left", padx=(0, 4))
         Tooltip(self.start_button, "Solve the scenario as it stands (F5)")
-        self.cancel_button = ttk.Button(buttons, text="Cancel", command=self.cancel)
+        self.cancel_button = ttk.Button(buttons, text="Cancel", command=self.cancel, width=-8)
         self.cancel_button.pack(side="left", padx=(0, 8))
         Tooltip(self.cancel_button, "Stop the solve (Esc)")
         self.live = LiveMode(self, buttons)

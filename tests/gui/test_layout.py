@@ -199,3 +199,17 @@ def test_at_1024x640_the_replay_bar_and_the_hint_line_are_whole_even_after_a_lar
         assert min(heights.values()) >= 60, heights
         assert app.view.canvas3d.canvas.winfo_height() >= 190
         assert_replay_bar_and_hint_in_view(app)
+
+
+@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0"])
+def test_the_solve_controls_are_whole(config_dir, geometry):
+    """At 1024 px the "cold" box next to START was cut to "c" (the row wider than the
+    side panel: pack squeezed its last widget)."""
+    with running_app("thread", geometry) as app:
+        pump(app.root, 0.3)
+        row = app.solve_panel.controls_row
+        side = app.side
+        for w in row.winfo_children():
+            assert inside_window(app, w), w
+            assert w.winfo_width() >= w.winfo_reqwidth(), (w.cget("text"), w.winfo_width(), w.winfo_reqwidth())
+            assert w.winfo_rootx() + w.winfo_width() <= side.winfo_rootx() + side.winfo_width(), w.cget("text")
