@@ -34,20 +34,24 @@ class MotionForm:
         for row, (key, label) in enumerate(TIMING_KEYS):
             ttk.Label(timing, text=label).grid(row=row, column=0, sticky="w", padx=(0, 4))
             var = tk.StringVar()
-            box = ttk.Combobox(timing, textvariable=var, width=7, state="readonly")
+            box = ttk.Combobox(timing, textvariable=var, width=5, state="readonly")  # "0.025"
             box.grid(row=row, column=1, sticky="w", pady=1)
             box.bind("<<ComboboxSelected>>", lambda e, k=key: self._timing_chosen(k))
-            ttk.Label(timing, text="s").grid(row=row, column=2, sticky="w", padx=(2, 6))
+            ttk.Label(timing, text="s").grid(row=row, column=2, sticky="w", padx=(2, 4))
             info = tk.StringVar()
             ttk.Label(timing, textvariable=info, foreground=INFO_COLOUR).grid(row=row, column=3, sticky="w")
             self.timing_vars[key], self.timing_boxes[key], self.timing_info[key] = var, box, info
         self.timing_boxes["total"].configure(values=[f"{v:g}" for v in TOTAL_TIMES])
 
         poses = ttk.Frame(self.frame)
-        poses.grid(row=1, column=0, sticky="w", pady=(8, 0))
-        ttk.Label(poses, text="orientation: ZYX Euler angles (deg), rotations about the world Z, then Y, "
-                              "then X axes (R = Rx·Ry·Rz)", foreground=INFO_COLOUR,
-                  wraplength=420, justify="left").grid(row=0, column=0, columnspan=8, sticky="w")
+        poses.grid(row=1, column=0, sticky="we", pady=(8, 0))
+        self.frame.columnconfigure(0, weight=1)
+        note = ttk.Label(poses, text="orientation: ZYX Euler angles (deg), rotations about the world Z, then Y, "
+                                     "then X axes (R = Rx·Ry·Rz)", foreground=INFO_COLOUR,
+                         wraplength=420, justify="left")
+        note.grid(row=0, column=0, columnspan=8, sticky="w")
+        # The note wraps at the form's width (a side panel 360 px wide at 1024 px).
+        poses.bind("<Configure>", lambda e: note.configure(wraplength=min(420, max(e.width - 4, 200))), add="+")
         self.messages = MessageLine(self.frame, lines=2, width=420)
         self.fields: dict[str, Field] = {}
         row = 1
@@ -60,12 +64,15 @@ class MotionForm:
                 for i, axis in enumerate(names):
                     key = f"{which}.{part}{axis}"
                     f = Field(poses, key, lambda text, k=key: self._commit_pose(k, text), self.messages,
-                              lambda text, w=which: self._live_pose(w), width=7)
+                              lambda text, w=which: self._live_pose(w), width=5)
                     ttk.Label(poses, text=axis).grid(row=row, column=1 + 2 * i, sticky="e", padx=(4, 1))
-                    f.entry.grid(row=row, column=2 + 2 * i, sticky="w", pady=1)
+                    f.entry.grid(row=row, column=2 + 2 * i, sticky="we", pady=1)  # wider when there is room
                     self.fields[key] = f
                 ttk.Label(poses, text=unit).grid(row=row, column=7, sticky="w", padx=(2, 0))
                 row += 1
+        for col in (2, 4, 6):
+            poses.columnconfigure(col, weight=1, minsize=0)
+        poses.columnconfigure(8, weight=3)  # entries at most a little wider than the room they need
         self.messages.frame.grid(row=2, column=0, sticky="we", pady=(2, 0))
         doc.subscribe(self._changed)
         self._show_timing(doc.timing)
@@ -87,7 +94,7 @@ class MotionForm:
         n = timing.n_cycles
         self.timing_info["total"].set("")
         self.timing_info["cycle"].set(f"= {n} cycle{'s' if n != 1 else ''}")
-        self.timing_info["gait"].set(f"= {timing.n_slots} gait slots ({timing.slots_per_cycle} per cycle)")
+        self.timing_info["gait"].set(f"= {timing.n_slots} slots ({timing.slots_per_cycle} per cycle)")
         self.timing_info["dt"].set(f"= {timing.n_knots} knots, {37 * timing.n_knots - 12} variables")
 
     def _show_poses(self) -> None:

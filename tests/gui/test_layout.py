@@ -213,3 +213,27 @@ def test_the_solve_controls_are_whole(config_dir, geometry):
             assert inside_window(app, w), w
             assert w.winfo_width() >= w.winfo_reqwidth(), (w.cget("text"), w.winfo_width(), w.winfo_reqwidth())
             assert w.winfo_rootx() + w.winfo_width() <= side.winfo_rootx() + side.winfo_width(), w.cget("text")
+
+
+def descendants(w):
+    for c in w.winfo_children():
+        yield c
+        yield from descendants(c)
+
+
+@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0"])
+def test_the_motion_form_is_whole_in_the_side_panel(config_dir, geometry):
+    """At 1024 px the pose fields' units, the timing rows' "= 16 gait slots (4 per
+    cycle)" and the orientation note ran past the side panel's right edge."""
+    with running_app("thread", geometry) as app:
+        app.side.select(0)
+        pump(app.root, 0.3)
+        form = app.motion_form.frame
+        right = form.winfo_rootx() + form.winfo_width()
+        assert form.winfo_width() <= form.master.winfo_width()
+        for w in descendants(form):
+            if not w.winfo_ismapped() or w.winfo_class() not in ("TLabel", "TEntry", "TCombobox"):
+                continue
+            what = (w.winfo_class(), w.cget("text") if w.winfo_class() == "TLabel" else "")
+            assert w.winfo_rootx() + w.winfo_width() <= right, what
+            assert w.winfo_width() >= w.winfo_reqwidth() - 1, (what, w.winfo_width(), w.winfo_reqwidth())
