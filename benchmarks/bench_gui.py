@@ -479,8 +479,11 @@ def live_rows(app, examples) -> list[tuple]:
 
 def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> None:
     """For each screen size: idle-WxH.png (a new window), grid-WxH.png (a painted grid,
-    a goal being typed), replay-WxH.png (mid-replay), each of the whole screen with the
-    window opened at the size it takes on that screen."""
+    a goal being typed), replay-WxH.png (mid-replay), overlays-WxH.png (overlays, the
+    timeline, the report), unconverged-WxH.png (a solve stopped early, viewed anyway),
+    and at 1366 × 768 failure- (a solve stopped early, not viewed: its mark on the grid)
+    and reach- (a start height out of the legs' reach), each of the whole screen with
+    the window opened at the size it takes on that screen."""
     import tkinter as tk
 
     from quadruped_gui.app import App
@@ -584,6 +587,22 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> No
             app.side.select(app.report_panel.frame)
             tp.hover_var.set("")
             shot("unconverged")
+            if (sw, sh) == (1366, 768):
+                # A solve stopped after 3 iterations, not viewed: where it failed, in the
+                # outcome and on the grid.
+                app.load(app.doc.scenario(), None)
+                app.doc.set_setting("max_iter", 3)
+                app.start_solve()
+                run_until(root, lambda: app.state is AppState.DONE, 120)
+                app.lower.select(0)  # the Gait grid tab
+                app.side.select(0)
+                shot("failure")
+                # A start height the legs cannot reach: the message under the pose fields.
+                app.load(app.doc.scenario(), None)
+                field = app.motion_form.fields["initial.pz"]
+                field.var.set("1.5")
+                field.commit()
+                shot("reach")
             app.close()
         finally:
             vd.stop()

@@ -46,8 +46,8 @@ class MotionForm:
         poses = ttk.Frame(self.frame)
         poses.grid(row=1, column=0, sticky="we", pady=(8, 0))
         self.frame.columnconfigure(0, weight=1)
-        note = ttk.Label(poses, text="orientation: ZYX Euler angles (deg), rotations about the world Z, then Y, "
-                                     "then X axes (R = Rx·Ry·Rz)", foreground=INFO_COLOUR,
+        note = ttk.Label(poses, text="orientation: ZYX Euler angles (deg), about the world Z, then Y, then X "
+                                     "(R = Rx·Ry·Rz)", foreground=INFO_COLOUR,
                          wraplength=420, justify="left")
         note.grid(row=0, column=0, columnspan=8, sticky="w")
         # The note wraps at the form's width (a side panel 360 px wide at 1024 px).

@@ -221,7 +221,7 @@ def descendants(w):
         yield from descendants(c)
 
 
-@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0"])
+@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0", "1004x550+0+0"])
 def test_the_motion_form_is_whole_in_the_side_panel(config_dir, geometry):
     """At 1024 px the pose fields' units, the timing rows' "= 16 gait slots (4 per
     cycle)" and the orientation note ran past the side panel's right edge."""
