@@ -142,7 +142,13 @@ def test_the_pane_sizes_are_remembered_and_view_reset_layout_restores_the_defaul
         assert not (config_dir / "layout.json").exists()
 
 
-def test_a_solve_that_did_not_converge_brings_its_report_and_view_anyway_into_view(app):
+@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0"])
+def test_a_solve_that_did_not_converge_brings_its_report_and_view_anyway_into_view(config_dir, geometry):
+    with running_app("thread", geometry) as app:
+        report_of_a_solve_that_did_not_converge_in_view(app)
+
+
+def report_of_a_solve_that_did_not_converge_in_view(app):
     open_plan(app)
     sp = app.solve_panel
     app.side.select(0)
@@ -157,6 +163,11 @@ def test_a_solve_that_did_not_converge_brings_its_report_and_view_anyway_into_vi
     assert inside_window(app, rp.view_button) and inside_window(app, rp.title_label)
     text = rp.text_widget
     assert text.yview() == pytest.approx((0.0, 1.0)), "the report needs scrolling"
+    rp.view_attempt()  # viewed anyway: the report of the motion now replayed, whole too
+    app.report_panel.bg.wait(60)
+    pump(app.root, 0.3)
+    assert "not converged" in rp.title_var.get()
+    assert text.yview() == pytest.approx((0.0, 1.0)), "the viewed report needs scrolling"
 
 
 def assert_replay_bar_and_hint_in_view(app) -> None:
@@ -188,3 +199,41 @@ def test_at_1024x640_the_replay_bar_and_the_hint_line_are_whole_even_after_a_lar
         assert min(heights.values()) >= 60, heights
         assert app.view.canvas3d.canvas.winfo_height() >= 190
         assert_replay_bar_and_hint_in_view(app)
+
+
+@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0"])
+def test_the_solve_controls_are_whole(config_dir, geometry):
+    """At 1024 px the "cold" box next to START was cut to "c" (the row wider than the
+    side panel: pack squeezed its last widget)."""
+    with running_app("thread", geometry) as app:
+        pump(app.root, 0.3)
+        row = app.solve_panel.controls_row
+        side = app.side
+        for w in row.winfo_children():
+            assert inside_window(app, w), w
+            assert w.winfo_width() >= w.winfo_reqwidth(), (w.cget("text"), w.winfo_width(), w.winfo_reqwidth())
+            assert w.winfo_rootx() + w.winfo_width() <= side.winfo_rootx() + side.winfo_width(), w.cget("text")
+
+
+def descendants(w):
+    for c in w.winfo_children():
+        yield c
+        yield from descendants(c)
+
+
+@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0", "1004x550+0+0"])
+def test_the_motion_form_is_whole_in_the_side_panel(config_dir, geometry):
+    """At 1024 px the pose fields' units, the timing rows' "= 16 gait slots (4 per
+    cycle)" and the orientation note ran past the side panel's right edge."""
+    with running_app("thread", geometry) as app:
+        app.side.select(0)
+        pump(app.root, 0.3)
+        form = app.motion_form.frame
+        right = form.winfo_rootx() + form.winfo_width()
+        assert form.winfo_width() <= form.master.winfo_width()
+        for w in descendants(form):
+            if not w.winfo_ismapped() or w.winfo_class() not in ("TLabel", "TEntry", "TCombobox"):
+                continue
+            what = (w.winfo_class(), w.cget("text") if w.winfo_class() == "TLabel" else "")
+            assert w.winfo_rootx() + w.winfo_width() <= right, what
+            assert w.winfo_width() >= w.winfo_reqwidth() - 1, (what, w.winfo_width(), w.winfo_reqwidth())
