@@ -232,11 +232,13 @@ class Background:
         import time
 
         end = time.monotonic() + timeout
-        while self._pending > 0 and time.monotonic() < end:
-            self.widget.update()
+        while True:
+            self.widget.update()  # may start a job (a panel's deferred work at idle)
+            if self._pending == 0:
+                return True
+            if time.monotonic() >= end:
+                return False
             time.sleep(0.005)
-        self.widget.update()
-        return self._pending == 0
 
     def close(self) -> None:
         self._closed = True
