@@ -102,6 +102,7 @@ class Canvas3D:
         self._legend_item = None
         self.view: View | None = None  # fitted at the first draw
         self._auto_view = True  # refit on resize until the user moves the view
+        self._fitted = False  # the view frames the content ("fit"): refit it on resize
         self.frame_points = np.zeros((0, 3))  # what "fit" frames besides the robots and the path
         self.user_moved = False  # the user rotated, panned or zoomed since the last fit
         self._items: dict[tuple, int] = {}
@@ -169,6 +170,7 @@ class Canvas3D:
         w, h = self._canvas_size()
         self.view = fitted_view(self.ranges, w, h)
         self._auto_view = True
+        self._fitted = False
         self._size = (w, h)
         self.request_redraw()
 
@@ -193,12 +195,20 @@ class Canvas3D:
         w, h = self._canvas_size()
         az, el = PRESETS[preset] if preset else ((self.view.azimuth, self.view.elevation) if self.view
                                                  else PRESETS["3D"])
-        pts = self.content_points()
-        self.view = fitted_view(self.ranges, w, h, azimuth=az, elevation=el,
-                                focus=pts if len(pts) else None)
+        self._fit_to(w, h, az, el)
         self._auto_view = False
         self.user_moved = False
         self.request_redraw()
+
+    def _fit_to(self, w: int, h: int, azimuth: float | None = None, elevation: float | None = None) -> None:
+        """The robots and the path framed on a canvas of w × h px (the view's direction kept)."""
+        az = self.view.azimuth if azimuth is None else azimuth
+        el = self.view.elevation if elevation is None else elevation
+        pts = self.content_points()
+        self.view = fitted_view(self.ranges, w, h, azimuth=az, elevation=el,
+                                focus=pts if len(pts) else None)
+        self._fitted = True  # until another kind of view is set
+        self._size = (w, h)
 
     def fit_unless_moved(self) -> bool:
         """A new plan: "fit" again unless the user moved the camera since the last fit."""
@@ -213,6 +223,7 @@ class Canvas3D:
         w, h = self._canvas_size()
         self.view = fitted_view(self.ranges, w, h, azimuth=az, elevation=el)
         self._auto_view = False
+        self._fitted = False
         self.request_redraw()
 
     def follow(self, position) -> None:
@@ -221,10 +232,12 @@ class Canvas3D:
             return
         self.view = replace(self.view, target=tuple(float(a) for a in position), pan=(0.0, 0.0))
         self._auto_view = False
+        self._fitted = False
 
     def set_view(self, view: View) -> None:
         self.view = view
         self._auto_view = False
+        self._fitted = False
         self.request_redraw()
 
     def request_redraw(self) -> None:
@@ -257,6 +270,8 @@ class Canvas3D:
         if self.view is None or (self._auto_view and (w, h) != self._size):
             self.view = fitted_view(self.ranges, w, h)
             self._size = (w, h)
+        elif self._fitted and not self.user_moved and (w, h) != self._size:
+            self._fit_to(w, h)  # the panes took their sizes after the fit: frame it again
         if self._static is None:
             self._static = static_scene(self.ranges, self.show_axes)
         spts, sprims = self._static

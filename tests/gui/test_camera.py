@@ -78,3 +78,29 @@ def test_a_new_plan_is_framed_unless_the_user_moved_the_camera():
         assert cv.view == moved
         app.view.fit()  # until the next fit
         assert cv.view != moved and not cv.user_moved
+
+
+def test_a_fitted_view_is_fitted_again_when_the_canvas_changes_size_until_the_user_moves_it():
+    """The first view is fitted before the panes take their sizes; at 1024 × 640 the
+    body's top was cut once the 3D view got its final size."""
+    path = ROOT / "examples" / "walk.json"
+    with running_app("thread", "1346x678+0+0", load_scenario(path), str(path)) as app:
+        pump(app.root, 0.3)
+        cv = app.view.canvas3d
+        app.view.fit()
+        cv.draw()
+        pts = cv.content_points()
+        size = cv._canvas_size()
+        app.root.geometry("1004x550")
+        pump(app.root, 0.5)
+        cv.draw()
+        assert cv._canvas_size() != size
+        assert_inside_with_margin(app, pts, margin=0.0)
+        c = cv.canvas  # once the user moves the camera, a resize keeps the user's view
+        c.event_generate("<ButtonPress-1>", x=200, y=100)
+        c.event_generate("<Motion>", x=240, y=120, state=BUTTON1_MASK)
+        moved = cv.view
+        app.root.geometry("1346x678")
+        pump(app.root, 0.5)
+        cv.draw()
+        assert cv.view == moved
