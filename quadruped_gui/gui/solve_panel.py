@@ -112,7 +112,7 @@ class SolvePanel:
         self.plot = tk.Canvas(f, width=420, height=32, background="#ffffff", highlightthickness=1,
                               highlightbackground="#cfd8dc")
         self.plot.grid(row=4, column=0, sticky="we", pady=(2, 0))
-        self.outcome = MessageLine(f, lines=3, width=420, colour="#263238")
+        self.outcome = MessageLine(f, lines=3, width=420, colour="#263238", grow=True)
         self.outcome.frame.grid(row=5, column=0, sticky="we", pady=(2, 0))
         self.stale_var = tk.StringVar(value="")
         self.stale_label = ttk.Label(f, textvariable=self.stale_var, foreground=STALE_COLOUR)

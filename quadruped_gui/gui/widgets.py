@@ -17,17 +17,34 @@ class MessageLine:
     moves the fields (the form does not reflow). ``set(source, text)`` shows a message
     of one source (a field), ``""`` clears it; all current messages show, one a line."""
 
-    def __init__(self, parent, lines: int = 2, width: int = 400, colour: str = ERROR_COLOUR):
+    def __init__(self, parent, lines: int = 2, width: int = 400, colour: str = ERROR_COLOUR,
+                 grow: bool = False):
         font_h = 16
-        self.frame = ttk.Frame(parent, height=lines * font_h + 4, width=width)
+        self._min_height = lines * font_h + 4
+        self.grow = grow  # taller than ``lines`` when a message needs it (never cut mid-sentence)
+        self.frame = ttk.Frame(parent, height=self._min_height, width=width)
         self.frame.grid_propagate(False)
         self.frame.pack_propagate(False)
         self.var = tk.StringVar()
         self.label = ttk.Label(self.frame, textvariable=self.var, foreground=colour, justify="left",
                                anchor="nw", wraplength=width - 8)
         self.label.pack(fill="both", expand=True)
-        self.frame.bind("<Configure>", lambda e: self.label.configure(wraplength=max(e.width - 8, 50)))
+        self.frame.bind("<Configure>", self._resized, add="+")
         self._messages: dict = {}
+
+    def _resized(self, event) -> None:
+        self.label.configure(wraplength=max(event.width - 8, 50))
+        if self.grow:
+            self.frame.after_idle(self.fit_height)
+
+    def fit_height(self) -> None:
+        """With ``grow``: as tall as the wrapped text needs, never below ``lines``."""
+        try:
+            need = max(self._min_height, self.label.winfo_reqheight() + 4)
+            if int(self.frame.cget("height")) != need:
+                self.frame.configure(height=need)
+        except tk.TclError:  # the window is gone
+            pass
 
     def set(self, source, text: str) -> None:
         if text:
@@ -35,6 +52,8 @@ class MessageLine:
         else:
             self._messages.pop(source, None)
         self.var.set("\n".join(self._messages.values()))
+        if self.grow:
+            self.frame.after_idle(self.fit_height)
 
     def clear(self) -> None:
         self._messages.clear()
