@@ -68,12 +68,7 @@ class Recovered:
     written: float  # when (seconds since the epoch)
 
     def discard(self) -> None:
-        try:
-            self.path.unlink()
-        except FileNotFoundError:
-            pass
-        except OSError as e:
-            log.warning("cannot remove the recovery file %s: %s", self.path, e)
+        _remove(self.path)
 
 
 def read(path: Path) -> Recovered:
@@ -131,13 +126,18 @@ class RecoveryFile:
             return False
 
     def remove(self) -> None:
-        try:
-            self.path.unlink()
-        except FileNotFoundError:
-            pass
-        except OSError as e:
-            log.warning("cannot remove the recovery file %s: %s", self.path, e)
+        _remove(self.path)
 
     @property
     def exists(self) -> bool:
         return self.path.exists()
+
+
+def _remove(path: Path) -> None:
+    """Remove a recovery file; one already gone is fine, another failure is logged."""
+    try:
+        path.unlink()
+    except FileNotFoundError:
+        pass
+    except OSError as e:
+        log.warning("cannot remove the recovery file %s: %s", path, e)

@@ -21,6 +21,7 @@ tk = pytest.importorskip("tkinter")
 from quadruped_gui.app import App  # noqa: E402
 from quadruped_gui.files.scenario import load_scenario  # noqa: E402
 from quadruped_gui.gui.recovery import FORMAT, left_over  # noqa: E402
+from test_window import pump  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 WALK = ROOT / "examples" / "walk.json"
@@ -43,14 +44,6 @@ DRIVER = textwrap.dedent("""
 """)
 
 
-def pump(root, seconds=0.05, until=None, timeout=30.0) -> bool:
-    end = time.monotonic() + (timeout if until else seconds)
-    while time.monotonic() < end:
-        root.update()
-        if until is not None and until():
-            return True
-        time.sleep(0.005)
-    return until is None
 
 
 @pytest.fixture

@@ -8,7 +8,6 @@ import json
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import pytest
@@ -17,19 +16,12 @@ tk = pytest.importorskip("tkinter")
 
 from quadruped_gui.app import App  # noqa: E402
 from quadruped_gui.gui.worker import ThreadSolver  # noqa: E402
+from test_window import pump  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 WALK = ROOT / "examples" / "walk.json"
 
 
-def pump(root, seconds=0.05, until=None, timeout=20.0) -> bool:
-    end = time.monotonic() + (timeout if until else seconds)
-    while time.monotonic() < end:
-        root.update()
-        if until is not None and until():
-            return True
-        time.sleep(0.005)
-    return until is None
 
 
 def quiet(app: App) -> App:
