@@ -33,6 +33,8 @@ OVERLAY_LABELS = {"forces": "force arrows", "pyramids": "friction pyramids", "su
                   "com": "CoM ground projection", "swing": "swing-foot paths",
                   "ghost": "ghost of the previous plan"}
 HINT = "drag rotates · right-drag pans · wheel zooms · double right-click resets · drag the goal ring"  # one line at 1024 px
+TERRAIN_HINT = ("this scenario has terrain ({n}): the plan stands on it, but this view "
+                "does not draw it yet")
 
 
 def fitted_ranges(points: np.ndarray) -> tuple[float, float, float]:
@@ -113,7 +115,7 @@ class ViewPanel:
         self.canvas3d = Canvas3D(self.frame, doc.model, width=width, height=height)
         self.canvas3d.frame.pack(fill="both", expand=True)
         self.canvas3d.ranges = (5.0, 5.0, 5.0)
-        self.canvas3d.set_hint(HINT)
+        self.canvas3d.set_hint(self.default_hint())
         self.replaying = False
         self._t: float | None = None  # the time of the frame shown
         self._preview = {"initial": doc.initial, "final": doc.final}
@@ -132,7 +134,16 @@ class ViewPanel:
             self.canvas3d.fit()
 
     # Document → view -------------------------------------------------------------------
+    def default_hint(self) -> str:
+        """The hint line: the mouse's gestures, or that the view leaves out the terrain."""
+        terrain = self.doc.scenario().terrain
+        n = len(terrain.features)
+        return HINT if terrain.is_flat else TERRAIN_HINT.format(n=f"{n} feature" + ("s" if n != 1 else ""))
+
     def _changed(self, changes) -> None:
+        if "loaded" in changes or "terrain" in changes:
+            if not self.range_error.get():
+                self.canvas3d.set_hint(self.default_hint())
         if "poses" in changes or "loaded" in changes:
             self._preview = {"initial": self.doc.initial, "final": self.doc.final}
         if "model" in changes:
@@ -289,7 +300,7 @@ class ViewPanel:
         message = "; ".join(errors) + (" — kept the previous range" if errors else "")
         self.range_error.set(message)
         self.canvas3d.hover.configure(foreground=ERROR_COLOUR if message else "")
-        self.canvas3d.set_hint(message or HINT)
+        self.canvas3d.set_hint(message or self.default_hint())
         self.canvas3d.set_ranges(ranges)
 
     def visibility_changed(self) -> None:
