@@ -221,7 +221,8 @@ class App:
         self.side = ttk.Notebook(side)
         tabs = {name: ScrollFrame(self.side, width=SIDE_WIDTH - 20) for name in ("Motion", "Robot", "Solver")}
         self.solve_panel = SolvePanel(side, doc, self.worker, commit_all=self.commit_all,
-                                      on_state=self._update_controls, settings_parent=tabs["Solver"].inner)
+                                      on_state=self._update_controls, settings_parent=tabs["Solver"].inner,
+                                      refused=self.refused_fields)
         self.solve_panel.frame.pack(side="top", fill="x")
         self.solve_panel.live.var.trace_add("write", lambda *_: self.replay_bar.refresh())
         self.side.pack(side="top", fill="both", expand=True)
@@ -237,7 +238,7 @@ class App:
         self.side_scrolls = tabs
         self.notebook = self.side  # the tabs that hold the forms (tests select them)
         self.exports = ExportActions(root, doc, show_error=lambda t, x: self.show_error(t, x),
-                                     show_info=lambda text: self.solve_panel.show_message(text),
+                                     show_info=lambda text: self.view.show_status(text),
                                      overlays=lambda: self.view.overlays_on, cursor_time=self._replay_time)
 
         self.grid_panel = GridPanel(grid_frame, doc, on_seek=self._seek)
@@ -388,6 +389,11 @@ class App:
         ok = self.solve_panel.commit_settings() and ok
         self.view.ranges_changed()
         return ok
+
+    def refused_fields(self) -> list:
+        """The fields holding a refused value: the Motion tab's, the Robot tab's, the Solver tab's."""
+        forms = (self.motion_form.fields, self.model_form.fields, self.solve_panel.setting_fields)
+        return [f for fields in forms for f in fields.values() if f.error]
 
     def undo(self) -> None:
         self.doc.undo()
@@ -843,6 +849,13 @@ def run(args: argparse.Namespace, on_ready=None) -> int:
     except tk.TclError as e:
         print(f"quadruped-gui: cannot open a window ({e})", file=sys.stderr)
         return 2
+    scaling = getattr(args, "scaling", None)
+    if scaling is not None:
+        if not 0.5 <= scaling <= 4.0:
+            print(f"quadruped-gui: --scaling must be between 0.5 and 4, got {scaling:g}", file=sys.stderr)
+            root.destroy()
+            return 2
+        root.tk.call("tk", "scaling", scaling * float(root.tk.call("tk", "scaling")))
     w, h = window_size(root.winfo_screenwidth(), root.winfo_screenheight())
     root.geometry(f"{w}x{h}")
     app = App(root, scenario, path, worker_kind=args.worker)

@@ -22,16 +22,19 @@ class ModelForm:
         self.doc = doc
         self.on_preview = on_preview or (lambda model: None)
         self.frame = ttk.Frame(parent, padding=6)
-        self.messages = MessageLine(self.frame, lines=2, width=420)
+        # A refused value's message shows under its field (the rows are 0, 2, 4, …).
+        self.messages = MessageLine(self.frame, lines=2, width=420, follow=True)
         self.fields: dict[str, Field] = {}
-        for row, f in enumerate(MODEL_FIELDS):
+        for i, f in enumerate(MODEL_FIELDS):
+            row = 2 * i
             field = Field(self.frame, f.key, lambda text, k=f.key: self._commit(k, text), self.messages,
                           lambda text, k=f.key: self._live(k, text), width=12)
+            field.label = f"Robot › {f.label}"
             ttk.Label(self.frame, text=f.label).grid(row=row, column=0, sticky="w", padx=(0, 6))
             field.entry.grid(row=row, column=1, sticky="w", pady=1)
             ttk.Label(self.frame, text=f.unit).grid(row=row, column=2, sticky="w", padx=(3, 0))
             self.fields[f.key] = field
-        n = len(MODEL_FIELDS)
+        n = 2 * len(MODEL_FIELDS)
         self.messages.frame.grid(row=n, column=0, columnspan=3, sticky="we", pady=(2, 0))
         buttons = ttk.Frame(self.frame)
         buttons.grid(row=n + 1, column=0, columnspan=3, sticky="w", pady=(2, 0))

@@ -48,12 +48,13 @@ class MotionForm:
         ttk.Label(poses, text="orientation: ZYX Euler angles (deg), rotations about the world Z, then Y, "
                               "then X axes (R = Rx·Ry·Rz)", foreground=INFO_COLOUR,
                   wraplength=420, justify="left").grid(row=0, column=0, columnspan=8, sticky="w")
-        self.messages = MessageLine(self.frame, lines=2, width=420)
+        # A refused value's message shows under its field's row (the rows are 2, 4, 6, …).
+        self.messages = MessageLine(self.frame, lines=2, width=420, follow=True)
         self.fields: dict[str, Field] = {}
-        row = 1
+        row = 2
         for which, title in POSES:
             ttk.Label(poses, text=title, style="Head.TLabel").grid(row=row, column=0, sticky="w", pady=(4, 0))
-            row += 1
+            row += 2
             for part, names, unit in (("p", "xyz", "m"), ("e", "zyx", "deg")):
                 ttk.Label(poses, text="position" if part == "p" else "orientation").grid(
                     row=row, column=0, sticky="w", padx=(0, 4))
@@ -63,9 +64,10 @@ class MotionForm:
                               lambda text, w=which: self._live_pose(w), width=7)
                     ttk.Label(poses, text=axis).grid(row=row, column=1 + 2 * i, sticky="e", padx=(4, 1))
                     f.entry.grid(row=row, column=2 + 2 * i, sticky="w", pady=1)
+                    f.label = f"Motion › {which} {'position' if part == 'p' else 'orientation'} {axis}"
                     self.fields[key] = f
                 ttk.Label(poses, text=unit).grid(row=row, column=7, sticky="w", padx=(2, 0))
-                row += 1
+                row += 2
         self.messages.frame.grid(row=2, column=0, sticky="we", pady=(2, 0))
         doc.subscribe(self._changed)
         self._show_timing(doc.timing)

@@ -27,7 +27,7 @@ from ..files.solver_settings import SOLVER_SETTINGS
 from ..schedule.gait import refuse_impossible_gait
 from .document import Document
 from .live import LiveMode
-from .widgets import STALE_COLOUR, Field, MessageLine, Tooltip, commit_fields
+from .widgets import STALE_COLOUR, Field, MessageLine, Tooltip, commit_fields, reveal
 
 log = logging.getLogger(__name__)
 
@@ -42,9 +42,12 @@ class SolvePanel:
     cancelling / done) changes, so the shell can enable its menu entries."""
 
     def __init__(self, parent, doc: Document, worker, commit_all: Callable[[], bool] = lambda: True,
-                 on_state: Callable[[], None] = lambda: None, settings_parent=None):
+                 on_state: Callable[[], None] = lambda: None, settings_parent=None,
+                 refused: Callable[[], list] | None = None):
         self.doc, self.worker = doc, worker
         self.commit_all, self.on_state = commit_all, on_state
+        # The fields holding a refused value, in the window's order (START names the first).
+        self.refused = refused or (lambda: [f for f in self.setting_fields.values() if f.error])
         self.session = SolveSession()
         self._sent: dict | None = None
         self._loads = 0  # scenarios opened so far; a solve belongs to the one open at its START
@@ -100,6 +103,7 @@ class SolvePanel:
                               width=6)
                 field.entry.pack(side="left", padx=(0, 8))
                 field.set(str(doc.settings[s.key]))
+                field.label = f"Solver › {s.label}"
                 self.setting_fields[s.key] = field
             Tooltip(line.winfo_children()[-1], s.help)
         if not own:
@@ -181,7 +185,7 @@ class SolvePanel:
         if not controls_for(self.session.state, False).start:
             return False
         if not (self.commit_all() and self.commit_settings()):
-            self.show_message("A field holds a value that was refused; fix it before START.")
+            self.refuse_start()
             return False
         scenario = self.doc.scenario()
         try:
@@ -210,6 +214,18 @@ class SolvePanel:
         self._update_controls()
         self._poll()
         return True
+
+    def refuse_start(self) -> None:
+        """START refused for a field: the message names it, and it comes into view (its
+        tab, scrolled to, with the keyboard focus) with its own message under it."""
+        fields = self.refused()
+        if not fields:
+            self.show_message("A field holds a value that was refused; fix it before START.")
+            return
+        f = fields[0]
+        self.show_message(f"{f.label}: {f.error}. Fix it before START.")
+        reveal(f.entry, f.messages.frame)
+        f.entry.focus_set()
 
     def warm_start_source(self) -> dict | None:
         """The result dict START solves warm from: the document's plan (current or for

@@ -27,11 +27,12 @@ from ..srbd import Model
 from .background import plan_validated
 from .document import Document
 from .goal_marker import GoalMarker
-from .widgets import ERROR_COLOUR, Tooltip
+from .widgets import ERROR_COLOUR, INFO_COLOUR, Tooltip
 
 OVERLAY_LABELS = {"forces": "force arrows", "pyramids": "friction pyramids", "support": "support polygon",
                   "com": "CoM ground projection", "swing": "swing-foot paths",
                   "ghost": "ghost of the previous plan"}
+STATUS_MS = 10_000  # how long a status message (an export written) stays in the hint line
 HINT = "drag rotates · right-drag pans · wheel zooms · double right-click resets · drag the goal ring"  # one line at 1024 px
 
 
@@ -114,6 +115,7 @@ class ViewPanel:
         self.canvas3d.frame.pack(fill="both", expand=True)
         self.canvas3d.ranges = (5.0, 5.0, 5.0)
         self.canvas3d.set_hint(HINT)
+        self._status_job = None
         self.replaying = False
         self._t: float | None = None  # the time of the frame shown
         self._preview = {"initial": doc.initial, "final": doc.final}
@@ -291,6 +293,29 @@ class ViewPanel:
         self.canvas3d.hover.configure(foreground=ERROR_COLOUR if message else "")
         self.canvas3d.set_hint(message or HINT)
         self.canvas3d.set_ranges(ranges)
+
+    def show_status(self, text: str, ms: int = STATUS_MS) -> None:
+        """A message about what the window did (File › Export: "Wrote run.csv: …") in the
+        line under the canvas, in view whatever tab the side panel shows, for ``ms``."""
+        if self._status_job is not None:
+            self.frame.after_cancel(self._status_job)
+        self.canvas3d.hover.configure(foreground=INFO_COLOUR)
+        self.canvas3d.set_hint(text)
+        self._status_job = self.frame.after(ms, self._status_done)
+
+    def _status_done(self) -> None:
+        self._status_job = None
+        message = self.range_error.get()
+        try:
+            self.canvas3d.hover.configure(foreground=ERROR_COLOUR if message else "")
+            self.canvas3d.set_hint(message or HINT)
+        except tk.TclError:  # the window closed meanwhile
+            pass
+
+    @property
+    def status(self) -> str:
+        """The status message shown (or "")."""
+        return self.canvas3d.hint if self._status_job is not None else ""
 
     def visibility_changed(self) -> None:
         self.canvas3d.set_visibility(axes=self.axes_var.get(), robot=self.robot_var.get(),

@@ -4,6 +4,7 @@ tooltip and a vertically scrolling frame."""
 from __future__ import annotations
 
 import tkinter as tk
+import tkinter.font as tkfont
 from tkinter import ttk
 from typing import Callable
 
@@ -13,12 +14,16 @@ STALE_COLOUR = "#8d6e63"
 
 
 class MessageLine:
-    """Messages in a box of fixed height under a form: showing or clearing one never
-    moves the fields (the form does not reflow). ``set(source, text)`` shows a message
-    of one source (a field), ``""`` clears it; all current messages show, one a line."""
+    """Messages in a box of fixed height under a form. ``set(source, text)`` shows a
+    message of one source (a field), ``""`` clears it; all current messages show, one a
+    line. With ``follow`` (a form whose fields sit on even grid rows, an empty odd row
+    under each) the box moves to the row under the field of the newest message, in view
+    while that field is edited, and back home under the form once no field has one: the
+    form's height never changes, and the field being edited and those above it never move."""
 
-    def __init__(self, parent, lines: int = 2, width: int = 400, colour: str = ERROR_COLOUR):
-        font_h = 16
+    def __init__(self, parent, lines: int = 2, width: int = 400, colour: str = ERROR_COLOUR,
+                 follow: bool = False):
+        font_h = max(16, tkfont.nametofont("TkDefaultFont", root=parent).metrics("linespace") + 1)
         self.frame = ttk.Frame(parent, height=lines * font_h + 4, width=width)
         self.frame.grid_propagate(False)
         self.frame.pack_propagate(False)
@@ -28,13 +33,40 @@ class MessageLine:
         self.label.pack(fill="both", expand=True)
         self.frame.bind("<Configure>", lambda e: self.label.configure(wraplength=max(e.width - 8, 50)))
         self._messages: dict = {}
+        self.follow = follow
+        self._home: dict | None = None  # the box's grid place under the form
+        self.under = None  # the field the box is under (follow), or None: at home
 
     def set(self, source, text: str) -> None:
         if text:
-            self._messages[source] = text
+            self._messages.pop(source, None)
+            self._messages[source] = text  # the newest last
         else:
             self._messages.pop(source, None)
         self.var.set("\n".join(self._messages.values()))
+        if self.follow:
+            self._move()
+
+    def _move(self) -> None:
+        """Under the field of the newest message, or home."""
+        fields = [s for s in self._messages if hasattr(s, "entry")]
+        if self._home is None:
+            info = self.frame.grid_info()
+            if not info:
+                return
+            self._home = {k: info[k] for k in ("in", "row", "column", "columnspan", "sticky", "pady")}
+        if fields:
+            entry = fields[-1].entry
+            info = entry.grid_info()
+            master = info["in"]
+            self.frame.grid(in_=master, row=int(info["row"]) + 1, column=0,
+                            columnspan=max(master.grid_size()[0], 1), sticky="we", pady=(0, 2))
+            self.frame.lift()
+            self.under = fields[-1]
+            entry.after_idle(lambda: reveal(entry, self.frame, select=False))
+        elif self.under is not None:
+            self.frame.grid(**{("in_" if k == "in" else k): v for k, v in self._home.items()})
+            self.under = None
 
     def clear(self) -> None:
         self._messages.clear()
@@ -42,6 +74,40 @@ class MessageLine:
 
     def get(self) -> str:
         return self.var.get()
+
+
+def scale_factor(widget) -> float:
+    """How much larger than at Tk's standard scaling (96 dpi, 1.333 pixels a point) this
+    display draws: ``tk scaling`` 2.0 (a 150 % desktop) gives 1.5. Screens of up to
+    about 105 dpi give 1 (the sizes the window was designed at)."""
+    try:
+        factor = float(widget.tk.call("tk", "scaling")) / (96 / 72)
+    except (tk.TclError, ValueError):
+        return 1.0
+    return factor if factor >= 1.1 else 1.0
+
+
+def scaled(widget, px: float) -> int:
+    """``px`` (a size designed at the standard scaling) in this display's pixels."""
+    return int(round(px * scale_factor(widget)))
+
+
+def reveal(widget, *also, select: bool = True) -> None:
+    """Bring ``widget`` into view: each notebook tab holding it selected (``select``),
+    and each ``ScrollFrame`` holding it scrolled so that it (and ``also``, the widgets
+    shown with it, such as its message) shows."""
+    chain, w = [], widget
+    while w is not None:
+        chain.append(w)
+        w = w.master
+    if select:
+        for w in reversed(chain):
+            if w.master is not None and w.master.winfo_class() == "TNotebook":
+                w.master.select(w)
+    for w in chain:
+        sf = getattr(w, "scroll_frame", None)
+        if sf is not None:
+            sf.see(widget, *also)
 
 
 class Field:
@@ -56,6 +122,7 @@ class Field:
     def __init__(self, parent, name: str, commit_fn: Callable[[str], str | None], messages: MessageLine,
                  live_fn: Callable[[str], None] | None = None, width: int = 10):
         self.name = name
+        self.label = name  # how messages name it ("Robot › mass"); the forms set it
         self.var = tk.StringVar()
         self.entry = ttk.Entry(parent, textvariable=self.var, width=width)
         self.messages = messages
@@ -181,6 +248,7 @@ class ScrollFrame:
         self.frame.rowconfigure(0, weight=1)
         self.frame.columnconfigure(0, weight=1)
         self.inner = ttk.Frame(self.canvas)
+        self.inner.scroll_frame = self  # widgets.reveal finds it from a widget inside
         self._win = self.canvas.create_window(0, 0, window=self.inner, anchor="nw")
         self.inner.bind("<Configure>", lambda e: self._update())
         self.canvas.bind("<Configure>", lambda e: self._update())
@@ -214,11 +282,15 @@ class ScrollFrame:
         if self._inside(event) and self.inner.winfo_reqheight() > self.canvas.winfo_height():
             self.canvas.yview_scroll(direction * 2, "units")
 
-    def see(self, widget) -> None:
-        """Scroll so that ``widget`` (inside ``inner``) shows."""
+    def see(self, widget, *also) -> None:
+        """Scroll so that ``widget`` (inside ``inner``) shows, and ``also`` under it
+        when they fit together."""
         self.canvas.update_idletasks()
         y = widget.winfo_rooty() - self.inner.winfo_rooty()
+        bottom = max([y + widget.winfo_height()] + [a.winfo_rooty() - self.inner.winfo_rooty()
+                                                    + a.winfo_reqheight() for a in also])
         h = max(self.inner.winfo_reqheight(), 1)
-        top = self.canvas.canvasy(0)
-        if y < top or y + widget.winfo_height() > top + self.canvas.winfo_height():
-            self.canvas.yview_moveto(max(0.0, (y - 20) / h))
+        top, view = self.canvas.canvasy(0), self.canvas.winfo_height()
+        if y < top or bottom > top + view:
+            new = y - 20 if bottom - y + 20 > view or y < top else bottom - view + 4
+            self.canvas.yview_moveto(max(0.0, new / h))

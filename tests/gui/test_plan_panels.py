@@ -337,7 +337,7 @@ def test_export_csv_from_the_file_menu(app, tmp_path):
     assert rows[0] == list(CSV_COLUMNS)
     assert len(rows) - 1 == 101  # 1 s at 100 Hz, both ends
     assert float(rows[-1][0]) == pytest.approx(float(d["arrays"]["t"][-1]))
-    assert "Wrote plan.csv: 101 rows" in app.outcome
+    assert "Wrote plan.csv: 101 rows" in app.view.status
     assert (out.stat().st_mode & 0o777) == 0o644
 
 
@@ -367,7 +367,7 @@ def test_export_gif_from_the_file_menu_runs_off_the_tk_thread(app, tmp_path):
     assert job.state == "done", app.errors
     with Image.open(out) as im:
         assert im.n_frames == round(1.0 * 25) + 1
-    assert "replay.gif: 26 frames" in app.outcome
+    assert "replay.gif: 26 frames" in app.view.status
     assert job.replay.overlays == ("forces",)
 
 
@@ -380,7 +380,7 @@ def test_a_cancelled_gif_writes_nothing(app, tmp_path):
     assert pump(app.root, until=lambda: job.state != "running", timeout=120)
     assert job.state == "cancelled" and not out.exists()
     assert not list(tmp_path.iterdir())  # no temporary file left either
-    assert "cancelled" in app.outcome
+    assert "cancelled" in app.view.status
 
 
 @pytest.mark.parametrize("action,name,words", [

@@ -394,11 +394,19 @@ def test_an_error_message_does_not_move_the_fields(app):
     mf = app.model_form
     show_tab(mf.frame)
     pump(app.root, 0.1)
-    where = {k: (f.entry.winfo_rootx(), f.entry.winfo_rooty()) for k, f in mf.fields.items()}
+    def where():  # in the form (the tab may scroll to show the message)
+        return {k: (f.entry.winfo_rootx(), f.entry.winfo_rooty() - mf.frame.winfo_rooty())
+                for k, f in mf.fields.items()}
+
+    before, height = where(), mf.frame.winfo_reqheight()
     type_in(mf.fields["ixy"], "5")
     pump(app.root, 0.1)
     assert mf.messages.get()
-    assert {k: (f.entry.winfo_rootx(), f.entry.winfo_rooty()) for k, f in mf.fields.items()} == where
+    # Under its field: the field and those above it stay, the form keeps its height.
+    keys = list(mf.fields)
+    now = where()
+    assert all(now[k] == before[k] for k in keys[:keys.index("ixy") + 1])
+    assert mf.frame.winfo_reqheight() == height
     # The solver settings' message is shown whole (wrapped within the panel).
     sp = app.solve_panel
     field = sp.setting_fields["max_iter"]
