@@ -11,3 +11,6 @@ def gui_arguments(g: argparse.ArgumentParser) -> None:
     g.add_argument("scenario", nargs="?", help="a scenario file to open")
     g.add_argument("--worker", choices=("process", "thread"), default="process",
                    help="run the solver in a child process (default) or a thread")
+    g.add_argument("--scaling", type=float, metavar="FACTOR",
+                   help="draw the window FACTOR times larger than the display's Tk scaling "
+                        "(1.5: as on a 150%% desktop)")

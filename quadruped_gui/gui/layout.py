@@ -21,6 +21,7 @@ from ..files.scenario import write_json_atomic
 from ..outputs.timeline import figure_height_for
 from .recent import config_dir
 from .timeline_panel import MIN_STRIP, WINDOW_STRIPS
+from .widgets import scale_factor
 
 log = logging.getLogger(__name__)
 
@@ -54,8 +55,17 @@ class Layout:
         return max(v.frame.winfo_reqheight() - v.canvas3d.canvas.winfo_reqheight(), 0)
 
     def default_side(self) -> int:
-        """The side panel's width: ``SIDE_WIDTH``, less on a narrow window."""
-        return int(min(SIDE_WIDTH, 0.36 * self.app.upper.winfo_width()))
+        """The side panel's width: ``SIDE_WIDTH``, less on a narrow window. With Tk's
+        scaling above the standard (larger text) it grows to what its tabs ask for, up
+        to half the window."""
+        app = self.app
+        w = app.upper.winfo_width()
+        side = min(SIDE_WIDTH, 0.36 * w)
+        if scale_factor(app.root) > 1.0:
+            need = max([sf.inner.winfo_reqwidth() + sf.scroll.winfo_reqwidth() + 8
+                        for sf in app.side_scrolls.values()] + [app.solve_panel.frame.winfo_reqwidth() + 8])
+            side = min(max(side, need), 0.5 * w)
+        return int(side)
 
     def default_lower(self, column_h: int) -> int:
         """The lower pane's height in a view column ``column_h`` px tall."""
