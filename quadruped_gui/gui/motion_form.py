@@ -52,12 +52,13 @@ class MotionForm:
         note.grid(row=0, column=0, columnspan=8, sticky="w")
         # The note wraps at the form's width (a side panel 360 px wide at 1024 px).
         poses.bind("<Configure>", lambda e: note.configure(wraplength=min(420, max(e.width - 4, 200))), add="+")
-        self.messages = MessageLine(self.frame, lines=2, width=420)
+        # A refused value's message shows under its field's row (the rows are 2, 4, 6, …).
+        self.messages = MessageLine(self.frame, lines=2, width=420, follow=True)
         self.fields: dict[str, Field] = {}
-        row = 1
+        row = 2
         for which, title in POSES:
             ttk.Label(poses, text=title, style="Head.TLabel").grid(row=row, column=0, sticky="w", pady=(4, 0))
-            row += 1
+            row += 2
             for part, names, unit in (("p", "xyz", "m"), ("e", "zyx", "deg")):
                 ttk.Label(poses, text="position" if part == "p" else "orientation").grid(
                     row=row, column=0, sticky="w", padx=(0, 4))
@@ -67,9 +68,10 @@ class MotionForm:
                               lambda text, w=which: self._live_pose(w), width=5)
                     ttk.Label(poses, text=axis).grid(row=row, column=1 + 2 * i, sticky="e", padx=(4, 1))
                     f.entry.grid(row=row, column=2 + 2 * i, sticky="we", pady=1)  # wider when there is room
+                    f.label = f"Motion › {which} {'position' if part == 'p' else 'orientation'} {axis}"
                     self.fields[key] = f
                 ttk.Label(poses, text=unit).grid(row=row, column=7, sticky="w", padx=(2, 0))
-                row += 1
+                row += 2
         for col in (2, 4, 6):
             poses.columnconfigure(col, weight=1, minsize=0)
         poses.columnconfigure(8, weight=3)  # entries at most a little wider than the room they need
