@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -148,17 +149,25 @@ def start(tmp_path, *args, state_dir):
 
 
 def read_until(proc, word: str, timeout: float = 60.0) -> list[str]:
-    """The lines of ``proc``'s output up to the one starting with ``word``."""
-    lines = []
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        line = proc.stdout.readline()
-        if not line:
-            break
-        lines.append(line.strip())
-        if line.startswith(word):
-            return lines
-    raise AssertionError(f"no {word!r} from the window: {lines} {proc.stderr.read() if proc.poll() is not None else ''}")
+    """The lines of ``proc``'s output up to the one starting with ``word``; an
+    ``AssertionError`` after ``timeout`` s (a window that prints nothing never hangs the test:
+    the lines are read in a thread)."""
+    lines: list[str] = []
+    found = threading.Event()
+
+    def read():
+        for line in proc.stdout:
+            lines.append(line.strip())
+            if line.startswith(word):
+                found.set()
+                return
+        found.set()  # the output ended
+
+    threading.Thread(target=read, daemon=True).start()
+    found.wait(timeout)
+    if lines and lines[-1].startswith(word):
+        return list(lines)
+    raise AssertionError(f"no {word!r} from the window within {timeout:g} s: {lines}")
 
 
 def children(pid: int) -> set[int]:
