@@ -80,6 +80,7 @@ KEYS = (  # what Help › Keys lists: each entry's keys are bound in App._bind_k
     ("Ctrl+R", "save the result"),
     ("Ctrl+W", "close this window (the last one: quit)"),
     ("Ctrl+Q", "quit: close every window"),
+    ("F11 / F12", "the 3D view / the plan view (grid, timeline) takes the whole window, and back"),
     ("F1", "this list"),
 )
 FIELD_KEYS = (  # what the fields and Tab do (Tk's own bindings and keys.bind_select_all)
@@ -248,6 +249,8 @@ class App:
         self.solve_panel.result_listeners.append(self.failure_mark.on_result)
         self.solve_panel.result_listeners.append(self._solve_ended)
         self.layout = Layout(self)
+        self.whole: str | None = None  # a view in the whole window ("3d", "plan") or None
+        self.whole_var = tk.StringVar(value="all")
         self.view_column.bind("<Configure>", self.layout.first_split, add="+")
 
     def _solve_ended(self, result: dict) -> None:
@@ -304,6 +307,10 @@ class App:
         self.view.fill_overlay_menu(self.overlays_menu)
         m.add_cascade(label="Overlays", menu=self.overlays_menu)
         m.add_separator()
+        for label, value, key in (("Every pane", "all", None), ("3D view in the whole window", "3d", "F11"),
+                                  ("Plan view in the whole window", "plan", "F12")):
+            m.add_radiobutton(label=label, variable=self.whole_var, value=value, accelerator=key,
+                              command=lambda v=value: self.show_whole(None if v == "all" else v))
         m.add_command(label="Reset layout", command=self.layout.reset)
         bar.add_cascade(label="View", menu=m)
 
@@ -335,8 +342,43 @@ class App:
             "Ctrl+R": (("<Control-r>",), self.save_result_dialog, False),
             "Ctrl+W": (("<Control-w>",), self.close_window, False),
             "Ctrl+Q": (("<Control-q>",), self.quit, False),
+            "F11 / F12": (("<F11>", "<F12>"), (lambda: self.toggle_whole("3d"), lambda: self.toggle_whole("plan")),
+                          False),
             "F1": (("<F1>",), self.show_help, False),
         }
+
+    # One view in the whole window ---------------------------------------------------------
+    def toggle_whole(self, which: str) -> None:
+        """``"3d"``: the 3D view (and its replay bar) takes the whole window; ``"plan"``: the
+        grid and the timeline do; the same again (or the other) goes back / switches."""
+        self.show_whole(None if self.whole == which else which)
+
+    def show_whole(self, which: str | None) -> None:
+        """The panes shown: all (``None``), only the 3D view (``"3d"``) or only the plan view
+        (``"plan"``). The side panel and the other view are hidden, never destroyed."""
+        if which not in (None, "3d", "plan"):
+            raise ValueError(f"unknown view {which!r}")
+        if which == self.whole:
+            return
+        if self.whole is None and self.layout.done:
+            self.layout.before_whole = self.layout.current()
+        # back to every pane, in their places, then hide what the choice leaves out
+        if self.whole is not None:
+            panes = [str(p) for p in self.view_column.panes()]
+            if str(self.view.frame) not in panes:
+                self.view_column.insert(0, self.view.frame, weight=1)
+            if str(self.lower) not in [str(p) for p in self.view_column.panes()]:
+                self.view_column.add(self.lower, weight=0)
+            if str(self.side_frame) not in [str(p) for p in self.upper.panes()]:
+                self.upper.add(self.side_frame, weight=0)
+        if which is not None:
+            self.upper.forget(self.side_frame)
+            self.view_column.forget(self.lower if which == "3d" else self.view.frame)
+        elif self.layout.before_whole is not None:
+            before, self.layout.before_whole = self.layout.before_whole, None
+            self.layout.apply(before)  # the sizes the panes had
+        self.whole = which
+        self.whole_var.set(which or "all")
 
     def _bind_keys(self) -> None:
         """The keys on this window (not ``bind_all``: each window drives its own replay)."""

@@ -77,6 +77,8 @@ class Layout:
         return max(least, spare)
 
     # Applying --------------------------------------------------------------------------
+    before_whole: dict | None = None  # the panes' sizes while a view has the whole window
+
     def first_split(self, event=None) -> None:
         """Once the view column has its height: the remembered split, else the default."""
         col = self.app.view_column
@@ -155,6 +157,7 @@ class Layout:
             return
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            write_json_atomic(self.path, self.current())
+            # a view in the whole window: remember the panes as they were before it
+            write_json_atomic(self.path, self.before_whole or self.current())
         except (OSError, ValueError) as e:  # a read-only home must not stop the window
             log.warning("cannot remember the layout in %s: %s", self.path, e)
