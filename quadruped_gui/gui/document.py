@@ -178,6 +178,10 @@ class Document:
         return self._state.timing
 
     @property
+    def terrain(self) -> Terrain:
+        return self._state.terrain
+
+    @property
     def initial(self) -> Pose:
         return self._state.initial
 

@@ -138,7 +138,7 @@ class ViewPanel:
     # Document → view -------------------------------------------------------------------
     def default_hint(self) -> str:
         """The hint line: the mouse's gestures, or that the view leaves out the terrain."""
-        terrain = self.doc.scenario().terrain
+        terrain = self.doc.terrain
         n = len(terrain.features)
         return HINT if terrain.is_flat else TERRAIN_HINT.format(n=f"{n} feature" + ("s" if n != 1 else ""))
 

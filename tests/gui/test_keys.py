@@ -10,10 +10,10 @@ tk = pytest.importorskip("tkinter")
 
 from quadruped_gui.app import FIELD_KEYS, KEYS, App  # noqa: E402
 from quadruped_gui.gui.logic import AppState  # noqa: E402
-from test_window import matching_plan, pump, show_tab  # noqa: E402
+from test_window import SilentWorker, matching_plan, pump, show_tab  # noqa: E402
 
 
-class CountingWorker:
+class CountingWorker(SilentWorker):
     """Takes each job and sends nothing; counts the solves started."""
 
     def __init__(self):
@@ -21,15 +21,6 @@ class CountingWorker:
 
     def start(self, scenario_dict, settings=None, warm_start=None):
         self.starts += 1
-
-    def poll(self):
-        return []
-
-    def cancel(self):
-        pass
-
-    def close(self):
-        pass
 
     def warm_up(self):
         pass
