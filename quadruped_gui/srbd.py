@@ -340,6 +340,16 @@ def _vector(name: str, value, n: int) -> tuple[float, ...]:
     return tuple(float(a) for a in arr)
 
 
+def _matrix(name: str, value, shape: tuple) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected numbers of shape {shape}, got {value!r}") from None
+    if arr.shape != shape or not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: expected finite numbers of shape {shape}")
+    return arr
+
+
 def box_inertia(mass: float, size) -> tuple[tuple[float, ...], ...]:
     """Inertia (kg·m²) of a uniform box of ``mass`` (kg) and ``size = (lx, ly, lz)`` (m)."""
     lx, ly, lz = size
@@ -362,6 +372,14 @@ class Model:
     ``swing_clearance`` (m, ≥ 0) and ``max_stance_slope_deg`` (degrees, in (0, 90)) act on
     terrain only (``nlp.terrain_groups``): a swing foot's least height above the surface,
     and the steepest ground a stance foot may stand on.
+
+    A real robot (``model.robot``: a robot of the library or a robot file, see
+    ``quadruped_gui/model/robot.py``) sets three more: ``feet`` the (4, 3) nominal feet
+    relative to the CoM (contact points, all at ``z = −stand_height``), ``boxes`` the
+    (lower, upper) corners of each foot's kinematic box, (2, 4, 3), and ``robot`` the
+    ``model.robot.Robot`` itself (its legs, joints and limits; this module never looks
+    inside it). With ``feet`` and ``boxes`` set, ``lf_xy``, ``leg_height``, ``lf_to_lh``
+    and ``lf_to_rf`` play no part; ``body_size`` is then only what the window draws.
     """
 
     mass: float = DEFAULT_MASS
@@ -377,9 +395,26 @@ class Model:
     swing_height: float = 0.0
     swing_clearance: float = 0.0
     max_stance_slope_deg: float = 30.0
+    feet: tuple | None = None
+    boxes: tuple | None = None
+    robot: object = dataclasses.field(default=None, hash=False, repr=False)
 
     def __post_init__(self):
         set_ = object.__setattr__
+        if (self.feet is None) != (self.boxes is None):
+            raise InputError("model: a robot's nominal feet and kinematic boxes come together")
+        if self.feet is not None:
+            feet = _matrix("nominal feet", self.feet, (4, 3))
+            boxes = _matrix("kinematic boxes", self.boxes, (2, 4, 3))
+            if np.ptp(feet[:, 2]) > 1e-9 or feet[0, 2] >= 0.0:
+                raise InputError("nominal feet: must all lie at one height below the CoM")
+            for i, leg in enumerate(LEGS):
+                if np.any(boxes[0, i] >= boxes[1, i]):
+                    raise InputError(f"kinematic box of {leg}: each lower bound must be below its upper bound")
+                if np.any(feet[i] < boxes[0, i]) or np.any(feet[i] > boxes[1, i]):
+                    raise InputError(f"kinematic box of {leg}: must hold the nominal foot")
+            set_(self, "feet", tuple(tuple(float(a) for a in row) for row in feet))
+            set_(self, "boxes", tuple(tuple(tuple(float(a) for a in row) for row in b) for b in boxes))
         set_(self, "mass", _number("mass", self.mass))
         set_(self, "gravity", _number("gravity", self.gravity))
         set_(self, "leg_height", _number("leg height", self.leg_height))
@@ -447,12 +482,17 @@ class Model:
 
     @property
     def stand_height(self) -> float:
-        """Height of the CoM above the feet at the nominal stance, ``h + lz/2`` (m)."""
+        """Height of the CoM above the feet at the nominal stance, ``h + lz/2`` (m); a real
+        robot's own."""
+        if self.feet is not None:
+            return -self.feet[0][2]
         return self.leg_height + self.body_size[2] / 2.0
 
     @cached_property
     def nominal_feet(self) -> np.ndarray:
         """(4, 3) nominal foot positions relative to the CoM, body frame, m (LF LH RF RH)."""
+        if self.feet is not None:
+            return np.array(self.feet, dtype=float)
         x, y = self.lf_xy
         z = -self.stand_height
         dx, dy = self.lf_to_lh, self.lf_to_rf
@@ -460,7 +500,10 @@ class Model:
 
     @cached_property
     def hips(self) -> np.ndarray:
-        """(4, 3) where the legs leave the body's underside, body frame, m (for drawing)."""
+        """(4, 3) where the legs leave the body (for drawing): the seed's under its feet on
+        the body's underside, a real robot's at its hip joints; body frame, m."""
+        if self.robot is not None:
+            return np.array([self.robot.leg(leg).hip for leg in LEGS], dtype=float)
         hips = self.nominal_feet.copy()
         hips[:, 2] = -self.body_size[2] / 2.0
         return hips
@@ -468,6 +511,8 @@ class Model:
     @cached_property
     def foot_lower(self) -> np.ndarray:
         """(4, 3) lower corner of each foot's kinematic box, body frame relative to the CoM, m."""
+        if self.boxes is not None:
+            return np.array(self.boxes[0], dtype=float)
         lx, ly, _ = self.body_size
         lower = self.nominal_feet - np.array([lx / 2.0, ly / 2.0, 0.0])
         lower[:, 2] = -1.3 * self.stand_height
@@ -476,6 +521,8 @@ class Model:
     @cached_property
     def foot_upper(self) -> np.ndarray:
         """(4, 3) upper corner of each foot's kinematic box, body frame relative to the CoM, m."""
+        if self.boxes is not None:
+            return np.array(self.boxes[1], dtype=float)
         lx, ly, _ = self.body_size
         upper = self.nominal_feet + np.array([lx / 2.0, ly / 2.0, 0.0])
         upper[:, 2] = -0.7 * self.stand_height

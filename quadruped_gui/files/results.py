@@ -17,6 +17,7 @@ import numpy as np
 
 from . import schema
 from ..errors import InputError
+from ..model.robot_model import model_from_resolved_block, resolved_robot_block
 from .scenario import TRANSCRIPTIONS, Scenario, load_validated, scenario_from_dict, write_json_atomic
 from ..srbd import NU, NX, N_LEGS, Model
 
@@ -79,7 +80,8 @@ def resolved_model(model: Model) -> dict:
             "friction": model.friction, "force_limit": model.force_limit,
             "nominal_feet": model.nominal_feet.tolist(), "foot_lower": model.foot_lower.tolist(),
             "foot_upper": model.foot_upper.tolist(), "swing_height": model.swing_height,
-            "swing_clearance": model.swing_clearance, "max_stance_slope_deg": model.max_stance_slope_deg}
+            "swing_clearance": model.swing_clearance, "max_stance_slope_deg": model.max_stance_slope_deg,
+            **resolved_robot_block(model)}
 
 
 def result_to_dict(scenario: Scenario, result, options=None) -> dict:
@@ -172,8 +174,14 @@ def validate_result(d) -> dict:
             raise InputError(f"model.{key}: expected a number")
     if not isinstance(d.get("dt"), (int, float)) or d["dt"] <= 0:
         raise InputError("dt: expected a positive number")
+    resolved = None
+    if "legs" in m:  # a robot with legs: the result's own numbers, whatever its file says now
+        try:
+            resolved = model_from_resolved_block(m)
+        except InputError as e:
+            raise InputError(f"model: {e}") from None
     try:
-        scn = scenario_from_dict(d.get("scenario"))
+        scn = scenario_from_dict(d.get("scenario"), model=resolved)
     except InputError as e:
         raise InputError(f"scenario: {e}") from None
     out = dict(d)

@@ -19,6 +19,7 @@ from . import schema
 from ..errors import InputError
 from ..schedule.gait import GaitGrid, Timing
 from ..model.fields import model_from_dict, model_to_dict  # noqa: F401  (the file's model object)
+from ..model.robot_model import model_from_object, model_to_object
 from .solver_settings import HESSIANS, LINEAR_SOLVERS, TRANSCRIPTIONS, validate_settings  # noqa: F401  (for other modules)
 from ..srbd import Model, euler_zyx_to_quat
 from ..terrain import FLAT, Terrain, terrain_from_dict, terrain_to_dict
@@ -60,8 +61,10 @@ class Scenario:
     extra: dict = field(default_factory=dict)  # the optional keys: "solver", "description", "notes"
     terrain: Terrain = FLAT  # the ground (``terrain``; flat at z = 0 when the file has no ``terrain``)
 
-    def to_dict(self) -> dict:
-        d = {"format": SCENARIO_FORMAT, "name": self.name, "model": model_to_dict(self.model),
+    def to_dict(self, portable: bool = False) -> dict:
+        """The scenario file's object. ``portable``: a robot file named by a relative path
+        is written with its absolute path (for a scenario sent to another process)."""
+        d = {"format": SCENARIO_FORMAT, "name": self.name, "model": model_to_object(self.model, portable),
              "timing": self.timing.to_dict(), "initial": self.initial.to_dict(),
              "final": self.final.to_dict(), "gait": self.grid.to_strings()}
         if not self.terrain.is_flat:
@@ -113,15 +116,19 @@ def solver_settings(d) -> dict:
     return validate_settings(d, "solver")
 
 
-def scenario_from_dict(d) -> Scenario:
-    """Validate a parsed scenario file; raises ``InputError`` naming the key at fault."""
+def scenario_from_dict(d, base_dir=None, model: Model | None = None) -> Scenario:
+    """Validate a parsed scenario file; raises ``InputError`` naming the key at fault.
+    A robot file named by a relative path (``model.robot``) is found in ``base_dir`` (the
+    scenario file's folder); ``model``, when given, is used instead of reading ``model``
+    (a result's resolved model, which stands alone)."""
     d = _obj("scenario", d)
     schema.check_file(d, "scenario")  # the format, and no key the format does not know
     schema.check_free_text(d)
     name = d.get("name", "untitled")
     if not isinstance(name, str):
         raise InputError(f"name: expected a string, got {name!r}")
-    model = model_from_dict(d["model"]) if "model" in d else Model()
+    if model is None:
+        model = model_from_object(d["model"], base_dir) if "model" in d else Model()
     t = _obj("timing", _need(d, "timing", ""))
     try:
         timing = Timing(*(_num(f"timing.{k}", _need(t, k, "timing."))
@@ -181,7 +188,8 @@ def load_validated(path: str | os.PathLike, what: str, validate):
 
 
 def load_scenario(path: str | os.PathLike) -> Scenario:
-    return load_validated(path, "scenario file", scenario_from_dict)
+    folder = Path(path).resolve().parent
+    return load_validated(path, "scenario file", lambda d: scenario_from_dict(d, folder))
 
 
 def write_json_atomic(path: str | os.PathLike, data: dict) -> None:

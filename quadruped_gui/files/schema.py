@@ -55,6 +55,9 @@ def _model_tree() -> dict:
             node = node.setdefault(p, {})
         else:
             node[f.path[-1]] = VALUE
+    # A robot with legs (``model.robot_model``): its reference and overrides.  The keys
+    # inside ``legs`` and ``boxes`` are checked by the robot's reader.
+    tree.update({"robot": VALUE, "stand_height": VALUE, "legs": VALUE, "boxes": VALUE})
     return tree
 
 
@@ -89,7 +92,9 @@ RESULT: dict = {
     "scenario": SCENARIO,
     "model": {k: VALUE for k in ("mass", "gravity", "inertia", "friction", "force_limit", "nominal_feet",
                                  "foot_lower", "foot_upper", "swing_height", "swing_clearance",
-                                 "max_stance_slope_deg")},
+                                 "max_stance_slope_deg",
+                                 # a robot with legs (model.robot_model.resolved_robot_block)
+                                 "robot", "robot_id", "robot_name", "stand_height", "legs")},
     "initial": _pose(), "final": _pose(),
     "dt": VALUE, "quaternion_step": VALUE, "transcription": VALUE,
     "t": VALUE, "x": VALUE, "u": VALUE, "contact": VALUE, "mid": VALUE,

@@ -37,7 +37,7 @@ from __future__ import annotations
 import difflib
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
@@ -165,6 +165,10 @@ class Robot:
     stand_height: float
     legs: tuple
     source: dict
+    # How a scenario named it (``model.robot``) and the folder a path is relative to; not
+    # part of the robot file.
+    ref: str = field(default="", compare=False)
+    base_dir: str | None = field(default=None, compare=False)
 
     def leg(self, name: str) -> Leg:
         """The leg named ``name``, ours (``LF``) or the maker's (``FL``)."""
