@@ -31,6 +31,8 @@ from pathlib import Path
 
 import pytest
 
+from quadruped_gui.cli import _commands
+
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "quadruped_gui"
 DOCS = sorted([ROOT / "README.md", ROOT / "BENCHMARKS.md", *(ROOT / "docs").rglob("*.md")])
@@ -270,7 +272,7 @@ def test_block_markers():
         block_markers("sh quick")
 
 
-COMMANDS = ("gui", "solve", "check", "export", "plot", "animate", "sweep", "search")
+COMMANDS = tuple(_commands())  # every command the program has
 
 
 def test_the_command_line_page_names_every_command_and_flag_and_no_other():

@@ -68,6 +68,8 @@ def _commands() -> dict:
                     "outputs.animate:add_arguments", "outputs.animate:run"),
         "sweep": ("solve every candidate of a study file, locally or on a Dask cluster",
                   "studies.sweep:add_arguments", "studies.sweep:run"),
+        "robots": ("list the robots a scenario can name, or print one's numbers (--json: as a scenario's model)",
+                   "model.library_command:add_arguments", "model.library_command:run"),
         "search": ("search the gait (move type per cycle, gait period) for the best plan",
                    "studies.gait_search:add_arguments", "studies.gait_search:run"),
     }

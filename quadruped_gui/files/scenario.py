@@ -61,10 +61,12 @@ class Scenario:
     extra: dict = field(default_factory=dict)  # the optional keys: "solver", "description", "notes"
     terrain: Terrain = FLAT  # the ground (``terrain``; flat at z = 0 when the file has no ``terrain``)
 
-    def to_dict(self, portable: bool = False) -> dict:
-        """The scenario file's object. ``portable``: a robot file named by a relative path
-        is written with its absolute path (for a scenario sent to another process)."""
-        d = {"format": SCENARIO_FORMAT, "name": self.name, "model": model_to_object(self.model, portable),
+    def to_dict(self, portable: bool = False, folder=None) -> dict:
+        """The scenario file's object. A robot file named by a relative path is written, with
+        ``portable``, as its absolute path (for a scenario sent to another process); with
+        ``folder``, relative to the folder the file is written to."""
+        d = {"format": SCENARIO_FORMAT, "name": self.name,
+             "model": model_to_object(self.model, portable, folder),
              "timing": self.timing.to_dict(), "initial": self.initial.to_dict(),
              "final": self.final.to_dict(), "gait": self.grid.to_strings()}
         if not self.terrain.is_flat:
@@ -202,4 +204,4 @@ def write_json_atomic(path: str | os.PathLike, data: dict) -> None:
 
 
 def save_scenario(path: str | os.PathLike, scenario: Scenario) -> None:
-    write_json_atomic(path, scenario.to_dict())
+    write_json_atomic(path, scenario.to_dict(folder=Path(path).resolve().parent))

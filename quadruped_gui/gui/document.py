@@ -438,10 +438,12 @@ class Document:
         path) and its plan is current. Raises ``InputError`` (the document unchanged)."""
         if "scenario" not in result:
             raise InputError("scenario: missing (the result file does not say what it solved)")
-        try:
-            scenario = scenario_from_dict(result["scenario"])
-        except InputError as e:
-            raise InputError(f"scenario: {e}") from None
+        scenario = result.get("scenario_obj")  # a validated result's, with its own robot numbers
+        if scenario is None:
+            try:
+                scenario = scenario_from_dict(result["scenario"])
+            except InputError as e:
+                raise InputError(f"scenario: {e}") from None
         trajectory = Trajectory.from_result(result)
         self._load(scenario, None)
         self.plan = Plan(result, trajectory, self.key(), str(path))

@@ -197,16 +197,17 @@ class SolvePanel:
         except InputError as e:
             self.show_message(f"Cannot solve: {e}")
             return False
-        self._sent = scenario.to_dict()
+        self._sent = scenario.to_dict()  # what the plan will be said to be solved for
+        sent = scenario.to_dict(portable=True)  # the solver's process may not share our folder
         self._started_at_load = self._loads
         warm = self.warm_start_source()
         self.session.start()
         self.session.result = None
         try:
             if warm is None:
-                self.worker.start(self._sent, self.doc.settings)
+                self.worker.start(sent, self.doc.settings)
             else:
-                self.worker.start(self._sent, self.doc.settings, warm_start=warm)
+                self.worker.start(sent, self.doc.settings, warm_start=warm)
         except Exception as e:
             log.exception("could not start the solve")
             self.session.handle(("error", f"could not start the solver: {e}"))

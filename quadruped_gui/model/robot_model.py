@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import os
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +38,15 @@ from ..srbd import LEGS, Model
 from . import kinematics
 from .fields import MODEL_FIELDS
 from .robot import INERTIA_KEYS, Robot, library_ids, library_robot, load_robot, robot_from_dict, robot_to_dict
+
+#: The original's box robot (``srbd.Model``'s fields; a scenario without ``model.robot``).
+SEED_ID = "seed"
+
+
+def robot_ids() -> tuple:
+    """Every robot a scenario can name by id: the seed, then the library's."""
+    return (SEED_ID,) + tuple(library_ids())
+
 
 #: Shape of the box before scaling, in leg lengths (thigh + shank): x, y, z half-extents.
 BOX_SHAPE = (0.40, 0.25, 0.25)
@@ -136,11 +146,16 @@ def resolve_robot(ref, base_dir=None, path: str = "model.robot") -> Robot:
             raise InputError(f"{path}: no robot file {ref!r}"
                              + (f" (looked in {Path(base_dir)})" if base_dir is not None and not Path(ref).is_absolute() else ""))
         return load_robot(p)
-    try:
-        return library_robot(ref)
-    except InputError as e:
-        raise InputError(f"{path}: {e}; or give a robot file's path ending in .json "
-                         f"(library: {', '.join(library_ids())})") from None
+    ids = [SEED_ID] + list(library_ids())
+    if ref not in ids:
+        import difflib
+        near = difflib.get_close_matches(ref, ids, n=1)
+        hint = f"did you mean {near[0]}? " if near else ""
+        raise InputError(f"{path}: unknown robot {ref!r} ({hint}known: {', '.join(ids)}; or a robot "
+                         f"file's path ending in .json)")
+    if ref == SEED_ID:
+        raise InputError(f"{path}: the seed is the original's box robot, not a robot with legs")
+    return library_robot(ref)
 
 
 def _merge(base: dict, over: dict, path: str) -> dict:
@@ -205,11 +220,11 @@ def robot_model(robot: Robot, *, boxes: dict | None = None, **fields) -> Model:
 
 def robot_model_from_dict(d: dict, base_dir=None) -> Model:
     """The model of a scenario's ``model`` object that names a ``robot``; errors name the key."""
-    refuse_unknown_keys(d, ROBOT_OBJECT_KEYS, "model.")
     for k in SEED_SHAPE_KEYS:
         if k in d:
             raise InputError(f"model.{k}: the seed robot's shape; a robot with legs (model.robot "
                              f"{d['robot']!r}) takes its feet from its legs: remove model.{k}")
+    refuse_unknown_keys(d, ROBOT_OBJECT_KEYS, "model.")
     robot = resolve_robot(d["robot"], base_dir)
     over = {k: d[k] for k in ("mass", "inertia", "stand_height", "legs") if k in d}
     if over:
@@ -297,7 +312,9 @@ def model_from_object(d, base_dir=None) -> Model:
     """The model of a scenario's ``model`` object: the seed's fields (``model.fields``) or a
     ``robot`` with its overrides; robot file paths are relative to ``base_dir``."""
     from .fields import model_from_dict
-    if isinstance(d, dict) and "robot" in d:
+    if isinstance(d, dict) and d.get("robot") == SEED_ID:  # the original's box, named
+        return _seed_model(d)
+    elif isinstance(d, dict) and "robot" in d:
         return robot_model_from_dict(d, base_dir)
     if isinstance(d, dict):
         for k in ROBOT_ONLY_KEYS:
@@ -307,18 +324,50 @@ def model_from_object(d, base_dir=None) -> Model:
     return model_from_dict(d)
 
 
-def model_to_object(model: Model, portable: bool = False) -> dict:
-    """The scenario's ``model`` object of ``model``.  ``portable``: a robot file named by a
-    relative path is written with its absolute path (for a scenario sent to another process
-    or folder)."""
+def _seed_model(d: dict) -> Model:
+    """``{"robot": "seed", …}``: the seed's fields; ``stand_height`` (as ``robots seed --json``
+    prints it) stands for ``feet.leg_height + body_size[2] / 2``."""
+    from .fields import model_from_dict
+    d = {k: v for k, v in d.items() if k != "robot"}
+    for k in ("legs", "boxes"):
+        if k in d:
+            raise InputError(f"model.{k}: only for a robot with legs; the seed has none")
+    if "stand_height" not in d:
+        return model_from_dict(d)
+    sh = d.pop("stand_height")
+    if isinstance(sh, bool) or not isinstance(sh, (int, float)):
+        raise InputError(f"model.stand_height: expected a number (m), got {sh!r}")
+    model = model_from_dict(d)
+    leg_height = float(sh) - model.body_size[2] / 2.0
+    given = d.get("feet", {}).get("leg_height") if isinstance(d.get("feet"), dict) else None
+    if given is not None and abs(float(given) - leg_height) > 1e-9:
+        raise InputError(f"model.stand_height: {sh} m disagrees with feet.leg_height {given} m "
+                         f"(the seed's stand height is feet.leg_height + body_size[2] / 2); give one of them")
+    feet = dict(d.get("feet", {}), leg_height=leg_height)
+    return model_from_dict(dict(d, feet=feet))
+
+
+def _is_path(ref: str) -> bool:
+    return ref.endswith(".json") or "/" in ref or "\\" in ref
+
+
+def model_to_object(model: Model, portable: bool = False, folder=None) -> dict:
+    """The scenario's ``model`` object of ``model``.  A robot file named by a relative path
+    is written, with ``portable``, as its absolute path (for a scenario sent to another
+    process); with ``folder``, relative to that folder (a scenario saved elsewhere than it
+    was opened from keeps naming the same file)."""
     from .fields import model_to_dict
     if model.robot is None:
         return model_to_dict(model)
     out = robot_model_to_dict(model)
     ref = out["robot"]
-    if portable and model.robot.base_dir is not None and (ref.endswith(".json") or "/" in ref) \
-            and not Path(ref).is_absolute():
-        out["robot"] = str((Path(model.robot.base_dir) / ref).resolve())
+    base = model.robot.base_dir
+    if base is not None and _is_path(ref) and not Path(ref).is_absolute():
+        target = (Path(base) / ref).resolve()
+        if portable:
+            out["robot"] = str(target)
+        elif folder is not None:
+            out["robot"] = Path(os.path.relpath(target, Path(folder).resolve())).as_posix()
     return out
 
 

@@ -37,6 +37,7 @@ from ..files.atomic import write_text_atomic
 from ..errors import InputError
 from ..schedule.gait import Timing
 from ..files.scenario import load_json, load_validated, scenario_from_dict, solver_settings
+from ..model.robot_model import ROBOT_ONLY_KEYS, SEED_SHAPE_KEYS, model_from_object
 
 STUDY_FORMAT = schema.FORMATS["study"]
 
@@ -143,6 +144,8 @@ def build_candidate(base: dict, resolved: dict, values: dict, solver: dict | Non
         elif path[0] == "gait":
             d.pop("presets", None)
         _set(d, resolved, path, value)
+    if "model.robot" in values:
+        _switch_robot(d, values)
     if isinstance(d.get("presets"), str):  # one move type: every cycle
         t = d.get("timing", {})
         try:
@@ -153,8 +156,48 @@ def build_candidate(base: dict, resolved: dict, values: dict, solver: dict | Non
     return d
 
 
-def _valid_scenario_dict(d) -> dict:
-    scenario_from_dict(d)
+def _varies_height(values: dict, pose: str) -> bool:
+    return any(k in values for k in (f"{pose}.position", f"{pose}.position.2"))
+
+
+def _switch_robot(d: dict, values: dict) -> None:
+    """A candidate whose ``model.robot`` varies: the base's numbers of its own robot leave the
+    model (mass, inertia, the seed's box shape, a robot's stand height, legs and boxes), unless
+    the study varies them too, so each candidate is the named robot as it is; the shared fields
+    (friction, gravity, swing, …) stay.  Its start and goal heights become the robot's stand
+    height unless the study varies them.  A robot that cannot be read is left for the
+    validation to report."""
+    model = d.get("model")
+    if not isinstance(model, dict):
+        return
+    for k in ("mass", "inertia") + SEED_SHAPE_KEYS + ROBOT_ONLY_KEYS:
+        if not any(v == f"model.{k}" or v.startswith(f"model.{k}.") for v in values):
+            model.pop(k, None)
+    try:
+        height = model_from_object(model).stand_height
+    except InputError:
+        return
+    for pose in ("initial", "final"):
+        p = d.get(pose)
+        if not _varies_height(values, pose) and isinstance(p, dict) and isinstance(p.get("position"), list) \
+                and len(p["position"]) == 3:
+            p["position"] = [p["position"][0], p["position"][1], height]
+
+
+def _absolute_robot(model, folder) -> None:
+    """A robot file named relative to ``folder`` named by its absolute path (in place)."""
+    if isinstance(model, dict) and isinstance(model.get("robot"), str):
+        model["robot"] = _absolute_ref(model["robot"], folder)
+
+
+def _absolute_ref(ref, folder):
+    if isinstance(ref, str) and (ref.endswith(".json") or "/" in ref) and not Path(ref).is_absolute():
+        return str((Path(folder) / ref).resolve())
+    return ref
+
+
+def _valid_scenario_dict(d, folder=None) -> dict:
+    scenario_from_dict(d, folder)
     return copy.deepcopy(d)
 
 
@@ -172,13 +215,16 @@ def study_from_dict(d, base_dir: str | os.PathLike = ".") -> Study:
     base = d["base"]
     if isinstance(base, str):
         path = Path(base_dir) / base
-        base = load_validated(path, "scenario file (base)", _valid_scenario_dict)
+        base = load_validated(path, "scenario file (base)",
+                              lambda b: _valid_scenario_dict(b, path.resolve().parent))
+        _absolute_robot(base.get("model"), path.resolve().parent)
     elif isinstance(base, dict):
         try:
-            scenario_from_dict(base)
+            scenario_from_dict(base, base_dir)
         except InputError as e:
             raise InputError(f"base.{e}") from None
         base = copy.deepcopy(base)
+        _absolute_robot(base.get("model"), base_dir)
     else:
         raise InputError(f"base: expected a scenario object or a file path, got {type(base).__name__}")
     vary = d.get("vary")
@@ -189,6 +235,8 @@ def study_from_dict(d, base_dir: str | os.PathLike = ".") -> Study:
         check_key(key)
         if not isinstance(values, list) or not values:
             raise InputError(f"vary.{key}: expected a non-empty list of values, got {values!r}")
+        if key == "model.robot":  # robot files relative to the study file
+            values = [_absolute_ref(v, base_dir) for v in values]
         items.append((key, values))
     solver = {}
     if "solver" in d:
