@@ -70,6 +70,8 @@ def _commands() -> dict:
                   "studies.sweep:add_arguments", "studies.sweep:run"),
         "search": ("search the gait (move type per cycle, gait period) for the best plan",
                    "studies.gait_search:add_arguments", "studies.gait_search:run"),
+        "import-robot": ("write a robot file from a URDF or MJCF (mass, inertia, legs, standing pose)",
+                         "files.robot_import:add_arguments", "files.robot_import:run"),
     }
 
 
