@@ -53,6 +53,9 @@ AXIS_TOL = 1e-4
 FIT_TOL = 1e-5
 FOOT_WORD = re.compile("foot|toe", re.IGNORECASE)
 KEYFRAME_WORDS = ("home", "stand", "standing", "default", "init")
+#: MJCF's actuator elements: in a default class they all set the one actuator default.
+ACTUATOR_TAGS = ("general", "motor", "position", "velocity", "intvelocity", "damper", "cylinder", "muscle",
+                 "adhesion")
 
 
 # --------------------------------------------------------------------------------------
@@ -388,7 +391,8 @@ def _mj_defaults(root: ET.Element) -> dict:
         mine = {tag: dict(attrs) for tag, attrs in inherited.items()}
         for child in el:
             if child.tag != "default":
-                mine.setdefault(child.tag, {}).update(child.attrib)
+                tag = "actuator" if child.tag in ACTUATOR_TAGS else child.tag
+                mine.setdefault(tag, {}).update(child.attrib)
         out[name] = mine
         for child in el:
             if child.tag == "default":
@@ -514,11 +518,10 @@ def _read_mjcf(root: ET.Element, path: Path) -> _Tree:
     comp_lim = comp.autolimits
     if actuator is not None:
         for el in actuator:
-            a = dict(defaults["main"].get("general", {}))
             cls = el.get("class") or "main"
-            if cls in defaults:
-                a.update(defaults[cls].get("general", {}))
-                a.update(defaults[cls].get(el.tag, {}))
+            if cls not in defaults:
+                raise InputError(f"actuator {el.get('name', '')}: unknown class {cls!r}")
+            a = dict(defaults[cls].get("actuator", {}))
             a.update(el.attrib)
             target = a.get("joint")
             if not target:
@@ -828,7 +831,7 @@ def import_robot(path, *, feet: list[str] | None = None, pose: dict | None = Non
         if lateral < 0:
             raise InputError(f"leg {ours}: its foot lies {abs(lateral):.3f} m inwards of its hip at the zero pose; "
                              "the leg model needs it outwards (or level)")
-        geometry[ours] = dict(joints=jn, signs=signs, offsets=[0.0, q2_0, q3_0],
+        geometry[ours] = dict(joints=jn, signs=signs, offsets=[0.0, q2_0 + 0.0, q3_0 + 0.0],
                               hfe_offset=(float(hfe[0] - hip[0]), float(hfe[2] - hip[2])),
                               abduction=lateral, thigh=float(np.linalg.norm(t)), shank=float(np.linalg.norm(s)),
                               found=g)
@@ -855,7 +858,7 @@ def import_robot(path, *, feet: list[str] | None = None, pose: dict | None = Non
                     q[j.name] = float(qpos[j.qposadr])
         pose_from = f"keyframe {keyframe}"
     elif keyframe is not None:
-        raise InputError(f"--keyframe: the file has no keyframes")
+        raise InputError("--keyframe: the file has no keyframes")
     if pose:
         known = tree.joint_names()
         for jname, v in pose.items():
