@@ -270,7 +270,12 @@ def test_block_markers():
         block_markers("sh quick")
 
 
-COMMANDS = ("gui", "solve", "check", "export", "plot", "animate", "sweep", "search")
+def _command_names() -> tuple:
+    from quadruped_gui.cli import _commands
+    return tuple(_commands())
+
+
+COMMANDS = _command_names()
 
 
 def test_the_command_line_page_names_every_command_and_flag_and_no_other():
