@@ -60,6 +60,7 @@ from .outputs.report import CONVERGED
 log = logging.getLogger(__name__)
 
 SCENARIO_FILETYPES = [("Scenario files", "*.json"), ("All files", "*")]
+ROBOT_SOURCE_FILETYPES = [("URDF or MJCF files", "*.urdf *.xml"), ("All files", "*")]
 RESULT_FILETYPES = [("Result files", "*.result.json"), ("JSON files", "*.json"), ("All files", "*")]
 TICK_MS = 250  # lets Python run signal handlers (SIGTERM) while Tk waits for events
 RECOVERY_DELAY = 1.0  # s from an edit to its recovery file (the tick writes it)
@@ -165,6 +166,9 @@ class App:
             parent=root, title=title, filetypes=filetypes)
         self.ask_save_path = lambda title, initial, filetypes: filedialog.asksaveasfilename(
             parent=root, title=title, filetypes=filetypes, defaultextension=".json", initialfile=initial)
+        self.ask_robot_path = lambda initial, folder: filedialog.asksaveasfilename(
+            parent=root, title="Write the robot file", filetypes=SCENARIO_FILETYPES[:1], defaultextension=".json",
+            initialfile=initial, initialdir=folder)
         self.ask_yes_no_cancel = lambda title, text: messagebox.askyesnocancel(title, text, parent=root)
         self.ask_yes_no = lambda title, text: messagebox.askyesno(title, text, parent=root)
         self.show_error = lambda title, text: messagebox.showerror(title, text, parent=root)
@@ -269,6 +273,7 @@ class App:
         m.add_command(label="Save scenario", accelerator="Ctrl+S", command=self.save)
         m.add_command(label="Save scenario as…", accelerator="Ctrl+Shift+S", command=self.save_as)
         m.add_separator()
+        m.add_command(label="Import robot…", command=self.import_robot_dialog)
         m.add_command(label="Open result…", command=self.open_result_dialog)
         m.add_command(label="Save result…", accelerator="Ctrl+R", command=self.save_result_dialog)
         m.add_separator()
@@ -549,6 +554,45 @@ class App:
             self.show_error("Cannot save the result", f"{path}: {e}")
             return False
         self.recent.add(path, "result")
+        return True
+
+    def import_robot_dialog(self) -> None:
+        """File › Import robot…: a URDF or MJCF, then where its robot file goes (next to the
+        scenario by default); the model becomes that robot (one undoable step)."""
+        source = self.ask_open_path("Import robot (URDF or MJCF)", ROBOT_SOURCE_FILETYPES)
+        if not source:
+            return
+        folder = Path(self.doc.path).parent if self.doc.path else Path(source).parent
+        out = self.ask_robot_path(Path(source).stem + ".json", str(folder))
+        if out:
+            self.import_robot(source, out)
+
+    def import_robot(self, source: str, out: str) -> bool:
+        """Write the robot file ``out`` from ``source`` and make it the document's model."""
+        from .files.robot_import import import_file
+        from .model.robot_model import model_from_object
+        try:
+            imported = import_file(source, out)
+        except (InputError, OSError) as e:
+            self.show_error("Cannot import the robot", f"{Path(source).name}: {e}"
+                            + ("\n\nOn the command line, quadruped-gui import-robot takes the pose "
+                               "(--pose) and the feet (--feet)." if "--" in str(e) else ""))
+            return False
+        out_path = Path(out).resolve()
+        base = Path(self.doc.path).resolve().parent if self.doc.path else None
+        ref = str(out_path)
+        if base is not None and out_path.is_relative_to(base):
+            ref = out_path.relative_to(base).as_posix()
+        try:
+            model = model_from_object({"robot": ref}, base)
+        except InputError as e:
+            self.show_error("Cannot use the imported robot", str(e))
+            return False
+        r = imported.robot
+        self.doc.set_model(model, label=f"import robot {r.name}")
+        self.solve_panel.show_message(
+            f"Imported {r.name} ({r.mass:.2f} kg, stand height {r.stand_height:.3f} m) from "
+            f"{Path(source).name}; wrote {Path(out).name}. Edit › Undo goes back to the previous robot.")
         return True
 
     def open_result_dialog(self) -> None:

@@ -944,3 +944,32 @@ def test_sigterm_closes_an_idle_window(tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_file_import_robot_writes_the_robot_file_and_switches_the_model_undoably(app, tmp_path):
+    import shutil
+    scenario = tmp_path / "walk.json"
+    shutil.copy(ROOT / "examples" / "walk.json", scenario)
+    assert app.open_path(str(scenario))
+    (tmp_path / "robots").mkdir()
+    source = ROOT / "tests" / "data" / "toy_quadruped.xml"
+    asked = []
+    app.ask_open_path = lambda title, filetypes: asked.append((title, filetypes)) or str(source)
+    app.ask_robot_path = lambda initial, folder: asked.append((initial, folder)) or str(tmp_path / "robots" / "toy.json")
+    app.import_robot_dialog()
+    assert asked[0][0].startswith("Import robot") and asked[1] == ("toy_quadruped.json", str(tmp_path))
+    assert (tmp_path / "robots" / "toy.json").exists()
+    model = app.doc.model
+    assert model.robot is not None and model.robot.ref == "robots/toy.json" and model.mass == pytest.approx(15.2)
+    assert app.doc.to_dict()["model"]["robot"] == "robots/toy.json"
+    assert app.outcome.startswith("Imported toy_quadruped (15.20 kg"), app.outcome
+    app.undo()
+    assert app.doc.model.robot is None
+
+
+def test_file_import_robot_shows_a_refusal(app, tmp_path):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'>")
+    assert not app.import_robot(str(bad), str(tmp_path / "bad.json"))
+    assert app.errors and "malformed XML" in str(app.errors[-1])
+    assert not (tmp_path / "bad.json").exists() and app.doc.model.robot is None
