@@ -88,7 +88,8 @@ def test_whole_problem_jacobian_and_hessian_match_finite_differences(seed, unit_
 GROUPS = [("euler", "dynamics"), ("accurate", "dynamics"), ("euler", "final_orientation"),
           ("euler", "no_slip"), ("euler", "friction"), ("euler", "kinematics"), ("euler", "unit_quaternion"),
           ("terrain", "terrain_contact"), ("terrain", "stance_slope"), ("terrain", "stance_gap"),
-          ("terrain", "swing_clearance"), ("terrain", "terrain_friction")]
+          ("terrain", "swing_clearance"), ("terrain", "terrain_friction"),
+          ("joints", "leg_kinematics"), ("joints", "joint_torque"), ("joints-accurate", "joint_torque")]
 
 #: a terrain under the group problem's feet: a turned box, a ramp and a gap whose blended
 #: edges (2 cm wide here) the randomised feet reach, so the derivatives are seen in them
@@ -99,6 +100,12 @@ FD_TERRAIN = {"edge_smoothing": 0.3, "features": [
 
 
 def _group_problem(transcription="euler"):
+    if transcription.startswith("joints"):  # a Go2 turning and tilting, with its joint limits
+        scn = make_scenario(total_time=0.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot"],
+                            start=(0.0, 0.0, 0.267), goal=(0.15, 0.05, 0.25), goal_euler=(20.0, 5.0, -5.0),
+                            model={"robot": "unitree_go2"})
+        return QuadrupedNLP(scn, SolveOptions(joint_limits=True,
+                                              transcription="accurate" if transcription.endswith("accurate") else "euler"))
     terrain = transcription == "terrain"
     scn = make_scenario(total_time=1.0 if terrain else 0.5, cycle_period=0.5, gait_period=0.25, dt=0.05,
                         presets=["trot"] * (2 if terrain else 1), goal=(1.2, 1.1, 0.45), goal_euler=(30.0, 5.0, -5.0),

@@ -8,6 +8,7 @@ of the same name). ``trajopt.solve_options(settings)`` turns settings into optio
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass
 
 from ..errors import InputError
@@ -22,8 +23,9 @@ LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "pardiso", "s
 
 @dataclass(frozen=True)
 class Setting:
-    """One setting. ``choices`` for a fixed list of words, else a whole number in
-    ``[lo, hi]``. ``flag`` is its command-line option."""
+    """One setting. ``choices`` for a fixed list of words, a switch (true or false) when
+    the default is a bool, else a whole number in ``[lo, hi]``. ``flag`` is its
+    command-line option (a switch also has ``--no-…``)."""
 
     key: str
     label: str
@@ -37,11 +39,19 @@ class Setting:
     def flag(self) -> str:
         return "--" + self.key.replace("_", "-")
 
+    @property
+    def is_switch(self) -> bool:
+        return isinstance(self.default, bool)
+
     def check(self, value, name: str):
         """``value`` if it is allowed, else ``InputError`` naming ``name``."""
         if self.choices is not None:
             if value not in self.choices:
                 raise InputError(f"{name}: expected one of {', '.join(self.choices)}, got {value!r}")
+            return value
+        if self.is_switch:
+            if not isinstance(value, bool):
+                raise InputError(f"{name}: expected true or false, got {value!r}")
             return value
         if isinstance(value, bool) or not isinstance(value, int):
             raise InputError(f"{name}: expected a whole number{self._range()}, got {value!r}")
@@ -60,7 +70,15 @@ class Setting:
         """A value from typed text (form entry, command-line flag); errors name ``name``
         (default: the label)."""
         name = self.label if name is None else name
+        if self.is_switch and isinstance(text, bool):
+            return text
         s = str(text).strip()
+        if self.is_switch:
+            words = {"true": True, "yes": True, "on": True, "1": True,
+                     "false": False, "no": False, "off": False, "0": False}
+            if s.lower() not in words:
+                raise InputError(f"{name}: expected true or false, got {text!r}")
+            return words[s.lower()]
         if self.choices is not None:
             return self.check(s, name)
         try:
@@ -86,6 +104,8 @@ SOLVER_SETTINGS: tuple[Setting, ...] = (
     Setting("linear_solver", "linear solver", "mumps",
             "IPOPT's linear solver: mumps (built in) or one the user installed (HSL ma27/ma57/…, spral)",
             choices=LINEAR_SOLVERS),
+    Setting("joint_limits", "joint limits", False,
+            "keep every joint in its range and every motor within its torque limit (a robot with legs)"),
 )
 SETTINGS_BY_KEY = {s.key: s for s in SOLVER_SETTINGS}
 
@@ -119,6 +139,11 @@ def full_settings(d: dict | None) -> dict:
 def add_arguments(parser) -> None:
     """One command-line flag per setting (default None: the file's value, else the default)."""
     for s in SOLVER_SETTINGS:
+        if s.is_switch:
+            parser.add_argument(s.flag, dest=s.key, default=None, action=argparse.BooleanOptionalAction,
+                                help=f"{s.help} (default: the file's solver.{s.key}, else "
+                                     f"{'on' if s.default else 'off'})")
+            continue
         kw = {"choices": s.choices} if s.choices is not None else {"metavar": "N"}
         parser.add_argument(s.flag, dest=s.key, default=None, **kw,
                             help=f"{s.help} (default: the file's solver.{s.key}, else {s.default})")

@@ -37,6 +37,7 @@ from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, No
 from . import ipopt_c, kernels
 from .accurate import N_MID, AccurateDynamics, mid_guess
 from .sparse import INF, Assembler, Layout
+from .joint_groups import N_JOINT, joint_bounds, joint_groups, joint_guess, legs_of
 from .terrain_groups import terrain_groups, terrain_guess
 
 log = logging.getLogger(__name__)
@@ -62,6 +63,9 @@ class SolveOptions:
     w_omega_rate: float = 0.1
     w_posture: float = 10.0
     unit_quaternion_constraint: bool = False
+    #: the legs' joint ranges and motor torque limits as constraints (a model with legs;
+    #: ``nlp/joint_groups.py``)
+    joint_limits: bool = False
     tol: float = 1e-6
     constr_viol_tol: float = 1e-8
     mu_strategy: str = "adaptive"
@@ -79,6 +83,8 @@ class SolveOptions:
             raise InputError(f"objective: expected 'regularised' or 'zero', got {self.objective!r}")
         if self.linear_solver not in LINEAR_SOLVERS:
             raise InputError(f"linear solver: expected one of {', '.join(LINEAR_SOLVERS)}, got {self.linear_solver!r}")
+        if not isinstance(self.joint_limits, bool):
+            raise InputError(f"joint limits: expected true or false, got {self.joint_limits!r}")
         if not isinstance(self.max_iter, int) or self.max_iter < 0:
             raise InputError(f"max iterations: expected a whole number ≥ 0, got {self.max_iter!r}")
 
@@ -153,7 +159,9 @@ class QuadrupedNLP:
         self.dt = dt = timing.dt
         self.K = K = timing.n_knots
         accurate = options.transcription == "accurate"
-        self.lay = lay = Layout(K, N_MID if accurate else 0)
+        if options.joint_limits:
+            legs_of(model)  # (refuses a model without legs)
+        self.lay = lay = Layout(K, N_MID if accurate else 0, N_JOINT if options.joint_limits else 0)
         self.n = lay.n
         self.contact = scenario.grid.knot_contacts()
         self.q_start = scenario.initial.quat
@@ -171,6 +179,8 @@ class QuadrupedNLP:
         if not self.terrain.is_flat:  # the ground rows in their terrain forms (terrain_groups)
             self.groups = [g for g in self.groups if not isinstance(g, Friction)]
             self.groups += terrain_groups(lay, self.contact, model, self.terrain)
+        if options.joint_limits:  # joint angles, ranges and motor torques (joint_groups)
+            self.groups += joint_groups(lay, model, self.contact)
         self.offsets = np.cumsum([0] + [g.n for g in self.groups])
         self.m = int(self.offsets[-1])
         cl, cu = zip(*(g.bounds() for g in self.groups))
@@ -260,9 +270,13 @@ class QuadrupedNLP:
         c = self.contact[:-1, :, None]
         ul = np.where(c, np.array([-lim, -lim, 0.0 if self.terrain.is_flat else -lim]), 0.0).reshape(K - 1, NU)
         uu = np.where(c, np.full(3, lim), 0.0).reshape(K - 1, NU)
-        yl = np.full(self.lay.n - self.lay.n_xu, -INF)
-        return (np.concatenate([xl.ravel(), ul.ravel(), yl]),
-                np.concatenate([xu.ravel(), uu.ravel(), -yl]))
+        yl = np.full(self.lay.n_xum - self.lay.n_xu, -INF)
+        lower, upper = [xl.ravel(), ul.ravel(), yl], [xu.ravel(), uu.ravel(), -yl]
+        if self.lay.n_joint:
+            jl, ju = joint_bounds(model)
+            lower.append(np.tile(jl, K))
+            upper.append(np.tile(ju, K))
+        return np.concatenate(lower), np.concatenate(upper)
 
     def initial_guess(self) -> np.ndarray:
         """Base interpolated (position linearly, orientation by slerp), feet at the
@@ -296,7 +310,17 @@ class QuadrupedNLP:
         z = np.concatenate([xs.ravel(), us.ravel()])
         if self.lay.n_mid:
             z = np.concatenate([z, mid_guess(xs).ravel()])
-        return np.clip(z, self.lb, self.ub)
+        return np.clip(self.with_joints(z), self.lb, self.ub)
+
+    def with_joints(self, z: np.ndarray) -> np.ndarray:
+        """``z`` with the joint angles appended where the problem has them and ``z`` lacks them
+        (a start of states, forces and midpoints): by inverse kinematics of its feet
+        (``joint_groups.joint_guess``)."""
+        z = np.asarray(z, dtype=float)
+        if not self.lay.n_joint or len(z) == self.n:
+            return z
+        xs, _ = self.lay.split(z)
+        return np.concatenate([z[:self.lay.n_xum], joint_guess(self.model, xs).ravel()])
 
     # cyipopt callbacks ---------------------------------------------------------------
     def objective(self, z):
@@ -309,7 +333,10 @@ class QuadrupedNLP:
         """Per group, the variables its methods take: ``(xs, us)``, or ``(xs, us, ys)``."""
         xs, us = self.lay.split(z)
         full = (xs, us, self.lay.split_mid(z))
-        return [full if g.needs_mid else full[:2] for g in self.groups]
+        if not self.lay.n_joint:
+            return [full if g.needs_mid else full[:2] for g in self.groups]
+        joints = (xs, us, self.lay.split_joints(z))
+        return [joints if g.needs_joints else full if g.needs_mid else full[:2] for g in self.groups]
 
     def constraints(self, z):
         if not self.kernels:
@@ -405,6 +432,8 @@ class QuadrupedNLP:
         for off, g in zip(self.offsets, self.groups):
             if isinstance(g, Friction) or getattr(g, "force_rows", False):
                 g_scaling[off:off + g.n] = s
+            elif getattr(g, "row_scale", None) is not None:  # (the joint torques, in units of their limits)
+                g_scaling[off:off + g.n] = g.row_scale
         return x_scaling, g_scaling
 
     # Evaluation -----------------------------------------------------------------------

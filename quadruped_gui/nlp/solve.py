@@ -49,7 +49,7 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     mult = {}
     if warm_start is not None:
         start = _ws.prepare(warm_start, nlp)
-        z0 = np.clip(start.z, nlp.lb, nlp.ub)
+        z0 = np.clip(nlp.with_joints(start.z), nlp.lb, nlp.ub)
         if start.has_multipliers:
             for k, v in WARM_START_OPTIONS.items():
                 if k not in options.extra_ipopt:
@@ -58,7 +58,7 @@ def solve(scenario: Scenario, options: SolveOptions = SolveOptions(), progress: 
     else:
         if x0 is not None and nlp.lay.n_mid and len(x0) == nlp.lay.n_xu:  # a start without midpoints
             x0 = np.concatenate([x0, mid_guess(nlp.lay.split(np.asarray(x0, float))[0]).ravel()])
-        z0 = nlp.initial_guess() if x0 is None else np.clip(x0, nlp.lb, nlp.ub)
+        z0 = nlp.initial_guess() if x0 is None else np.clip(nlp.with_joints(x0), nlp.lb, nlp.ub)
     z, info = problem.solve(z0, **mult)
     seconds = time.perf_counter() - t_start
     code = int(info["status"])

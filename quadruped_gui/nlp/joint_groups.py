@@ -1,0 +1,331 @@
+"""The robot's joints in the NLP: joint angles as variables, their legs' forward kinematics
+and the joint torque limits (``solver.joint_limits``; docs/decisions/joint-limits.md).
+
+With joint limits on, a scenario's model must have legs (``model.robot``).  The problem then
+has 12 more variables per knot, the joint angles ``θ_k,i = (haa, hfe, kfe)`` of each leg
+(``Layout.joint``), bounded by the joint's range less ``RANGE_MARGIN`` (and the knee kept on
+its side, at least ``KNEE_MARGIN`` from straight), and two groups:
+
+* ``LegKinematics`` (3 rows per knot and leg): the leg's forward kinematics reaches the
+  state's foot, ``FK_i(θ_k,i) = R_kᵀ(p_i,k − p_k) + r_i e_z − h_i`` (the foot's centre ``r_i``
+  above its contact point in the body frame, as ``robot.Leg.nominal_foot_from_hip``; ``h_i``
+  the hip), written in the world frame, so the foot's reach from its hip and the joint
+  ranges hold at every knot;
+* ``JointTorque`` (3 rows per stance interval and leg): ``|τ| ≤ TORQUE_SHARE · τ_max`` with
+  ``τ = J_i(θ_k,i)ᵀ(−R_kᵀ f_i,k)`` (``kinematics.joint_torques``).
+
+The kinematics are ``model.kinematics``' (``foot_position``, ``foot_jacobian``); their
+second and third derivatives, which the Jacobian of the torque rows and the Hessians need,
+are worked out here from the same formula (``fk_derivatives``).  numpy blocks only: the
+compiled path (``kernels.use_for``) evaluates these two groups by their blocks beside the
+kernels of the dynamics and the boxes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import srbd
+from ..errors import InputError
+from ..srbd import FEET, FEET0, LEGS, N_LEGS, P, P0, Q, Q0, Model
+from .groups import Group
+from .sparse import Block, Layout, take_blocks
+
+#: joint angles per knot: (haa, hfe, kfe) for LF, LH, RF, RH
+N_JOINT = 3 * N_LEGS
+#: rad kept inside each end of a joint's range
+RANGE_MARGIN = 0.01
+#: rad a knee keeps from straight, on its own side (``robot.Leg.knee``)
+KNEE_MARGIN = 0.1
+#: the share of each motor's torque limit the plan may use
+TORQUE_SHARE = 0.99
+
+
+def legs_of(model: Model):
+    """The model's legs in the order LF, LH, RF, RH, or ``InputError`` for a model without."""
+    if getattr(model, "robot", None) is None:
+        raise InputError("solver.joint_limits: the model has no legs (the seed's box robot); name a robot "
+                         "with legs (model.robot, e.g. \"unitree_go2\") or turn joint limits off")
+    return [model.robot.leg(name) for name in LEGS]
+
+
+def joint_bounds(model: Model) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper), each (12,): the joint angle variables' bounds of one knot."""
+    lo, hi = [], []
+    for leg in legs_of(model):
+        a = leg.lower + RANGE_MARGIN
+        b = leg.upper - RANGE_MARGIN
+        if leg.knee_sign < 0:
+            b[2] = min(b[2], -KNEE_MARGIN)
+        else:
+            a[2] = max(a[2], KNEE_MARGIN)
+        if np.any(a >= b):
+            j = int(np.argmax(a >= b))
+            raise InputError(f"model.legs.{leg.name}.joints: the range of {('haa', 'hfe', 'kfe')[j]} leaves no room "
+                             f"inside its margins ({RANGE_MARGIN} rad, the knee {KNEE_MARGIN} rad from straight)")
+        lo.append(a)
+        hi.append(b)
+    return np.concatenate(lo), np.concatenate(hi)
+
+
+def hip_shift(model: Model) -> np.ndarray:
+    """(4, 3) what turns a foot's contact point relative to the CoM (body frame) into its
+    centre relative to its hip: ``r_i e_z − h_i``."""
+    legs = legs_of(model)
+    return np.array([[0.0, 0.0, leg.foot_radius] for leg in legs]) - np.array([leg.hip for leg in legs])
+
+
+def foot_targets(model: Model, xs: np.ndarray, shift: np.ndarray | None = None) -> np.ndarray:
+    """(K, 4, 3) each foot's centre relative to its hip in the body frame, for states ``xs``."""
+    rel = xs[:, FEET].reshape(len(xs), N_LEGS, 3) - xs[:, None, P]
+    body = rel @ srbd.quat_to_rot(xs[:, Q])  # Rᵀ rel, leg by leg
+    return body + (hip_shift(model) if shift is None else shift)
+
+
+def joint_guess(model: Model, xs: np.ndarray) -> np.ndarray:
+    """(K, 12) joint angles putting each leg's foot where the states ``xs`` have it
+    (``kinematics.inverse_kinematics``; the nearest pose for a foot out of reach)."""
+    from ..model.kinematics import inverse_kinematics
+    targets = foot_targets(model, xs)
+    return np.concatenate([inverse_kinematics(leg, targets[:, i]).q for i, leg in enumerate(legs_of(model))],
+                          axis=1)
+
+
+# --------------------------------------------------------------------------------------
+# The leg's forward kinematics and its derivatives.
+
+GEOMETRY_KEYS = ("l1", "l2", "ox", "oz", "vy")
+
+
+def geometry(legs) -> dict:
+    """The legs' numbers the kinematics take, each (len(legs),): thigh ``l1``, shank ``l2``,
+    HFE offset ``ox``, ``oz`` and the leg plane's lateral offset ``vy`` (signed by side)."""
+    return {"l1": np.array([g.thigh for g in legs], float), "l2": np.array([g.shank for g in legs], float),
+            "ox": np.array([g.hfe_offset[0] for g in legs], float),
+            "oz": np.array([g.hfe_offset[1] for g in legs], float),
+            "vy": np.array([g.side * g.abduction_offset for g in legs], float)}
+
+
+#: X = ∂Rx/∂θ1 · Rxᵀ, the turn about the base x axis: ∂ⁿ(Rx w)/∂θ1ⁿ = Xⁿ Rx w
+_X = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+def _basis_of(n2: int, n3: int) -> tuple[int, float]:
+    """Which of the base vectors ``[p, Rx u⊥, Rx b⊥, Rx u, Rx b]`` (``fk_derivatives``), and its
+    sign, is ``∂^(n2+n3) p / ∂θ2^n2 ∂θ3^n3`` (before the θ1 derivatives): with ``u`` the leg
+    plane's (x, z) of hip flexion to foot, ``b`` the shank's, ``(x, z)⊥ = (z, −x)`` and
+    ``∂u/∂θ2 = u⊥``, ``∂u/∂θ3 = ∂b/∂θ2 = ∂b/∂θ3 = b⊥``, ``⊥⊥ = −1``."""
+    m = n2 + n3
+    if m == 0:
+        return 0, 1.0
+    odd = m % 2 == 1
+    sign = 1.0 if m % 4 in (1, 0) else -1.0  # ⊥, −1, −⊥, 1
+    return (1 if odd else 3) + (0 if n3 == 0 else 1), sign
+
+
+def _derivative_map(order: int) -> np.ndarray:
+    """(15, 3 + 9 + …) the constant map from the base vectors (3 × 5, row-major) to the
+    entries of ``[p, J, H, T]`` up to ``order``, each level laid out row-major."""
+    cols = []
+    for level in range(order + 1):
+        for a in range(3):
+            for idx in np.ndindex(*(3,) * level):
+                n = np.bincount(np.array(idx, dtype=int), minlength=3) if level else np.zeros(3, int)
+                k, sign = _basis_of(int(n[1]), int(n[2]))
+                xn = np.linalg.matrix_power(_X, int(n[0]))
+                col = np.zeros((3, 5))
+                col[:, k] = sign * xn[a]
+                cols.append(col.ravel())
+    return np.array(cols).T
+
+
+_MAPS = [_derivative_map(order) for order in range(4)]
+
+
+def fk_derivatives(geom: dict, th, order: int = 1) -> list[np.ndarray]:
+    """The foot centre's position relative to the hip ``p(θ)`` (…, 3) for joint angles ``θ``
+    (…, 3), base frame, and its derivatives up to ``order`` (≤ 3): ``[p, J, H, T]`` with
+    ``J[…, a, b] = ∂p_a/∂θ_b``, ``H[…, a, b, c] = ∂²p_a/∂θ_b∂θ_c`` and ``T`` the third.
+    ``geom``: ``geometry(legs)`` entries broadcastable to ``θ``'s leading shape (one leg's
+    numbers, or the four legs' against (K, 4, 3) angles).
+
+    From ``p = Rx(θ1)·(ox + ux, vy, oz + uz)`` (``kinematics.foot_position``): every derivative
+    is ± Xⁿ (n θ1-derivatives) applied to one of five base vectors (``_basis_of``), so all of
+    them are one constant linear map (``_MAPS``) of those."""
+    th = np.asarray(th, dtype=float)
+    shape = th.shape[:-1]
+    l1, l2, ox, oz, vy = (np.asarray(geom[k], float) for k in GEOMETRY_KEYS)
+    c1, s1 = np.cos(th[..., 0]), np.sin(th[..., 0])
+    q23 = th[..., 1] + th[..., 2]
+    bx, bz = -l2 * np.sin(q23), -l2 * np.cos(q23)
+    ux, uz = bx - l1 * np.sin(th[..., 1]), bz - l1 * np.cos(th[..., 1])
+    px, pz = ox + ux, oz + uz
+    zero = np.zeros(shape)
+    # the five vectors in the leg's abducted frame: P, u⊥, b⊥, u, b (x, y, z)
+    ax = np.stack([px, uz, bz, ux, bx], axis=-1)
+    az = np.stack([pz, -ux, -bx, uz, bz], axis=-1)
+    ay = np.stack([np.broadcast_to(vy, shape), zero, zero, zero, zero], axis=-1)
+    c, s = c1[..., None], s1[..., None]
+    base = np.stack([ax, c * ay - s * az, s * ay + c * az], axis=-2)  # (…, 3, 5): Rx applied
+    flat = base.reshape(-1, 15) @ _MAPS[order]
+    out, start = [], 0
+    for level in range(order + 1):
+        size = 3 ** (level + 1)
+        out.append(flat[:, start:start + size].reshape(shape + (3,) * (level + 1)))
+        start += size
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# The groups.
+
+class LegKinematics(Group):
+    """``R_k(FK_i(θ_k,i) − r_i e_z + h_i) + p_k − p_i,k = 0`` for every knot k and leg i (rows
+    knot by knot, leg by leg, x y z; world frame, m): the leg's forward kinematics puts the
+    foot's contact point where the state has it.  (The same as ``FK_i(θ) = R_kᵀ(p_i,k − p_k) +
+    r_i e_z − h_i`` in the body frame; written in the world frame its Jacobian in the CoM and
+    the feet is ±1, which made the problem's Jacobian and Hessian a third smaller: decisions/joint-limits.md.)"""
+
+    name = "leg_kinematics"
+    needs_joints = True
+
+    def __init__(self, lay: Layout, model: Model):
+        super().__init__()
+        legs = legs_of(model)
+        self.model = model
+        self.geom = geometry(legs)
+        self.shift = hip_shift(model)
+        self.K = K = lay.K
+        self.n = 3 * N_LEGS * K
+        k = np.repeat(np.arange(K), N_LEGS)
+        i = np.tile(np.arange(N_LEGS), K)
+        r = 3 * np.arange(N_LEGS * K)
+        x, th = lay.x(k), lay.joint(k, 3 * i)
+        B = Block
+        self.jac = {"th": B(r, th, 3, 3), "q": B(r, x + Q0, 3, 4), "p": B(r, x + P0, 3, 3, "diag"),
+                    "foot": B(r, x + FEET0 + 3 * i, 3, 3, "diag")}
+        self.hess = {"thth": B(th, th, 3, 3, "lower"), "qq": B(x + Q0, x + Q0, 4, 4, "lower"),
+                     "qth": B(x + Q0, th, 4, 3)}
+
+    def row_keys(self):
+        return np.repeat(np.arange(self.K), 3 * N_LEGS), np.tile(np.arange(3 * N_LEGS), self.K)
+
+    def locate(self, row):
+        return row // (3 * N_LEGS), (row % (3 * N_LEGS)) // 3, "m"
+
+    def _angles(self, js):
+        return js.reshape(self.K, N_LEGS, 3)
+
+    def values(self, xs, us, js):
+        w = fk_derivatives(self.geom, self._angles(js), 0)[0] - self.shift  # (K, 4, 3) body frame
+        rot = srbd.quat_to_rot(xs[:, Q])
+        world = w @ np.swapaxes(rot, -1, -2)  # R w, leg by leg
+        return (world + xs[:, None, P] - xs[:, FEET].reshape(self.K, N_LEGS, 3)).ravel()
+
+    def jac_values(self, xs, us, js):
+        return take_blocks(self.jac, self.jac_parts(xs, us, js), self.name)
+
+    def hess_values(self, xs, us, js, lam):
+        return take_blocks(self.hess, self.hess_parts(xs, us, js, lam), self.name)
+
+    def jac_parts(self, xs, us, js):
+        K = self.K
+        fk, J = fk_derivatives(self.geom, self._angles(js), 1)
+        q = np.repeat(xs[:, Q], N_LEGS, axis=0)
+        rot = srbd.quat_to_rot(q)
+        w = (fk - self.shift).reshape(K * N_LEGS, 3)
+        dq = 2.0 * np.swapaxes(srbd.rot_wq(w, q), -1, -2)  # ∂(R w)/∂q (…, 3, 4)
+        return {"th": rot @ J.reshape(K * N_LEGS, 3, 3), "q": dq, "p": 1.0, "foot": -1.0}
+
+    def hess_parts(self, xs, us, js, lam):
+        K = self.K
+        fk, J, H = fk_derivatives(self.geom, self._angles(js), 2)
+        q = np.repeat(xs[:, Q], N_LEGS, axis=0)
+        lam = lam.reshape(K * N_LEGS, 3)
+        w = (fk - self.shift).reshape(K * N_LEGS, 3)
+        lb = srbd.rot_t_apply(q, lam)  # Rᵀ λ
+        thth = np.einsum("ka,kabc->kbc", lb, H.reshape(K * N_LEGS, 3, 3, 3))
+        qth = np.swapaxes(srbd.rot_t_dq(lam, q), -1, -2) @ J.reshape(K * N_LEGS, 3, 3)
+        return {"thth": thth, "qq": 2.0 * srbd.rot_qq(lam, w), "qth": qth}
+
+
+class JointTorque(Group):
+    """``−TORQUE_SHARE · τ_max ≤ J_i(θ_k,i)ᵀ(−R_kᵀ f_i,k) ≤ TORQUE_SHARE · τ_max`` for every leg i
+    in contact during interval k (rows interval by interval, leg by leg, haa hfe kfe), N·m.
+    IPOPT sees each row in units of its limit (``row_scale``)."""
+
+    name = "joint_torque"
+    needs_joints = True
+
+    def __init__(self, lay: Layout, model: Model, contact: np.ndarray):
+        super().__init__()
+        legs = legs_of(model)
+        k, i = np.nonzero(contact[:-1])
+        self.k, self.i = k, i
+        self.n = 3 * len(k)
+        self.geom = {key: v[i] for key, v in geometry(legs).items()}
+        limit = np.array([leg.torque_limit for leg in legs])  # (4, 3)
+        self.limit = (TORQUE_SHARE * limit[i]).ravel()
+        self.row_scale = 1.0 / self.limit
+        r = 3 * np.arange(len(k))
+        x, th, f = lay.x(k), lay.joint(k, 3 * i), lay.u(k, 3 * i)
+        B = Block
+        self.jac = {"th": B(r, th, 3, 3), "q": B(r, x + Q0, 3, 4), "f": B(r, f, 3, 3)}
+        self.hess = {"thth": B(th, th, 3, 3, "lower"), "thq": B(th, x + Q0, 3, 4), "thf": B(th, f, 3, 3),
+                     "qq": B(x + Q0, x + Q0, 4, 4, "lower"), "qf": B(x + Q0, f, 4, 3)}
+
+    def bounds(self):
+        return -self.limit, self.limit
+
+    def row_keys(self):
+        return np.repeat(self.k, 3), (3 * self.i[:, None] + np.arange(3)).ravel()
+
+    def locate(self, row):
+        return int(self.k[row // 3]), int(self.i[row // 3]), "N·m"
+
+    def _take(self, xs, us, js):
+        """Per row triple: the quaternion (M, 4), the force (M, 3) and the joint angles (M, 3)."""
+        K = len(xs)
+        return (xs[self.k][:, Q], us.reshape(K - 1, N_LEGS, 3)[self.k, self.i],
+                js.reshape(K, N_LEGS, 3)[self.k, self.i])
+
+    def values(self, xs, us, js):
+        q, f, th = self._take(xs, us, js)
+        J = fk_derivatives(self.geom, th, 1)[1]
+        g = srbd.rot_t_apply(q, f)  # Rᵀ f
+        return -np.einsum("kaj,ka->kj", J, g).ravel()
+
+    def jac_values(self, xs, us, js):
+        return take_blocks(self.jac, self.jac_parts(xs, us, js), self.name)
+
+    def hess_values(self, xs, us, js, lam):
+        return take_blocks(self.hess, self.hess_parts(xs, us, js, lam), self.name)
+
+    def jac_parts(self, xs, us, js):
+        q, f, th = self._take(xs, us, js)
+        _, J, H = fk_derivatives(self.geom, th, 2)
+        rot = srbd.quat_to_rot(q)
+        g = np.einsum("kji,kj->ki", rot, f)  # Rᵀ f
+        dg = srbd.rot_t_dq(f, q)  # (M, 3, 4) ∂(Rᵀf)/∂q
+        Jt = np.swapaxes(J, -1, -2)
+        return {"th": -np.einsum("ka,kajb->kjb", g, H), "q": -Jt @ dg, "f": -Jt @ np.swapaxes(rot, -1, -2)}
+
+    def hess_parts(self, xs, us, js, lam):
+        q, f, th = self._take(xs, us, js)
+        lm = lam.reshape(len(self.k), 3)
+        _, J, H, T = fk_derivatives(self.geom, th, 3)
+        rot = srbd.quat_to_rot(q)
+        g = np.einsum("kji,kj->ki", rot, f)
+        dg = srbd.rot_t_dq(f, q)
+        w = np.einsum("kaj,kj->ka", J, lm)  # J λ
+        hl = np.einsum("kajb,kj->kab", H, lm)  # (Hλ)[a, b] = Σ_j H[a, j, b] λ_j
+        tg = np.einsum("ka,kajbc->kjbc", g, T)
+        return {"thth": -np.einsum("kj,kjbc->kbc", lm, tg),
+                "thq": -np.swapaxes(hl, -1, -2) @ dg,
+                "thf": -np.swapaxes(hl, -1, -2) @ np.swapaxes(rot, -1, -2),
+                "qq": -2.0 * srbd.rot_qq(f, w), "qf": -2.0 * srbd.rot_wq(w, q)}
+
+
+def joint_groups(lay: Layout, model: Model, contact: np.ndarray) -> list:
+    """The groups ``solver.joint_limits`` adds (the layout holds the joint angles)."""
+    return [LegKinematics(lay, model), JointTorque(lay, model, contact)]
