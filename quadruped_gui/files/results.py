@@ -115,6 +115,8 @@ def result_to_dict(scenario: Scenario, result, options=None) -> dict:
     if options is not None:
         d["options"] = {"hessian": options.hessian, "max_iter": options.max_iter,
                         "objective": options.objective, "transcription": options.transcription}
+        if getattr(options, "joint_limits", False):
+            d["options"]["joint_limits"] = True  # the plan keeps the robot's joint and motor limits
     return d
 
 
@@ -196,7 +198,7 @@ def _multipliers(m, n: int, k: int) -> dict | None:
     """The optional ``multipliers`` object (IPOPT's at the plan, for warm starts):
     ``constraints`` {group: [rows]}, ``lower`` and ``upper`` bound multipliers, (n,) for
     the states and forces, plus 7 per step when the problem had the accurate
-    transcription's midpoint variables."""
+    transcription's midpoint variables and 12 per knot when it had joint angles."""
     if m is None:
         return None
     if not isinstance(m, dict) or not isinstance(m.get("constraints"), dict):
@@ -209,8 +211,12 @@ def _multipliers(m, n: int, k: int) -> dict | None:
         cons[name] = _array({key: v}, key, (len(v),))
     try:
         lower = m.get("lower")
-        if isinstance(lower, list) and len(lower) == n + 7 * (k - 1):
-            n += 7 * (k - 1)
+        # (plus 7 per step for the accurate transcription's midpoints, 12 per knot for the
+        # joint angles of a solve with joint limits, nlp/joint_groups.py)
+        for extra in (7 * (k - 1), 12 * k, 7 * (k - 1) + 12 * k):
+            if isinstance(lower, list) and len(lower) == n + extra:
+                n += extra
+                break
         return {"constraints": cons, "lower": _array(m, "lower", (n,)), "upper": _array(m, "upper", (n,))}
     except InputError as e:
         raise InputError(f"multipliers.{e}") from None

@@ -102,7 +102,7 @@ RESULT: dict = {
     "problem": {k: VALUE for k in ("variables", "constraints", "jacobian_nonzeros", "hessian_nonzeros")},
     "multipliers": {"constraints": MapOf(VALUE), "lower": VALUE, "upper": VALUE},
     "failure": {k: VALUE for k in ("group", "t", "knot", "leg", "value", "unit", "hint")},
-    "options": {k: VALUE for k in ("hessian", "max_iter", "objective", "transcription")},
+    "options": {k: VALUE for k in ("hessian", "max_iter", "objective", "transcription", "joint_limits")},
 }
 
 #: A study file (``studies/study.py``); an inline ``base`` is a scenario object.  The

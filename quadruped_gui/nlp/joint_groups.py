@@ -140,6 +140,33 @@ def _derivative_map(order: int) -> np.ndarray:
 
 
 _MAPS = [_derivative_map(order) for order in range(4)]
+#: the map of each level alone: ``p`` (15, 3), ``J`` (15, 9), ``H`` (15, 27), ``T`` (15, 81)
+_LEVEL_MAPS = [_MAPS[level][:, sum(3 ** (j + 1) for j in range(level)):][:, :3 ** (level + 1)]
+               for level in range(4)]
+
+
+def _base(geom: dict, th: np.ndarray) -> np.ndarray:
+    """(N, 15) the five base vectors of ``fk_derivatives`` (rows of ``(3, 5)``, Rx applied)."""
+    shape = th.shape[:-1]
+    l1, l2, ox, oz, vy = (np.asarray(geom[k], float) for k in GEOMETRY_KEYS)
+    c1, s1 = np.cos(th[..., 0]), np.sin(th[..., 0])
+    q23 = th[..., 1] + th[..., 2]
+    bx, bz = -l2 * np.sin(q23), -l2 * np.cos(q23)
+    ux, uz = bx - l1 * np.sin(th[..., 1]), bz - l1 * np.cos(th[..., 1])
+    pz = oz + uz
+    # the five vectors in the leg's abducted frame: P, u⊥, b⊥, u, b, as (x, y, z); then Rx
+    base = np.empty(shape + (3, 5))
+    base[..., 0, 0] = ox + ux
+    base[..., 0, 1] = uz
+    base[..., 0, 2] = bz
+    base[..., 0, 3] = ux
+    base[..., 0, 4] = bx
+    az = np.stack([pz, -ux, -bx, uz, bz], axis=-1)
+    base[..., 1, :] = -s1[..., None] * az
+    base[..., 2, :] = c1[..., None] * az
+    base[..., 1, 0] += c1 * vy
+    base[..., 2, 0] += s1 * vy
+    return base.reshape(-1, 15)
 
 
 def fk_derivatives(geom: dict, th, order: int = 1) -> list[np.ndarray]:
@@ -154,26 +181,42 @@ def fk_derivatives(geom: dict, th, order: int = 1) -> list[np.ndarray]:
     them are one constant linear map (``_MAPS``) of those."""
     th = np.asarray(th, dtype=float)
     shape = th.shape[:-1]
-    l1, l2, ox, oz, vy = (np.asarray(geom[k], float) for k in GEOMETRY_KEYS)
-    c1, s1 = np.cos(th[..., 0]), np.sin(th[..., 0])
-    q23 = th[..., 1] + th[..., 2]
-    bx, bz = -l2 * np.sin(q23), -l2 * np.cos(q23)
-    ux, uz = bx - l1 * np.sin(th[..., 1]), bz - l1 * np.cos(th[..., 1])
-    px, pz = ox + ux, oz + uz
-    zero = np.zeros(shape)
-    # the five vectors in the leg's abducted frame: P, u⊥, b⊥, u, b (x, y, z)
-    ax = np.stack([px, uz, bz, ux, bx], axis=-1)
-    az = np.stack([pz, -ux, -bx, uz, bz], axis=-1)
-    ay = np.stack([np.broadcast_to(vy, shape), zero, zero, zero, zero], axis=-1)
-    c, s = c1[..., None], s1[..., None]
-    base = np.stack([ax, c * ay - s * az, s * ay + c * az], axis=-2)  # (…, 3, 5): Rx applied
-    flat = base.reshape(-1, 15) @ _MAPS[order]
+    flat = _base(geom, th) @ _MAPS[order]
     out, start = [], 0
     for level in range(order + 1):
         size = 3 ** (level + 1)
         out.append(flat[:, start:start + size].reshape(shape + (3,) * (level + 1)))
         start += size
     return out
+
+
+class LegState:
+    """The legs' kinematics at the current point, shared by the two groups and computed once
+    per point (IPOPT asks for the rows, their Jacobian and the Hessian at the same point):
+    ``level(js, n)`` the n-th derivative of every leg's foot position at every knot,
+    (K, 4, 3, …), ``rot(xs)`` the body's rotations (K, 3, 3)."""
+
+    def __init__(self, model: Model, K: int):
+        self.geom = geometry(legs_of(model))
+        self.K = K
+        self._js = None
+        self._q = None
+
+    def level(self, js: np.ndarray, n: int) -> np.ndarray:
+        if self._js is None or not np.array_equal(js, self._js):
+            self._js = np.array(js, dtype=float)
+            self._base = _base(self.geom, self._js.reshape(self.K, N_LEGS, 3))
+            self._levels = {}
+        if n not in self._levels:
+            self._levels[n] = (self._base @ _LEVEL_MAPS[n]).reshape((self.K, N_LEGS) + (3,) * (n + 1))
+        return self._levels[n]
+
+    def rot(self, xs: np.ndarray) -> np.ndarray:
+        q = xs[:, Q]
+        if self._q is None or not np.array_equal(q, self._q):
+            self._q = np.array(q, dtype=float)
+            self._rot = srbd.quat_to_rot(self._q)
+        return self._rot
 
 
 # --------------------------------------------------------------------------------------
@@ -183,19 +226,17 @@ class LegKinematics(Group):
     """``R_k(FK_i(θ_k,i) − r_i e_z + h_i) + p_k − p_i,k = 0`` for every knot k and leg i (rows
     knot by knot, leg by leg, x y z; world frame, m): the leg's forward kinematics puts the
     foot's contact point where the state has it.  (The same as ``FK_i(θ) = R_kᵀ(p_i,k − p_k) +
-    r_i e_z − h_i`` in the body frame; written in the world frame its Jacobian in the CoM and
-    the feet is ±1, which made the problem's Jacobian and Hessian a third smaller: decisions/joint-limits.md.)"""
+    r_i e_z − h_i`` in the body frame; written in the world frame, its Jacobian in the CoM
+    and the feet is ±1.)"""
 
     name = "leg_kinematics"
     needs_joints = True
 
-    def __init__(self, lay: Layout, model: Model):
+    def __init__(self, lay: Layout, model: Model, state: LegState | None = None):
         super().__init__()
-        legs = legs_of(model)
-        self.model = model
-        self.geom = geometry(legs)
-        self.shift = hip_shift(model)
         self.K = K = lay.K
+        self.state = LegState(model, K) if state is None else state
+        self.shift = hip_shift(model)
         self.n = 3 * N_LEGS * K
         k = np.repeat(np.arange(K), N_LEGS)
         i = np.tile(np.arange(N_LEGS), K)
@@ -213,13 +254,9 @@ class LegKinematics(Group):
     def locate(self, row):
         return row // (3 * N_LEGS), (row % (3 * N_LEGS)) // 3, "m"
 
-    def _angles(self, js):
-        return js.reshape(self.K, N_LEGS, 3)
-
     def values(self, xs, us, js):
-        w = fk_derivatives(self.geom, self._angles(js), 0)[0] - self.shift  # (K, 4, 3) body frame
-        rot = srbd.quat_to_rot(xs[:, Q])
-        world = w @ np.swapaxes(rot, -1, -2)  # R w, leg by leg
+        w = self.state.level(js, 0) - self.shift  # (K, 4, 3) body frame
+        world = w @ np.swapaxes(self.state.rot(xs), -1, -2)  # R w, leg by leg
         return (world + xs[:, None, P] - xs[:, FEET].reshape(self.K, N_LEGS, 3)).ravel()
 
     def jac_values(self, xs, us, js):
@@ -230,22 +267,22 @@ class LegKinematics(Group):
 
     def jac_parts(self, xs, us, js):
         K = self.K
-        fk, J = fk_derivatives(self.geom, self._angles(js), 1)
+        w = (self.state.level(js, 0) - self.shift).reshape(K * N_LEGS, 3)
         q = np.repeat(xs[:, Q], N_LEGS, axis=0)
-        rot = srbd.quat_to_rot(q)
-        w = (fk - self.shift).reshape(K * N_LEGS, 3)
         dq = 2.0 * np.swapaxes(srbd.rot_wq(w, q), -1, -2)  # ∂(R w)/∂q (…, 3, 4)
-        return {"th": rot @ J.reshape(K * N_LEGS, 3, 3), "q": dq, "p": 1.0, "foot": -1.0}
+        th = self.state.rot(xs)[:, None] @ self.state.level(js, 1)  # R J
+        return {"th": th.reshape(K * N_LEGS, 3, 3), "q": dq, "p": 1.0, "foot": -1.0}
 
     def hess_parts(self, xs, us, js, lam):
         K = self.K
-        fk, J, H = fk_derivatives(self.geom, self._angles(js), 2)
+        w = (self.state.level(js, 0) - self.shift).reshape(K * N_LEGS, 3)
         q = np.repeat(xs[:, Q], N_LEGS, axis=0)
+        lam = lam.reshape(K, N_LEGS, 3)
+        lb = lam @ self.state.rot(xs)  # Rᵀ λ, leg by leg
+        H = self.state.level(js, 2)  # (K, 4, 3, 3, 3)
+        thth = (lb[..., None] * H.reshape(K, N_LEGS, 3, 9)).sum(axis=2).reshape(K * N_LEGS, 3, 3)
         lam = lam.reshape(K * N_LEGS, 3)
-        w = (fk - self.shift).reshape(K * N_LEGS, 3)
-        lb = srbd.rot_t_apply(q, lam)  # Rᵀ λ
-        thth = np.einsum("ka,kabc->kbc", lb, H.reshape(K * N_LEGS, 3, 3, 3))
-        qth = np.swapaxes(srbd.rot_t_dq(lam, q), -1, -2) @ J.reshape(K * N_LEGS, 3, 3)
+        qth = np.swapaxes(srbd.rot_t_dq(lam, q), -1, -2) @ self.state.level(js, 1).reshape(K * N_LEGS, 3, 3)
         return {"thth": thth, "qq": 2.0 * srbd.rot_qq(lam, w), "qth": qth}
 
 
@@ -257,13 +294,13 @@ class JointTorque(Group):
     name = "joint_torque"
     needs_joints = True
 
-    def __init__(self, lay: Layout, model: Model, contact: np.ndarray):
+    def __init__(self, lay: Layout, model: Model, contact: np.ndarray, state: LegState | None = None):
         super().__init__()
         legs = legs_of(model)
+        self.state = LegState(model, lay.K) if state is None else state
         k, i = np.nonzero(contact[:-1])
         self.k, self.i = k, i
         self.n = 3 * len(k)
-        self.geom = {key: v[i] for key, v in geometry(legs).items()}
         limit = np.array([leg.torque_limit for leg in legs])  # (4, 3)
         self.limit = (TORQUE_SHARE * limit[i]).ravel()
         self.row_scale = 1.0 / self.limit
@@ -283,17 +320,16 @@ class JointTorque(Group):
     def locate(self, row):
         return int(self.k[row // 3]), int(self.i[row // 3]), "N·m"
 
-    def _take(self, xs, us, js):
-        """Per row triple: the quaternion (M, 4), the force (M, 3) and the joint angles (M, 3)."""
-        K = len(xs)
-        return (xs[self.k][:, Q], us.reshape(K - 1, N_LEGS, 3)[self.k, self.i],
-                js.reshape(K, N_LEGS, 3)[self.k, self.i])
+    def _take(self, xs, us):
+        """Per row triple: the quaternion (M, 4), the rotation (M, 3, 3), the force (M, 3)."""
+        return (xs[self.k][:, Q], self.state.rot(xs)[self.k],
+                us.reshape(len(us), N_LEGS, 3)[self.k, self.i])
 
     def values(self, xs, us, js):
-        q, f, th = self._take(xs, us, js)
-        J = fk_derivatives(self.geom, th, 1)[1]
-        g = srbd.rot_t_apply(q, f)  # Rᵀ f
-        return -np.einsum("kaj,ka->kj", J, g).ravel()
+        _, rot, f = self._take(xs, us)
+        J = self.state.level(js, 1)[self.k, self.i]
+        g = (f[:, None, :] @ rot)[:, 0]  # Rᵀ f
+        return -(g[:, None, :] @ J)[:, 0].ravel()
 
     def jac_values(self, xs, us, js):
         return take_blocks(self.jac, self.jac_parts(xs, us, js), self.name)
@@ -302,30 +338,35 @@ class JointTorque(Group):
         return take_blocks(self.hess, self.hess_parts(xs, us, js, lam), self.name)
 
     def jac_parts(self, xs, us, js):
-        q, f, th = self._take(xs, us, js)
-        _, J, H = fk_derivatives(self.geom, th, 2)
-        rot = srbd.quat_to_rot(q)
-        g = np.einsum("kji,kj->ki", rot, f)  # Rᵀ f
+        q, rot, f = self._take(xs, us)
+        J = self.state.level(js, 1)[self.k, self.i]
+        H = self.state.level(js, 2)[self.k, self.i]
+        g = (f[:, None, :] @ rot)[:, 0]  # Rᵀ f
         dg = srbd.rot_t_dq(f, q)  # (M, 3, 4) ∂(Rᵀf)/∂q
         Jt = np.swapaxes(J, -1, -2)
-        return {"th": -np.einsum("ka,kajb->kjb", g, H), "q": -Jt @ dg, "f": -Jt @ np.swapaxes(rot, -1, -2)}
+        th = -(g[:, None, :] @ H.reshape(-1, 3, 9)).reshape(-1, 3, 3)
+        return {"th": th, "q": -Jt @ dg, "f": -Jt @ np.swapaxes(rot, -1, -2)}
 
     def hess_parts(self, xs, us, js, lam):
-        q, f, th = self._take(xs, us, js)
-        lm = lam.reshape(len(self.k), 3)
-        _, J, H, T = fk_derivatives(self.geom, th, 3)
-        rot = srbd.quat_to_rot(q)
-        g = np.einsum("kji,kj->ki", rot, f)
+        q, rot, f = self._take(xs, us)
+        M = len(self.k)
+        lm = lam.reshape(M, 3)
+        J = self.state.level(js, 1)[self.k, self.i]
+        H = self.state.level(js, 2)[self.k, self.i]
+        T = self.state.level(js, 3)[self.k, self.i]
+        g = (f[:, None, :] @ rot)[:, 0]
         dg = srbd.rot_t_dq(f, q)
-        w = np.einsum("kaj,kj->ka", J, lm)  # J λ
-        hl = np.einsum("kajb,kj->kab", H, lm)  # (Hλ)[a, b] = Σ_j H[a, j, b] λ_j
-        tg = np.einsum("ka,kajbc->kjbc", g, T)
-        return {"thth": -np.einsum("kj,kjbc->kbc", lm, tg),
-                "thq": -np.swapaxes(hl, -1, -2) @ dg,
-                "thf": -np.swapaxes(hl, -1, -2) @ np.swapaxes(rot, -1, -2),
+        w = (J @ lm[:, :, None])[:, :, 0]  # J λ
+        hl = (H.transpose(0, 1, 3, 2) @ lm[:, None, :, None])[..., 0]  # (Hλ)[a, b] = Σ_j H[a, j, b] λ_j
+        tg = (g[:, None, :] @ T.reshape(M, 3, 27)).reshape(M, 3, 9)  # Σ_a g_a T[a, j, b, c]
+        thth = -(lm[:, None, :] @ tg).reshape(M, 3, 3)
+        hlt = np.swapaxes(hl, -1, -2)
+        return {"thth": thth, "thq": -hlt @ dg, "thf": -hlt @ np.swapaxes(rot, -1, -2),
                 "qq": -2.0 * srbd.rot_qq(f, w), "qf": -2.0 * srbd.rot_wq(w, q)}
 
 
 def joint_groups(lay: Layout, model: Model, contact: np.ndarray) -> list:
-    """The groups ``solver.joint_limits`` adds (the layout holds the joint angles)."""
-    return [LegKinematics(lay, model), JointTorque(lay, model, contact)]
+    """The groups ``solver.joint_limits`` adds (the layout holds the joint angles), sharing
+    one ``LegState``."""
+    state = LegState(model, lay.K)
+    return [LegKinematics(lay, model, state), JointTorque(lay, model, contact, state)]
