@@ -87,7 +87,8 @@ def test_malformed_json_file(tmp_path):
 
 def test_every_example_loads_and_round_trips(tmp_path):
     names = sorted(p.stem for p in EXAMPLES.glob("*.json"))
-    assert names == ["gap", "jump", "kerb", "pace", "ramp", "run", "stairs", "trot_run", "walk"]
+    assert names == ["anymal_c_trot", "b2_trot", "gap", "go2_payload_jump", "go2_trot", "jump", "kerb", "pace",
+                     "ramp", "run", "spot_trot", "stairs", "trot_run", "walk"]
     for name in names:
         s = load_scenario(EXAMPLES / f"{name}.json")
         out = tmp_path / f"{name}.json"

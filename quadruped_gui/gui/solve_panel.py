@@ -77,6 +77,9 @@ class SolvePanel:
         self.setting_vars: dict[str, tk.StringVar] = {}
         self.setting_fields: dict[str, Field] = {}
         self.setting_boxes: dict[str, ttk.Combobox] = {}
+        #: the switches (a setting whose default is a bool): their variables and check boxes
+        self.setting_switches: dict[str, tk.BooleanVar] = {}
+        self.setting_checks: dict[str, ttk.Checkbutton] = {}
         # The settings: under START, or in a frame of their own (the window's Solver tab)
         # with their own message line under them, next to the field refused.
         own = settings_parent is not None
@@ -93,6 +96,14 @@ class SolvePanel:
             if i % SETTINGS_PER_LINE == 0:
                 line = ttk.Frame(buttons)
                 line.pack(side="top", anchor="w", pady=1)
+            if s.is_switch:  # a check box with its label
+                var = tk.BooleanVar(value=bool(doc.settings[s.key]))
+                check = ttk.Checkbutton(line, text=s.label, variable=var,
+                                        command=lambda k=s.key: self._switch(k))
+                check.pack(side="left", padx=(0, 8))
+                self.setting_switches[s.key], self.setting_checks[s.key] = var, check
+                Tooltip(check, s.help)
+                continue
             ttk.Label(line, text=s.label).pack(side="left", padx=(0, 2))
             if s.choices is not None:
                 var = tk.StringVar(value=str(doc.settings[s.key]))
@@ -147,7 +158,9 @@ class SolvePanel:
     def _changed(self, changes) -> None:
         if "settings" in changes:
             for key, value in self.doc.settings.items():
-                if key in self.setting_vars:
+                if key in self.setting_switches:
+                    self.setting_switches[key].set(bool(value))
+                elif key in self.setting_vars:
                     self.setting_vars[key].set(str(value))
                 elif key in self.setting_fields and self.setting_fields[key].committed != str(value):
                     self.setting_fields[key].set(str(value))
@@ -165,6 +178,9 @@ class SolvePanel:
 
     def _choice(self, key: str) -> None:
         self.doc.set_setting(key, self.setting_vars[key].get())
+
+    def _switch(self, key: str) -> None:
+        self.doc.set_setting(key, bool(self.setting_switches[key].get()))
 
     def _typed(self, setting, text: str) -> str | None:
         try:

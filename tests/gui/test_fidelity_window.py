@@ -177,7 +177,7 @@ def test_replay_draws_a_swing_foot_on_an_arc_when_the_model_has_a_swing_height(a
 def test_solver_settings_and_swing_height_have_their_widgets(app):
     sp = app.solve_panel
     for s in SOLVER_SETTINGS:
-        assert s.key in sp.setting_vars or s.key in sp.setting_fields
+        assert s.key in sp.setting_vars or s.key in sp.setting_fields or s.key in sp.setting_switches
     for key, choice in (("transcription", "accurate"), ("linear_solver", "mumps")):
         sp.setting_vars[key].set(choice)
         sp._choice(key)
@@ -185,6 +185,11 @@ def test_solver_settings_and_swing_height_have_their_widgets(app):
     assert app.start_solve()
     scenario_dict, settings = sp.worker.job
     assert scenario_dict["solver"]["transcription"] == "accurate" and settings["transcription"] == "accurate"
+    assert settings["joint_limits"] is False
+    sp.setting_checks["joint_limits"].invoke()  # the check box: on, and undoable
+    assert app.doc.settings["joint_limits"] is True
+    app.doc.undo()
+    assert app.doc.settings["joint_limits"] is False and not sp.setting_switches["joint_limits"].get()
     assert "swing_height" in app.model_form.fields
     type_in(app.model_form.fields["swing_height"], "0.06")
     assert app.doc.model.swing_height == 0.06
@@ -199,7 +204,7 @@ def test_every_solver_setting_shows_inside_the_side_panel_at_1366x768():
         bottom = a.root.winfo_rooty() + a.root.winfo_height() + 1
         sp = a.solve_panel
         widgets = [sp.setting_fields[k].entry for k in sp.setting_fields]
-        widgets += list(sp.setting_boxes.values())
+        widgets += list(sp.setting_boxes.values()) + list(sp.setting_checks.values())
         assert len(widgets) == len(SOLVER_SETTINGS)
         for w in widgets:
             assert w.winfo_ismapped() and w.winfo_width() > 20, w

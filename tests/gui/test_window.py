@@ -574,7 +574,11 @@ def test_canvas_stacks_items_far_to_near(app):
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
 def test_opens_every_example_without_change(app, path):
     assert app.open_path(str(path)), app.errors
-    assert app.doc.to_dict() == load_scenario(path).to_dict()
+    expected = load_scenario(path).to_dict()
+    if "solver" in expected:  # (the document keeps every setting of a file that has a solver object)
+        from quadruped_gui.files.solver_settings import full_settings
+        expected["solver"] = full_settings(expected["solver"])
+    assert app.doc.to_dict() == expected
     assert not app.doc.modified
     assert app.root.title() == f"{path.name} — quadruped-gui"
 
@@ -648,7 +652,8 @@ def test_solver_settings_are_opened_and_saved_with_the_scenario(app, tmp_path):
     pump(app.root)
     assert app.doc.modified and app.root.title().startswith("s.json *")
     assert app.save()
-    assert json.loads(p.read_text())["solver"] == {"hessian": "exact", "max_iter": 80, "transcription": "euler", "linear_solver": "mumps"}
+    assert json.loads(p.read_text())["solver"] == {"hessian": "exact", "max_iter": 80, "transcription": "euler", "linear_solver": "mumps",
+                                                   "joint_limits": False}
 
 
 def test_quit_with_unsaved_changes_asks(app):
