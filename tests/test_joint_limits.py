@@ -228,7 +228,7 @@ def test_off_the_problem_is_unchanged_and_on_it_adds_the_angles_and_the_two_grou
     np.testing.assert_allclose(g_scale[on.offsets[-2]:], 1.0 / torque.limit)
 
 
-def test_the_compiled_path_computes_the_same_numbers_with_the_joint_groups_as_blocks(monkeypatch):
+def test_the_compiled_path_computes_the_same_numbers_with_the_joint_groups_kernels(monkeypatch):
     scn = go2_scenario()
     monkeypatch.setattr(kernels, "use_for", lambda n: False)
     plain = QuadrupedNLP(scn, SolveOptions(joint_limits=True))
@@ -240,7 +240,7 @@ def test_the_compiled_path_computes_the_same_numbers_with_the_joint_groups_as_bl
     fast = QuadrupedNLP(scn, SolveOptions(joint_limits=True))
     assert fast.kernels
     plan = dict(zip((g.name for g in fast.groups), fast._jac_plan))
-    assert plan["leg_kinematics"][0] == "blocks" and plan["joint_torque"][0] == "blocks"
+    assert plan["leg_kinematics"][0] == "kernel" and plan["joint_torque"][0] == "kernel"
     assert plan["dynamics"][0] == "kernel"
     rng = np.random.default_rng(4)
     z = plain.initial_guess() + 0.05 * rng.standard_normal(plain.n)

@@ -76,6 +76,25 @@ def test_groups_without_kernels_are_added_from_their_blocks(options):
     _assert_same(*_both(nlp, z, lam, 0.4))
 
 
+@pytest.mark.parametrize("example", ["go2_trot", "anymal_c_trot", "spot_trot", "go2_payload_jump"])
+def test_the_joint_kernels_match_their_numpy_blocks(example):
+    # solver.joint_limits: the legs' kinematics and torque rows (nlp/joint_groups.py), each
+    # kernel against its group's blocks on random angles, states and forces
+    nlp = QuadrupedNLP(load_scenario(EXAMPLES / f"{example}.json"), SolveOptions(joint_limits=True))
+    assert nlp.kernels
+    names = [g.name for g, plan in zip(nlp.groups, nlp._jac_plan) if plan is not None and plan[0] == "kernel"]
+    assert "leg_kinematics" in names and "joint_torque" in names
+    for seed in range(2):
+        z, lam = _point(nlp, seed, 2.0)
+        z[nlp.lay.n_xum:] += np.random.default_rng(seed).uniform(-1.0, 1.0, nlp.n - nlp.lay.n_xum)
+        _assert_same(*_both(nlp, z, lam, 0.9))
+    for g in nlp.groups[-2:]:  # each group's values, alone
+        a = nlp._args(z)[nlp.groups.index(g)]
+        out = np.empty(g.n)
+        g.fill_values(*a, out)
+        np.testing.assert_allclose(out, g.values(*a), rtol=1e-13, atol=1e-13)
+
+
 def test_each_kernel_entry_lands_in_its_own_place():
     # the scatter plan covers every Jacobian entry of a kernel group exactly once
     nlp = QuadrupedNLP(load_scenario(EXAMPLES / "trot_run.json"), SolveOptions())
@@ -117,7 +136,9 @@ def test_warm_up_runs_every_kernel():
     kernels.warm_up()
     for name in ("dynamics_values", "dynamics_jacobian", "dynamics_hessian",
                  "kinematics_values", "kinematics_jacobian", "kinematics_hessian",
-                 "accurate_values", "accurate_jacobian", "accurate_hessian"):
+                 "accurate_values", "accurate_jacobian", "accurate_hessian",
+                 "leg_kinematics_values", "leg_kinematics_jacobian", "leg_kinematics_hessian",
+                 "joint_torque_values", "joint_torque_jacobian", "joint_torque_hessian"):
         assert getattr(kernels, name).signatures, name
 
 

@@ -16,9 +16,9 @@ its side, at least ``KNEE_MARGIN`` from straight), and two groups:
 
 The kinematics are ``model.kinematics``' (``foot_position``, ``foot_jacobian``); their
 second and third derivatives, which the Jacobian of the torque rows and the Hessians need,
-are worked out here from the same formula (``fk_derivatives``).  numpy blocks only: the
-compiled path (``kernels.use_for``) evaluates these two groups by their blocks beside the
-kernels of the dynamics and the boxes.
+are worked out here from the same formula (``fk_derivatives``).  On the compiled path
+(``kernels.use_for``) the two groups' kernels (``kernels.leg_kinematics_*``,
+``kernels.joint_torque_*``) compute the same numbers knot by knot.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ import numpy as np
 from .. import srbd
 from ..errors import InputError
 from ..srbd import FEET, FEET0, LEGS, N_LEGS, P, P0, Q, Q0, Model
+from . import kernels
 from .groups import Group
 from .sparse import Block, Layout, take_blocks
 
@@ -141,7 +142,7 @@ def _derivative_map(order: int) -> np.ndarray:
 
 _MAPS = [_derivative_map(order) for order in range(4)]
 #: the map of each level alone: ``p`` (15, 3), ``J`` (15, 9), ``H`` (15, 27), ``T`` (15, 81)
-_LEVEL_MAPS = [_MAPS[level][:, sum(3 ** (j + 1) for j in range(level)):][:, :3 ** (level + 1)]
+_LEVEL_MAPS = [np.ascontiguousarray(_MAPS[level][:, sum(3 ** (j + 1) for j in range(level)):][:, :3 ** (level + 1)])
                for level in range(4)]
 
 
@@ -198,6 +199,8 @@ class LegState:
 
     def __init__(self, model: Model, K: int):
         self.geom = geometry(legs_of(model))
+        #: (4, 5) the same numbers for the kernels, a row per leg
+        self.geom_array = np.ascontiguousarray(np.stack([self.geom[k] for k in GEOMETRY_KEYS], axis=1))
         self.K = K
         self._js = None
         self._q = None
@@ -231,12 +234,13 @@ class LegKinematics(Group):
 
     name = "leg_kinematics"
     needs_joints = True
+    has_kernels = True
 
     def __init__(self, lay: Layout, model: Model, state: LegState | None = None):
         super().__init__()
         self.K = K = lay.K
         self.state = LegState(model, K) if state is None else state
-        self.shift = hip_shift(model)
+        self.shift = np.ascontiguousarray(hip_shift(model))
         self.n = 3 * N_LEGS * K
         k = np.repeat(np.arange(K), N_LEGS)
         i = np.tile(np.arange(N_LEGS), K)
@@ -250,6 +254,18 @@ class LegKinematics(Group):
 
     def row_keys(self):
         return np.repeat(np.arange(self.K), 3 * N_LEGS), np.tile(np.arange(3 * N_LEGS), self.K)
+
+    def _kernel_args(self):
+        return self.state.geom_array, self.shift
+
+    def fill_values(self, xs, us, js, out):
+        kernels.leg_kinematics_values(xs, js, *self._kernel_args(), _LEVEL_MAPS[0], out)
+
+    def add_jacobian(self, xs, us, js, pos, out):
+        kernels.leg_kinematics_jacobian(xs, js, *self._kernel_args(), *_LEVEL_MAPS[:2], pos, out)
+
+    def add_hessian(self, xs, us, js, lam, pos, out):
+        kernels.leg_kinematics_hessian(xs, js, lam, *self._kernel_args(), *_LEVEL_MAPS[:3], pos, out)
 
     def locate(self, row):
         return row // (3 * N_LEGS), (row % (3 * N_LEGS)) // 3, "m"
@@ -293,6 +309,7 @@ class JointTorque(Group):
 
     name = "joint_torque"
     needs_joints = True
+    has_kernels = True
 
     def __init__(self, lay: Layout, model: Model, contact: np.ndarray, state: LegState | None = None):
         super().__init__()
@@ -319,6 +336,16 @@ class JointTorque(Group):
 
     def locate(self, row):
         return int(self.k[row // 3]), int(self.i[row // 3]), "N·m"
+
+    def fill_values(self, xs, us, js, out):
+        kernels.joint_torque_values(xs, us, js, self.k, self.i, self.state.geom_array, _LEVEL_MAPS[1], out)
+
+    def add_jacobian(self, xs, us, js, pos, out):
+        kernels.joint_torque_jacobian(xs, us, js, self.k, self.i, self.state.geom_array, *_LEVEL_MAPS[1:3], pos, out)
+
+    def add_hessian(self, xs, us, js, lam, pos, out):
+        kernels.joint_torque_hessian(xs, us, js, self.k, self.i, lam, self.state.geom_array, *_LEVEL_MAPS[1:4],
+                                     pos, out)
 
     def _take(self, xs, us):
         """Per row triple: the quaternion (M, 4), the rotation (M, 3, 3), the force (M, 3)."""

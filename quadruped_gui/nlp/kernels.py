@@ -1148,6 +1148,288 @@ def kinematics_hessian(xs, lam, pos, out):
         _scatter(pos[k], loc, c, out)
 
 
+# --------------------------------------------------------------------------------------
+# The legs' joints (joint_groups.LegKinematics and JointTorque, solver.joint_limits): per
+# leg the foot's position relative to its hip and its derivatives in the joint angles,
+# each a constant linear map (``joint_groups._LEVEL_MAPS``) of five base vectors.
+# ``geom`` (4, 5): each leg's ``joint_groups.GEOMETRY_KEYS`` (l1, l2, ox, oz, vy).
+
+@_jit
+def _leg_base(th, geom, leg, base):
+    """base (15,): the five base vectors of ``joint_groups._base`` for one leg's angles th (3,)."""
+    l1, l2, ox, oz, vy = geom[leg, 0], geom[leg, 1], geom[leg, 2], geom[leg, 3], geom[leg, 4]
+    c1, s1 = math.cos(th[0]), math.sin(th[0])
+    q23 = th[1] + th[2]
+    bx, bz = -l2 * math.sin(q23), -l2 * math.cos(q23)
+    ux, uz = bx - l1 * math.sin(th[1]), bz - l1 * math.cos(th[1])
+    base[0] = ox + ux
+    base[1] = uz
+    base[2] = bz
+    base[3] = ux
+    base[4] = bx
+    az = (oz + uz, -ux, -bx, uz, bz)
+    for j in range(5):
+        base[5 + j] = -s1 * az[j]
+        base[10 + j] = c1 * az[j]
+    base[5] += c1 * vy
+    base[10] += s1 * vy
+
+
+@_jit
+def _leg_level(base, m, out):
+    """out (S,) = base (15,) @ m (15, S): one derivative level, row-major (map entries are sparse)."""
+    for s in range(m.shape[1]):
+        out[s] = 0.0
+    for r in range(15):
+        b = base[r]
+        for s in range(m.shape[1]):
+            if m[r, s] != 0.0:
+                out[s] += b * m[r, s]
+
+
+@_jit
+def _leg_point(xs, js, k, leg, geom, shift, m0, base, w):
+    """w (3,) = FK(θ_k,leg) − shift[leg], the leg's foot relative to the CoM (body frame), less
+    its foot radius; base (15,) left for the other levels."""
+    _leg_base(js[k, 3 * leg:3 * leg + 3], geom, leg, base)
+    _leg_level(base, m0, w)
+    for a in range(3):
+        w[a] -= shift[leg, a]
+
+
+@_jit
+def leg_kinematics_values(xs, js, geom, shift, m0, out):
+    """Row values of ``LegKinematics.values`` into ``out``."""
+    r = np.empty((3, 3))
+    base = np.empty(15)
+    w = np.empty(3)
+    for k in range(xs.shape[0]):
+        x = xs[k]
+        _rot(x[Q0:Q0 + 4], r)
+        for leg in range(N_LEGS):
+            _leg_point(xs, js, k, leg, geom, shift, m0, base, w)
+            o = 3 * (N_LEGS * k + leg)
+            for a in range(3):
+                out[o + a] = (r[a, 0] * w[0] + r[a, 1] * w[1] + r[a, 2] * w[2] + x[P0 + a]
+                              - x[FEET0 + 3 * leg + a])
+
+
+@_jit
+def leg_kinematics_jacobian(xs, js, geom, shift, m0, m1, pos, out):
+    """Add the Jacobian of ``LegKinematics`` (blocks th, q, p, foot per knot and leg) into ``out``."""
+    _check_plan(pos, N_LEGS * xs.shape[0])
+    loc = np.empty(LOC_ENTRIES)
+    r = np.empty((3, 3))
+    base = np.empty(15)
+    w = np.empty(3)
+    jf = np.empty(9)
+    for k in range(xs.shape[0]):
+        x = xs[k]
+        q = x[Q0:Q0 + 4]
+        _rot(q, r)
+        for leg in range(N_LEGS):
+            _leg_point(xs, js, k, leg, geom, shift, m0, base, w)
+            _leg_level(base, m1, jf)
+            c = 0
+            for a in range(3):                             # th = R J
+                for b in range(3):
+                    loc[c] = r[a, 0] * jf[b] + r[a, 1] * jf[3 + b] + r[a, 2] * jf[6 + b]
+                    c += 1
+            for i in range(3):                             # q: 2 Σ_jb C_ijab w_j q_b
+                for a in range(4):
+                    acc = 0.0
+                    for j in range(3):
+                        for b in range(4):
+                            acc += ROT_C[i, j, a, b] * w[j] * q[b]
+                    loc[c] = 2.0 * acc
+                    c += 1
+            for i in range(3):                             # p (diag)
+                loc[c] = 1.0
+                c += 1
+            for i in range(3):                             # foot (diag)
+                loc[c] = -1.0
+                c += 1
+            p = N_LEGS * k + leg
+            if p == 0:
+                _check_count(pos[0], c)
+            _scatter(pos[p], loc, c, out)
+
+
+@_jit
+def leg_kinematics_hessian(xs, js, lam, geom, shift, m0, m1, m2, pos, out):
+    """Add the Hessian of ``LegKinematics`` (blocks thth, qq, qth per knot and leg) into ``out``."""
+    _check_plan(pos, N_LEGS * xs.shape[0])
+    loc = np.empty(LOC_ENTRIES)
+    r = np.empty((3, 3))
+    base = np.empty(15)
+    w = np.empty(3)
+    jf = np.empty(9)
+    hf = np.empty(27)
+    lb = np.empty(3)
+    dr = np.empty((3, 4))
+    for k in range(xs.shape[0]):
+        x = xs[k]
+        q = x[Q0:Q0 + 4]
+        _rot(q, r)
+        for leg in range(N_LEGS):
+            o = 3 * (N_LEGS * k + leg)
+            lk = lam[o:o + 3]
+            _leg_point(xs, js, k, leg, geom, shift, m0, base, w)
+            _leg_level(base, m1, jf)
+            _leg_level(base, m2, hf)
+            for a in range(3):                             # Rᵀ λ
+                lb[a] = r[0, a] * lk[0] + r[1, a] * lk[1] + r[2, a] * lk[2]
+            c = 0
+            for b in range(3):                             # thth (lower): Σ_a (Rᵀλ)_a H[a, b, c]
+                for cc in range(b + 1):
+                    loc[c] = lb[0] * hf[3 * b + cc] + lb[1] * hf[9 + 3 * b + cc] + lb[2] * hf[18 + 3 * b + cc]
+                    c += 1
+            for a in range(4):                             # qq (lower): 2 Σ_ij λ_i w_j C_ijab
+                for b in range(a + 1):
+                    acc = 0.0
+                    for i in range(3):
+                        for j in range(3):
+                            acc += lk[i] * w[j] * ROT_C[i, j, a, b]
+                    loc[c] = 2.0 * acc
+                    c += 1
+            _rot_t_dq(lk, q, dr, 1.0)                      # qth = (∂(Rᵀλ)/∂q)ᵀ J
+            for a in range(4):
+                for cc in range(3):
+                    loc[c] = dr[0, a] * jf[cc] + dr[1, a] * jf[3 + cc] + dr[2, a] * jf[6 + cc]
+                    c += 1
+            p = N_LEGS * k + leg
+            if p == 0:
+                _check_count(pos[0], c)
+            _scatter(pos[p], loc, c, out)
+
+
+@_jit
+def _torque_point(xs, us, js, k, leg, geom, r, g, base):
+    """For the leg ``leg`` pushing in interval ``k``: r (3, 3) = R_k, g (3,) = R_kᵀ f, base (15,)."""
+    x = xs[k]
+    _rot(x[Q0:Q0 + 4], r)
+    f = us[k, 3 * leg:3 * leg + 3]
+    for a in range(3):
+        g[a] = r[0, a] * f[0] + r[1, a] * f[1] + r[2, a] * f[2]
+    _leg_base(js[k, 3 * leg:3 * leg + 3], geom, leg, base)
+
+
+@_jit
+def joint_torque_values(xs, us, js, ks, legs, geom, m1, out):
+    """Row values of ``JointTorque.values`` into ``out``: −Jᵀ Rᵀ f per pushing leg and interval."""
+    r = np.empty((3, 3))
+    g = np.empty(3)
+    base = np.empty(15)
+    jf = np.empty(9)
+    for p in range(ks.shape[0]):
+        _torque_point(xs, us, js, ks[p], legs[p], geom, r, g, base)
+        _leg_level(base, m1, jf)
+        for j in range(3):
+            out[3 * p + j] = -(g[0] * jf[j] + g[1] * jf[3 + j] + g[2] * jf[6 + j])
+
+
+@_jit
+def joint_torque_jacobian(xs, us, js, ks, legs, geom, m1, m2, pos, out):
+    """Add the Jacobian of ``JointTorque`` (blocks th, q, f per row triple) into ``out``."""
+    _check_plan(pos, ks.shape[0])
+    loc = np.empty(LOC_ENTRIES)
+    r = np.empty((3, 3))
+    g = np.empty(3)
+    base = np.empty(15)
+    jf = np.empty(9)
+    hf = np.empty(27)
+    dg = np.empty((3, 4))
+    for p in range(ks.shape[0]):
+        k, leg = ks[p], legs[p]
+        _torque_point(xs, us, js, k, leg, geom, r, g, base)
+        _leg_level(base, m1, jf)
+        _leg_level(base, m2, hf)
+        q = xs[k, Q0:Q0 + 4]
+        _rot_t_dq(us[k, 3 * leg:3 * leg + 3], q, dg, 1.0)
+        c = 0
+        for j in range(3):                                 # th: −Σ_a g_a H[a, j, c]
+            for cc in range(3):
+                loc[c] = -(g[0] * hf[3 * j + cc] + g[1] * hf[9 + 3 * j + cc] + g[2] * hf[18 + 3 * j + cc])
+                c += 1
+        for j in range(3):                                 # q: −Jᵀ ∂(Rᵀf)/∂q
+            for b in range(4):
+                loc[c] = -(jf[j] * dg[0, b] + jf[3 + j] * dg[1, b] + jf[6 + j] * dg[2, b])
+                c += 1
+        for j in range(3):                                 # f: −Jᵀ Rᵀ
+            for m in range(3):
+                loc[c] = -(jf[j] * r[m, 0] + jf[3 + j] * r[m, 1] + jf[6 + j] * r[m, 2])
+                c += 1
+        if p == 0:
+            _check_count(pos[0], c)
+        _scatter(pos[p], loc, c, out)
+
+
+@_jit
+def joint_torque_hessian(xs, us, js, ks, legs, lam, geom, m1, m2, m3, pos, out):
+    """Add the Hessian of ``JointTorque`` (blocks thth, thq, thf, qq, qf per row triple) into ``out``."""
+    _check_plan(pos, ks.shape[0])
+    loc = np.empty(LOC_ENTRIES)
+    r = np.empty((3, 3))
+    g = np.empty(3)
+    base = np.empty(15)
+    jf = np.empty(9)
+    hf = np.empty(27)
+    tf = np.empty(81)
+    dg = np.empty((3, 4))
+    w = np.empty(3)
+    hl = np.empty((3, 3))
+    for p in range(ks.shape[0]):
+        k, leg = ks[p], legs[p]
+        lm = lam[3 * p:3 * p + 3]
+        _torque_point(xs, us, js, k, leg, geom, r, g, base)
+        _leg_level(base, m1, jf)
+        _leg_level(base, m2, hf)
+        _leg_level(base, m3, tf)
+        q = xs[k, Q0:Q0 + 4]
+        f = us[k, 3 * leg:3 * leg + 3]
+        _rot_t_dq(f, q, dg, 1.0)
+        for a in range(3):
+            w[a] = jf[3 * a] * lm[0] + jf[3 * a + 1] * lm[1] + jf[3 * a + 2] * lm[2]  # J λ
+            for b in range(3):                             # (Hλ)[a, b] = Σ_j H[a, j, b] λ_j
+                hl[a, b] = hf[9 * a + b] * lm[0] + hf[9 * a + 3 + b] * lm[1] + hf[9 * a + 6 + b] * lm[2]
+        c = 0
+        for b in range(3):                                 # thth (lower): −Σ_j λ_j Σ_a g_a T[a, j, b, c]
+            for cc in range(b + 1):
+                acc = 0.0
+                for a in range(3):
+                    for j in range(3):
+                        acc += g[a] * lm[j] * tf[27 * a + 9 * j + 3 * b + cc]
+                loc[c] = -acc
+                c += 1
+        for b in range(3):                                 # thq: −(Hλ)ᵀ ∂(Rᵀf)/∂q
+            for a2 in range(4):
+                loc[c] = -(hl[0, b] * dg[0, a2] + hl[1, b] * dg[1, a2] + hl[2, b] * dg[2, a2])
+                c += 1
+        for b in range(3):                                 # thf: −(Hλ)ᵀ Rᵀ
+            for m in range(3):
+                loc[c] = -(hl[0, b] * r[m, 0] + hl[1, b] * r[m, 1] + hl[2, b] * r[m, 2])
+                c += 1
+        for a in range(4):                                 # qq (lower): −2 Σ_ij f_i (Jλ)_j C_ijab
+            for b in range(a + 1):
+                acc = 0.0
+                for i in range(3):
+                    for j in range(3):
+                        acc += f[i] * w[j] * ROT_C[i, j, a, b]
+                loc[c] = -2.0 * acc
+                c += 1
+        for a in range(4):                                 # qf: −2 Σ_jb C_ijab (Jλ)_j q_b
+            for i in range(3):
+                acc = 0.0
+                for j in range(3):
+                    for b in range(4):
+                        acc += ROT_C[i, j, a, b] * w[j] * q[b]
+                loc[c] = -2.0 * acc
+                c += 1
+        if p == 0:
+            _check_count(pos[0], c)
+        _scatter(pos[p], loc, c, out)
+
+
 def _exercise() -> None:
     """Call every kernel once on a problem of no steps (compiles each, or loads it from
     numba's cache: the types are those of a real problem's arrays)."""
@@ -1163,6 +1445,14 @@ def _exercise() -> None:
     accurate_values(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, out)
     accurate_jacobian(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, plan, out)
     accurate_hessian(xs, us, ys, lam, 0.05, 9.81, eye, eye, plan, out)
+    js, geom, shift, idx = np.zeros((1, 12)), np.ones((N_LEGS, 5)), np.zeros((N_LEGS, 3)), np.zeros(0, np.int64)
+    maps = [np.zeros((15, 3 ** (n + 1))) for n in range(4)]
+    leg_kinematics_values(xs[:0], js[:0], geom, shift, maps[0], out)
+    leg_kinematics_jacobian(xs[:0], js[:0], geom, shift, maps[0], maps[1], plan, out)
+    leg_kinematics_hessian(xs[:0], js[:0], lam, geom, shift, maps[0], maps[1], maps[2], plan, out)
+    joint_torque_values(xs, us, js, idx, idx, geom, maps[1], out)
+    joint_torque_jacobian(xs, us, js, idx, idx, geom, maps[1], maps[2], plan, out)
+    joint_torque_hessian(xs, us, js, idx, idx, lam, geom, maps[1], maps[2], maps[3], plan, out)
 
 
 def warm_up() -> None:
