@@ -146,6 +146,22 @@ _LEVEL_MAPS = [np.ascontiguousarray(_MAPS[level][:, sum(3 ** (j + 1) for j in ra
                for level in range(4)]
 
 
+def kernel_maps() -> tuple[np.ndarray, np.ndarray]:
+    """``_LEVEL_MAPS`` for the kernels: (idx, coef), each (4, 81), level n in the first 3^(n+1)
+    columns: entry s of level n is ``coef[n, s] · base[idx[n, s]]`` (every column of the maps
+    has at most one entry, ±1: a row of Xⁿ picks one component)."""
+    idx, coef = np.zeros((4, 81), np.int64), np.zeros((4, 81))
+    for n, m in enumerate(_LEVEL_MAPS):
+        if np.any(np.count_nonzero(m, axis=0) > 1):  # pragma: no cover - the maps' construction
+            raise AssertionError("a derivative map column with more than one entry")
+        idx[n, :m.shape[1]] = np.argmax(np.abs(m), axis=0)
+        coef[n, :m.shape[1]] = m[idx[n, :m.shape[1]], np.arange(m.shape[1])]
+    return idx, coef
+
+
+_KERNEL_MAPS = kernel_maps()
+
+
 def _base(geom: dict, th: np.ndarray) -> np.ndarray:
     """(N, 15) the five base vectors of ``fk_derivatives`` (rows of ``(3, 5)``, Rx applied)."""
     shape = th.shape[:-1]
@@ -259,13 +275,13 @@ class LegKinematics(Group):
         return self.state.geom_array, self.shift
 
     def fill_values(self, xs, us, js, out):
-        kernels.leg_kinematics_values(xs, js, *self._kernel_args(), _LEVEL_MAPS[0], out)
+        kernels.leg_kinematics_values(xs, js, *self._kernel_args(), *_KERNEL_MAPS, out)
 
     def add_jacobian(self, xs, us, js, pos, out):
-        kernels.leg_kinematics_jacobian(xs, js, *self._kernel_args(), *_LEVEL_MAPS[:2], pos, out)
+        kernels.leg_kinematics_jacobian(xs, js, *self._kernel_args(), *_KERNEL_MAPS, pos, out)
 
     def add_hessian(self, xs, us, js, lam, pos, out):
-        kernels.leg_kinematics_hessian(xs, js, lam, *self._kernel_args(), *_LEVEL_MAPS[:3], pos, out)
+        kernels.leg_kinematics_hessian(xs, js, lam, *self._kernel_args(), *_KERNEL_MAPS, pos, out)
 
     def locate(self, row):
         return row // (3 * N_LEGS), (row % (3 * N_LEGS)) // 3, "m"
@@ -338,14 +354,13 @@ class JointTorque(Group):
         return int(self.k[row // 3]), int(self.i[row // 3]), "N·m"
 
     def fill_values(self, xs, us, js, out):
-        kernels.joint_torque_values(xs, us, js, self.k, self.i, self.state.geom_array, _LEVEL_MAPS[1], out)
+        kernels.joint_torque_values(xs, us, js, self.k, self.i, self.state.geom_array, *_KERNEL_MAPS, out)
 
     def add_jacobian(self, xs, us, js, pos, out):
-        kernels.joint_torque_jacobian(xs, us, js, self.k, self.i, self.state.geom_array, *_LEVEL_MAPS[1:3], pos, out)
+        kernels.joint_torque_jacobian(xs, us, js, self.k, self.i, self.state.geom_array, *_KERNEL_MAPS, pos, out)
 
     def add_hessian(self, xs, us, js, lam, pos, out):
-        kernels.joint_torque_hessian(xs, us, js, self.k, self.i, lam, self.state.geom_array, *_LEVEL_MAPS[1:4],
-                                     pos, out)
+        kernels.joint_torque_hessian(xs, us, js, self.k, self.i, lam, self.state.geom_array, *_KERNEL_MAPS, pos, out)
 
     def _take(self, xs, us):
         """Per row triple: the quaternion (M, 4), the rotation (M, 3, 3), the force (M, 3)."""

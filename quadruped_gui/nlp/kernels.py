@@ -1151,7 +1151,8 @@ def kinematics_hessian(xs, lam, pos, out):
 # --------------------------------------------------------------------------------------
 # The legs' joints (joint_groups.LegKinematics and JointTorque, solver.joint_limits): per
 # leg the foot's position relative to its hip and its derivatives in the joint angles,
-# each a constant linear map (``joint_groups._LEVEL_MAPS``) of five base vectors.
+# each a constant linear map of five base vectors (``joint_groups._LEVEL_MAPS``), in which
+# every entry is one base vector's component times ±1 or 0 (``joint_groups.kernel_maps``).
 # ``geom`` (4, 5): each leg's ``joint_groups.GEOMETRY_KEYS`` (l1, l2, ox, oz, vy).
 
 @_jit
@@ -1176,29 +1177,25 @@ def _leg_base(th, geom, leg, base):
 
 
 @_jit
-def _leg_level(base, m, out):
-    """out (S,) = base (15,) @ m (15, S): one derivative level, row-major (map entries are sparse)."""
-    for s in range(m.shape[1]):
-        out[s] = 0.0
-    for r in range(15):
-        b = base[r]
-        for s in range(m.shape[1]):
-            if m[r, s] != 0.0:
-                out[s] += b * m[r, s]
+def _leg_level(base, level, idx, coef, out):
+    """out (3^(level+1),) = derivative ``level`` of the foot position, row-major: each entry one
+    base vector component times ±1 or 0 (``joint_groups.kernel_maps``: idx, coef (4, 81))."""
+    for s in range(out.shape[0]):
+        out[s] = coef[level, s] * base[idx[level, s]]
 
 
 @_jit
-def _leg_point(xs, js, k, leg, geom, shift, m0, base, w):
+def _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w):
     """w (3,) = FK(θ_k,leg) − shift[leg], the leg's foot relative to the CoM (body frame), less
     its foot radius; base (15,) left for the other levels."""
     _leg_base(js[k, 3 * leg:3 * leg + 3], geom, leg, base)
-    _leg_level(base, m0, w)
+    _leg_level(base, 0, idx, coef, w)
     for a in range(3):
         w[a] -= shift[leg, a]
 
 
 @_jit
-def leg_kinematics_values(xs, js, geom, shift, m0, out):
+def leg_kinematics_values(xs, js, geom, shift, idx, coef, out):
     """Row values of ``LegKinematics.values`` into ``out``."""
     r = np.empty((3, 3))
     base = np.empty(15)
@@ -1207,7 +1204,7 @@ def leg_kinematics_values(xs, js, geom, shift, m0, out):
         x = xs[k]
         _rot(x[Q0:Q0 + 4], r)
         for leg in range(N_LEGS):
-            _leg_point(xs, js, k, leg, geom, shift, m0, base, w)
+            _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w)
             o = 3 * (N_LEGS * k + leg)
             for a in range(3):
                 out[o + a] = (r[a, 0] * w[0] + r[a, 1] * w[1] + r[a, 2] * w[2] + x[P0 + a]
@@ -1215,7 +1212,7 @@ def leg_kinematics_values(xs, js, geom, shift, m0, out):
 
 
 @_jit
-def leg_kinematics_jacobian(xs, js, geom, shift, m0, m1, pos, out):
+def leg_kinematics_jacobian(xs, js, geom, shift, idx, coef, pos, out):
     """Add the Jacobian of ``LegKinematics`` (blocks th, q, p, foot per knot and leg) into ``out``."""
     _check_plan(pos, N_LEGS * xs.shape[0])
     loc = np.empty(LOC_ENTRIES)
@@ -1228,8 +1225,8 @@ def leg_kinematics_jacobian(xs, js, geom, shift, m0, m1, pos, out):
         q = x[Q0:Q0 + 4]
         _rot(q, r)
         for leg in range(N_LEGS):
-            _leg_point(xs, js, k, leg, geom, shift, m0, base, w)
-            _leg_level(base, m1, jf)
+            _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w)
+            _leg_level(base, 1, idx, coef, jf)
             c = 0
             for a in range(3):                             # th = R J
                 for b in range(3):
@@ -1256,7 +1253,7 @@ def leg_kinematics_jacobian(xs, js, geom, shift, m0, m1, pos, out):
 
 
 @_jit
-def leg_kinematics_hessian(xs, js, lam, geom, shift, m0, m1, m2, pos, out):
+def leg_kinematics_hessian(xs, js, lam, geom, shift, idx, coef, pos, out):
     """Add the Hessian of ``LegKinematics`` (blocks thth, qq, qth per knot and leg) into ``out``."""
     _check_plan(pos, N_LEGS * xs.shape[0])
     loc = np.empty(LOC_ENTRIES)
@@ -1274,9 +1271,9 @@ def leg_kinematics_hessian(xs, js, lam, geom, shift, m0, m1, m2, pos, out):
         for leg in range(N_LEGS):
             o = 3 * (N_LEGS * k + leg)
             lk = lam[o:o + 3]
-            _leg_point(xs, js, k, leg, geom, shift, m0, base, w)
-            _leg_level(base, m1, jf)
-            _leg_level(base, m2, hf)
+            _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w)
+            _leg_level(base, 1, idx, coef, jf)
+            _leg_level(base, 2, idx, coef, hf)
             for a in range(3):                             # Rᵀ λ
                 lb[a] = r[0, a] * lk[0] + r[1, a] * lk[1] + r[2, a] * lk[2]
             c = 0
@@ -1315,7 +1312,7 @@ def _torque_point(xs, us, js, k, leg, geom, r, g, base):
 
 
 @_jit
-def joint_torque_values(xs, us, js, ks, legs, geom, m1, out):
+def joint_torque_values(xs, us, js, ks, legs, geom, idx, coef, out):
     """Row values of ``JointTorque.values`` into ``out``: −Jᵀ Rᵀ f per pushing leg and interval."""
     r = np.empty((3, 3))
     g = np.empty(3)
@@ -1323,13 +1320,13 @@ def joint_torque_values(xs, us, js, ks, legs, geom, m1, out):
     jf = np.empty(9)
     for p in range(ks.shape[0]):
         _torque_point(xs, us, js, ks[p], legs[p], geom, r, g, base)
-        _leg_level(base, m1, jf)
+        _leg_level(base, 1, idx, coef, jf)
         for j in range(3):
             out[3 * p + j] = -(g[0] * jf[j] + g[1] * jf[3 + j] + g[2] * jf[6 + j])
 
 
 @_jit
-def joint_torque_jacobian(xs, us, js, ks, legs, geom, m1, m2, pos, out):
+def joint_torque_jacobian(xs, us, js, ks, legs, geom, idx, coef, pos, out):
     """Add the Jacobian of ``JointTorque`` (blocks th, q, f per row triple) into ``out``."""
     _check_plan(pos, ks.shape[0])
     loc = np.empty(LOC_ENTRIES)
@@ -1342,8 +1339,8 @@ def joint_torque_jacobian(xs, us, js, ks, legs, geom, m1, m2, pos, out):
     for p in range(ks.shape[0]):
         k, leg = ks[p], legs[p]
         _torque_point(xs, us, js, k, leg, geom, r, g, base)
-        _leg_level(base, m1, jf)
-        _leg_level(base, m2, hf)
+        _leg_level(base, 1, idx, coef, jf)
+        _leg_level(base, 2, idx, coef, hf)
         q = xs[k, Q0:Q0 + 4]
         _rot_t_dq(us[k, 3 * leg:3 * leg + 3], q, dg, 1.0)
         c = 0
@@ -1365,7 +1362,7 @@ def joint_torque_jacobian(xs, us, js, ks, legs, geom, m1, m2, pos, out):
 
 
 @_jit
-def joint_torque_hessian(xs, us, js, ks, legs, lam, geom, m1, m2, m3, pos, out):
+def joint_torque_hessian(xs, us, js, ks, legs, lam, geom, idx, coef, pos, out):
     """Add the Hessian of ``JointTorque`` (blocks thth, thq, thf, qq, qf per row triple) into ``out``."""
     _check_plan(pos, ks.shape[0])
     loc = np.empty(LOC_ENTRIES)
@@ -1382,9 +1379,9 @@ def joint_torque_hessian(xs, us, js, ks, legs, lam, geom, m1, m2, m3, pos, out):
         k, leg = ks[p], legs[p]
         lm = lam[3 * p:3 * p + 3]
         _torque_point(xs, us, js, k, leg, geom, r, g, base)
-        _leg_level(base, m1, jf)
-        _leg_level(base, m2, hf)
-        _leg_level(base, m3, tf)
+        _leg_level(base, 1, idx, coef, jf)
+        _leg_level(base, 2, idx, coef, hf)
+        _leg_level(base, 3, idx, coef, tf)
         q = xs[k, Q0:Q0 + 4]
         f = us[k, 3 * leg:3 * leg + 3]
         _rot_t_dq(f, q, dg, 1.0)
@@ -1446,13 +1443,13 @@ def _exercise() -> None:
     accurate_jacobian(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, plan, out)
     accurate_hessian(xs, us, ys, lam, 0.05, 9.81, eye, eye, plan, out)
     js, geom, shift, idx = np.zeros((1, 12)), np.ones((N_LEGS, 5)), np.zeros((N_LEGS, 3)), np.zeros(0, np.int64)
-    maps = [np.zeros((15, 3 ** (n + 1))) for n in range(4)]
-    leg_kinematics_values(xs[:0], js[:0], geom, shift, maps[0], out)
-    leg_kinematics_jacobian(xs[:0], js[:0], geom, shift, maps[0], maps[1], plan, out)
-    leg_kinematics_hessian(xs[:0], js[:0], lam, geom, shift, maps[0], maps[1], maps[2], plan, out)
-    joint_torque_values(xs, us, js, idx, idx, geom, maps[1], out)
-    joint_torque_jacobian(xs, us, js, idx, idx, geom, maps[1], maps[2], plan, out)
-    joint_torque_hessian(xs, us, js, idx, idx, lam, geom, maps[1], maps[2], maps[3], plan, out)
+    m_idx, m_coef = np.zeros((4, 81), np.int64), np.zeros((4, 81))
+    leg_kinematics_values(xs[:0], js[:0], geom, shift, m_idx, m_coef, out)
+    leg_kinematics_jacobian(xs[:0], js[:0], geom, shift, m_idx, m_coef, plan, out)
+    leg_kinematics_hessian(xs[:0], js[:0], lam, geom, shift, m_idx, m_coef, plan, out)
+    joint_torque_values(xs, us, js, idx, idx, geom, m_idx, m_coef, out)
+    joint_torque_jacobian(xs, us, js, idx, idx, geom, m_idx, m_coef, plan, out)
+    joint_torque_hessian(xs, us, js, idx, idx, lam, geom, m_idx, m_coef, plan, out)
 
 
 def warm_up() -> None:
