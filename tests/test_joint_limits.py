@@ -250,6 +250,28 @@ def test_the_compiled_path_computes_the_same_numbers_with_the_joint_groups_kerne
     np.testing.assert_allclose(fast.hessian(z, lam, 0.7), plain.hessian(z, lam, 0.7), rtol=1e-12, atol=1e-9)
 
 
+def test_ipopt_options_of_joint_limits_only_with_them():
+    # with joint limits IPOPT starts the multipliers at zero (no least-squares estimate: one
+    # factorisation fewer) and MUMPS pivots with a larger threshold (fewer refinements of the
+    # larger KKT system's solutions); without them the options are unchanged
+    from quadruped_gui.nlp.problem import JOINT_LIMITS_OPTIONS, ipopt_options
+    for k in (41, 201):
+        for tr in ("euler", "accurate"):
+            on = ipopt_options(SolveOptions(joint_limits=True, transcription=tr), k)
+            off = ipopt_options(SolveOptions(transcription=tr), k)
+            assert on == {**off, **JOINT_LIMITS_OPTIONS}
+            assert not set(JOINT_LIMITS_OPTIONS) & set(off)
+    assert JOINT_LIMITS_OPTIONS == {"constr_mult_init_max": 0.0, "mumps_pivtol": 1e-4}
+    assert "mumps_pivtol" not in ipopt_options(SolveOptions(joint_limits=True, linear_solver="ma27"), 41)
+    # the options' solves: same optimum as with IPOPT's defaults
+    scn = go2_scenario()
+    mine = solve(scn, SolveOptions(joint_limits=True))
+    defaults = solve(scn, SolveOptions(joint_limits=True, extra_ipopt={"constr_mult_init_max": 1000.0,
+                                                                         "mumps_pivtol": 1e-6}))
+    assert mine.status == defaults.status == "optimal"
+    assert abs(mine.objective - defaults.objective) < 1e-6 * abs(defaults.objective)
+
+
 def within_limits(scn, x, u, share=1.0):
     """The largest torque / limit of a plan by the kinematics module's own inverse kinematics,
     and whether every foot is reachable with every joint in range."""

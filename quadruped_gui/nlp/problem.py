@@ -606,4 +606,17 @@ def ipopt_options(options: SolveOptions, n_knots: int, forces_scaled: bool | Non
         # rows, redundant with the exponential step, whose nearly singular KKT systems
         # need the refinement (docs/decisions/kkt-refinement.md).
         opts["min_refinement_steps"] = 0
+    if options.joint_limits:
+        opts.update(JOINT_LIMITS_OPTIONS)
+        if options.linear_solver != "mumps":
+            del opts["mumps_pivtol"]
     return opts
+
+
+#: IPOPT options of a solve with ``solver.joint_limits`` (docs/decisions/joint-limits.md):
+#: the constraint multipliers start at zero instead of IPOPT's least-squares estimate,
+#: which costs a factorisation of its own of a system as large as the KKT system; MUMPS's
+#: pivot threshold raised from IPOPT's 1e-6, which made the larger KKT system's solutions
+#: accurate enough that IPOPT no longer refined them in most iterations.  Flat solves
+#: without joint limits keep IPOPT's defaults (their results unchanged to the bit).
+JOINT_LIMITS_OPTIONS = {"constr_mult_init_max": 0.0, "mumps_pivtol": 1e-4}
