@@ -161,32 +161,6 @@ def kernel_maps() -> tuple[np.ndarray, np.ndarray]:
 
 _KERNEL_MAPS = kernel_maps()
 
-# The groups' numpy blocks contract the base vectors (15,) with one vector v (3,) (a force in
-# the body frame, a multiplier) in one product: ``outer(base, v) @ map``, the map (45, …)
-# built here once from the level maps (rows (r, a) = base vector component r times v_a).
-_M1 = _LEVEL_MAPS[1].reshape(15, 3, 3)          # [r, a, j]: J[a, j]
-_M2 = _LEVEL_MAPS[2].reshape(15, 3, 3, 3)       # [r, a, j, c]: H[a, j, c]
-_M3 = _LEVEL_MAPS[3].reshape(15, 3, 3, 3, 3)    # [r, a, j, b, c]: T[a, j, b, c]
-_LOW3 = np.tril_indices(3)                      # a lower block's entries (``sparse.pattern``)
-_LOW4 = np.tril_indices(4)
-_VJ = np.ascontiguousarray(_M1.reshape(45, 3))                                   # Σ_a v_a J[a, j]
-_JV = np.ascontiguousarray(_M1.transpose(0, 2, 1).reshape(45, 3))                 # Σ_j J[a, j] v_j
-_VH = np.ascontiguousarray(_M2.reshape(45, 9))                                   # Σ_a v_a H[a, j, c]
-_VH_LOW = np.ascontiguousarray(_M2[:, :, _LOW3[0], _LOW3[1]].reshape(45, 6))      # … its lower entries
-_HV = np.ascontiguousarray(_M2.transpose(0, 2, 1, 3).reshape(45, 9))              # Σ_j H[a, j, b] v_j
-#: Σ_aj g_a λ_j T[a, j, b, c] (lower b ≥ c) from outer(base, g, λ) (135,)
-_GTL_LOW = np.ascontiguousarray(_M3[:, :, :, _LOW3[0], _LOW3[1]].reshape(135, 6))
-#: the rotation's quadratic form contracted as the rows need it (``srbd.ROT_C`` [i, j, a, b])
-_C_WQ_IA = np.ascontiguousarray(srbd.ROT_C.transpose(1, 3, 0, 2).reshape(12, 12))  # Σ_jb C_ijab w_j q_b → [i, a]
-_C_WQ_AI = np.ascontiguousarray(srbd.ROT_C.transpose(1, 3, 2, 0).reshape(12, 12))  # … → [a, i]
-_C_UQ_JA = np.ascontiguousarray(srbd.ROT_C.transpose(0, 3, 1, 2).reshape(12, 12))  # Σ_ib C_ijab u_i q_b → [j, a]
-_C_UW_LOW = np.ascontiguousarray(srbd.ROT_C.reshape(9, 4, 4)[:, _LOW4[0], _LOW4[1]])  # Σ_ij C_ijab u_i w_j, b ≤ a
-
-
-def _outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(N, p), (N, r) → (N, p·r) row by row."""
-    return (a[:, :, None] * b[:, None, :]).reshape(len(a), -1)
-
 
 def _base(geom: dict, th: np.ndarray) -> np.ndarray:
     """(N, 15) the five base vectors of ``fk_derivatives`` (rows of ``(3, 5)``, Rx applied)."""
@@ -256,11 +230,6 @@ class LegState:
             self._levels[n] = (self._base @ _LEVEL_MAPS[n]).reshape((self.K, N_LEGS) + (3,) * (n + 1))
         return self._levels[n]
 
-    def base(self, js: np.ndarray) -> np.ndarray:
-        """(4K, 15) the base vectors of every knot's legs, knot by knot, leg by leg."""
-        self.level(js, 0)
-        return self._base
-
     def rot(self, xs: np.ndarray) -> np.ndarray:
         q = xs[:, Q]
         if self._q is None or not np.array_equal(q, self._q):
@@ -329,22 +298,24 @@ class LegKinematics(Group):
         return take_blocks(self.hess, self.hess_parts(xs, us, js, lam), self.name)
 
     def jac_parts(self, xs, us, js):
-        N = self.K * N_LEGS
-        w = (self.state.level(js, 0) - self.shift).reshape(N, 3)
+        K = self.K
+        w = (self.state.level(js, 0) - self.shift).reshape(K * N_LEGS, 3)
         q = np.repeat(xs[:, Q], N_LEGS, axis=0)
-        dq = 2.0 * (_outer(w, q) @ _C_WQ_IA)  # ∂(R w)/∂q, (N, 3·4)
+        dq = 2.0 * np.swapaxes(srbd.rot_wq(w, q), -1, -2)  # ∂(R w)/∂q (…, 3, 4)
         th = self.state.rot(xs)[:, None] @ self.state.level(js, 1)  # R J
-        return {"th": th.reshape(N, 9), "q": dq, "p": 1.0, "foot": -1.0}
+        return {"th": th.reshape(K * N_LEGS, 3, 3), "q": dq, "p": 1.0, "foot": -1.0}
 
     def hess_parts(self, xs, us, js, lam):
-        K, N = self.K, self.K * N_LEGS
-        w = (self.state.level(js, 0) - self.shift).reshape(N, 3)
+        K = self.K
+        w = (self.state.level(js, 0) - self.shift).reshape(K * N_LEGS, 3)
         q = np.repeat(xs[:, Q], N_LEGS, axis=0)
-        lb = (lam.reshape(K, N_LEGS, 3) @ self.state.rot(xs)).reshape(N, 3)  # Rᵀ λ, leg by leg
-        lam = lam.reshape(N, 3)
-        thth = _outer(self.state.base(js), lb) @ _VH_LOW  # Σ_a (Rᵀλ)_a H[a], its lower entries
-        qth = np.swapaxes(srbd.rot_t_dq(lam, q), -1, -2) @ self.state.level(js, 1).reshape(N, 3, 3)
-        return {"thth": thth, "qq": 2.0 * (_outer(lam, w) @ _C_UW_LOW), "qth": qth}
+        lam = lam.reshape(K, N_LEGS, 3)
+        lb = lam @ self.state.rot(xs)  # Rᵀ λ, leg by leg
+        H = self.state.level(js, 2)  # (K, 4, 3, 3, 3)
+        thth = (lb[..., None] * H.reshape(K, N_LEGS, 3, 9)).sum(axis=2).reshape(K * N_LEGS, 3, 3)
+        lam = lam.reshape(K * N_LEGS, 3)
+        qth = np.swapaxes(srbd.rot_t_dq(lam, q), -1, -2) @ self.state.level(js, 1).reshape(K * N_LEGS, 3, 3)
+        return {"thth": thth, "qq": 2.0 * srbd.rot_qq(lam, w), "qth": qth}
 
 
 class JointTorque(Group):
@@ -362,7 +333,6 @@ class JointTorque(Group):
         self.state = LegState(model, lay.K) if state is None else state
         k, i = np.nonzero(contact[:-1])
         self.k, self.i = k, i
-        self.pos = N_LEGS * k + i  # (the row triples' places among LegState's knots and legs)
         self.n = 3 * len(k)
         limit = np.array([leg.torque_limit for leg in legs])  # (4, 3)
         self.limit = (TORQUE_SHARE * limit[i]).ravel()
@@ -392,17 +362,16 @@ class JointTorque(Group):
     def add_hessian(self, xs, us, js, lam, pos, out):
         kernels.joint_torque_hessian(xs, us, js, self.k, self.i, lam, self.state.geom_array, *_KERNEL_MAPS, pos, out)
 
-    def _take(self, xs, us, js):
-        """Per row triple: the quaternion (M, 4), the rotation (M, 3, 3), the force (M, 3), the
-        body-frame force ``Rᵀf`` (M, 3) and the leg's base vectors (M, 15)."""
-        rot = self.state.rot(xs)[self.k]
-        f = us.reshape(len(us), N_LEGS, 3)[self.k, self.i]
-        g = (f[:, None, :] @ rot)[:, 0]
-        return xs[self.k][:, Q], rot, f, g, self.state.base(js)[self.pos]
+    def _take(self, xs, us):
+        """Per row triple: the quaternion (M, 4), the rotation (M, 3, 3), the force (M, 3)."""
+        return (xs[self.k][:, Q], self.state.rot(xs)[self.k],
+                us.reshape(len(us), N_LEGS, 3)[self.k, self.i])
 
     def values(self, xs, us, js):
-        *_, g, base = self._take(xs, us, js)
-        return -(_outer(base, g) @ _VJ).ravel()  # −Σ_a g_a J[a, j]
+        _, rot, f = self._take(xs, us)
+        J = self.state.level(js, 1)[self.k, self.i]
+        g = (f[:, None, :] @ rot)[:, 0]  # Rᵀ f
+        return -(g[:, None, :] @ J)[:, 0].ravel()
 
     def jac_values(self, xs, us, js):
         return take_blocks(self.jac, self.jac_parts(xs, us, js), self.name)
@@ -411,20 +380,31 @@ class JointTorque(Group):
         return take_blocks(self.hess, self.hess_parts(xs, us, js, lam), self.name)
 
     def jac_parts(self, xs, us, js):
-        q, rot, f, g, base = self._take(xs, us, js)
-        Jt = np.swapaxes(self.state.level(js, 1)[self.k, self.i], -1, -2)
+        q, rot, f = self._take(xs, us)
+        J = self.state.level(js, 1)[self.k, self.i]
+        H = self.state.level(js, 2)[self.k, self.i]
+        g = (f[:, None, :] @ rot)[:, 0]  # Rᵀ f
         dg = srbd.rot_t_dq(f, q)  # (M, 3, 4) ∂(Rᵀf)/∂q
-        return {"th": -(_outer(base, g) @ _VH), "q": -Jt @ dg, "f": -Jt @ np.swapaxes(rot, -1, -2)}
+        Jt = np.swapaxes(J, -1, -2)
+        th = -(g[:, None, :] @ H.reshape(-1, 3, 9)).reshape(-1, 3, 3)
+        return {"th": th, "q": -Jt @ dg, "f": -Jt @ np.swapaxes(rot, -1, -2)}
 
     def hess_parts(self, xs, us, js, lam):
-        q, rot, f, g, base = self._take(xs, us, js)
-        lm = lam.reshape(len(self.k), 3)
-        bl = _outer(base, lm)
-        w = bl @ _JV  # J λ
-        hlt = np.swapaxes((bl @ _HV).reshape(-1, 3, 3), -1, -2)  # (Hλ)[a, b] = Σ_j H[a, j, b] λ_j, transposed
-        thth = -(_outer(_outer(base, g), lm) @ _GTL_LOW)  # −Σ_aj g_a λ_j T[a, j], lower entries
-        return {"thth": thth, "thq": -hlt @ srbd.rot_t_dq(f, q), "thf": -hlt @ np.swapaxes(rot, -1, -2),
-                "qq": -2.0 * (_outer(f, w) @ _C_UW_LOW), "qf": -2.0 * (_outer(w, q) @ _C_WQ_AI)}
+        q, rot, f = self._take(xs, us)
+        M = len(self.k)
+        lm = lam.reshape(M, 3)
+        J = self.state.level(js, 1)[self.k, self.i]
+        H = self.state.level(js, 2)[self.k, self.i]
+        T = self.state.level(js, 3)[self.k, self.i]
+        g = (f[:, None, :] @ rot)[:, 0]
+        dg = srbd.rot_t_dq(f, q)
+        w = (J @ lm[:, :, None])[:, :, 0]  # J λ
+        hl = (H.transpose(0, 1, 3, 2) @ lm[:, None, :, None])[..., 0]  # (Hλ)[a, b] = Σ_j H[a, j, b] λ_j
+        tg = (g[:, None, :] @ T.reshape(M, 3, 27)).reshape(M, 3, 9)  # Σ_a g_a T[a, j, b, c]
+        thth = -(lm[:, None, :] @ tg).reshape(M, 3, 3)
+        hlt = np.swapaxes(hl, -1, -2)
+        return {"thth": thth, "thq": -hlt @ dg, "thf": -hlt @ np.swapaxes(rot, -1, -2),
+                "qq": -2.0 * srbd.rot_qq(f, w), "qf": -2.0 * srbd.rot_wq(w, q)}
 
 
 def joint_groups(lay: Layout, model: Model, contact: np.ndarray) -> list:

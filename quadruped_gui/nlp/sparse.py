@@ -57,8 +57,7 @@ def _pattern(m: int, n: int, kind: str):
 @dataclass
 class Block:
     """A block repeated N times: ``rows0`` (N,) + pattern rows, ``cols0`` (N,) + pattern
-    columns.  ``take(values)`` picks the pattern's entries from (N, m, n) values (or takes
-    (N, nnz) values as the pattern's entries themselves, in its order)."""
+    columns.  ``take(values)`` picks the pattern's entries from (N, m, n) values."""
 
     rows0: np.ndarray
     cols0: np.ndarray
@@ -82,8 +81,6 @@ class Block:
         if values.ndim == 0:
             return np.full(len(self.rows0) * len(self.pi), float(values))
         N = len(self.rows0)
-        if values.shape == (N, len(self.pi)):  # the pattern's entries of each position, in its order
-            return values.ravel()
         if values.shape == (N, self.m, self.n):  # one value block per position: no broadcast
             flat = values.reshape(N, self.m * self.n)
             return flat.ravel() if self.full else flat[:, self.flat].ravel()
