@@ -252,8 +252,9 @@ def test_the_compiled_path_computes_the_same_numbers_with_the_joint_groups_kerne
 
 def test_ipopt_options_of_joint_limits_only_with_them():
     # with joint limits IPOPT starts the multipliers at zero (no least-squares estimate: one
-    # factorisation fewer) and MUMPS pivots with a larger threshold (fewer refinements of the
-    # larger KKT system's solutions); without them the options are unchanged
+    # factorisation fewer), MUMPS pivots with a larger threshold (fewer refinements of the
+    # larger KKT system's solutions) and scales by permuting scaling 6 (a cheaper analysis);
+    # without them the options are unchanged
     from quadruped_gui.nlp.problem import JOINT_LIMITS_OPTIONS, ipopt_options
     for k in (41, 201):
         for tr in ("euler", "accurate"):
@@ -261,13 +262,15 @@ def test_ipopt_options_of_joint_limits_only_with_them():
             off = ipopt_options(SolveOptions(transcription=tr), k)
             assert on == {**off, **JOINT_LIMITS_OPTIONS}
             assert not set(JOINT_LIMITS_OPTIONS) & set(off)
-    assert JOINT_LIMITS_OPTIONS == {"constr_mult_init_max": 0.0, "mumps_pivtol": 1e-4}
-    assert "mumps_pivtol" not in ipopt_options(SolveOptions(joint_limits=True, linear_solver="ma27"), 41)
+    assert JOINT_LIMITS_OPTIONS == {"constr_mult_init_max": 0.0, "mumps_pivtol": 1e-4, "mumps_permuting_scaling": 6}
+    other = ipopt_options(SolveOptions(joint_limits=True, linear_solver="ma27"), 41)
+    assert "mumps_pivtol" not in other and "mumps_permuting_scaling" not in other
     # the options' solves: same optimum as with IPOPT's defaults
     scn = go2_scenario()
     mine = solve(scn, SolveOptions(joint_limits=True))
     defaults = solve(scn, SolveOptions(joint_limits=True, extra_ipopt={"constr_mult_init_max": 1000.0,
-                                                                         "mumps_pivtol": 1e-6}))
+                                                                         "mumps_pivtol": 1e-6,
+                                                                         "mumps_permuting_scaling": 7}))
     assert mine.status == defaults.status == "optimal"
     assert abs(mine.objective - defaults.objective) < 1e-6 * abs(defaults.objective)
 

@@ -609,7 +609,8 @@ def ipopt_options(options: SolveOptions, n_knots: int, forces_scaled: bool | Non
     if options.joint_limits:
         opts.update(JOINT_LIMITS_OPTIONS)
         if options.linear_solver != "mumps":
-            del opts["mumps_pivtol"]
+            for k in ("mumps_pivtol", "mumps_permuting_scaling"):
+                del opts[k]
     return opts
 
 
@@ -617,6 +618,8 @@ def ipopt_options(options: SolveOptions, n_knots: int, forces_scaled: bool | Non
 #: the constraint multipliers start at zero instead of IPOPT's least-squares estimate,
 #: which costs a factorisation of its own of a system as large as the KKT system; MUMPS's
 #: pivot threshold raised from IPOPT's 1e-6, which made the larger KKT system's solutions
-#: accurate enough that IPOPT no longer refined them in most iterations.  Flat solves
-#: without joint limits keep IPOPT's defaults (their results unchanged to the bit).
-JOINT_LIMITS_OPTIONS = {"constr_mult_init_max": 0.0, "mumps_pivtol": 1e-4}
+#: accurate enough that IPOPT no longer refined them in most iterations; MUMPS's permuting
+#: scaling 6 instead of the 5 its automatic choice takes, whose weighted matching cost 12
+#: times as much on the larger system.  Solves without joint limits keep IPOPT's defaults
+#: (their results unchanged to the bit).
+JOINT_LIMITS_OPTIONS = {"constr_mult_init_max": 0.0, "mumps_pivtol": 1e-4, "mumps_permuting_scaling": 6}
