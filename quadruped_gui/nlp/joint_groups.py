@@ -9,7 +9,7 @@ its side, at least ``KNEE_MARGIN`` from straight), and two groups:
 * ``LegKinematics`` (3 rows per knot and leg): the leg's forward kinematics reaches the
   state's foot, ``FK_i(θ_k,i) = R_kᵀ(p_i,k − p_k) + r_i e_z − h_i`` (the foot's centre ``r_i``
   above its contact point in the body frame, as ``robot.Leg.nominal_foot_from_hip``; ``h_i``
-  the hip), written in the world frame, so the foot's reach from its hip and the joint
+  the hip), written in the body frame, so the foot's reach from its hip and the joint
   ranges hold at every knot;
 * ``JointTorque`` (3 rows per stance interval and leg): ``|τ| ≤ TORQUE_SHARE · τ_max`` with
   ``τ = J_i(θ_k,i)ᵀ(−R_kᵀ f_i,k)`` (``kinematics.joint_torques``).
@@ -242,11 +242,12 @@ class LegState:
 # The groups.
 
 class LegKinematics(Group):
-    """``R_k(FK_i(θ_k,i) − r_i e_z + h_i) + p_k − p_i,k = 0`` for every knot k and leg i (rows
-    knot by knot, leg by leg, x y z; world frame, m): the leg's forward kinematics puts the
-    foot's contact point where the state has it.  (The same as ``FK_i(θ) = R_kᵀ(p_i,k − p_k) +
-    r_i e_z − h_i`` in the body frame; written in the world frame, its Jacobian in the CoM
-    and the feet is ±1.)"""
+    """``FK_i(θ_k,i) − r_i e_z + h_i − R_kᵀ(p_i,k − p_k) = 0`` for every knot k and leg i (rows
+    knot by knot, leg by leg, x y z; the body frame, m): the leg's forward kinematics puts the
+    foot's contact point where the state has it.  Written in the body frame (not the world
+    frame, ``R_k(FK_i − r_i e_z + h_i) + p_k − p_i,k``), each row takes every component of the
+    CoM and the foot (``Rᵀ`` blocks), so the three rows of a leg and knot are alike to MUMPS,
+    which eliminates them as one (docs/decisions/joint-limits.md)."""
 
     name = "leg_kinematics"
     needs_joints = True
@@ -263,10 +264,10 @@ class LegKinematics(Group):
         r = 3 * np.arange(N_LEGS * K)
         x, th = lay.x(k), lay.joint(k, 3 * i)
         B = Block
-        self.jac = {"th": B(r, th, 3, 3), "q": B(r, x + Q0, 3, 4), "p": B(r, x + P0, 3, 3, "diag"),
-                    "foot": B(r, x + FEET0 + 3 * i, 3, 3, "diag")}
+        self.jac = {"th": B(r, th, 3, 3), "q": B(r, x + Q0, 3, 4), "p": B(r, x + P0, 3, 3),
+                    "foot": B(r, x + FEET0 + 3 * i, 3, 3)}
         self.hess = {"thth": B(th, th, 3, 3, "lower"), "qq": B(x + Q0, x + Q0, 4, 4, "lower"),
-                     "qth": B(x + Q0, th, 4, 3)}
+                     "qfoot": B(x + Q0, x + FEET0 + 3 * i, 4, 3), "qp": B(x + Q0, x + P0, 4, 3)}
 
     def row_keys(self):
         return np.repeat(np.arange(self.K), 3 * N_LEGS), np.tile(np.arange(3 * N_LEGS), self.K)
@@ -286,10 +287,13 @@ class LegKinematics(Group):
     def locate(self, row):
         return row // (3 * N_LEGS), (row % (3 * N_LEGS)) // 3, "m"
 
+    def _rel(self, xs):
+        """(4K, 3) each foot's contact point relative to the CoM (world frame), knot by knot, leg by leg."""
+        return (xs[:, FEET].reshape(self.K, N_LEGS, 3) - xs[:, None, P]).reshape(-1, 3)
+
     def values(self, xs, us, js):
-        w = self.state.level(js, 0) - self.shift  # (K, 4, 3) body frame
-        world = w @ np.swapaxes(self.state.rot(xs), -1, -2)  # R w, leg by leg
-        return (world + xs[:, None, P] - xs[:, FEET].reshape(self.K, N_LEGS, 3)).ravel()
+        body = self._rel(xs).reshape(self.K, N_LEGS, 3) @ self.state.rot(xs)  # Rᵀ rel, leg by leg
+        return (self.state.level(js, 0) - self.shift - body).ravel()
 
     def jac_values(self, xs, us, js):
         return take_blocks(self.jac, self.jac_parts(xs, us, js), self.name)
@@ -298,24 +302,19 @@ class LegKinematics(Group):
         return take_blocks(self.hess, self.hess_parts(xs, us, js, lam), self.name)
 
     def jac_parts(self, xs, us, js):
-        K = self.K
-        w = (self.state.level(js, 0) - self.shift).reshape(K * N_LEGS, 3)
+        N = self.K * N_LEGS
         q = np.repeat(xs[:, Q], N_LEGS, axis=0)
-        dq = 2.0 * np.swapaxes(srbd.rot_wq(w, q), -1, -2)  # ∂(R w)/∂q (…, 3, 4)
-        th = self.state.rot(xs)[:, None] @ self.state.level(js, 1)  # R J
-        return {"th": th.reshape(K * N_LEGS, 3, 3), "q": dq, "p": 1.0, "foot": -1.0}
+        rt = np.repeat(np.swapaxes(self.state.rot(xs), -1, -2), N_LEGS, axis=0)  # Rᵀ per leg
+        return {"th": self.state.level(js, 1).reshape(N, 3, 3), "q": -srbd.rot_t_dq(self._rel(xs), q),
+                "p": rt, "foot": -rt}
 
     def hess_parts(self, xs, us, js, lam):
-        K = self.K
-        w = (self.state.level(js, 0) - self.shift).reshape(K * N_LEGS, 3)
+        N = self.K * N_LEGS
         q = np.repeat(xs[:, Q], N_LEGS, axis=0)
-        lam = lam.reshape(K, N_LEGS, 3)
-        lb = lam @ self.state.rot(xs)  # Rᵀ λ, leg by leg
-        H = self.state.level(js, 2)  # (K, 4, 3, 3, 3)
-        thth = (lb[..., None] * H.reshape(K, N_LEGS, 3, 9)).sum(axis=2).reshape(K * N_LEGS, 3, 3)
-        lam = lam.reshape(K * N_LEGS, 3)
-        qth = np.swapaxes(srbd.rot_t_dq(lam, q), -1, -2) @ self.state.level(js, 1).reshape(K * N_LEGS, 3, 3)
-        return {"thth": thth, "qq": 2.0 * srbd.rot_qq(lam, w), "qth": qth}
+        lam = lam.reshape(N, 3)
+        thth = (lam[:, None, :] @ self.state.level(js, 2).reshape(N, 3, 9)).reshape(N, 3, 3)  # Σ_a λ_a H[a]
+        g = 2.0 * srbd.rot_wq(lam, q)  # ∂²(λᵀRᵀ rel)/∂q∂rel
+        return {"thth": thth, "qq": -2.0 * srbd.rot_qq(self._rel(xs), lam), "qfoot": -g, "qp": g}
 
 
 class JointTorque(Group):

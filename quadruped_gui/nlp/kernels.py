@@ -1196,19 +1196,20 @@ def _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w):
 
 @_jit
 def leg_kinematics_values(xs, js, geom, shift, idx, coef, out):
-    """Row values of ``LegKinematics.values`` into ``out``."""
+    """Row values of ``LegKinematics.values`` into ``out``: FK − shift − Rᵀ(p_leg − p)."""
     r = np.empty((3, 3))
     base = np.empty(15)
     w = np.empty(3)
+    rel = np.empty(3)
     for k in range(xs.shape[0]):
         x = xs[k]
         _rot(x[Q0:Q0 + 4], r)
         for leg in range(N_LEGS):
             _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w)
+            _leg_rel(x, leg, rel)
             o = 3 * (N_LEGS * k + leg)
             for a in range(3):
-                out[o + a] = (r[a, 0] * w[0] + r[a, 1] * w[1] + r[a, 2] * w[2] + x[P0 + a]
-                              - x[FEET0 + 3 * leg + a])
+                out[o + a] = w[a] - (r[0, a] * rel[0] + r[1, a] * rel[1] + r[2, a] * rel[2])
 
 
 @_jit
@@ -1218,34 +1219,34 @@ def leg_kinematics_jacobian(xs, js, geom, shift, idx, coef, pos, out):
     loc = np.empty(LOC_ENTRIES)
     r = np.empty((3, 3))
     base = np.empty(15)
-    w = np.empty(3)
     jf = np.empty(9)
+    rel = np.empty(3)
+    dq = np.empty((3, 4))
     for k in range(xs.shape[0]):
         x = xs[k]
         q = x[Q0:Q0 + 4]
         _rot(q, r)
         for leg in range(N_LEGS):
-            _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w)
+            _leg_base(js[k, 3 * leg:3 * leg + 3], geom, leg, base)
             _leg_level(base, 1, idx, coef, jf)
+            _leg_rel(x, leg, rel)
             c = 0
-            for a in range(3):                             # th = R J
-                for b in range(3):
-                    loc[c] = r[a, 0] * jf[b] + r[a, 1] * jf[3 + b] + r[a, 2] * jf[6 + b]
-                    c += 1
-            for i in range(3):                             # q: 2 Σ_jb C_ijab w_j q_b
+            for j in range(9):                             # th = J
+                loc[c] = jf[j]
+                c += 1
+            _rot_t_dq(rel, q, dq, -1.0)                    # q = −∂(Rᵀ rel)/∂q
+            for i in range(3):
                 for a in range(4):
-                    acc = 0.0
-                    for j in range(3):
-                        for b in range(4):
-                            acc += ROT_C[i, j, a, b] * w[j] * q[b]
-                    loc[c] = 2.0 * acc
+                    loc[c] = dq[i, a]
                     c += 1
-            for i in range(3):                             # p (diag)
-                loc[c] = 1.0
-                c += 1
-            for i in range(3):                             # foot (diag)
-                loc[c] = -1.0
-                c += 1
+            for i in range(3):                             # p = Rᵀ
+                for j in range(3):
+                    loc[c] = r[j, i]
+                    c += 1
+            for i in range(3):                             # foot = −Rᵀ
+                for j in range(3):
+                    loc[c] = -r[j, i]
+                    c += 1
             p = N_LEGS * k + leg
             if p == 0:
                 _check_count(pos[0], c)
@@ -1254,46 +1255,46 @@ def leg_kinematics_jacobian(xs, js, geom, shift, idx, coef, pos, out):
 
 @_jit
 def leg_kinematics_hessian(xs, js, lam, geom, shift, idx, coef, pos, out):
-    """Add the Hessian of ``LegKinematics`` (blocks thth, qq, qth per knot and leg) into ``out``."""
+    """Add the Hessian of ``LegKinematics`` (blocks thth, qq, qfoot, qp per knot and leg) into ``out``."""
     _check_plan(pos, N_LEGS * xs.shape[0])
     loc = np.empty(LOC_ENTRIES)
-    r = np.empty((3, 3))
     base = np.empty(15)
-    w = np.empty(3)
-    jf = np.empty(9)
     hf = np.empty(27)
-    lb = np.empty(3)
-    dr = np.empty((3, 4))
+    rel = np.empty(3)
     for k in range(xs.shape[0]):
         x = xs[k]
         q = x[Q0:Q0 + 4]
-        _rot(q, r)
         for leg in range(N_LEGS):
             o = 3 * (N_LEGS * k + leg)
             lk = lam[o:o + 3]
-            _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w)
-            _leg_level(base, 1, idx, coef, jf)
+            _leg_base(js[k, 3 * leg:3 * leg + 3], geom, leg, base)
             _leg_level(base, 2, idx, coef, hf)
-            for a in range(3):                             # Rᵀ λ
-                lb[a] = r[0, a] * lk[0] + r[1, a] * lk[1] + r[2, a] * lk[2]
+            _leg_rel(x, leg, rel)
             c = 0
-            for b in range(3):                             # thth (lower): Σ_a (Rᵀλ)_a H[a, b, c]
+            for b in range(3):                             # thth (lower): Σ_a λ_a H[a, b, c]
                 for cc in range(b + 1):
-                    loc[c] = lb[0] * hf[3 * b + cc] + lb[1] * hf[9 + 3 * b + cc] + lb[2] * hf[18 + 3 * b + cc]
+                    loc[c] = lk[0] * hf[3 * b + cc] + lk[1] * hf[9 + 3 * b + cc] + lk[2] * hf[18 + 3 * b + cc]
                     c += 1
-            for a in range(4):                             # qq (lower): 2 Σ_ij λ_i w_j C_ijab
+            for a in range(4):                             # qq (lower): −2 Σ_ij rel_i λ_j C_ijab
                 for b in range(a + 1):
                     acc = 0.0
                     for i in range(3):
                         for j in range(3):
-                            acc += lk[i] * w[j] * ROT_C[i, j, a, b]
-                    loc[c] = 2.0 * acc
+                            acc += rel[i] * lk[j] * ROT_C[i, j, a, b]
+                    loc[c] = -2.0 * acc
                     c += 1
-            _rot_t_dq(lk, q, dr, 1.0)                      # qth = (∂(Rᵀλ)/∂q)ᵀ J
+            start = c                                      # qfoot: −2 Σ_jb C_ijab λ_j q_b
             for a in range(4):
-                for cc in range(3):
-                    loc[c] = dr[0, a] * jf[cc] + dr[1, a] * jf[3 + cc] + dr[2, a] * jf[6 + cc]
+                for i in range(3):
+                    acc = 0.0
+                    for j in range(3):
+                        for b in range(4):
+                            acc += ROT_C[i, j, a, b] * lk[j] * q[b]
+                    loc[c] = -2.0 * acc
                     c += 1
+            for j in range(12):                            # qp = −qfoot
+                loc[c] = -loc[start + j]
+                c += 1
             p = N_LEGS * k + leg
             if p == 0:
                 _check_count(pos[0], c)
