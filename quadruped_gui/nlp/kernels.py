@@ -1,6 +1,7 @@
-"""Compiled per-knot kernels of the dynamics (Euler and accurate) and the foot boxes (numba).
+"""Compiled per-knot kernels of the dynamics (Euler and accurate), the foot boxes and the
+joint limits' leg kinematics and joint torques (numba).
 
-The numpy code of ``groups`` and ``accurate`` computes each Jacobian and Hessian block
+The numpy code of ``groups``, ``accurate`` and ``joint_groups`` computes each Jacobian and Hessian block
 for all knots in one array operation; on the examples' few dozen knots that is mostly
 numpy's per-call overhead.  These kernels compute the same numbers in one loop over the
 knots and add them straight into IPOPT's value buffers.
@@ -15,7 +16,8 @@ declared blocks: a kernel whose count of entries differs raises.  Blocks declare
 fewer knots than their group's others (the accurate dynamics' per-leg blocks, at the
 steps where the leg pushes) are written at every knot and left out where the plan holds
 −1.  ``tests/test_kernels.py`` and ``tests/test_kernels_accurate.py`` compare every
-kernel with the numpy blocks on random points.
+kernel with the numpy blocks on random points.  The joint kernels loop over their
+positions (knot and leg, or the pushing leg of an interval) as the others over knots.
 
 Loading them costs a process a fixed start-up (numba's import and its first dispatch,
 the compiled code read from numba's disk cache; the first run after installing compiles
