@@ -95,6 +95,20 @@ def test_the_joint_kernels_match_their_numpy_blocks(example):
         np.testing.assert_allclose(out, g.values(*a), rtol=1e-13, atol=1e-13)
 
 
+def test_the_joint_kernels_run_with_their_warm_up_types():
+    # a problem's arrays have the types warm_up compiles for: no second compilation (or a
+    # second load from numba's cache) at the first solve with joint limits (the torque rows'
+    # knot and leg indices came as strided views of np.nonzero's result)
+    kernels.warm_up()
+    nlp = QuadrupedNLP(load_scenario(EXAMPLES / "go2_trot.json"), SolveOptions(joint_limits=True))
+    z, lam = _point(nlp, 3)
+    nlp.constraints(z), nlp.jacobian(z), nlp.hessian(z, lam, 1.0)
+    for group in ("leg_kinematics", "joint_torque"):
+        for what in ("values", "jacobian", "hessian"):
+            fn = getattr(kernels, f"{group}_{what}")
+            assert len(fn.signatures) == 1, (fn.__name__, fn.signatures)
+
+
 def test_each_kernel_entry_lands_in_its_own_place():
     # the scatter plan covers every Jacobian entry of a kernel group exactly once
     nlp = QuadrupedNLP(load_scenario(EXAMPLES / "trot_run.json"), SolveOptions())

@@ -330,7 +330,7 @@ class JointTorque(Group):
         super().__init__()
         legs = legs_of(model)
         self.state = LegState(model, lay.K) if state is None else state
-        k, i = np.nonzero(contact[:-1])
+        k, i = (np.ascontiguousarray(a) for a in np.nonzero(contact[:-1]))  # (as the kernels' warm-up types)
         self.k, self.i = k, i
         self.n = 3 * len(k)
         limit = np.array([leg.torque_limit for leg in legs])  # (4, 3)
