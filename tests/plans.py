@@ -109,3 +109,21 @@ def solved_terrain_result():
         assert r.status == "optimal", r.message
         _SOLVED_TERRAIN["kerb"] = json.dumps(result_to_dict(scn, r))
     return json.loads(_SOLVED_TERRAIN["kerb"])
+
+
+_SOLVED_ROBOT: dict = {}
+
+
+def solved_robot_result(robot="unitree_go2"):
+    """A verified result of a robot with legs (``model.robot``): a 1 s trot of the Go2 from
+    (0, 0) to (0.3, 0.05) at its stand height, solved once per test process.  A fresh
+    JSON-able dict each call."""
+    if robot not in _SOLVED_ROBOT:
+        from quadruped_gui.model.robot import library_robot
+        from quadruped_gui.trajopt import solve
+        h = library_robot(robot).stand_height
+        scn = make_scenario(start=(0.0, 0.0, h), goal=(0.3, 0.05, h), model={"robot": robot}, name=robot)
+        r = solve(scn)
+        assert r.status == "optimal", r.message
+        _SOLVED_ROBOT[robot] = json.dumps(result_to_dict(scn, r))
+    return json.loads(_SOLVED_ROBOT[robot])

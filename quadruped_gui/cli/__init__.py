@@ -151,6 +151,8 @@ def _check(args) -> int:
     for line in report.lines():
         print(line)
     print(report.verdict())
+    for line in report.limits_lines():  # its own verdict: the exit code is the constraints'
+        print(line)
     return EXIT_OK if report.passed else EXIT_FAIL
 
 

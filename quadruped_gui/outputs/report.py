@@ -76,8 +76,10 @@ class SolveReport:
 
     def lines(self) -> list[str]:
         """The whole report: header, then check's table and fidelity line, when the worst
-        steps are, and check's verdict."""
-        return self.header_lines() + self.check.lines() + [self.where_line(), self.check.verdict()]
+        steps are, and check's verdict; then, for a robot with legs, the robot limits and
+        their own verdict."""
+        return (self.header_lines() + self.check.lines() + [self.where_line(), self.check.verdict()]
+                + self.check.limits_lines())
 
     def text(self) -> str:
         return "\n".join(self.lines())

@@ -12,6 +12,11 @@ plain loop over knots), so that it can catch their mistakes.  Two things are che
   (RK4, ``substeps`` per step, forces held, feet held) from ``x_k``, and compared with
   ``x_{k+1}``; the largest position (m), rotation (degrees) and body-rate (rad/s)
   defects are reported.
+
+A result whose model has legs (a robot of the library or a robot file) is also held
+against the robot's joints and motors (``robot_limits``, the check's own leg kinematics):
+joint torques, joint ranges, reach, near-singular poses and joint speeds, with a verdict of
+its own (``CheckReport.limits``) beside the constraints'.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import robot_limits as _rl
 from . import terrain_height as _th
 
 DEFAULT_TOL = 1e-6
@@ -76,6 +82,14 @@ class CheckReport:
     where: dict = field(default_factory=dict)
     rate_defect: np.ndarray | None = None  # (K-1,) rad/s, largest component of ω
     transcription: str = "euler"
+    #: the robot limits (``robot_limits.LimitsReport``), None for a model without legs
+    limits: object = None
+
+    def limits_lines(self) -> list[str]:
+        """The "robot limits" section and its own verdict line; none without legs."""
+        if self.limits is None:
+            return []
+        return self.limits.lines() + [self.limits.verdict()]
 
     def verdict(self) -> str:
         """The closing line: PASS, or FAIL with the violated groups."""
@@ -301,7 +315,8 @@ def check_result(d: dict, tol: float = DEFAULT_TOL, substeps: int = 20) -> Check
     pos_def = np.linalg.norm(nxt[:, 0:3] - x[1:, 0:3], axis=1)
     rot_def = np.array([_qangle_deg(nxt[k, 6:10], x[k + 1, 6:10]) for k in range(K - 1)])
     rate_def = np.abs(nxt[:, 10:13] - x[1:, 10:13]).max(axis=1)
-    return CheckReport(viol, tol, pos_def, rot_def, where, rate_def, transcription)
+    return CheckReport(viol, tol, pos_def, rot_def, where, rate_def, transcription,
+                       limits=_rl.robot_limits(d, tol))
 
 
 def _terrain_rows(terrain, x, contact, m, note) -> None:
