@@ -100,10 +100,13 @@ def test_no_import_cycles_counting_imports_inside_functions():
 
 
 def test_the_verifier_imports_nothing_else_of_ours():
-    # (check reads the terrain with the verifier's own height function, never the optimiser's)
+    # (check reads the terrain with the verifier's own height function, never the optimiser's,
+    # and a robot's joints with its own leg kinematics, never model.kinematics)
     assert imports_of("quadruped_gui.verify.check") <= {"quadruped_gui", "quadruped_gui.verify",
-                                                       "quadruped_gui.verify.terrain_height"}
+                                                       "quadruped_gui.verify.terrain_height",
+                                                       "quadruped_gui.verify.robot_limits"}
     assert imports_of("quadruped_gui.verify.terrain_height") <= {"quadruped_gui", "quadruped_gui.verify"}
+    assert imports_of("quadruped_gui.verify.robot_limits") <= {"quadruped_gui", "quadruped_gui.verify"}
 
 
 def loaded_after(statement: str) -> set[str]:
@@ -127,6 +130,7 @@ FORBIDDEN = [
     ("import quadruped_gui.studies.batch", DISPLAY),
     ("import quadruped_gui.verify.check", DISPLAY | NLP | {"scipy"}),
     ("import quadruped_gui.verify.terrain_height", DISPLAY | NLP | {"scipy"}),
+    ("import quadruped_gui.verify.robot_limits", DISPLAY | NLP | {"scipy"}),
     ("import quadruped_gui.gui.document", NLP | {"quadruped_gui.studies"}),
     ("import quadruped_gui.gait_grid", NLP | {"quadruped_gui.studies"}),
     ("import quadruped_gui.scene.scene3d", DISPLAY | NLP),
@@ -151,6 +155,9 @@ def test_a_layer_loads_no_module_it_must_not(statement, forbidden):
 
 def test_the_verifier_loads_nothing_else_of_ours_in_a_fresh_interpreter():
     assert ours(loaded_after("import quadruped_gui.verify.check")) == {
-        "quadruped_gui", "quadruped_gui.verify", "quadruped_gui.verify.check", "quadruped_gui.verify.terrain_height"}
+        "quadruped_gui", "quadruped_gui.verify", "quadruped_gui.verify.check", "quadruped_gui.verify.terrain_height",
+        "quadruped_gui.verify.robot_limits"}
+    assert ours(loaded_after("import quadruped_gui.verify.robot_limits")) == {
+        "quadruped_gui", "quadruped_gui.verify", "quadruped_gui.verify.robot_limits"}
     assert ours(loaded_after("import quadruped_gui.verify.terrain_height")) == {
         "quadruped_gui", "quadruped_gui.verify", "quadruped_gui.verify.terrain_height"}

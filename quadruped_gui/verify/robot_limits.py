@@ -30,9 +30,9 @@ robot's joint ranges and motor limits.  It is written apart from ``model.kinemat
   abduction axis in the leg's plane): a stretched or folded knee (``|sin q3|`` <
   ``STRETCH_TOL``), a foot on the abduction axis (``|w'|`` < ``AXIS_TOL``·(l1 + l2)).
 
-The verdict (``LimitsReport.passed``) fails on a torque over its limit (``|τ|/limit − 1`` over
-the tolerance), a joint outside its range (rad over the tolerance) or an unreachable foot
-(m over the tolerance); near-singular poses and speeds are reported, never failed on (most
+The verdict (``LimitsReport.passed``) fails on an unreachable foot (m over the tolerance), a
+torque over its limit (``|τ|/limit − 1`` over the tolerance) or a joint outside its range (rad
+over the tolerance), torques and ranges judged only where the foot is within reach; near-singular poses and speeds are reported, never failed on (most
 robot files give no speed limit).
 """
 
@@ -226,7 +226,8 @@ class LimitsReport:
     @property
     def failures(self) -> list[str]:
         """What fails, in words, worst first within each kind."""
-        out = []
+        out = [f"{leg} foot unreachable by {w.value * 1000:.1f} mm at {self._time(w.knot)}"
+               for leg, w in self.reach.items() if w.value > self.tol]
         over = sorted(((w.value, leg, j, w) for (leg, j), w in self.torque.items() if w.value - 1.0 > self.tol),
                       key=lambda r: -r[0])
         out += [f"{leg} {j} torque {w.value:.2f}× its limit at {self._time(w.knot)}" for _, leg, j, w in over]
@@ -234,8 +235,6 @@ class LimitsReport:
                      key=lambda r: -r[0])
         out += [f"{leg} {j} {math.degrees(w.value):.1f}° outside its range at {self._time(w.knot)}"
                 for _, leg, j, w in rng]
-        out += [f"{leg} foot unreachable by {w.value * 1000:.1f} mm at {self._time(w.knot)}"
-                for leg, w in self.reach.items() if w.value > self.tol]
         return out
 
     @property
@@ -325,7 +324,10 @@ def robot_limits(d: dict, tol: float = 1e-6) -> LimitsReport | None:
         stance[:-1] = contact[:-1, i]
         tau = np.where(stance[:, None], leg_torques(leg, pose.q, push), 0.0)
         tau_all[:, i] = tau
+        reached = pose.unreachable <= tol  # an unreachable foot's nearest pose is not judged
+        stance &= reached
         ratio = np.abs(tau) / leg.torque
+        range_excess = np.where(reached[:, None], pose.range_excess, 0.0)
         dq = np.diff(pose.q, axis=0)
         dq = (dq + math.pi) % (2.0 * math.pi) - math.pi
         speed = np.abs(dq) / dt[:, None] if K > 1 else np.zeros((0, 3))
@@ -335,8 +337,8 @@ def robot_limits(d: dict, tol: float = 1e-6) -> LimitsReport | None:
                 rep.torque[name, j] = Worst(float(ratio[k, jn]), k, float(tau[k, jn]))
             else:
                 rep.torque[name, j] = Worst()
-            k = int(np.argmax(pose.range_excess[:, jn]))
-            rep.range[name, j] = Worst(float(pose.range_excess[k, jn]), k, float(pose.q[k, jn]))
+            k = int(np.argmax(range_excess[:, jn]))
+            rep.range[name, j] = Worst(float(range_excess[k, jn]), k, float(pose.q[k, jn]))
             k = int(np.argmax(speed[:, jn])) if len(speed) else 0
             rep.speed[name, j] = Worst(float(speed[k, jn]) if len(speed) else 0.0, k)
         k = int(np.argmax(pose.unreachable))
