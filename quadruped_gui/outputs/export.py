@@ -5,7 +5,8 @@ Rows run ``0, 1/rate, …`` up to the final time, with the final time as the las
 Columns (``CSV_COLUMNS``): time, position, velocity, quaternion (scalar first), the
 ZYX Euler angles (yaw, pitch, roll, degrees, unwrapped), the body rate, the four feet,
 the four forces and the four contacts (0/1); the step rule, contacts and forces between
-knots are those of ``scene.sampler``.
+knots are those of ``scene.sampler``.  A result whose model has legs adds each leg's joint
+angles and torques (``joints.column_names``: ``q_LF_haa`` … ``tau_RH_kfe``, by ``joints.plan_joints``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 
 from ..files.atomic import write_text_atomic
 from ..errors import InputError
+from . import joints
 from ..scene.sampler import TIME_TOL, sample_plan, transcription_of, validated
 from ..srbd import LEGS, N_LEGS
 
@@ -47,22 +49,30 @@ def export_times(t_final: float, rate: float) -> np.ndarray:
 
 
 def csv_table(result: dict, rate: float = DEFAULT_RATE) -> tuple[list[str], np.ndarray]:
-    """Header (``CSV_COLUMNS``) and rows (N, 45) of the plan sampled at ``rate`` Hz."""
+    """Header and rows of the plan sampled at ``rate`` Hz: ``CSV_COLUMNS`` (N, 45), and for a
+    model with legs the joint angles and torques after them (N, 69)."""
     result = validated(result)
     s = sample_plan(result, export_times(float(result["arrays"]["t"][-1]), rate))
     n = len(s)
-    rows = np.hstack([s.t[:, None], s.p, s.v, s.q, s.euler_zyx_deg, s.w, s.feet.reshape(n, 12),
-                      s.forces.reshape(n, 12), s.contact.astype(float)])
-    return list(CSV_COLUMNS), rows
+    cols = [s.t[:, None], s.p, s.v, s.q, s.euler_zyx_deg, s.w, s.feet.reshape(n, 12),
+            s.forces.reshape(n, 12), s.contact.astype(float)]
+    header = list(CSV_COLUMNS)
+    robot = joints.robot_of(result)
+    if robot is not None:
+        j = joints.samples_joints(robot, s)
+        cols += [j.q.reshape(n, 12), j.tau.reshape(n, 12)]
+        header += joints.column_names()
+    return header, np.hstack(cols)
 
 
 def csv_text(result: dict, rate: float = DEFAULT_RATE) -> str:
     """The CSV file's text: floats written in full (shortest round-trip), contacts 0/1."""
     header, rows = csv_table(result, rate)
-    nc = N_LEGS
+    first = CSV_COLUMNS.index("contact_LF")
+    contacts = range(first, first + N_LEGS)
     lines = [",".join(header)]
     for row in rows:
-        lines.append(",".join([repr(float(v)) for v in row[:-nc]] + [str(int(c)) for c in row[-nc:]]))
+        lines.append(",".join(str(int(v)) if c in contacts else repr(float(v)) for c, v in enumerate(row)))
     return "\n".join(lines) + "\n"
 
 
