@@ -36,7 +36,8 @@ def test_the_figure_is_a_plain_figure_with_one_axes_per_strip_sharing_time(timel
                             "MPLBACKEND": "TkAgg", "DISPLAY": ""})
     assert p.returncode == 0, p.stderr
     assert isinstance(timeline.figure.canvas, FigureCanvasAgg)
-    assert timeline.strips == DEFAULT_STRIPS == tuple(STRIPS)
+    assert DEFAULT_STRIPS == tuple(STRIPS)
+    assert timeline.strips == tuple(s for s in STRIPS if s != "torque")  # the seed has no legs
     axs = list(timeline.axes.values())
     assert len(axs) == 7
     for ax in axs:

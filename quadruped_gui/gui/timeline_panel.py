@@ -9,6 +9,8 @@ figure scrolls when its strips, each at least ``MIN_STRIP`` px, do not fit.
   line under the figure gives the values under the pointer.
 * A plan that is out of date (solved for earlier edits) is shown greyed, one that did
   not converge tinted red, and the header says which.
+* The torque strip (``timeline.LEGS_STRIPS``) is for a robot with legs: its menu entry is
+  greyed, and the strip left out, for a plan of a model without legs.
 * The fidelity strip needs ``check``'s RK4 integration of every step (seconds on long
   plans): it is computed in a background thread and the strip appears when it is done.
 * matplotlib is not needed for the window's first frame: the figure is made when the
@@ -25,7 +27,7 @@ import threading
 from typing import Callable, Sequence
 
 from ..outputs.report import CONVERGED, NOT_CONVERGED_MARK
-from ..outputs.timeline import STRIPS, Timeline, figure_height_for
+from ..outputs.timeline import LEGS_STRIPS, STRIPS, Timeline, figure_height_for, torque_words
 from .background import Background, fidelity_of, plan_check, plan_validated
 from .document import Document
 from ..srbd import LEGS
@@ -255,8 +257,10 @@ class TimelinePanel:
             return
         report = plan.extra.get("check")
         fid = fidelity_of(report) if report is not None else False
+        legs = isinstance(d.get("model"), dict) and isinstance(d["model"].get("legs"), dict)
+        self._legs_strips_state(legs)
         try:
-            self._timeline = Timeline(d, self._drawable(self.strips, fid is not False), figure=self.figure,
+            self._timeline = Timeline(d, self._drawable(self.strips, fid is not False, legs), figure=self.figure,
                                      fidelity=fid)
         except Exception as e:  # a plan the figure cannot show must not break the window
             log.exception("timeline of the plan failed")
@@ -284,9 +288,15 @@ class TimelinePanel:
             log.error("fidelity of the plan failed: %s", error)
             self._update_status(f"fidelity not available: {error}")
 
-    def _drawable(self, strips, fidelity_known: bool) -> tuple[str, ...]:
-        out = tuple(s for s in strips if s != "fidelity" or fidelity_known)
+    def _drawable(self, strips, fidelity_known: bool, legs: bool = True) -> tuple[str, ...]:
+        out = tuple(s for s in strips if (s != "fidelity" or fidelity_known) and (legs or s not in LEGS_STRIPS))
         return out or ("contact",)
+
+    def _legs_strips_state(self, legs: bool) -> None:
+        """The menu entries of the strips of a robot with legs: usable only for such a plan."""
+        for i, name in enumerate(STRIPS):
+            if name in LEGS_STRIPS:
+                self.strips_menu.entryconfigure(i, state="normal" if legs else "disabled")
 
     def _empty(self, text: str) -> None:
         fig = self.figure
@@ -322,7 +332,7 @@ class TimelinePanel:
         if tl is None:
             return
         if rebuild:
-            tl.set_strips(self._drawable(self.strips, tl.data.fidelity is not None))
+            tl.set_strips(self._drawable(self.strips, tl.data.fidelity is not None, tl.data.has_legs))
         self._fit()
         status = str(self._plan.result.get("status", "?"))
         face = (STALE_FACE if not self.doc.plan_current else
@@ -442,6 +452,8 @@ class TimelinePanel:
             parts.append(f"roll {v['roll_deg']:.1f}° pitch {v['pitch_deg']:.1f}° yaw {v['yaw_deg']:.1f}°")
         if "speed" in shown:
             parts.append(f"speed {v['speed_m_s']:.2f} m/s")
+        if "torque" in shown and "torque_use" in v:
+            parts.append(torque_words(v))
         if "fidelity" in shown and "position_defect_m" in v:
             parts.append(f"defect {v['position_defect_m'] * 1000:.3g} mm {v['rotation_defect_deg']:.3g}°")
         return " · ".join(parts)

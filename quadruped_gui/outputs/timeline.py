@@ -4,7 +4,9 @@ Tk with ``FigureCanvasTkAgg``.
 
 Strips (``STRIPS``, top to bottom): the contact schedule per leg in the grid's slots,
 the normal force per foot (N, and × body weight on the right), friction use per foot in
-contact, base height, roll / pitch / yaw, CoM speed, and the per-step fidelity against
+contact, for a robot with legs the torque use per leg in stance (each leg's largest
+``|τ| / limit`` over its joints, ``joints.plan_joints``; shown only for a model with legs),
+base height, roll / pitch / yaw, CoM speed, and the per-step fidelity against
 an accurate (RK4) integration of the step's forces (``check.step_defects``).
 
 Friction use is ``max(|f_x|, |f_y|) / (μ f_z)``: the linearised pyramid of the problem
@@ -35,6 +37,7 @@ from ..errors import InputError
 from ..scene.sampler import sample_plan, validated
 from ..scene.scene3d import AXIS_COLOURS, LEG_COLOURS
 from ..srbd import LEGS, N_LEGS
+from . import joints as _joints
 
 if TYPE_CHECKING:  # matplotlib is loaded where a timeline is drawn, not by importing this module
     from matplotlib.figure import Figure
@@ -43,12 +46,15 @@ STRIPS = {
     "contact": "contact",
     "force": "normal force",
     "friction": "friction use",
+    "torque": "torque / limit",
     "height": "base height",
     "angles": "roll / pitch / yaw",
     "speed": "CoM speed",
     "fidelity": "fidelity per step",
 }
 DEFAULT_STRIPS = tuple(STRIPS)
+#: Strips a plan shows only when its model has legs (``model.robot``).
+LEGS_STRIPS = ("torque",)
 _HEIGHT_RATIO = {"contact": 0.8}
 # The figure's height beyond its strips' plots (px at 100 dpi): the top margin, the time
 # axis (ticks and label) at the bottom, and the gap between two strips.
@@ -78,7 +84,9 @@ class TimelineData:
     roll) deg; ``tk`` (K,) knot times; per step (K−1,): ``fn`` (K−1, 4) normal force N,
     ``friction`` (K−1, 4) use (NaN out of contact), ``contact`` (K−1, 4) bool; ``slots``
     (4, S) bool contact grid with ``slot_time`` s per slot and ``slots_per_cycle``;
-    ``weight`` N, ``mu``; ``fidelity`` {position m, rotation_deg, rate rad/s} (K−1,) or None.
+    ``weight`` N, ``mu``; ``fidelity`` {position m, rotation_deg, rate rad/s} (K−1,) or None;
+    for a model with legs ``joints`` (``joints.PlanJoints`` at ``t``) and ``torque_use`` (N, 4)
+    each leg's largest ``|τ| / limit`` over its joints (NaN out of contact), else None.
     """
 
     t: np.ndarray
@@ -96,6 +104,8 @@ class TimelineData:
     mu: float
     fidelity: dict | None
     result: dict | None = None
+    joints: object = None
+    torque_use: np.ndarray | None = None
 
     @classmethod
     def from_result(cls, result: dict, fidelity: dict | None | bool = None) -> "TimelineData":
@@ -120,10 +130,20 @@ class TimelineData:
         if fidelity is None:
             from ..verify.check import step_defects
             fidelity = step_defects(d)
+        robot = _joints.robot_of(d)
+        plan_joints = torque_use = None
+        if robot is not None:
+            plan_joints = _joints.samples_joints(robot, s)
+            torque_use = np.where(s.contact, plan_joints.ratio, np.nan)
         return cls(t=s.t, p=s.p, v=s.v, euler=s.euler_zyx_deg, tk=tk, fn=fn, friction=use, contact=c,
                    slots=slots, slot_time=slot_time, slots_per_cycle=per_cycle,
                    weight=weight, mu=mu,
-                   fidelity=fidelity or None, result=d)
+                   fidelity=fidelity or None, result=d, joints=plan_joints, torque_use=torque_use)
+
+    @property
+    def has_legs(self) -> bool:
+        """The model has legs: the torque strip can be shown."""
+        return self.joints is not None
 
     def step_at(self, t: float) -> int:
         """Index of the step containing ``t`` (the last step at the final time)."""
@@ -198,8 +218,15 @@ class Timeline:
 
     def set_strips(self, strips: Sequence[str]) -> None:
         """Show these strips (in ``STRIPS`` order) and rebuild the figure; a full draw is
-        needed afterwards (``figure.canvas.draw_idle()``)."""
+        needed afterwards (``figure.canvas.draw_idle()``).  The strips of a robot with legs
+        (``LEGS_STRIPS``) are left out for a model without legs."""
         strips = self._checked(strips)
+        if not self.data.has_legs:
+            shown = tuple(s for s in strips if s not in LEGS_STRIPS)
+            if not shown:
+                raise InputError(f"strips: {', '.join(strips)} needs a robot with legs (model.robot); "
+                                 "this plan's model has none")
+            strips = shown
         if "fidelity" in strips and self.data.fidelity is None:
             from ..verify.check import step_defects
             self.data.fidelity = step_defects(self.data.result)
@@ -257,7 +284,7 @@ class Timeline:
                   handlelength=1.2, columnspacing=0.9, borderpad=0.3)
 
     def _first_per_leg(self):
-        for name in ("force", "friction"):
+        for name in ("force", "friction", "torque"):
             if name in self.axes:
                 return self.axes[name]
         return None
@@ -285,6 +312,18 @@ class Timeline:
         ax.set_ylim(0.0, max(1.15, top * 1.1))
         self._per_leg_legend(ax)
         self._ylabel(ax, "|f_t| / μ f_z")
+
+    def _draw_torque(self, ax):
+        d = self.data
+        for i, leg in enumerate(LEGS):
+            ax.plot(d.t, d.torque_use[:, i], color=LEG_COLOURS[leg], lw=1.2, label=leg)
+        ax.axhline(1.0, color="#c62828", lw=1.0, ls="--")
+        ax.text(1.0, 1.0, "motor limit ", transform=ax.get_yaxis_transform(), ha="right", va="bottom",
+                fontsize=7.5, color="#c62828")
+        top = float(np.nanmax(d.torque_use)) if np.any(np.isfinite(d.torque_use)) else 1.0
+        ax.set_ylim(0.0, max(1.15, top * 1.1))
+        self._per_leg_legend(ax)
+        self._ylabel(ax, "|τ| / limit")
 
     def _draw_height(self, ax):
         d = self.data
@@ -411,7 +450,9 @@ class Timeline:
         ``normal_force_N``, ``friction_use`` (None out of contact); ``height_m``,
         ``roll_deg``, ``pitch_deg``, ``yaw_deg``, ``speed_m_s`` (the plan sampled at t by
         its step rule, ``sampler.sample_plan``); and, when known, the step's
-        ``position_defect_m`` and ``rotation_defect_deg``."""
+        ``position_defect_m`` and ``rotation_defect_deg``; for a model with legs per leg
+        ``torque_use`` (its largest ``|τ| / limit`` over its joints, None out of contact) and
+        ``torque_joint`` (which joint that is)."""
         d = self.data
         t = float(np.clip(t, d.tk[0], d.tk[-1]))
         k = d.step_at(t)
@@ -427,6 +468,12 @@ class Timeline:
         if d.fidelity is not None:
             out["position_defect_m"] = float(d.fidelity["position"][k])
             out["rotation_defect_deg"] = float(d.fidelity["rotation_deg"][k])
+        if d.has_legs:
+            j = _joints.samples_joints(_joints.robot_of(d.result), s)
+            use = np.abs(j.tau[0]) / j.limit
+            out["torque_use"] = {leg: (float(use[i].max()) if s.contact[0, i] else None)
+                                 for i, leg in enumerate(LEGS)}
+            out["torque_joint"] = {leg: _joints.JOINTS[int(np.argmax(use[i]))] for i, leg in enumerate(LEGS)}
         return out
 
     def readout(self, t: float | None) -> str:
@@ -442,6 +489,8 @@ class Timeline:
                 f"speed {v['speed_m_s']:.2f} m/s")
         if "position_defect_m" in v:
             line += f"  |  defect {v['position_defect_m'] * 1000:.2g} mm, {v['rotation_defect_deg']:.2g}°"
+        if "torque_use" in v:
+            line += "  |  " + torque_words(v)
         return line
 
     # Output -------------------------------------------------------------------------------
@@ -463,6 +512,13 @@ class Timeline:
                 line.set_animated(True)
             self._saving = False
             self._background = None  # the saved draw may have left the canvas at another size
+
+
+def torque_words(v: dict) -> str:
+    """``τ/limit LF 0.31 kfe  RH 0.28 kfe`` from ``values_at``'s torque use (legs in stance)."""
+    use = [f"{leg} {v['torque_use'][leg]:.2f} {v['torque_joint'][leg]}" for leg in LEGS
+           if v["torque_use"][leg] is not None]
+    return "τ/limit " + ("  ".join(use) if use else "(no foot in contact)")
 
 
 # --------------------------------------------------------------------------------------
@@ -506,7 +562,12 @@ def run(args) -> int:
     if args.cursor is not None and not (math.isfinite(args.cursor) and d["arrays"]["t"][0] <= args.cursor
                                         <= d["arrays"]["t"][-1]):
         raise InputError(f"--cursor: must be a time within the plan, 0–{d['arrays']['t'][-1]:g} s")
-    tl = Timeline(d, strips, size_px=size)
+    try:
+        tl = Timeline(d, strips, size_px=size)
+    except InputError as e:
+        if str(e).startswith("strips:"):
+            raise InputError(f"--{e}") from None
+        raise
     if args.cursor is not None:
         tl.set_cursor(args.cursor)
     tl.save(args.out)

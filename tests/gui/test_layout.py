@@ -62,7 +62,7 @@ def test_adding_every_strip_then_removing_them_never_collapses_one(geometry):
                 panel.set_strips(shown)
                 pump(app.root, 0.2)
                 assert_strips_readable(panel)
-        assert set(panel.timeline.axes) == set(STRIPS)
+        assert set(panel.timeline.axes) == set(STRIPS) - {"torque"}  # the seed's plan: no legs
         assert panel.scrolls  # seven strips do not fit: they scroll instead of shrinking
         for name in names[:-1]:
             shown.remove(name)
