@@ -217,3 +217,20 @@ def test_a_seed_result_prints_no_robot_limits(tmp_path, capsys):
     path.write_text(json.dumps(raw(validate_result(d))))
     assert main(["check", str(path)]) == 0
     assert "robot limits" not in capsys.readouterr().out
+
+
+def test_a_speed_limit_is_shown_for_information_and_never_fails():
+    rep0 = check_result(validate_result(solved_robot_result())).limits
+    top = rep0.speed["LF", "kfe"].value
+
+    def change(d):
+        d["model"]["legs"]["LF"]["joints"]["kfe"]["speed"] = 0.5 * top  # slower than the plan asks
+
+    rep = check_result(_tampered(change)).limits
+    assert rep.passed
+    row = next(line for line in rep.lines() if line.startswith("LF  kfe"))
+    assert f"{top:.1f}/{0.5 * top:.1f} rad/s" in row
+    assert "no limit" in next(line for line in rep.lines() if line.startswith("LF  hfe"))
+    k = rep.speed["LF", "kfe"].knot  # the speed of the step from knot k to k + 1
+    dt = float(rep.t[k + 1] - rep.t[k])
+    assert top == pytest.approx(abs(rep.q[k + 1, 0, 2] - rep.q[k, 0, 2]) / dt)

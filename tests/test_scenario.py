@@ -87,7 +87,7 @@ def test_malformed_json_file(tmp_path):
 
 def test_every_example_loads_and_round_trips(tmp_path):
     names = sorted(p.stem for p in EXAMPLES.glob("*.json"))
-    assert names == ["gap", "jump", "kerb", "pace", "ramp", "run", "stairs", "trot_run", "walk"]
+    assert names == ["gap", "go2_trot_run", "jump", "kerb", "pace", "ramp", "run", "stairs", "trot_run", "walk"]
     for name in names:
         s = load_scenario(EXAMPLES / f"{name}.json")
         out = tmp_path / f"{name}.json"

@@ -116,7 +116,8 @@ class ReportPanel:
             tag = ""
             if line.startswith(NOT_CONVERGED_MARK) or line.startswith("IPOPT "):
                 tag = "mark"
-            elif "VIOLATED" in line or line.startswith("FAIL"):
+            elif ("VIOLATED" in line or line.startswith(("FAIL", "robot limits: FAIL", "unreachable:"))
+                  or line.endswith(" OVER")):
                 tag = "bad"
             lines.append((line, tag))
         self._set_text(lines)

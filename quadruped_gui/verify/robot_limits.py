@@ -262,8 +262,7 @@ class LimitsReport:
         """The section ``check`` prints (the verdict line apart: ``verdict``)."""
         out = [f"robot limits of {self.robot}: joint angles by inverse kinematics of each foot, "
                "torques τ = Jᵀ(−Rᵀf) in stance",
-               f"{'leg':<4}{'joint':<6}{'worst |τ| / limit':>24}  {'at':<12}{'range excess':>14}"
-               f"  {'largest speed / limit':>24}"]
+               f"{'leg':<4}{'joint':<6}{'worst |τ| / limit':>21}  {'at':<11}{'range':>9}  {'top speed / limit':>20}"]
         for name in LEGS:
             leg = self.legs[name]
             for jn, j in enumerate(JOINTS):
@@ -271,10 +270,10 @@ class LimitsReport:
                 torque = f"{abs(tw.extra):.1f}/{leg.torque[jn]:.1f} N·m = {tw.value:.2f}"
                 flag = "  OVER" if tw.value - 1.0 > self.tol else ""
                 at = self._time(tw.knot) if tw.knot >= 0 else "(no stance)"
-                rng = f"{math.degrees(rw.value):.1f}° OUT" if rw.value > self.tol else "0"
+                rng = f"{math.degrees(rw.value):.1f}° out" if rw.value > self.tol else "within"
                 lim = leg.speed[jn]
                 spd = f"{sw.value:.1f}/{lim:.1f} rad/s" if np.isfinite(lim) else f"{sw.value:.1f} rad/s, no limit"
-                out.append(f"{name:<4}{j:<6}{torque:>24}  {at:<12}{rng:>14}  {spd:>24}{flag}")
+                out.append(f"{name:<4}{j:<6}{torque:>21}  {at:<11}{rng:>9}  {spd:>20}{flag}")
         far = [(n, w) for n, w in self.reach.items() if w.value > self.tol]
         if far:
             for n, w in far:
