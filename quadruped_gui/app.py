@@ -6,7 +6,7 @@ Layout (a new panel is one file plus a few lines in ``_build``)::
     ┌ menus: File Edit Solve Replay View Help ─────────────────────────────────┐
     │ view column (PanedWindow, vertical)      │ side panel (scrolls)          │
     │   3D view: strip + canvas                │   solve panel                 │
-    │   timeline (collapsible pane)            │   notebook: Motion │ Model    │
+    │   timeline (collapsible pane)            │   notebook: Motion │ Robot │…  │
     │                                          │   solve report                │
     │ replay bar (always visible)              │                               │
     ├──────────────────────────────────────────┴───────────────────────────────┤
@@ -51,6 +51,7 @@ from .gui.replay_bar import ReplayBar
 from .gui.report_panel import ReportPanel
 from .gui.solve_panel import SolvePanel
 from .gui.suggest_gaits import SuggestDialog
+from .gui.terrain_form import TerrainForm
 from .gui.timeline_panel import TimelinePanel, preload_matplotlib
 from .gui.view_panel import ViewPanel
 from .gui.widgets import ScrollFrame
@@ -220,7 +221,8 @@ class App:
         side = self.side_frame = ttk.Frame(self.upper, width=SIDE_WIDTH)
         self.upper.add(side, weight=0)
         self.side = ttk.Notebook(side)
-        tabs = {name: ScrollFrame(self.side, width=SIDE_WIDTH - 20) for name in ("Motion", "Robot", "Solver")}
+        tabs = {name: ScrollFrame(self.side, width=SIDE_WIDTH - 20) for name in ("Motion", "Robot", "Terrain",
+                                                                                "Solver")}
         self.solve_panel = SolvePanel(side, doc, self.worker, commit_all=self.commit_all,
                                       on_state=self._update_controls, settings_parent=tabs["Solver"].inner,
                                       refused=self.refused_fields)
@@ -231,8 +233,10 @@ class App:
         self.motion_form.frame.pack(fill="x")
         self.model_form = ModelForm(tabs["Robot"].inner, doc, on_preview=self.view.preview_model)
         self.model_form.frame.pack(fill="x")
+        self.terrain_form = TerrainForm(tabs["Terrain"].inner, doc)
+        self.terrain_form.frame.pack(fill="x")
         self.report_panel = ReportPanel(self.side, doc, title=None)
-        for name in ("Motion", "Robot", "Solver"):
+        for name in ("Motion", "Robot", "Terrain", "Solver"):
             self.side.add(tabs[name].frame, text=name)
         self.side.add(self.report_panel.frame, text="Report")
         self.side_tabs = {name: tabs[name].frame for name in tabs} | {"Report": self.report_panel.frame}
@@ -428,13 +432,16 @@ class App:
         """Commit every field being typed in; False when one was refused."""
         ok = self.model_form.commit_all()
         ok = self.motion_form.commit_all() and ok
+        ok = self.terrain_form.commit_all() and ok
         ok = self.solve_panel.commit_settings() and ok
         self.view.ranges_changed()
         return ok
 
     def refused_fields(self) -> list:
-        """The fields holding a refused value: the Motion tab's, the Robot tab's, the Solver tab's."""
-        forms = (self.motion_form.fields, self.model_form.fields, self.solve_panel.setting_fields)
+        """The fields holding a refused value: the Motion tab's, the Robot tab's, the Terrain
+        tab's, the Solver tab's."""
+        terrain = {"edge_smoothing": self.terrain_form.smoothing, **self.terrain_form.fields}
+        forms = (self.motion_form.fields, self.model_form.fields, terrain, self.solve_panel.setting_fields)
         return [f for fields in forms for f in fields.values() if f.error]
 
     def undo(self) -> None:

@@ -14,7 +14,9 @@ import numpy as np
 
 from .scene.scene3d import (BACKGROUND, OverlayState, Primitive, RobotPose, View, fitted_view, overlay_scene,
                             overlay_sizes, force_scale_text, paint_order, project, robot_scene, static_scene)
+from .scene.terrain_scene import terrain_scene
 from .srbd import Model
+from .terrain import FLAT, Terrain
 
 log = logging.getLogger(__name__)
 
@@ -90,6 +92,7 @@ class Canvas3D:
         self.show_robot = True
         self.show_points = True
         self.sensitivity = "normal"
+        self.terrain: Terrain = FLAT  # its features drawn on the ground (with the axes)
         self.robots: list[RobotPose] = []
         self.path: np.ndarray | None = None
         self.path_current = True
@@ -147,6 +150,14 @@ class Canvas3D:
         self.force_scale = force_scale
         self.legend = legend
         self.request_redraw()
+
+    def set_terrain(self, terrain: Terrain) -> None:
+        """Draw ``terrain``'s features (its faces join the static part of the scene: built
+        again only when the terrain, the ranges or the axes toggle change)."""
+        if terrain != self.terrain:
+            self.terrain = terrain
+            self._static = None
+            self.request_redraw()
 
     def set_ranges(self, ranges: Sequence[float]) -> None:
         ranges = tuple(float(r) for r in ranges)
@@ -273,7 +284,11 @@ class Canvas3D:
         elif self._fitted and not self.user_moved and (w, h) != self._size:
             self._fit_to(w, h)  # the panes took their sizes after the fit: frame it again
         if self._static is None:
-            self._static = static_scene(self.ranges, self.show_axes)
+            spts, sprims = static_scene(self.ranges, self.show_axes)
+            if self.show_axes and not self.terrain.is_flat:
+                tpts, tprims = terrain_scene(self.terrain, start=len(spts))
+                spts, sprims = np.vstack([spts, tpts]), sprims + tprims
+            self._static = spts, sprims
         spts, sprims = self._static
         rpts, rprims = robot_scene(self.model, self.robots, self.show_robot, self.show_points,
                                    self.path, start=len(spts), path_current=self.path_current)

@@ -29,7 +29,7 @@ without converging), ``"history"`` (undo/redo labels),
 Edits and undo
 --------------
 Every edit goes through a method here (``set_model``, ``set_timing``, ``set_pose``,
-``set_cells``, ``set_setting``, …) and becomes one undo step labelled for the Edit
+``set_cells``, ``set_setting``, ``set_terrain``, …) and becomes one undo step labelled for the Edit
 menu. Consecutive edits passing the same ``merge`` key join one step (one paint drag
 is one step); ``end_merge()`` closes it. A timing change keeps the cells that fall
 beyond a shorter horizon, so shrinking then growing the total time brings them back.
@@ -88,7 +88,7 @@ class _State:
     cells: np.ndarray  # (4, slots) bool, read-only
     settings: tuple  # sorted (key, value) pairs
     memory: GaitGrid | None = None  # cells beyond a horizon that was shortened
-    terrain: Terrain = FLAT  # the ground the scenario is planned over (kept as opened)
+    terrain: Terrain = FLAT  # the ground the scenario is planned over (``set_terrain``)
 
     def differences(self, other: "_State") -> set[str]:
         out = set()
@@ -302,6 +302,13 @@ class Document:
         if which not in ("initial", "final"):
             raise ValueError(which)
         return self._edit(label or f"{which} pose", replace(self._state, **{which: pose}), merge)
+
+    def set_terrain(self, terrain: Terrain, label: str = "terrain", merge=None) -> bool:
+        """A new terrain (a feature added, changed, moved, …): one undo step labelled
+        ``label``; edits with the same ``merge`` key join one step (one drag of a feature)."""
+        if not isinstance(terrain, Terrain):
+            raise TypeError(f"expected a Terrain, got {type(terrain).__name__}")
+        return self._edit(label, replace(self._state, terrain=terrain), merge)
 
     def set_setting(self, key: str, value) -> bool:
         setting = SETTINGS_BY_KEY[key]

@@ -1,5 +1,5 @@
 """Live mode: with the "live" toggle on, every edit that changes the plan (a pose field,
-a goal drag in the 3D view, a grid cell or paint stroke, the timing, a model field, a
+a goal drag in the 3D view, a grid cell or paint stroke, the timing, a model field, a terrain edit, a
 solver setting, an undo of one) re-solves by itself.
 
 The solve starts ``DEBOUNCE_MS`` after the edit's commit (a run of quick edits makes
@@ -27,7 +27,7 @@ DEBOUNCE_MS = 50  # from an edit's commit to the solve's start (Return, a releas
 DRAG_POLL_MS = 30  # during a drag: how often to look for its release
 DRAG_QUIET_S = 1.0  # a drag held still this long is solved where it is
 RETRY_MS = 30  # while a cancelled solve winds down
-PLAN_ASPECTS = frozenset({"poses", "grid", "timing", "model", "settings"})  # edits a plan depends on
+PLAN_ASPECTS = frozenset({"poses", "grid", "timing", "model", "settings", "terrain"})  # edits a plan depends on
 
 
 class LiveMode:

@@ -23,6 +23,7 @@ from ..errors import InputError
 from ..files.scenario import Pose
 from ..scene.sampler import overlay_state_at
 from ..scene.scene3d import OVERLAYS, RobotPose
+from ..scene.terrain_scene import terrain_scene
 from ..srbd import Model
 from .background import plan_validated
 from .document import Document
@@ -34,8 +35,7 @@ OVERLAY_LABELS = {"forces": "force arrows", "pyramids": "friction pyramids", "su
                   "ghost": "ghost of the previous plan"}
 STATUS_MS = 10_000  # how long a status message (an export written) stays in the hint line
 HINT = "drag rotates · right-drag pans · wheel zooms · double right-click resets · drag the goal ring"  # one line at 1024 px
-TERRAIN_HINT = ("this scenario has terrain ({n}): the plan stands on it, but this view "
-                "does not draw it yet")
+TERRAIN_HINT = "terrain: {n} (Terrain tab) · top view: drag a feature, or its dots to resize · wheel zooms"
 
 
 def fitted_ranges(points: np.ndarray) -> tuple[float, float, float]:
@@ -85,7 +85,7 @@ class ViewPanel:
                     else "The start view (over the whole world box)")
         b = ttk.Button(self.camera, text="fit", style="Small.TButton", width=4, command=self.fit)
         b.pack(side="left", padx=(4, 0))
-        Tooltip(b, "Frame the robots and the path")
+        Tooltip(b, "Frame the robots, the path and the terrain")
         self.follow_var = tk.BooleanVar(value=False)
         b = ttk.Checkbutton(self.camera, text="follow", variable=self.follow_var)
         b.pack(side="left", padx=(6, 0))
@@ -116,6 +116,7 @@ class ViewPanel:
         self.canvas3d = Canvas3D(self.frame, doc.model, width=width, height=height)
         self.canvas3d.frame.pack(fill="both", expand=True)
         self.canvas3d.ranges = (5.0, 5.0, 5.0)
+        self.canvas3d.set_terrain(doc.terrain)
         self.canvas3d.set_hint(self.default_hint())
         self._status_job = None
         self.replaying = False
@@ -125,6 +126,7 @@ class ViewPanel:
         self.goal_marker = GoalMarker(self.canvas3d, doc, goal=lambda: self._preview["final"])
         self._fitted_plan = None  # the plan the view was last fitted to
         self._plan_points = None  # (plan, its path and feet (N, 3)) for "fit"
+        self._terrain_points = None  # (terrain, the corners of its faces (N, 3)) for "fit"
         doc.subscribe(self._changed)
         self.fit_ranges(shrink=True)
         self.show_preview()
@@ -137,14 +139,17 @@ class ViewPanel:
 
     # Document → view -------------------------------------------------------------------
     def default_hint(self) -> str:
-        """The hint line: the mouse's gestures, or that the view leaves out the terrain."""
+        """The hint line: the mouse's gestures (with terrain: where it is edited and how
+        it is dragged)."""
         terrain = self.doc.terrain
         n = len(terrain.features)
         return HINT if terrain.is_flat else TERRAIN_HINT.format(n=f"{n} feature" + ("s" if n != 1 else ""))
 
     def _changed(self, changes) -> None:
         if "loaded" in changes or "terrain" in changes:
-            if not self.range_error.get():
+            self.canvas3d.set_terrain(self.doc.terrain)
+            self._terrain_points = None
+            if not self.range_error.get() and self._status_job is None:
                 self.canvas3d.set_hint(self.default_hint())
         if "poses" in changes or "loaded" in changes:
             self._preview = {"initial": self.doc.initial, "final": self.doc.final}
@@ -153,7 +158,7 @@ class ViewPanel:
             self.canvas3d.set_model(self.doc.model)
         if "loaded" in changes:
             self.fit_ranges(shrink=True)
-        elif "poses" in changes:
+        elif "poses" in changes or "terrain" in changes:
             self.fit_ranges(shrink=False)
         if not self.replaying:
             self.show_preview()
@@ -164,13 +169,18 @@ class ViewPanel:
             self.canvas3d.fit_unless_moved()  # a new plan is framed unless the user moved the camera
 
     def _update_frame_points(self) -> None:
-        """What "fit" frames: the start and the goal (bodies and feet standing), and the
-        plan's whole path and every foot position along it."""
+        """What "fit" frames: the start and the goal (bodies and feet standing), the
+        terrain's features, and the plan's whole path and every foot position along it."""
         model = self._preview_model or self.doc.model
         pts = []
         for pose in (self._preview["initial"], self._preview["final"]):
             r = RobotPose.standing(model, pose.position, pose.quat)
             pts += [np.asarray(r.position, float).reshape(1, 3), np.asarray(r.feet, float).reshape(-1, 3)]
+        terrain = self.doc.terrain
+        if not terrain.is_flat:
+            if self._terrain_points is None or self._terrain_points[0] is not terrain:
+                self._terrain_points = (terrain, terrain_scene(terrain)[0])
+            pts.append(self._terrain_points[1])
         plan = self.doc.plan
         if plan is not None:
             if self._plan_points is None or self._plan_points[0] is not plan:
@@ -277,9 +287,14 @@ class ViewPanel:
 
     # Strip -----------------------------------------------------------------------------
     def fit_ranges(self, shrink: bool) -> None:
-        """Axis ranges that hold the start and goal (and the plan's path); ``shrink``
+        """Axis ranges that hold the start and goal (the terrain's features, the plan's
+        path); ``shrink``
         lets them get smaller (a scenario was opened), else they only grow."""
         pts = [np.array([self.doc.initial.position, self.doc.final.position])]
+        terrain = self.doc.terrain
+        if not terrain.is_flat:  # the features' footprints
+            ends = terrain.edges().reshape(-1, 2)
+            pts.append(np.column_stack([ends, np.zeros(len(ends))]))
         if self.doc.plan is not None:
             pts.append(self.doc.plan.trajectory.com_path())
         need = fitted_ranges(np.vstack(pts))

@@ -378,8 +378,7 @@ def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, sho
             sb.prims.append(Primitive(("robot", r, "leg", i), "line", (hi[i], fi[i]), SPACE,
                                       {"fill": colour, "width": width + 1, "dash": dash}))
             if robot.contact is not None and robot.contact[i]:
-                g = feet[i].copy()
-                g[2] = 0.0
+                g = feet[i].copy()  # on the ground under the foot (a step's tread on terrain)
                 sb.prims.append(Primitive(("robot", r, "contact", i), "mark", (start + sb.add_point(g),),
                                           GROUND, {"outline": LEG_COLOURS[leg], "width": 2, "fill": ""},
                                           radius=7.0))
@@ -411,9 +410,13 @@ def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, sho
     return sb.array(), sb.prims
 
 
+STATIC_KEYS = ("terrain", "grid", "axis", "axis-label", "tick")  # key heads of ``static_scene``
+
+
 def paint_order(prims: Sequence[Primitive], depth: np.ndarray, eye_above_ground: bool) -> list[int]:
     """Indices of ``prims`` in drawing order: ground layer first when the eye is above the
-    ground (else last), and inside the 3D layer far-to-near by the mean depth of each
+    ground (else last; in it the ground plane, its grid, the terrain's features far to
+    near, then the marks on them), and inside the 3D layer far-to-near by the mean depth of each
     primitive's points (points a hair nearer than the lines that end on them)."""
     ground = [n for n, pr in enumerate(prims) if pr.layer == GROUND]
     space = [n for n, pr in enumerate(prims) if pr.layer != GROUND]
@@ -426,8 +429,23 @@ def paint_order(prims: Sequence[Primitive], depth: np.ndarray, eye_above_ground:
         far_to_near = [space[j] for j in np.argsort(-d, kind="stable").tolist()]
     else:
         far_to_near = []
-    # Terrain polygon under the grid lines and marks.
-    ground.sort(key=lambda n: 0 if prims[n].kind == "polygon" else 1)
+    # The ground plane under its grid and axes; over them the terrain's features, far to
+    # near (a step's riser hides the tread behind it); over those the marks on the ground
+    # (contact marks, the support polygon), polygons first.
+    groups: list[list[int]] = [[], [], [], []]
+    for n in ground:
+        head, kind = prims[n].key[0], prims[n].kind
+        if head == "feature":
+            groups[2].append(n)
+        elif head in STATIC_KEYS:
+            groups[0 if kind == "polygon" else 1].append(n)
+        else:
+            groups[3].append(n)
+    if groups[2]:
+        d = np.array([np.mean(np.asarray(depth, float)[list(prims[n].idx)]) for n in groups[2]])
+        groups[2] = [groups[2][j] for j in np.argsort(-d, kind="stable").tolist()]
+    groups[3].sort(key=lambda n: 0 if prims[n].kind == "polygon" else 1)
+    ground = groups[0] + groups[1] + groups[2] + groups[3]
     return ground + far_to_near if eye_above_ground else far_to_near + ground
 
 

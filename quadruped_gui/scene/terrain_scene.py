@@ -1,7 +1,7 @@
 """The terrain's features as 3D-scene primitives (scene3d): each feature's strips between
 its edges across (a box's top, each stair's tread, a ramp's slope) as filled faces at the
-terrain height, the risers between them as vertical faces, a gap as a dark hole on the
-ground. All in the ground layer: painted first, under the robot (which stands on them)."""
+terrain height, the risers between them and the faces along its sides as vertical faces,
+a gap as a dark hole on the ground. All in the ground layer: painted first, under the robot (which stands on them)."""
 
 from __future__ import annotations
 
@@ -49,6 +49,19 @@ def terrain_scene(terrain: Terrain, start: int = 0) -> tuple[np.ndarray, list[Pr
             idx = sb.add_points(np.column_stack([xy, z]))
             prims.append(Primitive(("feature", n, "top", j), "polygon", tuple(i + start for i in idx), GROUND,
                                    {"fill": FEATURE_FILL, "outline": FEATURE_EDGE}))
+            for side, (a, b) in (("side-", (0, 1)), ("side+", (3, 2))):  # the faces along the sides
+                sign = 1.0 if side == "side+" else -1.0
+                out = np.array([_world(f, min(max(u, ua + m), ub - m), sign * (hw + m))
+                                for u in (corners[a][0], corners[b][0])])
+                zo = terrain.height(out[:, 0], out[:, 1])
+                zi = z[[a, b]]
+                if np.all(np.abs(zi - zo) < 1e-3):
+                    continue
+                edge = xy[[a, b]]
+                quad = [[*edge[0], zi[0]], [*edge[1], zi[1]], [*edge[1], zo[1]], [*edge[0], zo[0]]]
+                idx = sb.add_points(quad)
+                prims.append(Primitive(("feature", n, side, j), "polygon", tuple(i + start for i in idx), GROUND,
+                                       {"fill": RISER_FILL, "outline": FEATURE_EDGE}))
         for j, u in enumerate(cuts):  # the risers: where the height jumps across an edge
             m = 0.5 * terrain.edge_smoothing + 2 * _INSET
             a = np.array([_world(f, u - m, v) for v in (-hw + m, hw - m)])
