@@ -1,6 +1,6 @@
 """The motion form: the timing (total time, cycle T, gait T, dt: each list offers only
 values that divide the one above) and the initial and final poses (CoM position, ZYX
-Euler angles). Every accepted value is one undoable edit of the document."""
+Euler angles; "stand on terrain" sets z to the nominal height over the ground). Every accepted value is one undoable edit of the document."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from ..errors import InputError
 from ..schedule.gait import TOTAL_TIMES, Timing
 from ..files.scenario import Pose
 from .document import Document
-from .widgets import INFO_COLOUR, Field, MessageLine, commit_fields
+from .terrain_edit import stand_height
+from .widgets import INFO_COLOUR, Field, MessageLine, Tooltip, commit_fields
 
 TIMING_KEYS = (("total", "total time"), ("cycle", "cycle T"), ("gait", "gait T"), ("dt", "dt"))
 POSES = (("initial", "initial state"), ("final", "final state"))
@@ -55,9 +56,16 @@ class MotionForm:
         # A refused value's message shows under its field's row (the rows are 2, 4, 6, …).
         self.messages = MessageLine(self.frame, lines=2, width=420, follow=True)
         self.fields: dict[str, Field] = {}
+        self.stand_buttons: dict[str, ttk.Button] = {}
         row = 2
         for which, title in POSES:
             ttk.Label(poses, text=title, style="Head.TLabel").grid(row=row, column=0, sticky="w", pady=(4, 0))
+            b = ttk.Button(poses, text="stand on terrain", style="Small.TButton",
+                           command=lambda w=which: self.stand_on_terrain(w))
+            b.grid(row=row, column=1, columnspan=7, sticky="e", pady=(4, 0))
+            Tooltip(b, "Set z to the robot's nominal height (Robot tab: CoM above the feet) over the terrain "
+                       "under its feet")
+            self.stand_buttons[which] = b
             row += 2
             for part, names, unit in (("p", "xyz", "m"), ("e", "zyx", "deg")):
                 ttk.Label(poses, text="position" if part == "p" else "orientation").grid(
@@ -162,6 +170,17 @@ class MotionForm:
         except InputError:
             pose = self.doc.pose(which)
         self.on_preview(which, pose)
+
+    def stand_on_terrain(self, which: str) -> bool:
+        """The pose's z set to the model's nominal height over the terrain under its
+        nominal feet (``terrain_edit.stand_height``): one undoable edit."""
+        self.commit_all()
+        pose = self.doc.pose(which)
+        z = stand_height(self.doc.model, self.doc.terrain, pose.position, pose.quat)
+        if abs(z - pose.position[2]) < 1e-9:
+            return False
+        return self.doc.set_pose(which, Pose((pose.position[0], pose.position[1], z), pose.euler_zyx_deg),
+                                 label=f"{which}: stand on terrain")
 
     def commit_all(self) -> bool:
         return commit_fields(self.fields.values())

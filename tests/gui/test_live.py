@@ -225,6 +225,7 @@ LIVE_EDITS = {
     "timing": _finer,
     "model field": lambda app: type_in(app.model_form.fields["mass"], "13"),
     "solver setting": lambda app: app.doc.set_setting("max_iter", 333),
+    "terrain edit": lambda app: app.terrain_form.add("box"),
 }
 
 
