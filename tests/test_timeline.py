@@ -263,3 +263,35 @@ def test_a_foot_in_contact_bearing_no_load_has_no_friction_use():
     assert f"{leg} 0 N " in tl.readout(t) + " " and "1.08" not in tl.readout(t)
     assert np.isnan(tl.data.friction[k, i])
     assert np.nanmax(tl.data.friction) < 1.0 + 1e-6  # the others as solved
+
+
+def _on_terrain(features):
+    from plans import raw, stepped_plan
+    from quadruped_gui.files.results import validate_result
+    d = raw(stepped_plan())
+    d["scenario"]["terrain"] = {"edge_smoothing": 0.02, "features": features}
+    return validate_result(d)
+
+
+def test_the_height_strip_shows_the_terrain_under_the_com_and_the_readout_the_height_over_it():
+    plan = _on_terrain([{"kind": "box", "center": [1.0, 1.0], "size": [2.0, 2.0], "height": 0.05}])
+    tl = Timeline(plan, size_px=(900, 300), strips=("height",), fidelity=False)
+    assert tl.data.ground == pytest.approx(0.05) and not tl.data.gap.any()
+    ax = tl.axes["height"]
+    assert "terrain under the CoM" in [t.get_text() for t in ax.get_legend().get_texts()]
+    v = tl.values_at(0.5)
+    assert v["ground_m"] == pytest.approx(0.05)
+    assert f"({v['height_m'] - 0.05:.3f} over the ground)" in tl.readout(0.5)
+    flat = Timeline(stepped_plan(), size_px=(900, 300), strips=("height",), fidelity=False)
+    assert flat.data.ground is None and flat.values_at(0.5)["ground_m"] is None
+    assert "over the ground" not in flat.readout(0.5)
+
+
+def test_the_height_strip_shades_the_times_the_com_is_over_a_gap_and_keeps_the_scale():
+    plan = _on_terrain([{"kind": "gap", "start": [0.5, 1.0], "width": 3.0, "length": 1.0}])
+    tl = Timeline(plan, size_px=(900, 300), strips=("height",), fidelity=False)
+    assert tl.data.gap.all()
+    ax = tl.axes["height"]
+    assert ax.get_ylim()[0] >= 0.0  # the gap's 1 m drop is not drawn to scale
+    assert "over a gap" in [t.get_text() for t in ax.get_legend().get_texts()]
+    assert tl.values_at(0.5)["ground_m"] is None

@@ -437,7 +437,8 @@ class TimelinePanel:
             use = [f"{leg} {v['friction_use'][leg]:.2f}" for leg in LEGS if v["friction_use"][leg] is not None]
             parts.append("friction " + (" ".join(use) if use else "(no foot in contact)"))
         if "height" in shown:
-            parts.append(f"height {v['height_m']:.3f} m")
+            over = f" ({v['height_m'] - v['ground_m']:.3f} over the ground)" if v.get("ground_m") is not None else ""
+            parts.append(f"height {v['height_m']:.3f} m{over}")
         if "angles" in shown:
             parts.append(f"roll {v['roll_deg']:.1f}° pitch {v['pitch_deg']:.1f}° yaw {v['yaw_deg']:.1f}°")
         if "speed" in shown:

@@ -4,7 +4,7 @@ Tk with ``FigureCanvasTkAgg``.
 
 Strips (``STRIPS``, top to bottom): the contact schedule per leg in the grid's slots,
 the normal force per foot (N, and × body weight on the right), friction use per foot in
-contact, base height, roll / pitch / yaw, CoM speed, and the per-step fidelity against
+contact, base height (and the terrain under the CoM), roll / pitch / yaw, CoM speed, and the per-step fidelity against
 an accurate (RK4) integration of the step's forces (``check.step_defects``).
 
 Friction use is ``max(|f_x|, |f_y|) / (μ f_z)``: the linearised pyramid of the problem
@@ -63,6 +63,9 @@ def figure_height_for(strips: Sequence[str], plot_px: float, dpi: float = 100.0)
     plots = plot_px / min(ratios) * sum(ratios)
     return int(math.ceil(plots + (FIGURE_TOP_PX + FIGURE_BOTTOM_PX + STRIP_GAP_PX * (len(ratios) - 1)) * scale))
 CURSOR_COLOUR = "#111111"
+GROUND_COLOUR = "#cfd8c4"  # the terrain, as the 3D view fills it
+GROUND_EDGE = "#7d8a70"
+GAP_COLOUR = "#3a3a3a"
 # A foot in contact bearing less than this carries no load: its friction use (the
 # solver's tangential noise over ~0 N, e.g. 1.08) is not drawn, as out of contact.
 UNLOADED_N = 0.5  # N (what the readout rounds to "0 N")
@@ -96,6 +99,8 @@ class TimelineData:
     mu: float
     fidelity: dict | None
     result: dict | None = None
+    ground: np.ndarray | None = None  # (N,) m: the terrain's height under the CoM at t (None: flat)
+    gap: np.ndarray | None = None  # (N,) bool: the CoM is over a gap at t
 
     @classmethod
     def from_result(cls, result: dict, fidelity: dict | None | bool = None) -> "TimelineData":
@@ -120,10 +125,15 @@ class TimelineData:
         if fidelity is None:
             from ..verify.check import step_defects
             fidelity = step_defects(d)
+        terrain = getattr(d.get("scenario_obj"), "terrain", None)
+        ground = gap = None
+        if terrain is not None and not terrain.is_flat:
+            ground = terrain.height(s.p[:, 0], s.p[:, 1])
+            gap = np.asarray(terrain.in_gap(s.p[:, 0], s.p[:, 1]), bool)
         return cls(t=s.t, p=s.p, v=s.v, euler=s.euler_zyx_deg, tk=tk, fn=fn, friction=use, contact=c,
                    slots=slots, slot_time=slot_time, slots_per_cycle=per_cycle,
                    weight=weight, mu=mu,
-                   fidelity=fidelity or None, result=d)
+                   fidelity=fidelity or None, result=d, ground=ground, gap=gap)
 
     def step_at(self, t: float) -> int:
         """Index of the step containing ``t`` (the last step at the final time)."""
@@ -287,8 +297,21 @@ class Timeline:
         self._ylabel(ax, "|f_t| / μ f_z")
 
     def _draw_height(self, ax):
+        """The CoM's height and, on terrain, the ground under it (filled; the times the
+        CoM is over a gap shaded dark, the gap's drop left out of the scale)."""
         d = self.data
-        ax.plot(d.t, d.p[:, 2], color="#37474f", lw=1.3)
+        ax.plot(d.t, d.p[:, 2], color="#37474f", lw=1.3, label="CoM")
+        if d.ground is not None:
+            g = np.where(d.gap, np.nan, d.ground)
+            low = min(0.0, float(np.nanmin(g))) if np.isfinite(g).any() else 0.0
+            ax.fill_between(d.t, low, g, color=GROUND_COLOUR, alpha=0.6, lw=0, label="terrain under the CoM")
+            ax.plot(d.t, g, color=GROUND_EDGE, lw=1.0)
+            if d.gap.any():
+                ax.fill_between(d.t, 0, 1, where=d.gap, transform=ax.get_xaxis_transform(), color=GAP_COLOUR,
+                                alpha=0.35, lw=0, label="over a gap")
+            ax.set_ylim(low, max(float(np.max(d.p[:, 2])), float(np.nanmax(g)) if np.isfinite(g).any() else 0) * 1.1
+                        + 1e-3)
+            ax.legend(loc="lower right", fontsize=7, ncol=3, frameon=False, borderaxespad=0.2)
         self._ylabel(ax, "height (m)")
 
     def _draw_angles(self, ax):
@@ -422,12 +445,20 @@ class Timeline:
                "normal_force_N": {leg: float(d.fn[k, i]) for i, leg in enumerate(LEGS)},
                "friction_use": {leg: (None if math.isnan(d.friction[k, i]) else float(d.friction[k, i]))
                                 for i, leg in enumerate(LEGS)},
-               "height_m": float(s.p[0, 2]), "roll_deg": roll, "pitch_deg": pitch, "yaw_deg": yaw,
+               "height_m": float(s.p[0, 2]), "ground_m": self._ground_at(float(s.p[0, 0]), float(s.p[0, 1])),
+               "roll_deg": roll, "pitch_deg": pitch, "yaw_deg": yaw,
                "speed_m_s": float(np.linalg.norm(s.v[0]))}
         if d.fidelity is not None:
             out["position_defect_m"] = float(d.fidelity["position"][k])
             out["rotation_defect_deg"] = float(d.fidelity["rotation_deg"][k])
         return out
+
+    def _ground_at(self, x: float, y: float) -> float | None:
+        """The terrain's height at (x, y) (None on flat ground or over a gap)."""
+        terrain = getattr(self.data.result.get("scenario_obj"), "terrain", None) if self.data.result else None
+        if terrain is None or terrain.is_flat or bool(terrain.in_gap(x, y)):
+            return None
+        return float(terrain.height(x, y))
 
     def readout(self, t: float | None) -> str:
         """One line for a hover label: the values under the pointer at ``t``."""
@@ -437,7 +468,8 @@ class Timeline:
         feet = "  ".join(f"{leg} {v['normal_force_N'][leg]:.0f} N" + (
             f" ({v['friction_use'][leg]:.2f})" if v["friction_use"][leg] is not None else "")
             if v["contact"][leg] else f"{leg} swing" for leg in LEGS)
-        line = (f"t {v['t']:.3f} s (step {v['step']})  {feet}  |  height {v['height_m']:.3f} m  "
+        over = f" ({v['height_m'] - v['ground_m']:.3f} over the ground)" if v.get("ground_m") is not None else ""
+        line = (f"t {v['t']:.3f} s (step {v['step']})  {feet}  |  height {v['height_m']:.3f} m{over}  "
                 f"roll {v['roll_deg']:.1f}°  pitch {v['pitch_deg']:.1f}°  yaw {v['yaw_deg']:.1f}°  "
                 f"speed {v['speed_m_s']:.2f} m/s")
         if "position_defect_m" in v:
