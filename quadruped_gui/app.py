@@ -235,6 +235,7 @@ class App:
         self.model_form.frame.pack(fill="x")
         self.terrain_form = TerrainForm(tabs["Terrain"].inner, doc)
         self.terrain_form.frame.pack(fill="x")
+        self.view.terrain_drag.on_select = self.terrain_form.select  # a feature grabbed in the view: its fields
         self.report_panel = ReportPanel(self.side, doc, title=None)
         for name in ("Motion", "Robot", "Terrain", "Solver"):
             self.side.add(tabs[name].frame, text=name)

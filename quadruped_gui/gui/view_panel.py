@@ -28,6 +28,7 @@ from ..srbd import Model
 from .background import plan_validated
 from .document import Document
 from .goal_marker import GoalMarker
+from .terrain_drag import TerrainDrag
 from .widgets import ERROR_COLOUR, INFO_COLOUR, Tooltip
 
 OVERLAY_LABELS = {"forces": "force arrows", "pyramids": "friction pyramids", "support": "support polygon",
@@ -124,6 +125,8 @@ class ViewPanel:
         self._preview = {"initial": doc.initial, "final": doc.final}
         self._preview_model: Model | None = None
         self.goal_marker = GoalMarker(self.canvas3d, doc, goal=lambda: self._preview["final"])
+        # In the top camera a feature drags, its dots resize it (the goal marker keeps its own).
+        self.terrain_drag = TerrainDrag(self.canvas3d, doc, blocked=self.goal_marker.hit)
         self._fitted_plan = None  # the plan the view was last fitted to
         self._plan_points = None  # (plan, its path and feet (N, 3)) for "fit"
         self._terrain_points = None  # (terrain, the corners of its faces (N, 3)) for "fit"
@@ -158,8 +161,8 @@ class ViewPanel:
             self.canvas3d.set_model(self.doc.model)
         if "loaded" in changes:
             self.fit_ranges(shrink=True)
-        elif "poses" in changes or "terrain" in changes:
-            self.fit_ranges(shrink=False)
+        elif "poses" in changes or ("terrain" in changes and not self.terrain_drag.dragging):
+            self.fit_ranges(shrink=False)  # (not during a drag: a new range would move the camera)
         if not self.replaying:
             self.show_preview()
         plan = self.doc.plan

@@ -152,3 +152,45 @@ def test_stand_on_terrain_sets_the_pose_z_over_the_terrain_under_it(tmp_path, mo
         assert app.doc.undo_label == "final: stand on terrain"
         mf.stand_buttons["initial"].invoke()  # already standing: no edit
         assert app.doc.undo_label == "final: stand on terrain"
+
+
+def drag(canvas, a, b, steps=5) -> None:
+    canvas.event_generate("<ButtonPress-1>", x=int(a[0]), y=int(a[1]))
+    for k in range(1, steps + 1):
+        x = a[0] + (b[0] - a[0]) * k / steps
+        y = a[1] + (b[1] - a[1]) * k / steps
+        canvas.event_generate("<B1-Motion>", x=int(x), y=int(y), state=0x100)
+    canvas.event_generate("<ButtonRelease-1>", x=int(b[0]), y=int(b[1]), state=0x100)
+
+
+def test_in_the_top_view_a_feature_drags_and_its_dots_resize_it_each_one_undo_step(tmp_path, monkeypatch):
+    from quadruped_gui.gui.terrain_edit import handles
+    monkeypatch.setenv("QUADRUPED_GUI_CONFIG_DIR", str(tmp_path))
+    path = ROOT / "examples" / "kerb.json"
+    with running_app("thread", "1346x678+0+0", load_scenario(path), str(path)) as app:
+        cv, td = app.view.canvas3d, app.view.terrain_drag
+        pump(app.root, 0.2)
+        assert not td.active and not td._dots  # the 3D camera: the view's own drag
+        app.view.look_from("top")
+        cv.draw()
+        pump(app.root, 0.1)
+        assert td.active and set(td._dots) == {(0, "length"), (0, "width")}
+        box = app.doc.terrain.features[0]
+        centre = cv.screen_of((2.5, 0.3, 0.0))  # on the box, away from the goal marker at its centre
+        one_m = cv.screen_of((3.0, 0.3, 0.0))  # half a metre along +x
+        before = app.doc.terrain
+        drag(cv.canvas, centre, one_m)
+        moved = app.doc.terrain.features[0]
+        assert moved.center[0] == pytest.approx(3.5, abs=0.05) and moved.center[1] == pytest.approx(1.0, abs=0.05)
+        assert moved.size == box.size and app.doc.undo_label == "move feature 1" and not app.doc.merging
+        app.undo()
+        assert app.doc.terrain == before
+        cv.draw()
+        far = cv.screen_of((*handles(box)["length"], 0.0))
+        longer = cv.screen_of((handles(box)["length"][0] + 0.4, 1.0, 0.0))
+        drag(cv.canvas, far, longer)
+        f = app.doc.terrain.features[0]
+        assert f.size[0] == pytest.approx(2.4, abs=0.05) and f.center[0] - f.size[0] / 2 == pytest.approx(2.0, abs=1e-3)
+        assert app.doc.undo_label == "resize feature 1"
+        app.undo()
+        assert app.doc.terrain == before
