@@ -5,6 +5,7 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --no-long       # skip the 20 s trot solves
     python benchmarks/bench_gui.py --thread 20     # also measure a worker *thread* for 20 s
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
+    python benchmarks/bench_gui.py --screenshots docs/screenshots --only terrain   # the terrain ones
     python benchmarks/bench_gui.py --cancel-check  # only: Cancel, the plan check in a process vs a thread
     python benchmarks/bench_gui.py --live          # only: live edit → new plan, where the time goes
     python benchmarks/bench_gui.py --frames [--profile 300]   # only: frame draw, timeline / overlays
@@ -477,13 +478,39 @@ def live_rows(app, examples) -> list[tuple]:
     return rows + lines
 
 
-def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> None:
+def terrain_shots(app, shot, sw: int, sh: int) -> None:
+    """terrain-stairs- and terrain-gap-WxH.png: the example solved, mid-replay, with the
+    Terrain tab and the timeline's height strip (the ground under the CoM)."""
+    from quadruped_gui.gui.logic import AppState
+
+    for name, at in (("stairs", 0.55), ("gap", 0.45)):
+        app.load(app.doc.scenario(), None)  # not modified: opening asks nothing
+        app.open_path(str(ROOT / "examples" / f"{name}.json"))
+        app.start_solve()
+        run_until(app.root, lambda: app.state is AppState.DONE, 300)
+        app.side.select(app.side_tabs["Terrain"])
+        app.lower.select(1)  # the Timeline tab, its height strip: the ground under the CoM
+        app.timeline_panel.set_strips(["height", "force"])
+        app.timeline_panel.bg.wait(60)
+        run_until(app.root, lambda: False, 0.5)
+        app.view.fit()  # the robot, its path and the terrain; then closer, about the robot
+        app.replay_bar.seek(app.doc.plan.trajectory.duration * at)
+        cv = app.view.canvas3d
+        robot = cv.screen_of(cv.robots[0].position)
+        cv.set_view(cv.view.zoomed(3, at=robot, size=cv._canvas_size()))
+        app.replay_bar.seek(app.doc.plan.trajectory.duration * at)
+        run_until(app.root, lambda: False, 0.5)
+        shot(f"terrain-{name}")
+
+
+def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), only: str | None = None) -> None:
     """For each screen size: idle-WxH.png (a new window), grid-WxH.png (a painted grid,
     a goal being typed), replay-WxH.png (mid-replay), overlays-WxH.png (overlays, the
     timeline, the report), unconverged-WxH.png (a solve stopped early, viewed anyway),
     and at 1366 × 768 failure- (a solve stopped early, not viewed: its mark on the grid)
-    and reach- (a start height out of the legs' reach), each of the whole screen with
-    the window opened at the size it takes on that screen."""
+    and reach- (a start height out of the legs' reach), at 1366 × 768 and 1024 × 640
+    terrain-stairs- and terrain-gap- (``terrain_shots``; ``only="terrain"``: just those),
+    each of the whole screen with the window opened at the size it takes on that screen."""
     import tkinter as tk
 
     from quadruped_gui.app import App
@@ -519,6 +546,10 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> No
                 print("wrote", path)
 
             run_until(root, lambda: False, 1.0)
+            if only == "terrain":
+                terrain_shots(app, shot, sw, sh)
+                app.close()
+                continue
             shot("idle")
             app.open_path(str(ROOT / "examples" / "trot_run.json"))
             gp = app.grid_panel
@@ -603,6 +634,8 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> No
                 field.var.set("1.5")
                 field.commit()
                 shot("reach")
+            if (sw, sh) in ((1366, 768), (1024, 640)):
+                terrain_shots(app, shot, sw, sh)
             app.close()
         finally:
             vd.stop()
@@ -623,6 +656,7 @@ def main(argv=None) -> int:
                     help="also measure a worker thread for S seconds of the long solve")
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
     ap.add_argument("--size", metavar="WxH", help="with --screenshots: only this screen size")
+    ap.add_argument("--only", choices=["terrain"], help="with --screenshots: only these (terrain-stairs, terrain-gap)")
     ap.add_argument("--startup", nargs="*", metavar="TREE",
                     help="only: start-up to a usable window, median of 5; with TREEs, this tree and each "
                          "of those (other checkouts) interleaved, and the ratios")
@@ -646,11 +680,12 @@ def main(argv=None) -> int:
 
     if args.screenshots:  # each size on a virtual screen of its own, in a process of its own
         if args.size:
-            screenshots(Path(args.screenshots), [tuple(int(v) for v in args.size.split("x"))])
+            screenshots(Path(args.screenshots), [tuple(int(v) for v in args.size.split("x"))], only=args.only)
             return 0
-        for size in ("1366x768", "1024x640", "1920x1080"):
-            subprocess.run([sys.executable, __file__, "--screenshots", args.screenshots, "--size", size],
-                           check=True)
+        sizes = ("1366x768", "1024x640") if args.only == "terrain" else ("1366x768", "1024x640", "1920x1080")
+        for size in sizes:
+            subprocess.run([sys.executable, __file__, "--screenshots", args.screenshots, "--size", size]
+                           + (["--only", args.only] if args.only else []), check=True)
         return 0
     vd = None
     if not display_usable()[0]:

@@ -129,7 +129,7 @@ class TimelineData:
         ground = gap = None
         if terrain is not None and not terrain.is_flat:
             ground = terrain.height(s.p[:, 0], s.p[:, 1])
-            gap = np.asarray(terrain.in_gap(s.p[:, 0], s.p[:, 1]), bool)
+            gap = _over_gap(terrain, s.p[:, 0], s.p[:, 1])
         return cls(t=s.t, p=s.p, v=s.v, euler=s.euler_zyx_deg, tk=tk, fn=fn, friction=use, contact=c,
                    slots=slots, slot_time=slot_time, slots_per_cycle=per_cycle,
                    weight=weight, mu=mu,
@@ -138,6 +138,17 @@ class TimelineData:
     def step_at(self, t: float) -> int:
         """Index of the step containing ``t`` (the last step at the final time)."""
         return int(np.clip(np.searchsorted(self.tk, t + 1e-9, side="right") - 1, 0, len(self.tk) - 2))
+
+
+def _over_gap(terrain, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(N,) bool: the points lie over a gap or its blended rim (within edge_smoothing / 2)."""
+    e = 0.5 * terrain.edge_smoothing
+    out = np.zeros(np.shape(x), bool)
+    for f in terrain.features:
+        if f.kind == "gap":
+            u, v = f.local(x, y)
+            out |= (u >= -e) & (u <= f.length + e) & (np.abs(v) <= f.half_width + e)
+    return out
 
 
 def _slots(d: dict, step_contact: np.ndarray) -> tuple[np.ndarray, float, int]:
