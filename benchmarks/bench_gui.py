@@ -335,19 +335,26 @@ def panel_configurations(app):
     return rows
 
 
-def frame_rows(app, profile: int = 0) -> list[tuple]:
-    """``--frames``: the walk example solved twice (the first plan is the ghost), then
-    ``panel_configurations``; with ``profile``, that many frames with the timeline shown
-    and every overlay on under cProfile (printed, top 25 by own time)."""
+def frame_rows(app, profile: int = 0, example: str = "walk") -> list[tuple]:
+    """``--frames``: the example (walk; ``--example stairs``: on terrain) solved twice (the
+    first plan is the ghost), then ``panel_configurations`` and the canvas items restacked
+    per frame; with ``profile``, that many frames with the timeline shown and every overlay
+    on under cProfile (printed, top 25 by own time)."""
     from quadruped_gui.files.scenario import load_scenario
     from quadruped_gui.gui.logic import AppState
     from quadruped_gui.scene.scene3d import OVERLAYS
 
-    solve_in_app(app, load_scenario(ROOT / "examples" / "walk.json"))
+    solve_in_app(app, load_scenario(ROOT / "examples" / f"{example}.json"))
     assert app.start_solve()
     run_until(app.root, lambda: app.state is AppState.DONE, 120)
     app.timeline_panel.bg.wait(60)
     rows = panel_configurations(app)
+    cv = app.view.canvas3d
+    raises, n = cv.raises, 300
+    frame_times(app, n)
+    items = sum(1 for k in cv._items if k[0] == "feature")
+    rows.append((f"{example}: items restacked per frame (terrain items drawn)", f"{(cv.raises - raises) / n:.2f} ({items})",
+                 ""))
     if profile:
         import cProfile
         import pstats
@@ -667,6 +674,8 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", action="store_true",
                     help="only: frame draw (walk example) with the timeline hidden / shown and the overlays "
                          "off / on, the replay's fps")
+    ap.add_argument("--example", default="walk", metavar="NAME",
+                    help="with --frames: the example to replay (default walk; stairs: on terrain)")
     ap.add_argument("--profile", type=int, default=0, metavar="N",
                     help="with --frames: also profile N frames with the timeline shown and the overlays on "
                          "(cProfile, the top 25 by own time)")
@@ -718,7 +727,7 @@ def main(argv=None) -> int:
             app = App(root, worker_kind="process")
             root.update()
             run_until(root, lambda: False, 1.5)
-            print_rows(frame_rows(app, args.profile))
+            print_rows(frame_rows(app, args.profile, args.example))
             app.close()
             return 0
         if args.cancel_check:
