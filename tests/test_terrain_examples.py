@@ -86,7 +86,7 @@ def test_animate_draws_the_terrain_faces_under_the_robot(terrain_result):
     pts, prims = Replay(d, size=(240, 180)).static
     faces = [p for p in prims if p.key[0] == "feature"]
     kinds = {p.key[2] for p in faces}
-    assert kinds == {"top", "riser"} and all(p.layer == GROUND for p in faces)
+    assert kinds == {"top", "riser", "side-", "side+"} and all(p.layer == GROUND for p in faces)
     top = next(p for p in faces if p.key[2] == "top")
     np.testing.assert_allclose(pts[list(top.idx), 2], 0.08, atol=1e-6)  # the kerb's top at its height
     del d["scenario"]["terrain"]
