@@ -41,6 +41,7 @@ from .gui.document import Document
 from .gui.export_menu import ExportActions
 from .gui.keys import WindowKeys, bind_select_all
 from .gui.failure_mark import FailureMark
+from .gui.foothold_marks import FootholdMarks
 from .gait_grid import GridPanel
 from .gui.model_form import ModelForm
 from .gui.motion_form import MotionForm
@@ -256,6 +257,7 @@ class App:
         self.reach_marks = ReachMarks(doc, self.motion_form)  # reach problems at the pose fields
         self.failure_mark = FailureMark(doc, self.grid_panel)  # where a failed solve failed
         self.solve_panel.result_listeners.append(self.failure_mark.on_result)
+        self.foothold_marks = FootholdMarks(doc, self.grid_panel)  # the terrain features the plan stands on
         self.solve_panel.result_listeners.append(self._solve_ended)
         self.layout = Layout(self)
         self.whole: str | None = None  # a view in the whole window ("3d", "plan") or None

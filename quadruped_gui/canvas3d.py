@@ -298,7 +298,7 @@ class Canvas3D:
             sizes = self.overlay_sizes()
             opts, oprims = overlay_scene(self.model, self.overlay_state, self.overlays, self.overlay_mu,
                                          sizes.force_scale, start=len(pts), pyramid_height=sizes.pyramid_height,
-                                         width_scale=sizes.width_scale)
+                                         width_scale=sizes.width_scale, px_per_m=self.view.zoom)
             if len(opts):
                 pts = np.vstack([pts, opts])
                 prims = prims + oprims

@@ -115,6 +115,7 @@ class GridPanel:
         self._shape = None
         self._playhead_t: float | None = None
         self.decorations: list[Callable[[], None]] = []  # drawn again after every rebuild
+        self.describers: list[Callable[[int, int], str]] = []  # (leg, slot) → more words for the hover readout
 
         top = ttk.Frame(self.frame)
         top.grid(row=0, column=0, sticky="we")
@@ -419,8 +420,9 @@ class GridPanel:
         t = self.timing
         t0, t1 = slot * t.gait_period, (slot + 1) * t.gait_period
         state = "contact" if self.cells[leg, slot] else "swing"
+        words = [w for w in (fn(leg, slot) for fn in self.describers) if w]
         return (f"{LEGS[leg]} · slot {slot + 1} of {t.n_slots} (cycle {slot // t.slots_per_cycle + 1}) · "
-                f"{t0:.3g}–{t1:.3g} s · {state}")
+                f"{t0:.3g}–{t1:.3g} s · {state}" + "".join(f" · {w}" for w in words))
 
     def _left_click(self, event) -> None:
         cx = self.canvas.canvasx(event.x)

@@ -98,11 +98,12 @@ def _state():
     return model, OverlayState(position=(1.0, 1.0, 0.42), feet=tuple(map(tuple, FEET)), forces=tuple(map(tuple, f)),
                                contact=(True, True, True, True), plan_x=x, plan_contact=c,
                                ghost=RobotPose.standing(model, (2, 1, 0.42), (1, 0, 0, 0)),
-                               ghost_path=np.array([[1, 1, 0.42], [2, 1, 0.42]]))
+                               ghost_path=np.array([[1, 1, 0.42], [2, 1, 0.42]]),
+                               footholds=(scene3d.Foothold(0, 0, 5, 0.0, 0.5, tuple(FEET[0])),))
 
 
 KEY_OF = {"forces": "force", "pyramids": "pyramid", "support": "support", "com": "com", "swing": "swing",
-          "ghost": "ghost"}
+          "footholds": "foothold", "ghost": "ghost"}
 
 
 @pytest.mark.parametrize("name", OVERLAYS)

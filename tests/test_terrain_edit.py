@@ -181,3 +181,24 @@ def test_describe_names_the_kind_and_its_size():
     assert te.describe(1, Box((1, 2), (1, 1), -0.1)).startswith("2  box 1 × 1 m, pit 0.1 m")
     assert math.isfinite(len(te.field_parts("box")))
     assert [p[:2] for p in te.field_parts("box")][:2] == [("center", 0), ("center", 1)]
+
+
+def test_the_handles_sit_on_the_features_top_and_the_pointer_meets_the_ground_drawn():
+    from quadruped_gui.gui.goal_marker import ground_point
+    from quadruped_gui.scene.scene3d import View, project
+    t = STAIRS.terrain  # three steps of 5 cm from x = 2, then a 15 cm landing box
+    stairs, landing = te.handle_points(t, 0), te.handle_points(t, 1)
+    assert stairs["length"] == pytest.approx((3.05, 1.0, 0.15))  # the top step's far edge
+    assert stairs["width"] == pytest.approx((2.525, 2.5, 0.10))  # the middle step's side
+    assert landing["length"] == pytest.approx((5.05, 1.0, 0.15)) and landing["width"][2] == pytest.approx(0.15)
+    assert landing["move"] == pytest.approx((4.05, 1.0, 0.15))
+    gap = load_scenario(ROOT / "examples" / "gap.json").terrain
+    assert all(p[2] == pytest.approx(0.0) for p in te.handle_points(gap, 0).values())  # on its rim
+    # A steep, close top camera: the pointer over the landing meets its top, not z = 0.
+    view = View(azimuth=0.0, elevation=90.0, zoom=400.0, target=(3.5, 1.0, 0.0), distance=4.0)
+    m = view.matrix(800, 600)
+    (u, v), = project(m, np.array([[4.6, 1.8, 0.15]]))[0]
+    p = te.surface_point(t, lambda z: ground_point(m, u, v, z))
+    assert p == pytest.approx((4.6, 1.8, 0.15), abs=1e-9)
+    flat = ground_point(m, u, v, 0.0)
+    assert np.hypot(*(flat[:2] - p[:2])) > 0.03  # where the old drag took it

@@ -1,9 +1,13 @@
 """Terrain features dragged in the 3D view's top camera (elevation ≥ ``TOP_ELEVATION``):
 a left drag on a feature moves it, a drag on one of its dots resizes it (the dot at the
 middle of its far edge: its length along its direction; the one on its side: its width),
-its start edge staying (``terrain_edit.dragged``). The pointer is taken back onto the
-ground plane as the goal marker does (``goal_marker.ground_point``). One drag is one
-undoable edit; in live mode it re-solves once the drag ends.
+its start edge staying (``terrain_edit.dragged``). The dots are drawn on the feature's
+surface (``terrain_edit.handle_points``: a box's top, not z = 0), and the pointer is taken
+back onto the horizontal plane at the height of what it grabbed (the dot's, or the
+ground's under the pointer, ``terrain_edit.surface_point``) as the goal marker does
+(``goal_marker.ground_point``), so that what is dragged stays under the pointer in the
+camera's perspective. One drag is one undoable edit; in live mode it re-solves once the
+drag ends.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import numpy as np
 from ..scene.scene3d import project
 from .document import Document
 from .goal_marker import SHIFT_MASK, ground_point
-from .terrain_edit import dragged, handles, replace_feature
+from .terrain_edit import dragged, handle_points, replace_feature, surface_point
 
 TOP_ELEVATION = 80.0  # deg: the camera looks down this steeply or more
 DOT_PX = 5.0  # the dots' radius
@@ -65,12 +69,12 @@ class TerrainDrag:
         if self.active:
             terrain = self.doc.terrain
             keys, pts = [], []
-            for i, f in enumerate(terrain.features):
-                for name, (x, y) in handles(f).items():
+            for i in range(len(terrain.features)):
+                for name, xyz in handle_points(terrain, i).items():
                     if name == "move":
                         continue
                     keys.append((i, name))
-                    pts.append((x, y, 0.0))
+                    pts.append(xyz)
             if pts:
                 uv, _ = project(self.cv.view.matrix(width, height), np.array(pts))
                 for key, (u, v) in zip(keys, uv):
@@ -103,7 +107,7 @@ class TerrainDrag:
                 best, best_d = key, d
         if best is not None:
             return best
-        p = self._ground(u, v)
+        p = self._surface(u, v)
         if p is None:
             return None
         feats = self.doc.terrain.features
@@ -113,9 +117,14 @@ class TerrainDrag:
         return None
 
     # Dragging --------------------------------------------------------------------------
-    def _ground(self, u: float, v: float) -> np.ndarray | None:
+    def _ground(self, u: float, v: float, z: float = 0.0) -> np.ndarray | None:
+        """The world point on the plane at height ``z`` (m) under the screen point."""
         w, h = self.cv._canvas_size()
-        return ground_point(self.cv.view.matrix(w, h), u, v, 0.0)
+        return ground_point(self.cv.view.matrix(w, h), u, v, z)
+
+    def _surface(self, u: float, v: float) -> np.ndarray | None:
+        """The point of the ground drawn (the features' tops) under the screen point."""
+        return surface_point(self.doc.terrain, lambda z: self._ground(u, v, z))
 
     def _press(self, event):
         if event.state & SHIFT_MASK or self.blocked(event.x, event.y):
@@ -123,12 +132,14 @@ class TerrainDrag:
         grab = self.hit(event.x, event.y)
         if grab is None:
             return None  # the view's own left-drag
-        p0 = self._ground(event.x, event.y)
+        i, name = grab
+        # The plane the drag runs in: the dot's height, or the ground's under the pointer.
+        z = handle_points(self.doc.terrain, i)[name][2] if name != "move" else None
+        p0 = self._surface(event.x, event.y) if z is None else self._ground(event.x, event.y, z)
         if p0 is None:
             return None
-        i, name = grab
         self._drags += 1
-        self._drag = {"i": i, "handle": name, "p0": p0, "terrain": self.doc.terrain,
+        self._drag = {"i": i, "handle": name, "p0": p0, "z": float(p0[2]), "terrain": self.doc.terrain,
                       "merge": ("terrain drag", id(self), self._drags)}
         self.on_select(i)
         self.cv.canvas.configure(cursor="fleur" if name == "move" else "sizing")
@@ -137,7 +148,7 @@ class TerrainDrag:
     def _motion(self, event):
         if self._drag is None:
             return None
-        p = self._ground(event.x, event.y)
+        p = self._ground(event.x, event.y, self._drag["z"])
         if p is not None:
             self.drag_to(p)
         return "break"

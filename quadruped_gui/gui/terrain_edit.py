@@ -177,6 +177,45 @@ def handles(feature) -> dict[str, tuple[float, float]]:
     return {"move": world(mid, 0.0), "length": world(hi, 0.0), "width": world(mid, hw)}
 
 
+HANDLE_INSET = 1e-3  # m: a handle's height is taken this far inside the feature, past the blend
+
+
+def handle_points(terrain: Terrain, i: int) -> dict[str, tuple[float, float, float]]:
+    """``handles`` of feature ``i`` with the height the view draws the ground at there
+    (world x, y, z, m): ``Terrain.ground_height`` just inside the feature (off its blended
+    edge), so a raised feature's dots sit on its top (a box's height, the top step of
+    stairs at their far edge) and a gap's on its rim."""
+    f = terrain.features[i]
+    lo, hi = f.u_extent
+    hw = f.half_width
+    m = 0.5 * terrain.edge_smoothing + HANDLE_INSET
+    c, s = math.cos(math.radians(f.angle_deg)), math.sin(math.radians(f.angle_deg))
+    ox, oy = f.origin
+    mid = 0.5 * (lo + hi)
+    out = {}
+    for name, (u, v) in (("move", (mid, 0.0)), ("length", (hi, 0.0)), ("width", (mid, hw))):
+        ui, vi = min(max(u, lo + m), hi - m), min(max(v, -hw + m), hw - m)  # inside
+        z = float(terrain.ground_height(ox + c * ui - s * vi, oy + s * ui + c * vi))
+        out[name] = (ox + c * u - s * v, oy + s * u + c * v, z)
+    return out
+
+
+def surface_point(terrain: Terrain, ray_point, iterations: int = 6):
+    """The point where a line of sight meets the ground the view draws (``ground_height``):
+    ``ray_point(z)`` gives the line's (x, y, z) at height z (or None); from z = 0, z is
+    taken again at the height under the point found (a fixed point: the line is steep in
+    the top camera). Returns (3,) world m or None."""
+    p = ray_point(0.0)
+    for _ in range(iterations):
+        if p is None:
+            return None
+        z = float(terrain.ground_height(p[0], p[1]))
+        if abs(z - p[2]) < 1e-6:
+            break
+        p = ray_point(z)
+    return p
+
+
 def dragged(feature, handle: str, start_xy, now_xy, original=None):
     """``original`` (the feature when the drag began; default ``feature``) after dragging
     ``handle`` from ``start_xy`` to ``now_xy`` (world m)."""

@@ -6,7 +6,7 @@ Before a replay it previews the edited scenario: the start pose (solid), the goa
 is for earlier edits. During a replay ``show_frame(t)`` draws the plan at time t, with the overlays chosen
 in the strip's "overlays" menu (``overlay_vars``, names of ``scene3d.OVERLAYS``): force
 arrows (their scale in the canvas's corner), friction pyramids, support polygon, CoM
-ground projection, swing-foot paths, and a ghost of the plan the last solve replaced
+ground projection, swing-foot paths, the plan's footholds, and a ghost of the plan the last solve replaced
 (``doc.previous_plan``).
 """
 
@@ -33,7 +33,7 @@ from .widgets import ERROR_COLOUR, INFO_COLOUR, Tooltip
 
 OVERLAY_LABELS = {"forces": "force arrows", "pyramids": "friction pyramids", "support": "support polygon",
                   "com": "CoM ground projection", "swing": "swing-foot paths",
-                  "ghost": "ghost of the previous plan"}
+                  "footholds": "footholds (where each foot stands)", "ghost": "ghost of the previous plan"}
 STATUS_MS = 10_000  # how long a status message (an export written) stays in the hint line
 HINT = "drag rotates · right-drag pans · wheel zooms · double right-click resets · drag the goal ring"  # one line at 1024 px
 TERRAIN_HINT = "terrain: {n} (Terrain tab) · top view: drag a feature, or its dots to resize · wheel zooms"
@@ -111,7 +111,7 @@ class ViewPanel:
         self.overlay_button["menu"] = menu
         self.overlay_button.pack(side="left")
         Tooltip(self.overlay_button, "Draw over the replayed robot: forces, friction pyramids, support "
-                                     "polygon, CoM projection, swing paths, the previous plan")
+                                     "polygon, CoM projection, swing paths, footholds, the previous plan")
         self.range_error = tk.StringVar()  # shown in the line under the canvas
 
         self.canvas3d = Canvas3D(self.frame, doc.model, width=width, height=height)

@@ -221,7 +221,7 @@ class Replay:
         if self.overlays:
             state = overlay_state_at(self.d, t, self.ghost)
             opts, oprims = overlay_scene(self.draw_model, state, self.overlays, self.mu, self.force_scale,
-                                         start=len(spts) + len(rpts))
+                                         start=len(spts) + len(rpts), px_per_m=self.view.zoom)
             parts.append(opts)
             prims = prims + oprims
         pts = np.vstack([p for p in parts if len(p)])

@@ -38,9 +38,10 @@ import numpy as np
 
 from ..errors import InputError
 from ..files.solver_settings import TRANSCRIPTIONS
+from ..schedule.contacts import planted_feet
 from ..schedule.swing import swing_arc
 from ..srbd import FEET, N_LEGS, P, Q, V, W, Model, dynamics, quat_conj, quat_exp, quat_log, quat_mul, quat_to_euler_zyx
-from .scene3d import OverlayState, RobotPose
+from .scene3d import Foothold, OverlayState, RobotPose
 
 TIME_TOL = 1e-9  # s: a sample this close to a knot is that knot
 
@@ -216,13 +217,46 @@ def robot_pose_at(result: dict, t: float, ghost: bool = False):
                      None if ghost else tuple(bool(c) for c in s.contact[0]), ghost)
 
 
+def result_terrain(result: dict):
+    """The terrain a validated result was solved on (its scenario's), None when flat."""
+    terrain = getattr(result.get("scenario_obj"), "terrain", None)
+    return None if terrain is None or terrain.is_flat else terrain
+
+
+def plan_footholds(result: dict) -> tuple[tuple, np.ndarray]:
+    """Every foothold of a plan (``scene3d.Foothold``, by leg then time): one per contact
+    run of its knots' contacts, where the plan holds the foot (``contacts.planted_feet``),
+    with the terrain feature under it; and the body's yaw (rad) at each one's planted
+    knot. Kept with the validated result's arrays (a replay asks at every frame)."""
+    result = validated(result)
+    a = result["arrays"]
+    cached = a.get("_footholds")
+    if cached is not None and cached[0] is a["x"] and cached[1] is a["contact"]:
+        return cached[2]
+    x, t = a["x"], a["t"]
+    terrain = result_terrain(result)
+    out, knots = [], []
+    for i, first, last, k, pos in planted_feet(x[:, FEET].reshape(-1, N_LEGS, 3), a["contact"]):
+        feature = int(terrain.feature_at(pos[0], pos[1])) if terrain is not None else -1
+        kind = terrain.features[feature].kind if feature >= 0 else ""
+        out.append(Foothold(i, first, last, float(t[first]), float(t[last]), tuple(float(v) for v in pos),
+                            feature, kind))
+        knots.append(k)
+    yaws = np.radians(_knot_euler(x)[knots, 0]) if knots else np.zeros(0)
+    value = (tuple(out), yaws)
+    a["_footholds"] = (a["x"], a["contact"], value)
+    return value
+
+
 def overlay_state_at(result: dict, t: float, ghost: dict | None = None):
     """What ``scene3d.overlay_scene`` draws at ``t`` s (``scene3d.OverlayState``): this
-    plan's CoM, feet, forces and contacts at t, its knots for the swing paths, and
-    ``ghost`` (another result) at the same time with its CoM path."""
+    plan's CoM, feet, forces and contacts at t, its knots for the swing paths, its
+    footholds (``plan_footholds``) and terrain, and ``ghost`` (another result) at the
+    same time with its CoM path."""
     result = validated(result)
     s = sample_plan(result, [t])
     a = result["arrays"]
+    footholds, yaws = plan_footholds(result)
     g_pose = g_path = None
     if ghost is not None:
         ghost = validated(ghost)
@@ -230,4 +264,6 @@ def overlay_state_at(result: dict, t: float, ghost: dict | None = None):
         g_path = ghost["arrays"]["x"][:, P]
     return OverlayState(position=tuple(s.p[0]), feet=tuple(map(tuple, s.feet[0])),
                         forces=tuple(map(tuple, s.forces[0])), contact=tuple(bool(c) for c in s.contact[0]),
-                        plan_x=a["x"], plan_contact=a["contact"], ghost=g_pose, ghost_path=g_path)
+                        plan_x=a["x"], plan_contact=a["contact"], ghost=g_pose, ghost_path=g_path,
+                        footholds=footholds, foothold_yaws=yaws,
+                        terrain=result_terrain(result))

@@ -451,10 +451,10 @@ def paint_order(prims: Sequence[Primitive], depth: np.ndarray, eye_above_ground:
 
 # --------------------------------------------------------------------------------------
 # Overlays (display-free): forces, friction pyramids, support polygon, CoM projection,
-# swing-foot paths and a ghost of another plan. Each function returns (points (N, 3),
+# swing-foot paths, the plan's footholds and a ghost of another plan. Each function returns (points (N, 3),
 # primitives) with point indices starting at ``start``, as ``robot_scene`` does.
 
-OVERLAYS = ("forces", "pyramids", "support", "com", "swing", "ghost")
+OVERLAYS = ("forces", "pyramids", "support", "com", "swing", "footholds", "ghost")
 DEFAULT_FORCE_SCALE_BW = 0.5  # arrow length (m) of a force equal to the body weight
 PYRAMID_HEIGHT = 0.15  # m
 SUPPORT_FILL = "#cfe0f3"
@@ -564,17 +564,28 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1], dtype=int)
 
 
-def support_polygon(feet, contact, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
-    """The support polygon on the ground: convex hull of the feet in contact (a line for
-    two feet, a mark for one, nothing in flight); the key names the kind, so a canvas
-    that keeps items by key never reshapes one kind into another."""
+def ground_under(terrain, xy) -> np.ndarray:
+    """(N,) the height (m) the view draws the ground at under the points ``xy`` (N, 2):
+    0 on flat ground (``terrain`` None or flat), else ``Terrain.ground_height`` (the
+    terrain's height, a gap at its rim's level, where its hole is drawn)."""
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    if terrain is None or terrain.is_flat:
+        return np.zeros(len(xy))
+    return np.asarray(terrain.ground_height(xy[:, 0], xy[:, 1]), float).reshape(-1)
+
+
+def support_polygon(feet, contact, start: int = 0, terrain=None) -> tuple[np.ndarray, list[Primitive]]:
+    """The support polygon on the ground (on ``terrain``'s surface under each foot, when
+    given): convex hull of the feet in contact (a line for two feet, a mark for one,
+    nothing in flight); the key names the kind, so a canvas that keeps items by key never
+    reshapes one kind into another."""
     feet = np.asarray(feet, float).reshape(4, 3)
     on = [i for i in range(4) if contact[i]]
     sb = SceneBuilder()
     if not on:
         return sb.array(), []
     g = feet[on].copy()
-    g[:, 2] = 0.0
+    g[:, 2] = ground_under(terrain, g[:, :2])
     hull = convex_hull_2d(g[:, :2]) if len(on) >= 3 else np.arange(len(on))
     idx = tuple(sb.add_points(g[hull]))
     if len(idx) >= 3:
@@ -589,12 +600,13 @@ def support_polygon(feet, contact, start: int = 0) -> tuple[np.ndarray, list[Pri
     return sb.array(), _offset(sb.prims, start)
 
 
-def com_projection(position, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
-    """The CoM's ground projection: a filled mark at ``(x, y, 0)`` and a dashed drop line
-    from the CoM, ``position`` (3,) world m."""
+def com_projection(position, start: int = 0, terrain=None) -> tuple[np.ndarray, list[Primitive]]:
+    """The CoM's ground projection: a filled mark on the ground under the CoM (at
+    ``(x, y, 0)``, or on ``terrain``'s surface there: ``ground_under``) and a dashed drop
+    line from the CoM, ``position`` (3,) world m."""
     p = np.asarray(position, float).reshape(3)
     g = p.copy()
-    g[2] = 0.0
+    g[2] = ground_under(terrain, p[:2])[0]
     sb = SceneBuilder()
     a, b = sb.add_point(p), sb.add_point(g)
     sb.prims.append(Primitive(("overlay", "com", "drop"), "line", (a, b), SPACE,
@@ -643,11 +655,95 @@ def ghost_plan(model: Model, pose: RobotPose, path: np.ndarray | None = None,
 
 
 @dataclass(frozen=True)
+class Foothold:
+    """Where a foot stands in one contact run of a plan (``contacts.planted_feet``): leg
+    index ``leg``, the run's knots ``first`` … ``last`` and their times ``t_down`` …
+    ``t_up`` s, the foot's ``position`` (3,) world m at the run's planted knot, and the
+    terrain feature under it (``Terrain.feature_at``: its index, −1 for none) with its
+    ``kind``."""
+
+    leg: int
+    first: int
+    last: int
+    t_down: float
+    t_up: float
+    position: tuple
+    feature: int = -1
+    kind: str = ""
+
+    def words(self) -> str:
+        """``LF foothold 1.20–1.55 s, on 2 stairs`` (the feature as the Terrain tab lists it)."""
+        on = f", on {self.feature + 1} {self.kind}" if self.feature >= 0 else ""
+        return f"{LEGS[self.leg]} foothold {self.t_down:.2f}–{self.t_up:.2f} s{on}"
+
+
+FOOTHOLD_RADIUS = 4.0  # px
+FOOTHOLD_OUTLINE = "#263238"
+FOOTHOLD_LABEL = "#263238"
+LABEL_OFFSET_PX = 15.0  # a time label's centre from its foothold, outward from the body
+LABEL_SPACING_PX = 26.0  # labels closer than this (at the zoom) to a label kept are left out
+LABEL_CLEAR_PX = 8.0  # … and so are those this close to another foothold's mark
+_LABEL_DIRS = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]]) / math.sqrt(2.0)  # LF LH RF RH, body
+
+
+def time_label(t: float) -> str:
+    """A foothold's landing time, short: ``0``, ``0.25``, ``1.5`` (s)."""
+    return f"{t:.2f}".rstrip("0").rstrip(".")
+
+
+def foothold_marks(footholds: Sequence[Foothold], terrain=None, px_per_m: float | None = None,
+                   yaws=None, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+    """A mark at every foothold of a plan, on the ground under it (``ground_under``), in
+    the leg's colour, hoverable (``Foothold.words``); with ``px_per_m`` (the view's
+    zoom) each also gets its landing time (``time_label``) as a small label
+    ``LABEL_OFFSET_PX`` out from the mark, diagonally away from the body (``yaws`` (N,)
+    rad, the body's yaw at each foothold; 0 when None), where it keeps clear of the labels
+    already placed (earliest first) and of the other marks: more show as the view zooms
+    in."""
+    fh = list(footholds)
+    sb = SceneBuilder()
+    if not fh:
+        return sb.array(), []
+    xyz = np.array([f.position for f in fh], float).reshape(-1, 3)
+    xyz[:, 2] = ground_under(terrain, xyz[:, :2])
+    idx = sb.add_points(xyz)
+    for n, (f, i) in enumerate(zip(fh, idx)):
+        leg = LEGS[f.leg]
+        sb.prims.append(Primitive(("overlay", "foothold", n), "mark", (i,), GROUND,
+                                  {"fill": LEG_COLOURS[leg], "outline": FOOTHOLD_OUTLINE, "width": 1},
+                                  radius=FOOTHOLD_RADIUS, label=f.words()))
+    if px_per_m is not None and px_per_m > 0:
+        m_per_px = 1.0 / float(px_per_m)
+        yaw = np.zeros(len(fh)) if yaws is None else np.asarray(yaws, float).reshape(-1)
+        c, s = np.cos(yaw), np.sin(yaw)
+        d = _LABEL_DIRS[[f.leg for f in fh]]
+        out = np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]])
+        anchors = xyz[:, :2] + LABEL_OFFSET_PX * m_per_px * out
+        kept: list[int] = []
+        order = sorted(range(len(fh)), key=lambda n: (fh[n].t_down, fh[n].leg))
+        for n in order:
+            a = anchors[n]
+            if kept and np.min(np.linalg.norm(anchors[kept] - a, axis=1)) < LABEL_SPACING_PX * m_per_px:
+                continue
+            others = np.delete(xyz[:, :2], n, axis=0)
+            if len(others) and np.min(np.linalg.norm(others - a, axis=1)) < LABEL_CLEAR_PX * m_per_px:
+                continue
+            kept.append(n)
+            p = sb.add_point([a[0], a[1], xyz[n, 2]])
+            sb.prims.append(Primitive(("overlay", "foothold-time", n), "text", (p,), GROUND,
+                                      {"fill": FOOTHOLD_LABEL, "font": ("TkDefaultFont", 7)},
+                                      text=time_label(fh[n].t_down)))
+    return sb.array(), _offset(sb.prims, start)
+
+
+@dataclass(frozen=True)
 class OverlayState:
     """What the overlays show at one instant: the robot's CoM ``position`` (3,), ``feet``
     (4, 3) world m, ``forces`` (4, 3) world N, ``contact`` (4,) bool; the whole plan's
-    ``x`` (K, 25) and ``contact`` (K, 4) for the swing paths; and a ghost robot (with its
-    path) of another plan, if any."""
+    ``x`` (K, 25) and ``contact`` (K, 4) for the swing paths; a ghost robot (with its
+    path) of another plan, if any; the plan's ``footholds`` (``Foothold``) with the body's
+    yaw at each (``foothold_yaws``, rad); and the ``terrain`` the plan stands on (None:
+    flat), under the CoM projection, the support polygon and the footholds."""
 
     position: tuple
     feet: tuple
@@ -657,14 +753,18 @@ class OverlayState:
     plan_contact: np.ndarray | None = None
     ghost: RobotPose | None = None
     ghost_path: np.ndarray | None = None
+    footholds: tuple = ()
+    foothold_yaws: np.ndarray | None = None
+    terrain: object = None
 
 
 def overlay_scene(model: Model, state: OverlayState, overlays: Sequence[str], mu: float,
                   force_scale: float | None = None, start: int = 0, pyramid_height: float = PYRAMID_HEIGHT,
-                  width_scale: float = 1.0) -> tuple[np.ndarray, list[Primitive]]:
+                  width_scale: float = 1.0, px_per_m: float | None = None) -> tuple[np.ndarray, list[Primitive]]:
     """The overlays named in ``overlays`` (from ``OVERLAYS``); ``force_scale`` m per N
     (default ``DEFAULT_FORCE_SCALE_BW / (m g)``), pyramids ``pyramid_height`` m tall,
-    line widths times ``width_scale`` (``overlay_sizes`` gives the three for a view)."""
+    line widths times ``width_scale`` (``overlay_sizes`` gives the three for a view);
+    ``px_per_m`` the view's zoom, for the footholds' time labels (None: no labels)."""
     unknown = [o for o in overlays if o not in OVERLAYS]
     if unknown:
         raise ValueError(f"unknown overlays {unknown}; expected some of {OVERLAYS}")
@@ -678,9 +778,11 @@ def overlay_scene(model: Model, state: OverlayState, overlays: Sequence[str], mu
         n += len(part[0])
 
     if "support" in overlays:
-        add(support_polygon(state.feet, state.contact, n))
+        add(support_polygon(state.feet, state.contact, n, state.terrain))
     if "com" in overlays:
-        add(com_projection(state.position, n))
+        add(com_projection(state.position, n, state.terrain))
+    if "footholds" in overlays:
+        add(foothold_marks(state.footholds, state.terrain, px_per_m, state.foothold_yaws, n))
     if "swing" in overlays and state.plan_x is not None:
         add(swing_paths(state.plan_x, state.plan_contact, n))
     if "pyramids" in overlays:

@@ -6,7 +6,8 @@ a plan that holds it there takes one knot's position for the whole run: its *pla
 knot* (``planted_knot``).  That is knot 0 for a run from the start (the start stance is
 fixed), knot K−1 for a run to the goal (the goal stance is fixed), else the run's middle.
 The initial guess (``nlp.problem``) and the warm start's mapping (``nlp.warmstart``) hold
-the feet so (``hold_planted``); swings (``schedule.swing``) and flights
+the feet so (``hold_planted``); the 3D view's footholds and the gait grid's marks of them
+list them (``planted_feet``); swings (``schedule.swing``) and flights
 (``nlp.diagnose``) are runs of the same kind.  The independent checker
 (``verify.check``) keeps its own loop on purpose: it imports nothing else of the
 package.  numpy only.
@@ -52,3 +53,15 @@ def hold_planted(feet: np.ndarray, contact) -> np.ndarray:
     for i, a, b in contact_runs(contact):
         feet[a:b + 1, i] = feet[planted_knot(a, b, K), i]
     return feet
+
+
+def planted_feet(feet: np.ndarray, contact) -> list[tuple[int, int, int, int, np.ndarray]]:
+    """Where each foot stands in each of its contact runs: ``(leg, first, last, knot,
+    position)`` with ``position`` (3,) world m the foot's at the run's ``planted_knot``,
+    ``feet`` (K, legs, 3), ``contact`` (K, legs) bool; by leg, then time."""
+    K = feet.shape[0]
+    out = []
+    for i, a, b in contact_runs(contact):
+        k = planted_knot(a, b, K)
+        out.append((i, a, b, k, np.array(feet[k, i], dtype=float)))
+    return out

@@ -66,6 +66,25 @@ class Terrain(HeightMap):
                 out[f.contains(x, y)] = i
         return out
 
+    def feature_at(self, x, y) -> np.ndarray:
+        """S ints: for each point the index of the feature whose sharp footprint holds it,
+        the last in the list (the topmost) where several do; −1 for none."""
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        out = np.full(x.shape, -1)
+        for i, f in enumerate(self.features):
+            out[f.contains(x, y)] = i
+        return out
+
+    def ground_height(self, x, y) -> np.ndarray:
+        """S: the height without the gaps' drops (the level of a gap's rim, where the 3D
+        view draws it as a hole), m; ``height`` wherever no gap reaches."""
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        h = np.zeros(x.shape)
+        for f in self.features:
+            if not isinstance(f, Gap):
+                h += f.evaluate(x, y, self.edge_smoothing, order=0)[0]
+        return h
+
     def edges(self) -> np.ndarray:
         """(M, 2, 2): every feature's edges as world segments, m."""
         parts = [f.edges() for f in self.features]

@@ -25,7 +25,7 @@ from quadruped_gui.outputs.timeline import STRIPS  # noqa: E402
 from test_window import pump, running_app, type_in  # noqa: E402
 
 OVERLAY_KEYS = {"forces": "force", "pyramids": "pyramid", "support": "support", "com": "com",
-                "swing": "swing", "ghost": "ghost"}
+                "swing": "swing", "footholds": "foothold", "ghost": "ghost"}
 
 
 @pytest.fixture
