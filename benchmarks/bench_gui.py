@@ -487,8 +487,12 @@ def live_rows(app, examples) -> list[tuple]:
 
 def terrain_shots(app, shot, sw: int, sh: int) -> None:
     """terrain-stairs- and terrain-gap-WxH.png: the example solved, mid-replay, with the
-    Terrain tab and the timeline's height strip (the ground under the CoM)."""
+    Terrain tab and the timeline's height strip (the ground under the CoM); then
+    footholds-stairs- and footholds-gap-WxH.png: the footholds overlay in the top camera,
+    the gait grid's badges of the features stood on."""
+    from quadruped_gui.gui.background import plan_validated
     from quadruped_gui.gui.logic import AppState
+    from quadruped_gui.scene.sampler import plan_footholds
 
     for name, at in (("stairs", 0.55), ("gap", 0.45)):
         app.load(app.doc.scenario(), None)  # not modified: opening asks nothing
@@ -508,6 +512,17 @@ def terrain_shots(app, shot, sw: int, sh: int) -> None:
         app.replay_bar.seek(app.doc.plan.trajectory.duration * at)
         run_until(app.root, lambda: False, 0.5)
         shot(f"terrain-{name}")
+        # The footholds overlay in the top camera, framed on the plan; the gait grid's badges.
+        app.lower.select(0)
+        app.view.set_overlay("footholds", True)
+        cv.fit("top")
+        feet = np.array([f.position for f in plan_footholds(plan_validated(app.doc.plan))[0]])
+        middle = cv.screen_of((feet.min(axis=0) + feet.max(axis=0)) / 2.0)
+        cv.set_view(cv.view.zoomed(4, at=middle, size=cv._canvas_size()))  # four wheel notches over the feet
+        app.replay_bar.seek(app.doc.plan.trajectory.duration * 0.1)  # the robot near its start, off the features
+        run_until(app.root, lambda: False, 0.5)
+        shot(f"footholds-{name}")
+        app.view.set_overlay("footholds", False)
 
 
 def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), only: str | None = None) -> None:

@@ -24,8 +24,9 @@ log = logging.getLogger(__name__)
 # The canvas widget.
 
 AXIS_RANGE = (5.0, 100.0)
-#: Camera presets: (azimuth, elevation) deg. "front" looks along −x at the robot's face.
-PRESETS = {"3D": (-35.0, 22.0), "top": (0.0, 90.0), "side": (-90.0, 0.0), "front": (0.0, 0.0)}
+#: Camera presets: (azimuth, elevation) deg. "front" looks along −x at the robot's face;
+#: "top" looks down with x to the right and y up, as a map (the examples walk along +x).
+PRESETS = {"3D": (-35.0, 22.0), "top": (90.0, 90.0), "side": (-90.0, 0.0), "front": (0.0, 0.0)}
 
 
 MAX_HIDDEN = 200  # canvas items kept hidden for primitives that may come back

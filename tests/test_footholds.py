@@ -10,6 +10,7 @@ from terrains import GAP, KERB, STAIRS
 from quadruped_gui.files.results import validate_result
 from quadruped_gui.outputs.animate import Replay, parse_overlays
 from quadruped_gui.schedule.contacts import contact_runs, planted_feet, planted_knot
+from quadruped_gui.scene import scene3d
 from quadruped_gui.scene.sampler import overlay_state_at, plan_footholds
 from quadruped_gui.scene.scene3d import (GROUND, LABEL_SPACING_PX, LEG_COLOURS, OVERLAYS, Foothold, com_projection,
                                          foothold_marks, overlay_scene, support_polygon, time_label)
@@ -140,3 +141,11 @@ def test_the_gif_draws_the_footholds(kerb, tmp_path):
     marks = [p for p in prims if p.key[:2] == ("overlay", "foothold")]
     assert len(marks) == len(plan_footholds(kerb)[0])
     assert replay.frame(0.5).size == (320, 240)
+
+
+def test_a_time_label_over_a_gaps_hole_is_white():
+    gap = terrain_from_dict(GAP)  # x from 2.3 to 2.5
+    fh = [_fh(0, 1.0, 2.295, 1.0), _fh(1, 1.0, 1.5, 1.0)]  # LF's label goes ahead (+x), over the hole
+    pts, prims = foothold_marks(fh, gap, px_per_m=800.0)
+    fills = {p.key[2]: p.style["fill"] for p in prims if p.kind == "text"}
+    assert fills == {0: "#ffffff", 1: scene3d.FOOTHOLD_LABEL}

@@ -699,7 +699,7 @@ def foothold_marks(footholds: Sequence[Foothold], terrain=None, px_per_m: float 
     ``LABEL_OFFSET_PX`` out from the mark, diagonally away from the body (``yaws`` (N,)
     rad, the body's yaw at each foothold; 0 when None), where it keeps clear of the labels
     already placed (earliest first) and of the other marks: more show as the view zooms
-    in."""
+    in. A label over a gap's hole is white."""
     fh = list(footholds)
     sb = SceneBuilder()
     if not fh:
@@ -730,9 +730,10 @@ def foothold_marks(footholds: Sequence[Foothold], terrain=None, px_per_m: float 
                 continue
             kept.append(n)
             p = sb.add_point([a[0], a[1], xyz[n, 2]])
+            over_hole = terrain is not None and bool(terrain.in_gap(a[0], a[1]))  # white on a gap's dark hole
             sb.prims.append(Primitive(("overlay", "foothold-time", n), "text", (p,), GROUND,
-                                      {"fill": FOOTHOLD_LABEL, "font": ("TkDefaultFont", 7)},
-                                      text=time_label(fh[n].t_down)))
+                                      {"fill": "#ffffff" if over_hole else FOOTHOLD_LABEL,
+                                       "font": ("TkDefaultFont", 7)}, text=time_label(fh[n].t_down)))
     return sb.array(), _offset(sb.prims, start)
 
 
