@@ -699,8 +699,23 @@ def foothold_marks(footholds: Sequence[Foothold], terrain=None, px_per_m: float 
     ``LABEL_OFFSET_PX`` out from the mark, diagonally away from the body (``yaws`` (N,)
     rad, the body's yaw at each foothold; 0 when None), where it keeps clear of the labels
     already placed (earliest first) and of the other marks: more show as the view zooms
-    in. A label over a gap's hole is white."""
-    fh = list(footholds)
+    in. A label over a gap's hole is white. The footholds do not move during a replay:
+    the last answer is kept while the same footholds, terrain, yaws and zoom are asked
+    for (a replay frame then costs only the shift of its indices to ``start``)."""
+    zoom = None if px_per_m is None or px_per_m <= 0 else float(px_per_m)
+    hit = _FOOTHOLD_CACHE.get("last")
+    if hit is not None and hit[0] is footholds and hit[1] is terrain and hit[2] is yaws and hit[3] == zoom:
+        pts, prims = hit[4]
+    else:
+        pts, prims = _foothold_marks(list(footholds), terrain, zoom, yaws)
+        _FOOTHOLD_CACHE["last"] = (footholds, terrain, yaws, zoom, (pts, prims))
+    return pts.copy(), _offset(prims, start)
+
+
+_FOOTHOLD_CACHE: dict = {}
+
+
+def _foothold_marks(fh: list, terrain, zoom: float | None, yaws) -> tuple[np.ndarray, list[Primitive]]:
     sb = SceneBuilder()
     if not fh:
         return sb.array(), []
@@ -712,29 +727,31 @@ def foothold_marks(footholds: Sequence[Foothold], terrain=None, px_per_m: float 
         sb.prims.append(Primitive(("overlay", "foothold", n), "mark", (i,), GROUND,
                                   {"fill": LEG_COLOURS[leg], "outline": FOOTHOLD_OUTLINE, "width": 1},
                                   radius=FOOTHOLD_RADIUS, label=f.words()))
-    if px_per_m is not None and px_per_m > 0:
-        m_per_px = 1.0 / float(px_per_m)
-        yaw = np.zeros(len(fh)) if yaws is None else np.asarray(yaws, float).reshape(-1)
-        c, s = np.cos(yaw), np.sin(yaw)
-        d = _LABEL_DIRS[[f.leg for f in fh]]
-        out = np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]])
-        anchors = xyz[:, :2] + LABEL_OFFSET_PX * m_per_px * out
-        kept: list[int] = []
-        order = sorted(range(len(fh)), key=lambda n: (fh[n].t_down, fh[n].leg))
-        for n in order:
-            a = anchors[n]
-            if kept and np.min(np.linalg.norm(anchors[kept] - a, axis=1)) < LABEL_SPACING_PX * m_per_px:
-                continue
-            others = np.delete(xyz[:, :2], n, axis=0)
-            if len(others) and np.min(np.linalg.norm(others - a, axis=1)) < LABEL_CLEAR_PX * m_per_px:
-                continue
-            kept.append(n)
-            p = sb.add_point([a[0], a[1], xyz[n, 2]])
-            over_hole = terrain is not None and bool(terrain.in_gap(a[0], a[1]))  # white on a gap's dark hole
-            sb.prims.append(Primitive(("overlay", "foothold-time", n), "text", (p,), GROUND,
-                                      {"fill": "#ffffff" if over_hole else FOOTHOLD_LABEL,
-                                       "font": ("TkDefaultFont", 7)}, text=time_label(fh[n].t_down)))
-    return sb.array(), _offset(sb.prims, start)
+    if zoom is None:
+        return sb.array(), sb.prims
+    m_per_px = 1.0 / zoom
+    yaw = np.zeros(len(fh)) if yaws is None else np.asarray(yaws, float).reshape(-1)
+    c, s = np.cos(yaw), np.sin(yaw)
+    d = _LABEL_DIRS[[f.leg for f in fh]]
+    out = np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]])
+    anchors = xyz[:, :2] + LABEL_OFFSET_PX * m_per_px * out
+    # Which labels would crowd which (n × n), and which sit on another foothold's mark.
+    crowd = np.linalg.norm(anchors[:, None] - anchors[None], axis=2) < LABEL_SPACING_PX * m_per_px
+    on_mark = np.linalg.norm(anchors[:, None] - xyz[None, :, :2], axis=2) < LABEL_CLEAR_PX * m_per_px
+    np.fill_diagonal(on_mark, False)
+    free = ~on_mark.any(axis=1)
+    over_hole = (np.asarray(terrain.in_gap(anchors[:, 0], anchors[:, 1]), bool) if terrain is not None
+                 else np.zeros(len(fh), bool))  # white on a gap's dark hole
+    taken = np.zeros(len(fh), bool)  # near a label kept
+    for n in sorted(range(len(fh)), key=lambda n: (fh[n].t_down, fh[n].leg)):
+        if taken[n] or not free[n]:
+            continue
+        taken |= crowd[n]
+        p = sb.add_point([anchors[n, 0], anchors[n, 1], xyz[n, 2]])
+        sb.prims.append(Primitive(("overlay", "foothold-time", n), "text", (p,), GROUND,
+                                  {"fill": "#ffffff" if over_hole[n] else FOOTHOLD_LABEL,
+                                   "font": ("TkDefaultFont", 7)}, text=time_label(fh[n].t_down)))
+    return sb.array(), sb.prims
 
 
 @dataclass(frozen=True)
