@@ -60,6 +60,7 @@ from .outputs.report import CONVERGED
 log = logging.getLogger(__name__)
 
 SCENARIO_FILETYPES = [("Scenario files", "*.json"), ("All files", "*")]
+ROBOT_FILETYPES = [("Robot files", "*.json"), ("All files", "*")]
 RESULT_FILETYPES = [("Result files", "*.result.json"), ("JSON files", "*.json"), ("All files", "*")]
 TICK_MS = 250  # lets Python run signal handlers (SIGTERM) while Tk waits for events
 RECOVERY_DELAY = 1.0  # s from an edit to its recovery file (the tick writes it)
@@ -229,7 +230,8 @@ class App:
         self.side.pack(side="top", fill="both", expand=True)
         self.motion_form = MotionForm(tabs["Motion"].inner, doc, on_preview=self.view.preview_pose)
         self.motion_form.frame.pack(fill="x")
-        self.model_form = ModelForm(tabs["Robot"].inner, doc, on_preview=self.view.preview_model)
+        self.model_form = ModelForm(tabs["Robot"].inner, doc, on_preview=self.view.preview_model,
+                                    ask_file=lambda: self.ask_open_path("Robot file", ROBOT_FILETYPES))
         self.model_form.frame.pack(fill="x")
         self.report_panel = ReportPanel(self.side, doc, title=None)
         for name in ("Motion", "Robot", "Solver"):
@@ -518,6 +520,7 @@ class App:
         if not self.commit_all():
             self.show_error("Cannot save", "A field holds a value that was refused; see the message under it.")
             return False
+        self.doc.rebase_robot(Path(path).resolve().parent)  # a robot file relative to the scenario
         scenario = self.doc.scenario()
         if scenario.name == "untitled":
             scenario.name = Path(path).stem
@@ -667,7 +670,7 @@ class App:
         """The recovery file now: the edits when there are unsaved ones, else none."""
         self._recovery_due = None
         if self.doc.modified:
-            self.recovery.keep(self.doc.to_dict(), self.doc.path)
+            self.recovery.keep(self.doc.portable_dict(), self.doc.path)
         else:
             self.recovery.remove()
 

@@ -46,6 +46,7 @@ import numpy as np
 
 from .logic import Trajectory
 from ..errors import InputError
+from ..model.robot_choice import SEED, is_file_ref, model_rebased, model_with_robot
 from ..schedule.gait import GaitGrid, Timing
 from ..files.scenario import Pose, Scenario, scenario_from_dict
 from ..files.solver_settings import SETTINGS_BY_KEY, default_settings, full_settings
@@ -220,6 +221,11 @@ class Document:
     def to_dict(self) -> dict:
         return self.scenario().to_dict()
 
+    def portable_dict(self) -> dict:
+        """``to_dict`` with a robot file named by its absolute path: what a solver in another
+        process (or a recovery file) is given."""
+        return self.scenario().to_dict(portable=True)
+
     # Files -----------------------------------------------------------------------------
     @property
     def modified(self) -> bool:
@@ -295,6 +301,42 @@ class Document:
 
     def set_model(self, model: Model, label: str = "model") -> bool:
         return self._edit(label, replace(self._state, model=model))
+
+    def set_robot(self, ref: str, base_dir=None) -> bool:
+        """The robot ``ref`` (``"seed"``, a library id or a robot file's path, relative to
+        ``base_dir``) with its own numbers, the fields both kinds share kept: one undo step
+        ("robot unitree_go2").  ``InputError`` (nothing changed) when it cannot be had."""
+        model = model_with_robot(self.model, ref, base_dir)
+        name = Path(ref).name if ref != SEED and is_file_ref(ref) else ref
+        return self.set_model(model, f"robot {name}")
+
+    def stand_heights(self) -> dict[str, float]:
+        """The CoM heights (m) at which the model stands at the start and the goal: its
+        ``stand_height`` above the ground under each (the terrain's height there, or 0)."""
+        h = self.model.stand_height
+        out = {}
+        for which, pose in (("initial", self.initial), ("final", self.final)):
+            x, y = pose.position[0], pose.position[1]
+            ground = 0.0 if self.terrain.is_flat else float(self.terrain.height(np.array([x]), np.array([y]))[0])
+            out[which] = ground + h
+        return out
+
+    def set_stand_heights(self, label: str = "start and goal heights") -> bool:
+        """The start's and the goal's CoM at ``stand_heights()``: one undo step for both."""
+        s, z = self._state, self.stand_heights()
+        poses = {w: replace(p, position=(p.position[0], p.position[1], round(z[w], 6)))
+                 for w, p in (("initial", s.initial), ("final", s.final))}
+        return self._edit(label, replace(s, **poses))
+
+    def rebase_robot(self, folder) -> None:
+        """A robot file named relative to ``folder`` (the scenario is saved there), in the
+        edited scenario and its history alike; not an edit (the model stays equal)."""
+        def rebased(state):
+            return state if state.model.robot is None else replace(state, model=model_rebased(state.model, folder))
+
+        self._state = rebased(self._state)
+        for step in self._undo + self._redo:
+            step.before, step.after = rebased(step.before), rebased(step.after)
 
     def set_pose(self, which: str, pose: Pose, merge=None, label: str | None = None) -> bool:
         """A new initial or final pose; edits with the same ``merge`` key join one step
@@ -376,11 +418,12 @@ class Document:
 
     # The plan --------------------------------------------------------------------------
     def key(self) -> dict:
-        """``solve_key`` of the edited scenario (kept while the state is the same object:
-        the replay asks for it on every frame)."""
+        """``solve_key`` of the edited scenario, a robot file named by its absolute path as the
+        solver is sent it (``portable_dict``; kept while the state is the same object: the
+        replay asks for it on every frame)."""
         memo = getattr(self, "_key_memo", None)
         if memo is None or memo[0] is not self._state or memo[1] is not self.extra:
-            memo = self._key_memo = (self._state, self.extra, solve_key(self.to_dict()))
+            memo = self._key_memo = (self._state, self.extra, solve_key(self.portable_dict()))
         return dict(memo[2])
 
     @property

@@ -197,7 +197,7 @@ class SolvePanel:
         except InputError as e:
             self.show_message(f"Cannot solve: {e}")
             return False
-        self._sent = scenario.to_dict()
+        self._sent = scenario.to_dict(portable=True)  # a robot file by its absolute path
         self._started_at_load = self._loads
         warm = self.warm_start_source()
         self.session.start()
@@ -273,13 +273,13 @@ class SolvePanel:
             if self.session.result.get("warm_start"):
                 self.session.outcome += " (Warm start from the previous plan.)"
             try:
-                self.doc.set_plan(self.session.result, self._sent or self.doc.to_dict())
+                self.doc.set_plan(self.session.result, self._sent or self.doc.portable_dict())
             except InputError as e:
                 self.session.outcome += f" (cannot replay it: {e})"
         elif verdict == "rejected" and had_plan and "previous" not in self.session.outcome:
             self.session.outcome += " The previous plan is kept."
         if verdict == "rejected" and msg[0] == "done" and self._started_at_load == self._loads:
-            self.doc.set_attempt(msg[1], self._sent or self.doc.to_dict())  # can be viewed, marked
+            self.doc.set_attempt(msg[1], self._sent or self.doc.portable_dict())  # can be viewed, marked
         if verdict is not None:
             self._show_outcome()
 

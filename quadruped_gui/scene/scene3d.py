@@ -28,6 +28,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..model import kinematics
 from ..srbd import LEGS, Model, foot_slice, quat_to_rot
 from ..schedule.contacts import swing_spans
 
@@ -349,7 +350,8 @@ FRONT_LENGTH = 0.18  # m, the front marker's length beyond the body's front face
 def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, show_points: bool,
                 path: np.ndarray | None = None, start: int = 0,
                 path_current: bool = True) -> tuple[np.ndarray, list[Primitive]]:
-    """Body boxes, legs (hip → foot), the CoM point, a front marker (a line from the
+    """Body boxes, legs (the seed's hip → foot; a robot's with legs hip → knee → foot,
+    ``leg_chains``), the CoM point, a front marker (a line from the
     front face's centre along the body x axis), vertex and foot points, contact marks
     and the CoM path (grey when ``path_current`` is False: a plan of earlier edits);
     point indices start at ``start``."""
@@ -373,10 +375,15 @@ def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, sho
         for e, (a, b) in enumerate(BOX_EDGES):
             sb.prims.append(Primitive(("robot", r, "edge", e), "line", (ci[a], ci[b]), SPACE,
                                       {"fill": body, "width": width, "dash": dash}))
+        chains = leg_chains(model, p, rot, feet) if model.robot is not None else None
         for i, leg in enumerate(LEGS):
             colour = GHOST_COLOUR if robot.ghost else LEG_COLOURS[leg]
-            sb.prims.append(Primitive(("robot", r, "leg", i), "line", (hi[i], fi[i]), SPACE,
-                                      {"fill": colour, "width": width + 1, "dash": dash}))
+            if chains is None:
+                sb.prims.append(Primitive(("robot", r, "leg", i), "line", (hi[i], fi[i]), SPACE,
+                                          {"fill": colour, "width": width + 1, "dash": dash}))
+            else:
+                _leg_prims(sb, chains, r, i, hi[i], fi[i], start, colour, width, dash,
+                           "goal" if robot.ghost else "robot", show_points)
             if robot.contact is not None and robot.contact[i]:
                 g = feet[i].copy()
                 g[2] = 0.0
@@ -409,6 +416,111 @@ def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, sho
         sb.prims.append(Primitive(("path",), "polyline", tuple(pi), SPACE,
                                   {"fill": colour, "width": 1, "dash": (2, 2)}))
     return sb.array(), sb.prims
+
+
+UNREACHABLE_COLOUR = "#d50000"
+
+
+@dataclass(frozen=True)
+class LegChains:
+    """A robot's legs drawn at one pose, world m, (4, 3) each in the order LF LH RF RH:
+    ``hfe`` the hip flexion joint (the hip abduction joint's offset), ``knee``, ``tip`` the
+    foot's centre as the leg reaches it (the plan's foot raised by the foot radius, or, for
+    a foot out of reach, the leg stretched towards it); ``q`` (4, 3) the joint angles (rad)
+    and ``reachable`` (4,) bool."""
+
+    hfe: np.ndarray
+    knee: np.ndarray
+    tip: np.ndarray
+    q: np.ndarray
+    reachable: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Legs:
+    """A robot's four legs as one leg of array parameters, (4,) each (``lower``/``upper``
+    (4, 3)), in the order LF LH RF RH: ``model.kinematics``'s functions broadcast over them,
+    so one call computes all four legs."""
+
+    hip: np.ndarray
+    foot_radius: np.ndarray
+    thigh: np.ndarray
+    shank: np.ndarray
+    hfe_offset: tuple
+    abduction_offset: np.ndarray
+    side: np.ndarray
+    knee_sign: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+_LEGS_CACHE: list = []  # (robot, _Legs), the latest few robots drawn
+
+
+def _stacked_legs(robot) -> _Legs:
+    for r, legs in _LEGS_CACHE:
+        if r is robot:
+            return legs
+    gs = [robot.leg(name) for name in LEGS]
+
+    def arr(attr):
+        return np.array([getattr(g, attr) for g in gs], dtype=float)
+
+    legs = _Legs(hip=arr("hip"), foot_radius=arr("foot_radius"), thigh=arr("thigh"), shank=arr("shank"),
+                 hfe_offset=tuple(arr("hfe_offset").T), abduction_offset=arr("abduction_offset"),
+                 side=arr("side"), knee_sign=arr("knee_sign"), lower=arr("lower"), upper=arr("upper"))
+    _LEGS_CACHE.insert(0, (robot, legs))
+    del _LEGS_CACHE[8:]
+    return legs
+
+
+def leg_chains(model: Model, position, rot, feet) -> LegChains:
+    """Each leg of ``model.robot`` with its foot (contact point) at ``feet`` (4, 3) world m,
+    the body at ``position`` (3,) with rotation ``rot`` (3, 3) body→world: the joint angles
+    by ``model.kinematics.inverse_kinematics`` (each leg's knee direction), the knee by
+    ``kinematics.knee_position`` and the stretched foot by ``kinematics.foot_position``
+    (the four legs in one call of each)."""
+    legs = _stacked_legs(model.robot)
+    p = np.asarray(position, float)
+    rot = np.asarray(rot, float)
+    centre = np.asarray(feet, float).reshape(4, 3).copy()
+    centre[:, 2] += legs.foot_radius
+    ik = kinematics.inverse_kinematics(legs, (centre - p) @ rot - legs.hip)
+    q = ik.q
+    c, s = np.cos(q[:, 0]), np.sin(q[:, 0])
+    ox, oz = legs.hfe_offset
+    vy = legs.side * legs.abduction_offset
+    hfe_b = np.stack([ox, c * vy - s * oz, s * vy + c * oz], axis=-1)
+    joints_b = np.concatenate([hfe_b, kinematics.knee_position(legs, q), kinematics.foot_position(legs, q)])
+    joints_b += np.tile(legs.hip, (3, 1))
+    w = p + joints_b @ rot.T
+    return LegChains(w[:4], w[4:8], w[8:], q, np.asarray(ik.reachable, bool))
+
+
+def _leg_prims(sb: SceneBuilder, chains: LegChains, r: int, i: int, hip: int, foot: int, start: int,
+               colour: str, width: int, dash, who: str, show_points: bool) -> None:
+    """One leg of a robot with legs: hip → hip flexion joint (thin), thigh, shank to the
+    foot; a foot out of reach: the shank ends where the stretched leg does, a dashed line
+    goes on to the foot and a ring marks it."""
+    leg = LEGS[i]
+    a, k = (start + j for j in sb.add_points([chains.hfe[i], chains.knee[i]]))
+    style = {"fill": colour, "width": width + 1, "dash": dash}
+    sb.prims.append(Primitive(("robot", r, "hip", i), "line", (hip, a), SPACE,
+                              {"fill": colour, "width": width, "dash": dash}))
+    sb.prims.append(Primitive(("robot", r, "thigh", i), "line", (a, k), SPACE, style))
+    if chains.reachable[i]:
+        sb.prims.append(Primitive(("robot", r, "shank", i), "line", (k, foot), SPACE, style))
+    else:
+        t = start + sb.add_point(chains.tip[i])
+        sb.prims.append(Primitive(("robot", r, "shank", i), "line", (k, t), SPACE, style))
+        sb.prims.append(Primitive(("robot", r, "reach", i), "line", (t, foot), SPACE,
+                                  {"fill": UNREACHABLE_COLOUR, "width": 1, "dash": (2, 2)}))
+        sb.prims.append(Primitive(("robot", r, "unreachable", i), "mark", (foot,), SPACE,
+                                  {"outline": UNREACHABLE_COLOUR, "width": 2, "fill": ""}, radius=6.0,
+                                  label=f"{who} {leg} foot out of the leg's reach"))
+    if show_points:
+        sb.prims.append(Primitive(("robot", r, "knee", i), "point", (k,), SPACE,
+                                  {"fill": colour, "outline": "#000000"}, radius=3.0, label=f"{who} {leg} knee"))
 
 
 def paint_order(prims: Sequence[Primitive], depth: np.ndarray, eye_above_ground: bool) -> list[int]:

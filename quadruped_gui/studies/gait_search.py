@@ -74,7 +74,7 @@ def gait_space(scenario: Scenario) -> tuple[int, tuple[str, ...], list[float]]:
 
 def gait_scenario_dict(scenario: Scenario, presets, gait_period: float) -> dict:
     """The scenario file's dict of ``scenario`` with one preset per cycle and this gait period."""
-    d = scenario.to_dict()
+    d = scenario.to_dict(portable=True)  # solved in other processes: a robot file by its absolute path
     d.pop("gait", None)
     d["presets"] = list(presets)
     d["timing"] = dict(d["timing"], gait_period=float(gait_period))
