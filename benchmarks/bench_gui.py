@@ -5,9 +5,11 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --no-long       # skip the 20 s trot solves
     python benchmarks/bench_gui.py --thread 20     # also measure a worker *thread* for 20 s
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
+    python benchmarks/bench_gui.py --screenshots docs/screenshots --robots   # only the robots' screenshots
     python benchmarks/bench_gui.py --cancel-check  # only: Cancel, the plan check in a process vs a thread
     python benchmarks/bench_gui.py --live          # only: live edit → new plan, where the time goes
     python benchmarks/bench_gui.py --frames [--profile 300]   # only: frame draw, timeline / overlays
+    python benchmarks/bench_gui.py --frames --robot unitree_go2   # the same with a robot's legs
     python benchmarks/bench_gui.py --startup [OTHER_TREE]   # only: start-up, median of 5 (and the ratio)
 
 Targets: Tk latency p99 < 50 ms while the 20 s, dt 0.01
@@ -477,7 +479,7 @@ def live_rows(app, examples) -> list[tuple]:
     return rows + lines
 
 
-def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> None:
+def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), robots_only: bool = False) -> None:
     """For each screen size: idle-WxH.png (a new window), grid-WxH.png (a painted grid,
     a goal being typed), replay-WxH.png (mid-replay), overlays-WxH.png (overlays, the
     timeline, the report), unconverged-WxH.png (a solve stopped early, viewed anyway),
@@ -519,6 +521,10 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> No
                 print("wrote", path)
 
             run_until(root, lambda: False, 1.0)
+            if robots_only:
+                robot_screenshots(app, shot)
+                app.close()
+                continue
             shot("idle")
             app.open_path(str(ROOT / "examples" / "trot_run.json"))
             gp = app.grid_panel
@@ -608,6 +614,53 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> No
             vd.stop()
 
 
+def robot_trot(robot_id: str, length: float):
+    """examples/trot_run.json for a library robot: three trot cycles along +x over
+    ``length`` m, the start and the goal at the robot's stand height."""
+    import json
+
+    from quadruped_gui.files.scenario import scenario_from_dict
+    from quadruped_gui.model.robot import library_robot
+
+    d = json.loads((ROOT / "examples" / "trot_run.json").read_text())
+    h = round(library_robot(robot_id).stand_height, 3)
+    d.update(name=f"{robot_id}_trot", model={"robot": robot_id}, presets=["trot", "trot", "trot"])
+    d["description"] = f"trot_run's timing, trotting {length:g} m on a {robot_id}"
+    d["initial"] = {"position": [1.0, 1.5, h], "euler_zyx_deg": [0, 0, 0]}
+    d["final"] = {"position": [1.0 + length, 1.5, h], "euler_zyx_deg": [0, 0, 0]}
+    return scenario_from_dict(d)
+
+
+def robot_screenshots(app, shot) -> None:
+    """robot-select-: trot_run opened, ANYmal C chosen in the Robot tab (the offer to stand
+    the start and goal at its height); robot-go2- and robot-anymal-: each robot's trot solved
+    and replayed mid-way, the Robot tab with the legs unfolded."""
+    from quadruped_gui.gui.logic import AppState
+
+    root, mf = app.root, app.model_form
+    app.open_path(str(ROOT / "examples" / "trot_run.json"))
+    app.side.select(app.side_tabs["Robot"])
+    mf.choose("anymal_c")
+    run_until(root, lambda: False, 0.5)
+    shot("robot-select")
+    for name, robot_id, length, leg in (("robot-go2", "unitree_go2", 1.2, "LF"),
+                                        ("robot-anymal", "anymal_c", 2.0, "LH")):
+        app.load(robot_trot(robot_id, length), None)
+        app.start_solve()
+        run_until(root, lambda: app.state is AppState.DONE, 120)
+        app.side.select(app.side_tabs["Robot"])
+        if not mf.legs_open.get():
+            mf.legs_button.invoke()
+        mf.leg_var.set(leg)
+        mf._show_leg()
+        app.view.fit()
+        app.replay_bar.seek(app.doc.plan.trajectory.duration * 0.4)
+        app.lower.select(0)
+        run_until(root, lambda: False, 0.5)
+        app.side_scrolls["Robot"].see(mf.legs_frame)
+        shot(name)
+
+
 def print_rows(rows) -> None:
     w = max(len(r[0]) for r in rows)
     print(f"{'measure':<{w}}  {'value':<26}  target / note")
@@ -623,6 +676,8 @@ def main(argv=None) -> int:
                     help="also measure a worker thread for S seconds of the long solve")
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
     ap.add_argument("--size", metavar="WxH", help="with --screenshots: only this screen size")
+    ap.add_argument("--robots", action="store_true", help="with --screenshots: only the robots' (1366x768, 1024x640)")
+    ap.add_argument("--robot", metavar="ID", help="with --frames: the walk example on this library robot")
     ap.add_argument("--startup", nargs="*", metavar="TREE",
                     help="only: start-up to a usable window, median of 5; with TREEs, this tree and each "
                          "of those (other checkouts) interleaved, and the ratios")
@@ -646,11 +701,11 @@ def main(argv=None) -> int:
 
     if args.screenshots:  # each size on a virtual screen of its own, in a process of its own
         if args.size:
-            screenshots(Path(args.screenshots), [tuple(int(v) for v in args.size.split("x"))])
+            screenshots(Path(args.screenshots), [tuple(int(v) for v in args.size.split("x"))], args.robots)
             return 0
-        for size in ("1366x768", "1024x640", "1920x1080"):
-            subprocess.run([sys.executable, __file__, "--screenshots", args.screenshots, "--size", size],
-                           check=True)
+        for size in ("1366x768", "1024x640") + (() if args.robots else ("1920x1080",)):
+            subprocess.run([sys.executable, __file__, "--screenshots", args.screenshots, "--size", size]
+                           + (["--robots"] if args.robots else []), check=True)
         return 0
     vd = None
     if not display_usable()[0]:

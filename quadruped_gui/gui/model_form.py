@@ -26,12 +26,33 @@ FILE_CHOICE = "robot file…"
 #: The robot form's rows: the robot's own numbers, then the fields a seed and a robot share.
 ROBOT_ROWS = rc.ROBOT_FIELDS + SHARED_FIELDS
 WRAP = 420  # px: the most a wrapped label takes (less when the panel is narrower)
+MESSAGE_WIDTH = 300  # px the message box asks for (it takes the form's width)
 
 
-def _wrapping(label: ttk.Label, master) -> ttk.Label:
-    """``label`` wraps at its master's width (at most ``WRAP``), so a narrow panel never cuts it."""
-    master.bind("<Configure>", lambda e: label.configure(wraplength=min(WRAP, max(e.width - 8, 120))), add="+")
-    return label
+class _Wraps:
+    """Labels that wrap at the width the tab shows (at most ``WRAP``): the width of the
+    form's parent (a scrolling frame's inner frame, as wide as its view) less each label's
+    indent, so a narrow panel never cuts one (a label's own width would only grow)."""
+
+    def __init__(self, parent, padding: int):
+        self.labels: list[tuple[ttk.Label, int]] = []
+        self.padding = padding
+        self.width = WRAP
+        parent.bind("<Configure>", self._resized, add="+")
+
+    def add(self, label: ttk.Label, indent: int = 0) -> ttk.Label:
+        self.labels.append((label, indent))
+        label.configure(wraplength=self._length(indent))
+        return label
+
+    def _length(self, indent: int) -> int:
+        return max(120, min(WRAP, self.width - 2 * self.padding - indent - 4))
+
+    def _resized(self, event) -> None:
+        if event.width > 1 and event.width != self.width:
+            self.width = event.width
+            for label, indent in self.labels:
+                label.configure(wraplength=self._length(indent))
 
 
 class ModelForm:
@@ -46,6 +67,7 @@ class ModelForm:
         self.ask_file = ask_file or (lambda: "")
         self.frame = ttk.Frame(parent, padding=6)
         self.frame.columnconfigure(0, weight=1)
+        self.wraps = _Wraps(parent, padding=6)
         self._build_selector()
         self._build_seed()
         self._build_robot()
@@ -67,21 +89,23 @@ class ModelForm:
         # A robot that could not be opened; and the offer to stand the start and goal at the
         # new robot's height.
         self.selector_error = tk.StringVar()
-        self.selector_message = _wrapping(ttk.Label(self.frame, textvariable=self.selector_error,
-                                                    foreground=ERROR_COLOUR, justify="left"), self.frame)
+        self.selector_message = self.wraps.add(ttk.Label(self.frame, textvariable=self.selector_error,
+                                                         foreground=ERROR_COLOUR, justify="left"))
         self.prompt = ttk.Frame(self.frame)
         self.prompt_var = tk.StringVar()
-        _wrapping(ttk.Label(self.prompt, textvariable=self.prompt_var, foreground=INFO_COLOUR, justify="left"),
-                  self.prompt).grid(row=0, column=0, columnspan=2, sticky="w")
-        self.heights_button = ttk.Button(self.prompt, text="set both", command=self.set_stand_heights)
-        self.heights_button.grid(row=1, column=0, sticky="w", pady=(2, 0))
-        ttk.Button(self.prompt, text="keep them", command=self.hide_prompt).grid(row=1, column=1, sticky="w",
-                                                                                  padx=(4, 0), pady=(2, 0))
+        self.wraps.add(ttk.Label(self.prompt, textvariable=self.prompt_var, foreground=INFO_COLOUR,
+                                 justify="left")).grid(row=0, column=0, sticky="w")
+        buttons = ttk.Frame(self.prompt)
+        buttons.grid(row=1, column=0, sticky="w", pady=(2, 0))
+        self.heights_button = ttk.Button(buttons, text="set both", command=self.set_stand_heights)
+        self.heights_button.pack(side="left")
+        ttk.Button(buttons, text="keep them", command=self.hide_prompt).pack(side="left", padx=(4, 0))
 
     def _build_seed(self) -> None:
         f = self.seed_frame = ttk.Frame(self.frame)
         # A refused value's message shows under its field (the rows are 0, 2, 4, …).
-        self.seed_messages = MessageLine(f, lines=2, width=WRAP, follow=True)
+        f.columnconfigure(2, weight=1)  # the spare width right of the units: the messages span it
+        self.seed_messages = MessageLine(f, lines=2, width=MESSAGE_WIDTH, follow=True)
         self.seed_fields: dict[str, Field] = {}
         for i, row in enumerate(MODEL_FIELDS):
             self.seed_fields[row.key] = self._field(f, 2 * i, row, self.seed_messages, self._commit, self._live)
@@ -94,15 +118,16 @@ class ModelForm:
         ttk.Button(buttons, text="show", command=self.show_model).pack(side="left", padx=(0, 4))
         ttk.Button(buttons, text="default", command=self.default_model).pack(side="left")
         self.info_var = tk.StringVar()
-        _wrapping(ttk.Label(f, textvariable=self.info_var, foreground=INFO_COLOUR, wraplength=WRAP,
-                            justify="left"), f).grid(row=n + 2, column=0, columnspan=3, sticky="w", pady=(4, 0))
+        self.wraps.add(ttk.Label(f, textvariable=self.info_var, foreground=INFO_COLOUR,
+                                 justify="left")).grid(row=n + 2, column=0, columnspan=3, sticky="w", pady=(4, 0))
 
     def _build_robot(self) -> None:
         f = self.robot_frame = ttk.Frame(self.frame)
         self.robot_title = tk.StringVar()
-        _wrapping(ttk.Label(f, textvariable=self.robot_title, justify="left"), f).grid(
+        self.wraps.add(ttk.Label(f, textvariable=self.robot_title, justify="left")).grid(
             row=0, column=0, columnspan=3, sticky="w", pady=(0, 4))
-        self.robot_messages = MessageLine(f, lines=2, width=WRAP, follow=True)
+        f.columnconfigure(2, weight=1)
+        self.robot_messages = MessageLine(f, lines=2, width=MESSAGE_WIDTH, follow=True)
         self.robot_fields: dict[str, Field] = {}
         for i, row in enumerate(ROBOT_ROWS):
             self.robot_fields[row.key] = self._field(f, 2 + 2 * i, row, self.robot_messages,
@@ -115,8 +140,8 @@ class ModelForm:
         self.own_values_button = ttk.Button(buttons, text="robot's values", command=self.robot_defaults)
         self.own_values_button.pack(side="left")
         self.robot_info = tk.StringVar()
-        _wrapping(ttk.Label(f, textvariable=self.robot_info, foreground=INFO_COLOUR, wraplength=WRAP,
-                            justify="left"), f).grid(row=n + 2, column=0, columnspan=3, sticky="w", pady=(4, 0))
+        self.wraps.add(ttk.Label(f, textvariable=self.robot_info, foreground=INFO_COLOUR,
+                                 justify="left")).grid(row=n + 2, column=0, columnspan=3, sticky="w", pady=(4, 0))
         # The legs, folded: one leg at a time when unfolded.
         self.legs_open = tk.BooleanVar(value=False)
         self.legs_button = ttk.Checkbutton(f, text="▸ legs: hips, feet, segments, joints, boxes",
@@ -131,7 +156,7 @@ class ModelForm:
             ttk.Radiobutton(choose, text=leg, value=leg, variable=self.leg_var, command=self._show_leg,
                             style="Toolbutton").pack(side="left", padx=(0, 2))
         self.leg_geometry = tk.StringVar()
-        _wrapping(ttk.Label(legs, textvariable=self.leg_geometry, justify="left"), legs).grid(
+        self.wraps.add(ttk.Label(legs, textvariable=self.leg_geometry, justify="left"), indent=8).grid(
             row=1, column=0, sticky="w", pady=(2, 2))
         table = ttk.Frame(legs)
         table.grid(row=2, column=0, sticky="w")
@@ -144,7 +169,7 @@ class ModelForm:
                 ttk.Label(table, textvariable=var).grid(row=r + 1, column=c, sticky="w", padx=(0, 8))
             self.joint_cells.append(cells)
         self.leg_box = tk.StringVar()
-        _wrapping(ttk.Label(legs, textvariable=self.leg_box, justify="left"), legs).grid(
+        self.wraps.add(ttk.Label(legs, textvariable=self.leg_box, justify="left"), indent=8).grid(
             row=3, column=0, sticky="w", pady=(2, 0))
         self._legs_row = n + 4
 
@@ -224,7 +249,10 @@ class ModelForm:
 
     def _robot_texts(self, model: Model) -> dict[str, str]:
         values = rc.robot_values(model)
-        texts = {f.key: f.show(values[f.key]) for f in rc.ROBOT_FIELDS}
+        # An inertia entry of rounding noise (1e-17 kg·m² off a symmetric model) shows as 0.
+        scale = max(abs(values[k]) for k in ("ixx", "iyy", "izz"))
+        texts = {f.key: f.show(0.0 if f.key.startswith("i") and abs(values[f.key]) < 1e-12 * scale
+                                else values[f.key]) for f in rc.ROBOT_FIELDS}
         texts.update({f.key: f.show(getattr(model, f.model_attr)) for f in SHARED_FIELDS})
         return texts
 
@@ -236,7 +264,10 @@ class ModelForm:
         src = r.source or {}
         origin = ", ".join(str(src[k]) for k in ("model", "licence") if src.get(k))
         where = rc.robot_file_path(model)
-        self.robot_title.set(f"{r.name or r.id}" + (f" · {origin}" if origin else "")
+        name = r.name or r.id
+        if origin.startswith(name):  # "ANYbotics ANYmal C (MuJoCo Menagerie), BSD-3-Clause"
+            name, origin = origin, ""
+        self.robot_title.set(name + (f" · {origin}" if origin else "")
                              + (f"\nfile {where}" if where is not None else ""))
         own = rc.named_robot(model)
         changed = []
@@ -273,7 +304,7 @@ class ModelForm:
         for cells, row in zip(self.joint_cells, d["joints"]):
             for var, text in zip(cells, row):
                 var.set(text)
-        self.leg_box.set("kinematic " + "\n".join(d["box"]))
+        self.leg_box.set("kinematic box " + "\n".join(d["box"]))
 
     # The selector ------------------------------------------------------------------------
     def choose(self, choice: str) -> bool:

@@ -25,7 +25,7 @@ from ..errors import InputError
 from ..srbd import LEGS, Model
 from .fields import FIELDS_BY_KEY, ModelField
 from .robot import INERTIA_KEYS, JOINTS, Robot
-from .robot_model import (BOX_SHAPE, JOINT_MARGIN, KNEE_MARGIN, SHARED_FIELDS, _with_ref, resolve_robot,
+from .robot_model import (BOX_SHAPE, SHARED_FIELDS, _with_ref, resolve_robot,
                           robot_boxes, robot_model)
 
 SEED = "seed"
@@ -36,9 +36,8 @@ ROBOT_FIELDS: tuple[ModelField, ...] = tuple(FIELDS_BY_KEY[k] for k in ("mass", 
     + (STAND_HEIGHT,)
 _INERTIA_INDEX = {"ixx": 0, "iyy": 1, "izz": 2, "ixy": 3, "ixz": 4, "iyz": 5}
 #: The kinematic box rule in one line (``robot_model.leg_box``, docs/robots.md).
-BOX_RULE = (f"centred on the nominal foot, half-extents s·({BOX_SHAPE[0]:.2f}, {BOX_SHAPE[1]:.2f}, "
-            f"{BOX_SHAPE[2]:.2f})·(thigh + shank); s ≤ 1 the largest with every point of the box reached "
-            f"{JOINT_MARGIN:g} rad inside the joint ranges and the knee {KNEE_MARGIN:g} rad from straight")
+BOX_RULE = (f"centred on the nominal foot, s·({BOX_SHAPE[0]:.2f}, {BOX_SHAPE[1]:.2f}, {BOX_SHAPE[2]:.2f})"
+            f"·(thigh + shank) each way, s ≤ 1 the largest the leg reaches all of inside its joint ranges")
 
 
 def is_file_ref(ref: str) -> bool:
@@ -210,9 +209,9 @@ def leg_lines(model: Model, leg: str) -> dict:
         joints.append((name, f"{math.degrees(j.lower):.0f} … {math.degrees(j.upper):.0f}",
                        f"{j.torque:.1f}", "–" if j.speed is None else f"{j.speed:.1f}"))
     lo, hi = model.foot_lower[i], model.foot_upper[i]
-    box = [f"box x [{lo[0]:.3f}, {hi[0]:.3f}]  y [{lo[1]:.3f}, {hi[1]:.3f}]  z [{lo[2]:.3f}, {hi[2]:.3f}] m"]
+    box = [f"x [{lo[0]:.3f}, {hi[0]:.3f}] · y [{lo[1]:.3f}, {hi[1]:.3f}] · z [{lo[2]:.3f}, {hi[2]:.3f}] m"]
     s = box_scale(model, leg)
-    box.append(f"set in the scenario (model.boxes.{leg})" if s is None else f"by the rule, s = {s:.2f}: {BOX_RULE}")
+    box.append(f"set in the scenario (model.boxes.{leg})" if s is None else f"the rule (s = {s:.2f}): {BOX_RULE}")
     return {"geometry": geometry, "joints": joints, "box": box}
 
 

@@ -418,7 +418,8 @@ def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, sho
     return sb.array(), sb.prims
 
 
-UNREACHABLE_COLOUR = "#d50000"
+UNREACHABLE_COLOUR = "#000000"  # apart from every leg's colour
+UNREACHABLE_SIZE = 0.03  # m, half the cross on a foot out of reach
 
 
 @dataclass(frozen=True)
@@ -501,7 +502,7 @@ def _leg_prims(sb: SceneBuilder, chains: LegChains, r: int, i: int, hip: int, fo
                colour: str, width: int, dash, who: str, show_points: bool) -> None:
     """One leg of a robot with legs: hip → hip flexion joint (thin), thigh, shank to the
     foot; a foot out of reach: the shank ends where the stretched leg does, a dashed line
-    goes on to the foot and a ring marks it."""
+    goes on to the foot and a black cross marks it (``UNREACHABLE_COLOUR``)."""
     leg = LEGS[i]
     a, k = (start + j for j in sb.add_points([chains.hfe[i], chains.knee[i]]))
     style = {"fill": colour, "width": width + 1, "dash": dash}
@@ -515,8 +516,15 @@ def _leg_prims(sb: SceneBuilder, chains: LegChains, r: int, i: int, hip: int, fo
         sb.prims.append(Primitive(("robot", r, "shank", i), "line", (k, t), SPACE, style))
         sb.prims.append(Primitive(("robot", r, "reach", i), "line", (t, foot), SPACE,
                                   {"fill": UNREACHABLE_COLOUR, "width": 1, "dash": (2, 2)}))
-        sb.prims.append(Primitive(("robot", r, "unreachable", i), "mark", (foot,), SPACE,
-                                  {"outline": UNREACHABLE_COLOUR, "width": 2, "fill": ""}, radius=6.0,
+        # A cross on the foot, UNREACHABLE_SIZE m each way, over the leg colours' rings.
+        f = sb.points[foot - start]
+        d = UNREACHABLE_SIZE
+        x = [start + j for j in sb.add_points(f + np.array([[d, d, 0], [-d, -d, 0], [d, -d, 0], [-d, d, 0]]))]
+        for n, (a, b) in enumerate(((x[0], x[1]), (x[2], x[3]))):
+            sb.prims.append(Primitive(("robot", r, "unreachable", i, n), "line", (a, b), SPACE,
+                                      {"fill": UNREACHABLE_COLOUR, "width": width + 1}))
+        sb.prims.append(Primitive(("robot", r, "unreachable", i), "point", (foot,), SPACE,
+                                  {"fill": UNREACHABLE_COLOUR, "outline": UNREACHABLE_COLOUR}, radius=2.0,
                                   label=f"{who} {leg} foot out of the leg's reach"))
     if show_points:
         sb.prims.append(Primitive(("robot", r, "knee", i), "point", (k,), SPACE,
