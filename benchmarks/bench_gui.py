@@ -336,15 +336,16 @@ def panel_configurations(app):
     return rows
 
 
-def frame_rows(app, profile: int = 0) -> list[tuple]:
+def frame_rows(app, profile: int = 0, robot: str | None = None) -> list[tuple]:
     """``--frames``: the walk example solved twice (the first plan is the ghost), then
     ``panel_configurations``; with ``profile``, that many frames with the timeline shown
-    and every overlay on under cProfile (printed, top 25 by own time)."""
+    and every overlay on under cProfile (printed, top 25 by own time). With ``robot`` (a
+    library id), ``robot_trot`` of it instead of the walk: legs with knees."""
     from quadruped_gui.files.scenario import load_scenario
     from quadruped_gui.gui.logic import AppState
     from quadruped_gui.scene.scene3d import OVERLAYS
 
-    solve_in_app(app, load_scenario(ROOT / "examples" / "walk.json"))
+    solve_in_app(app, robot_trot(robot, 1.2) if robot else load_scenario(ROOT / "examples" / "walk.json"))
     assert app.start_solve()
     run_until(app.root, lambda: app.state is AppState.DONE, 120)
     app.timeline_panel.bg.wait(60)
@@ -609,6 +610,9 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), robot
                 field.var.set("1.5")
                 field.commit()
                 shot("reach")
+            if (sw, sh) in ((1366, 768), (1024, 640)):
+                app.load(app.doc.scenario(), None)
+                robot_screenshots(app, shot)
             app.close()
         finally:
             vd.stop()
@@ -738,7 +742,7 @@ def main(argv=None) -> int:
             app = App(root, worker_kind="process")
             root.update()
             run_until(root, lambda: False, 1.5)
-            print_rows(frame_rows(app, args.profile))
+            print_rows(frame_rows(app, args.profile, args.robot))
             app.close()
             return 0
         if args.cancel_check:
