@@ -10,6 +10,7 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --live          # only: live edit → new plan, where the time goes
     python benchmarks/bench_gui.py --frames [--profile 300]   # only: frame draw, timeline / overlays
     python benchmarks/bench_gui.py --frames --robot unitree_go2   # the same with a robot's legs
+    python benchmarks/bench_gui.py --legs          # only: the 3D frame, the seed against robots with knees
     python benchmarks/bench_gui.py --startup [OTHER_TREE]   # only: start-up, median of 5 (and the ratio)
 
 Targets: Tk latency p99 < 50 ms while the 20 s, dt 0.01
@@ -635,6 +636,46 @@ def robot_trot(robot_id: str, length: float):
     return scenario_from_dict(d)
 
 
+def leg_rows(app, rounds: int = 3, frames: int = 200) -> list[tuple]:
+    """``--legs``: the 3D view's own frame (``Canvas3D.draw``) and the scene it draws
+    (``robot_scene``), the seed's walk against a Go2 and an ANYmal C trot (legs with knees
+    by inverse kinematics), interleaved in rounds so that the machine's load falls on all."""
+    from quadruped_gui.files.scenario import load_scenario
+    from quadruped_gui.scene.scene3d import robot_scene
+
+    root, plans = app.root, {}
+    for name, sc in (("seed, walk example", load_scenario(ROOT / "examples" / "walk.json")),
+                     ("unitree_go2, robot_trot 1.2 m", robot_trot("unitree_go2", 1.2)),
+                     ("anymal_c, robot_trot 2.0 m", robot_trot("anymal_c", 2.0))):
+        solve_in_app(app, sc)
+        run_until(root, lambda: app.doc.plan is not None, 30)
+        plans[name] = (app.doc.scenario(), app.doc.plan.result)
+    draw = {n: [] for n in plans}
+    scene = {n: [] for n in plans}
+    cv = app.view.canvas3d
+    for _ in range(rounds):
+        for n, (sc, result) in plans.items():
+            app.load(sc, None)
+            app.doc.set_plan(result, app.doc.portable_dict())
+            run_until(root, lambda: False, 0.3)
+            tr = app.doc.plan.trajectory
+            for t in np.linspace(0.0, tr.duration, frames):
+                app.view.show_frame(float(t))
+                root.update_idletasks()
+                draw[n].append(cv.frame_times[-1])
+            model, robot = app.doc.model, cv.robots[0]
+            t0 = time.perf_counter()
+            for _ in range(300):
+                robot_scene(model, [robot], True, True, cv.path)
+            scene[n].append((time.perf_counter() - t0) / 300)
+    rows = []
+    for n in plans:
+        rows.append((f"{n}: 3D frame (Canvas3D.draw) median / p95",
+                     f"{percentile(draw[n], 50):.2f} / {percentile(draw[n], 95):.2f} ms", "< 5 ms median"))
+        rows.append((f"{n}: robot_scene, best round", f"{1e3 * min(scene[n]):.2f} ms", ""))
+    return rows
+
+
 def robot_screenshots(app, shot) -> None:
     """robot-select-: trot_run opened, ANYmal C chosen in the Robot tab (the offer to stand
     the start and goal at its height); robot-go2- and robot-anymal-: each robot's trot solved
@@ -681,7 +722,9 @@ def main(argv=None) -> int:
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
     ap.add_argument("--size", metavar="WxH", help="with --screenshots: only this screen size")
     ap.add_argument("--robots", action="store_true", help="with --screenshots: only the robots' (1366x768, 1024x640)")
-    ap.add_argument("--robot", metavar="ID", help="with --frames: the walk example on this library robot")
+    ap.add_argument("--robot", metavar="ID", help="with --frames: a trot of this library robot instead of the walk")
+    ap.add_argument("--legs", action="store_true",
+                    help="only: the 3D frame of the seed against robots with knees, interleaved")
     ap.add_argument("--startup", nargs="*", metavar="TREE",
                     help="only: start-up to a usable window, median of 5; with TREEs, this tree and each "
                          "of those (other checkouts) interleaved, and the ratios")
@@ -743,6 +786,15 @@ def main(argv=None) -> int:
             root.update()
             run_until(root, lambda: False, 1.5)
             print_rows(frame_rows(app, args.profile, args.robot))
+            app.close()
+            return 0
+        if args.legs:
+            root = tk.Tk()
+            root.geometry("1346x678+0+0")
+            app = App(root, worker_kind="process")
+            root.update()
+            run_until(root, lambda: False, 1.5)
+            print_rows(leg_rows(app))
             app.close()
             return 0
         if args.cancel_check:
