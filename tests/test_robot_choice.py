@@ -91,6 +91,8 @@ def test_a_legs_description_gives_its_joints_and_its_box_with_the_rule():
     assert [row[0] for row in d["joints"]] == ["haa", "hfe", "kfe"] and d["joints"][2][2] == "45.4"
     s = rc.box_scale(m, "LF")
     assert 0 < s <= 1 and f"s = {s:.2f}" in d["box"][1] and rc.BOX_RULE in d["box"][1]
+    assert d["joints"][1][1] == "-90 … 200"
+    assert rc.leg_lines(rc.model_with_robot(Model(), "anymal_c"), "LH")["joints"][1][1] == "no stop"
 
 
 # The document -------------------------------------------------------------------------------

@@ -206,7 +206,8 @@ def leg_lines(model: Model, leg: str) -> dict:
         geometry.insert(3, f"hip flexion axis at ({g.hfe_offset[0]:.3f}, {g.hfe_offset[1]:.3f}) m from the hip")
     joints = []
     for name, j in zip(JOINTS, g.joints):
-        joints.append((name, f"{math.degrees(j.lower):.0f} … {math.degrees(j.upper):.0f}",
+        free = j.upper - j.lower >= 2 * math.pi - 1e-9  # a full turn or more: no end stop
+        joints.append((name, "no stop" if free else f"{math.degrees(j.lower):.0f} … {math.degrees(j.upper):.0f}",
                        f"{j.torque:.1f}", "–" if j.speed is None else f"{j.speed:.1f}"))
     lo, hi = model.foot_lower[i], model.foot_upper[i]
     box = [f"x [{lo[0]:.3f}, {hi[0]:.3f}] · y [{lo[1]:.3f}, {hi[1]:.3f}] · z [{lo[2]:.3f}, {hi[2]:.3f}] m"]
