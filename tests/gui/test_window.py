@@ -574,7 +574,11 @@ def test_canvas_stacks_items_far_to_near(app):
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
 def test_opens_every_example_without_change(app, path):
     assert app.open_path(str(path)), app.errors
-    assert app.doc.to_dict() == load_scenario(path).to_dict()
+    expected = load_scenario(path).to_dict()
+    if "solver" in expected:  # (the document keeps every setting of a file that has a solver object)
+        from quadruped_gui.files.solver_settings import full_settings
+        expected["solver"] = full_settings(expected["solver"])
+    assert app.doc.to_dict() == expected
     assert not app.doc.modified
     assert app.root.title() == f"{path.name} — quadruped-gui"
 
@@ -648,7 +652,8 @@ def test_solver_settings_are_opened_and_saved_with_the_scenario(app, tmp_path):
     pump(app.root)
     assert app.doc.modified and app.root.title().startswith("s.json *")
     assert app.save()
-    assert json.loads(p.read_text())["solver"] == {"hessian": "exact", "max_iter": 80, "transcription": "euler", "linear_solver": "mumps"}
+    assert json.loads(p.read_text())["solver"] == {"hessian": "exact", "max_iter": 80, "transcription": "euler", "linear_solver": "mumps",
+                                                   "joint_limits": False}
 
 
 def test_quit_with_unsaved_changes_asks(app):
@@ -944,3 +949,32 @@ def test_sigterm_closes_an_idle_window(tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_file_import_robot_writes_the_robot_file_and_switches_the_model_undoably(app, tmp_path):
+    import shutil
+    scenario = tmp_path / "walk.json"
+    shutil.copy(ROOT / "examples" / "walk.json", scenario)
+    assert app.open_path(str(scenario))
+    (tmp_path / "robots").mkdir()
+    source = ROOT / "tests" / "data" / "toy_quadruped.xml"
+    asked = []
+    app.ask_open_path = lambda title, filetypes: asked.append((title, filetypes)) or str(source)
+    app.ask_robot_path = lambda initial, folder: asked.append((initial, folder)) or str(tmp_path / "robots" / "toy.json")
+    app.import_robot_dialog()
+    assert asked[0][0].startswith("Import robot") and asked[1] == ("toy_quadruped.json", str(tmp_path))
+    assert (tmp_path / "robots" / "toy.json").exists()
+    model = app.doc.model
+    assert model.robot is not None and model.robot.ref == "robots/toy.json" and model.mass == pytest.approx(15.2)
+    assert app.doc.to_dict()["model"]["robot"] == "robots/toy.json"
+    assert app.outcome.startswith("Imported toy_quadruped (15.20 kg"), app.outcome
+    app.undo()
+    assert app.doc.model.robot is None
+
+
+def test_file_import_robot_shows_a_refusal(app, tmp_path):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'>")
+    assert not app.import_robot(str(bad), str(tmp_path / "bad.json"))
+    assert app.errors and "malformed XML" in str(app.errors[-1])
+    assert not (tmp_path / "bad.json").exists() and app.doc.model.robot is None
