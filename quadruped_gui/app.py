@@ -61,6 +61,7 @@ from .outputs.report import CONVERGED
 log = logging.getLogger(__name__)
 
 SCENARIO_FILETYPES = [("Scenario files", "*.json"), ("All files", "*")]
+ROBOT_FILETYPES = [("Robot files", "*.json"), ("All files", "*")]
 ROBOT_SOURCE_FILETYPES = [("URDF or MJCF files", "*.urdf *.xml"), ("All files", "*")]
 RESULT_FILETYPES = [("Result files", "*.result.json"), ("JSON files", "*.json"), ("All files", "*")]
 TICK_MS = 250  # lets Python run signal handlers (SIGTERM) while Tk waits for events
@@ -235,7 +236,8 @@ class App:
         self.side.pack(side="top", fill="both", expand=True)
         self.motion_form = MotionForm(tabs["Motion"].inner, doc, on_preview=self.view.preview_pose)
         self.motion_form.frame.pack(fill="x")
-        self.model_form = ModelForm(tabs["Robot"].inner, doc, on_preview=self.view.preview_model)
+        self.model_form = ModelForm(tabs["Robot"].inner, doc, on_preview=self.view.preview_model,
+                                    ask_file=lambda: self.ask_open_path("Robot file", ROBOT_FILETYPES))
         self.model_form.frame.pack(fill="x")
         self.terrain_form = TerrainForm(tabs["Terrain"].inner, doc)
         self.terrain_form.frame.pack(fill="x")
@@ -531,6 +533,7 @@ class App:
         if not self.commit_all():
             self.show_error("Cannot save", "A field holds a value that was refused; see the message under it.")
             return False
+        self.doc.rebase_robot(Path(path).resolve().parent)  # a robot file relative to the scenario
         scenario = self.doc.scenario()
         if scenario.name == "untitled":
             scenario.name = Path(path).stem
@@ -578,7 +581,7 @@ class App:
     def import_robot(self, source: str, out: str) -> bool:
         """Write the robot file ``out`` from ``source`` and make it the document's model."""
         from .files.robot_import import import_file
-        from .model.robot_model import model_from_object
+        from .model.robot_choice import model_with_robot
         try:
             imported = import_file(source, out)
         except (InputError, OSError) as e:
@@ -591,13 +594,14 @@ class App:
         ref = str(out_path)
         if base is not None and out_path.is_relative_to(base):
             ref = out_path.relative_to(base).as_posix()
-        try:
-            model = model_from_object({"robot": ref}, base)
+        try:  # the fields a seed and a robot share (friction, gravity, …) kept, as the Robot tab does
+            model = model_with_robot(self.doc.model, ref, base)
         except InputError as e:
             self.show_error("Cannot use the imported robot", str(e))
             return False
         r = imported.robot
         self.doc.set_model(model, label=f"import robot {r.name}")
+        self.model_form.offer_stand_heights()  # as choosing it in the Robot tab does
         self.solve_panel.show_message(
             f"Imported {r.name} ({r.mass:.2f} kg, stand height {r.stand_height:.3f} m) from "
             f"{Path(source).name}; wrote {Path(out).name}. Edit › Undo goes back to the previous robot.")
@@ -719,7 +723,7 @@ class App:
         """The recovery file now: the edits when there are unsaved ones, else none."""
         self._recovery_due = None
         if self.doc.modified:
-            self.recovery.keep(self.doc.to_dict(), self.doc.path)
+            self.recovery.keep(self.doc.portable_dict(), self.doc.path)
         else:
             self.recovery.remove()
 
