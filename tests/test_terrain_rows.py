@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from builders import make_scenario
+from builders import EXAMPLES as EXAMPLES_DIR, make_scenario
 from plans import solved_terrain_result
 from quadruped_gui.files.results import validate_result
 from quadruped_gui.nlp.sparse import Layout
@@ -107,7 +107,8 @@ def test_a_flat_scenario_builds_no_terrain_rows_and_a_terrain_one_replaces_the_g
                                                    "height": 0.08}]}
     t = QuadrupedNLP(make_scenario(terrain=kerb))
     assert [g.name for g in t.groups] == ["dynamics", "final_orientation", "no_slip", "kinematics",
-                                          "terrain_contact", "stance_slope", "swing_clearance", "terrain_friction"]
+                                          "terrain_contact", "stance_slope", "stance_edge", "swing_clearance",
+                                          "terrain_friction"]
 
 
 # check on a verified plan over the kerb ---------------------------------------------------
@@ -210,3 +211,115 @@ def test_the_warm_start_puts_a_flat_plans_feet_on_the_new_terrain():
     on = nlp.contact[1:-1]
     np.testing.assert_allclose(feet[..., 2][on], h[on], atol=1e-12)
     assert (feet[..., 2][~on] >= h[~on]).all() and np.abs(h[on]).max() > 0.03  # some on the block
+
+
+# the rows written from the terrain's edge terms (nlp/terrain_terms.py) -------------------
+
+STAIRS = terrain_from_dict({"edge_smoothing": 0.02, "features": [
+    {"kind": "stairs", "start": [2.0, 1.0], "direction_deg": 0, "width": 3.0, "run": 0.35, "rise": 0.05, "count": 3},
+    {"kind": "box", "center": [4.05, 1.0], "size": [2.0, 3.0], "height": 0.15},
+    {"kind": "ramp", "start": [0.0, -3.0], "direction_deg": 35.0, "width": 1.0, "length": 1.0, "rise": 0.2},
+    {"kind": "box", "center": [0.5, 3.0], "size": [0.6, 0.4], "height": -0.1, "yaw_deg": 25.0},
+    {"kind": "gap", "start": [1.0, 1.0], "direction_deg": 0, "width": 3.0, "length": 0.3}]})
+
+
+def test_the_edge_terms_sum_to_the_solid_terrain_and_the_stairs_top_cancels_the_landing_rise():
+    from quadruped_gui.nlp.terrain_groups import solid_terrain
+    from quadruped_gui.nlp.terrain_terms import Envelope, terms
+    rng = np.random.default_rng(0)
+    x, y = rng.uniform(-1, 6, 50000), rng.uniform(-4, 4, 50000)
+    np.testing.assert_allclose(Envelope(STAIRS, 0.0).height(x, y), solid_terrain(STAIRS).height(x, y), atol=1e-12)
+    steps = sorted(round(t.at, 9) for t in terms(STAIRS) if t.kind == "step" and t.c == 1.0)
+    assert 3.05 not in steps and steps[:3] == [2.0, 2.35, 2.7]  # the −0.15 at 3.05 and the +0.15 cancel
+
+
+def test_the_swing_envelope_is_never_below_the_terrain_and_smooths_its_edges():
+    from quadruped_gui.nlp.terrain_groups import solid_terrain
+    from quadruped_gui.nlp.terrain_terms import Envelope
+    rng = np.random.default_rng(1)
+    x, y = rng.uniform(-1, 6, 200000), rng.uniform(-4, 4, 200000)
+    solid = solid_terrain(STAIRS)
+    env = Envelope(STAIRS, 0.1)
+    assert (env.height(x, y) - solid.height(x, y)).min() >= -1e-12
+    # along the stairs' line the curvature is that of a 10 cm blend, not a 2 cm one
+    xs = np.linspace(1.5, 3.5, 4001)
+    ys = np.full_like(xs, 1.0)
+    assert np.abs(env.evaluate(xs, ys)[2][:, 0, 0]).max() < 0.1 * np.abs(solid.evaluate(xs, ys)[2][:, 0, 0]).max()
+    # far from every edge it is the terrain (on the stairs' treads and the landing)
+    for px in (2.2, 2.5, 2.9, 3.5):
+        np.testing.assert_allclose(env.height([px], [1.0]), solid.height([px], [1.0]), atol=1e-12)
+
+
+def _fd_check(g, lay, xs, lam, eps=1e-6):
+    """The group's Jacobian and Hessian against central differences in the feet's
+    coordinates (its only variables)."""
+    from scipy import sparse as sp
+
+    def dense(blocks, raw):
+        rows = np.concatenate([b.rows() for b in blocks.values()])
+        cols = np.concatenate([b.cols() for b in blocks.values()])
+        return sp.coo_matrix((np.concatenate(raw), (rows, cols)), shape=(g.n if blocks is g.jac else lay.n,
+                                                                          lay.n)).toarray()
+
+    def jac(xs):
+        return dense(g.jac, g.jac_values(xs, None))
+
+    j = jac(xs)
+    a = dense(g.hess, g.hess_values(xs, None, lam))
+    hess = a + a.T - np.diag(np.diag(a))
+    for k in range(len(xs)):
+        for c in range(13, 25):
+            d = np.zeros_like(xs)
+            d[k, c] = eps
+            col = lay.x(np.array([k]), c)[0]
+            fd = (g.values(xs + d, None) - g.values(xs - d, None)) / (2 * eps)
+            np.testing.assert_allclose(j[:, col], fd, atol=1e-6 * max(1.0, np.abs(fd).max()))
+            hfd = (jac(xs + d).T @ lam - jac(xs - d).T @ lam) / (2 * eps)
+            np.testing.assert_allclose(hess[:, col], hfd, atol=1e-5 * max(1.0, np.abs(hfd).max()))
+
+
+def test_the_edge_rows_refuse_footholds_on_a_steep_edge_and_their_derivatives_match_differences():
+    from quadruped_gui.nlp.terrain_groups import EDGE_MARGIN, StanceEdge
+    from quadruped_gui.nlp.terrain_terms import edge_zones
+    zones = edge_zones(STAIRS, 30.0, EDGE_MARGIN)
+    # the three risers, the landing's far edge, the ramp's fall at its end and the pit's two
+    # edges (the ramp's foot and top are kinks; its side edges and the boxes' sides are left
+    # to the slope rows)
+    assert len(zones) == 7
+    contact = np.zeros((4, 4), bool)
+    contact[1:3, 0] = True
+    feet = np.zeros((4, 4, 3))
+    feet[:, 0, 1] = 1.0
+    half = 0.01 + EDGE_MARGIN
+    for x, inside in ((2.35, True), (2.35 + 0.99 * half, True), (2.35 - 0.99 * half, True),
+                      (2.35 + 1.01 * half, False), (2.2, False), (5.0, False)):
+        feet[:, 0, 0] = x
+        g = StanceEdge(Layout(4), contact, STAIRS, zones)
+        v = g.values(knots(feet), None)
+        assert (v.max() > 0) == inside, (x, v)
+    assert v.min() > -0.75  # bounded far from the edges
+    rng = np.random.default_rng(4)
+    feet = np.zeros((4, 4, 3))
+    feet[:, :, 0] = rng.uniform(1.9, 2.8, (4, 4))
+    feet[:, :, 1] = rng.uniform(-0.8, 2.8, (4, 4))
+    contact = np.zeros((4, 4), bool)
+    contact[1:3] = True
+    g = StanceEdge(Layout(4), contact, STAIRS, zones)
+    _fd_check(g, Layout(4), knots(feet), rng.standard_normal(g.n))
+
+
+def test_the_initial_guess_stands_every_foothold_off_the_steep_edges():
+    from quadruped_gui.nlp.terrain_groups import EDGE_MARGIN
+    from quadruped_gui.nlp.terrain_terms import edge_zones
+    d = json.loads((EXAMPLES_DIR / "stairs.json").read_text())
+    from quadruped_gui.files.scenario import scenario_from_dict
+    nlp = QuadrupedNLP(scenario_from_dict(d))
+    xs, _ = nlp.lay.split(nlp.initial_guess())
+    feet = xs[1:-1, 13:25].reshape(-1, 4, 3)
+    on = nlp.contact[1:-1]
+    for z in edge_zones(nlp.terrain, 30.0, EDGE_MARGIN):
+        assert not z.inside(feet[..., 0][on], feet[..., 1][on]).any()
+    # and the swing feet above the swing rows' surface with the clearance
+    from quadruped_gui.nlp.terrain_groups import swing_surface
+    hs = swing_surface(nlp.terrain).height(feet[..., 0], feet[..., 1])
+    assert (feet[..., 2][~on] - hs[~on] >= nlp.model.swing_clearance - 1e-12).all()

@@ -56,6 +56,7 @@ def locate_failure(nlp, z: np.ndarray) -> dict:
 
 #: the groups of a foot's terrain rows (nlp/terrain_groups.py) and what their violation means
 _TERRAIN_ROWS = {"stance_gap": "would stand in", "stance_slope": "would stand on too steep ground on",
+                 "stance_edge": "would stand on a step edge of",
                  "terrain_contact": "is off the surface of", "swing_clearance": "cuts into"}
 
 

@@ -8,6 +8,8 @@ these, so their problem is the one they always had).
   one row per contact run (its foothold does not move);
 * ``StanceGap``: no foothold over a gap's strip or its blended rim, per gap and contact
   run, a row that pushes a foot out of the gap along its length (see the class);
+* ``StanceEdge``: no foothold on the blend of a step edge too steep to stand on, per
+  edge and contact run, a row that pushes a foot off the edge to its nearer side;
 * ``SwingClearance``: ``p_z − h(p_x, p_y) ≥ c`` at every free swing knot (c =
   ``swing_clearance``, and at least ``swing_height`` at each swing's middle knot) and at
   ``N_SAMPLES`` interior points of the straight segment between consecutive knots of a
@@ -32,9 +34,21 @@ from ..terrain import Gap, Terrain
 from ..terrain.height_map import window
 from .groups import Group
 from .sparse import INF, Block, Layout
+from .terrain_terms import Envelope, edge_zones, off_zones
 
 #: interior points sampled on the segment between consecutive knots of a swing
 N_SAMPLES = 4
+#: the width (m) over which the swing rows' surface (``terrain_terms.Envelope``) blends the
+#: edges: the terrain's own ``edge_smoothing`` if wider (docs/decisions/terrain-iterations.md)
+SWING_EDGE_WIDTH = 0.1
+#: how much higher (m) than the segments between them the swing rows hold the feet at the
+#: knots, so that on even ground the segment rows are not active with the knot rows that
+#: imply them (docs/decisions/terrain-iterations.md)
+SWING_KNOT_MARGIN = 0.005
+#: how far (m) beyond its blend a step edge too steep to stand on keeps the footholds
+#: (``StanceEdge``)
+EDGE_MARGIN = 0.01
+_TANH1 = float(np.tanh(1.0))
 
 
 def gap_terrain(terrain: Terrain) -> Terrain:
@@ -316,6 +330,81 @@ class StanceGap(_PointRows):
         return int(self.k[row]), int(self.i[row]), "m²"
 
 
+class StanceEdge(_PointRows):
+    """For every step edge too steep to stand on (``terrain_terms.edge_zones``: its strip
+    ``|d| < half``, half = edge_smoothing/2 + ``EDGE_MARGIN``, d the distance along the
+    edge's direction, b across) and one knot of every contact run::
+
+        w(b) · (1 − tanh²(d / half) / tanh²(1)) ≤ 0
+
+    with ``w`` the edge's blended window across: no foothold on an edge's blend, where the
+    normal turns and the height bends most, and the row's gradient points out of the strip
+    to the nearer side wherever the foot is in it (the slope limit alone is flat outside the
+    steep part, so it let the feet slide onto the edge's rounded lip). The row is bounded
+    (−0.72 far from the edge): a quadratic in d grew to thousands for a foothold a metre
+    away and cost iterations although it was never active."""
+
+    name = "stance_edge"
+
+    def __init__(self, lay: Layout, contact: np.ndarray, terrain: Terrain, zones):
+        super().__init__()
+        self.e = terrain.edge_smoothing
+        self.zones = list(zones)
+        k, i = _run_knots(contact)
+        Z = len(self.zones)
+        self.k, self.i = np.repeat(k, Z), np.repeat(i, Z)
+        self.zone = np.tile(np.arange(Z), len(k))
+        self.n = len(self.k)
+        col = lay.x(self.k, FEET0) + 3 * self.i
+        self.jac = {"xy": Block(np.arange(self.n), col, 1, 2)}
+        self.hess = {"xy": Block(col, col, 2, 2, "lower")}
+
+    def bounds(self):
+        return np.full(self.n, -INF), np.zeros(self.n)
+
+    def _parts(self, xs, order):
+        p = self._feet(xs)
+        val = np.zeros(self.n)
+        grad = np.zeros((self.n, 2))
+        hess = np.zeros((self.n, 2, 2))
+        for j, z in enumerate(self.zones):
+            r = self.zone == j
+            term = z.term
+            d, b = term.along(p[r, 0], p[r, 1])
+            w, w1, w2 = window(b, term.lo, term.hi, self.e)
+            t = np.tanh(d / z.half)
+            sech2 = 1.0 - t * t
+            k = 1.0 / _TANH1 ** 2
+            q = 1.0 - k * t * t
+            q1 = -2.0 * k * t * sech2 / z.half
+            q2 = -2.0 * k * (sech2 * sech2 - 2.0 * t * t * sech2) / z.half ** 2
+            val[r] = w * q
+            if order < 1:
+                continue
+            jac = np.array([[term.c, term.s], [-term.s, term.c]])
+            grad[r] = np.stack([w * q1, w1 * q], axis=-1) @ jac
+            if order < 2:
+                continue
+            local = np.stack([np.stack([w * q2, w1 * q1], -1), np.stack([w1 * q1, w2 * q], -1)], -2)
+            hess[r] = jac.T @ local @ jac
+        return val, grad, hess
+
+    def values(self, xs, us):
+        return self._parts(xs, 0)[0]
+
+    def jac_parts(self, xs, us):
+        return {"xy": self._parts(xs, 1)[1][:, None, :]}
+
+    def hess_parts(self, xs, us, lam):
+        return {"xy": lam[:, None, None] * self._parts(xs, 2)[2]}
+
+    def row_keys(self):
+        return self.k.copy(), (len(self.zones) * self.i + self.zone)
+
+    def locate(self, row):
+        return int(self.k[row]), int(self.i[row]), ""
+
+
 def swing_rows(contact: np.ndarray, clearance: float, swing_height: float = 0.0):
     """The clearance rows of a gait: knot rows ``(k, i, c)`` (free swing knots) and
     segment rows ``(k, i, s, c)`` (interior points ``s = j/(N_SAMPLES+1)`` of the segment
@@ -365,7 +454,7 @@ class SwingClearance(Group):
         self.sk = np.array([r[0] for r in seg], int)
         self.si = np.array([r[1] for r in seg], int)
         self.s = np.array([r[2] for r in seg], float)
-        self.lower = np.array([r[2] for r in knot] + [r[3] for r in seg], float)
+        self.lower = np.array([r[2] + SWING_KNOT_MARGIN for r in knot] + [r[3] for r in seg], float)
         nk, ns = len(knot), len(seg)
         self.nk = nk
         self.n = nk + ns
@@ -473,6 +562,13 @@ class TerrainFriction(Group):
         return {"f/xy": np.einsum("nj,njca->nca", w, d), "xy": np.einsum("nj,njcab,nc->nab", w, d2, f)}
 
 
+def swing_surface(terrain: Terrain) -> Envelope:
+    """The surface the swing rows keep the feet above: the solid terrain's envelope with its
+    edges blended over ``SWING_EDGE_WIDTH`` (``terrain_terms.Envelope``, at or above the
+    terrain everywhere, gaps left out: a swing passes over a gap's far floor)."""
+    return Envelope(terrain, SWING_EDGE_WIDTH)
+
+
 def terrain_groups(lay: Layout, contact: np.ndarray, model, terrain: Terrain) -> list[Group]:
     """The terrain rows of a problem, in the order they are appended (docs/problem.md)."""
     ev = Evaluated  # each group its own cache: their points differ
@@ -480,7 +576,10 @@ def terrain_groups(lay: Layout, contact: np.ndarray, model, terrain: Terrain) ->
            StanceSlope(lay, contact, ev(terrain), model.max_stance_slope_deg)]
     if any(isinstance(f, Gap) for f in terrain.features):
         out.append(StanceGap(lay, contact, terrain))
-    out += [SwingClearance(lay, contact, ev(terrain), model.swing_clearance, model.swing_height),
+    zones = edge_zones(terrain, model.max_stance_slope_deg, EDGE_MARGIN)
+    if zones:
+        out.append(StanceEdge(lay, contact, terrain, zones))
+    out += [SwingClearance(lay, contact, ev(swing_surface(terrain)), model.swing_clearance, model.swing_height),
             TerrainFriction(lay, contact, ev(terrain), model.friction, model.force_limit)]
     return [g for g in out if g.n > 0]
 
@@ -505,28 +604,27 @@ def off_gaps(terrain: Terrain, xy: np.ndarray, margin: float) -> np.ndarray:
 def place_feet(terrain: Terrain, xs: np.ndarray, contact: np.ndarray, clearance: float,
                lift: np.ndarray | None = None) -> None:
     """In place on ``xs`` (K, 25): stance feet on the surface under them, swing feet
-    ``clearance`` (+ ``lift`` (K, 4) m, if given) above the solid ground (gaps left out)
-    under them; the first and last knot are left as they are (fixed by the bounds)."""
+    ``clearance`` + ``SWING_KNOT_MARGIN`` (+ ``lift`` (K, 4) m, if given) above the swing
+    rows' surface (``swing_surface``) under them; the first and last knot are left as they
+    are (fixed by the bounds)."""
     K = len(xs)
     feet = xs[:, FEET].reshape(K, N_LEGS, 3)
-    solid = solid_terrain(terrain)
     inner = slice(1, K - 1)
     f = feet[inner]
     on = contact[inner]
     h = terrain.height(f[..., 0], f[..., 1])
-    hs = solid.height(f[..., 0], f[..., 1])
-    up = clearance + (0.0 if lift is None else lift[inner])
+    hs = swing_surface(terrain).height(f[..., 0], f[..., 1])
+    up = clearance + SWING_KNOT_MARGIN + (0.0 if lift is None else lift[inner])
     f[..., 2] = np.where(on, h, np.maximum(hs, h) + up)
     xs[inner, FEET] = f.reshape(-1, 3 * N_LEGS)
-
 
 
 def terrain_guess(terrain: Terrain, xs: np.ndarray, contact: np.ndarray, model) -> None:
     """In place on the flat initial guess ``xs`` (K, 25) (feet z: 0 in stance, the swing
     lift in swing): the body at its nominal height above the solid ground under it (its
     height over the start's and the goal's ground interpolated), the footholds moved out of
-    the gaps and put on the surface, the swing feet ``swing_clearance`` plus their lift
-    above it (``place_feet``)."""
+    the gaps and off the edges too steep to stand on (``StanceEdge``'s strips) and put on the
+    surface, the swing feet above the swing rows' surface (``place_feet``)."""
     K = len(xs)
     solid = solid_terrain(terrain)
     p = xs[:, 0:3]
@@ -539,6 +637,7 @@ def terrain_guess(terrain: Terrain, xs: np.ndarray, contact: np.ndarray, model) 
     inner = feet[1:K - 1]
     on = contact[1:K - 1]
     moved = off_gaps(terrain, inner[on][:, :2], margin)
+    moved = off_zones(edge_zones(terrain, model.max_stance_slope_deg, EDGE_MARGIN), moved, 0.01)
     inner[on, :2] = moved
     xs[1:K - 1, FEET] = inner.reshape(-1, 3 * N_LEGS)
     place_feet(terrain, xs, contact, model.swing_clearance, lift)
