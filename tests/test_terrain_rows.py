@@ -146,18 +146,18 @@ def test_a_swing_foot_cut_through_the_kerb_edge_between_knots_fails_swing_cleara
     feet = plan.feet()
     for k in range(1, plan.K - 2):
         for i in range(4):
-            if (not plan.contact[k, i] and not plan.contact[k + 1, i]
-                    and feet[k, i, 0] < 1.99 and feet[k + 1, i, 0] > 2.02):
+            if (not plan.contact[k, i] and feet[k, i, 0] < 1.99 and feet[k + 1, i, 0] > 2.02):
                 break
         else:
             continue
         break
     else:
         raise AssertionError("no swing segment over the edge")
-    # both knots exactly 3.1 cm above the surface (the clearance is 3 cm): the knots pass,
-    # the straight segment between them runs into the kerb's edge
+    # the swing knot 3.1 cm above the ground before the kerb (the clearance is 3 cm), the
+    # next knot on the kerb's top 3.1 cm above it or planted there: the knots pass, the
+    # straight segment between them runs into the kerb's edge
     feet[k, i, 2] = 0.031
-    feet[k + 1, i, 2] = 0.08 + 0.031
+    feet[k + 1, i, 2] = 0.08 + (0.0 if plan.contact[k + 1, i] else 0.031)
     plan.x[:, 13:25] = feet.reshape(plan.K, 12)
     rep = plan.report()
     assert_fails_naming(rep, "swing clearance", may_also=("kinematics",))
@@ -323,3 +323,34 @@ def test_the_initial_guess_stands_every_foothold_off_the_steep_edges():
     from quadruped_gui.nlp.terrain_groups import swing_surface
     hs = swing_surface(nlp.terrain).height(feet[..., 0], feet[..., 1])
     assert (feet[..., 2][~on] - hs[~on] >= nlp.model.swing_clearance - 1e-12).all()
+
+
+def test_the_swing_rows_give_the_hessian_the_convex_part_of_their_exact_blocks():
+    """IPOPT corrected the inertia of every iteration's KKT matrix for the swing rows'
+    curvature over the edges (nothing else bends a swing foot's x, y): the solve takes each
+    row's 2 × 2 block without its negative eigenvalue."""
+    from quadruped_gui.nlp import terrain_groups
+    from quadruped_gui.nlp.terrain_groups import convex_part, swing_surface
+    contact = np.ones((5, 4), bool)
+    contact[1:4, 0] = False
+    rng = np.random.default_rng(2)
+    feet = np.zeros((5, 4, 3))
+    feet[:, :, 0] = rng.uniform(1.9, 3.2, (5, 4))
+    feet[:, :, 1] = rng.uniform(0.0, 2.0, (5, 4))
+    feet[1:4, 0, 0] = [1.93, 1.96, 2.33]  # in the first two risers' 10 cm blends
+    xs = knots(feet)
+    g = SwingClearance(Layout(5), contact, swing_surface(STAIRS), 0.03)
+    lam = np.abs(rng.standard_normal(g.n))
+    convex = g.hess_parts(xs, None, lam)
+    try:
+        terrain_groups.SWING_HESSIAN = "exact"
+        exact = g.hess_parts(xs, None, lam)
+    finally:
+        terrain_groups.SWING_HESSIAN = "convex"
+    np.testing.assert_allclose(convex["knot"], convex_part(exact["knot"]), atol=1e-12)
+    for block in convex["knot"]:
+        w = np.linalg.eigvalsh(block)
+        assert w.min() >= -1e-9
+    assert any(np.linalg.eigvalsh(b).min() < -1e-6 for b in exact["knot"])  # some were indefinite
+    psd = np.array([[2.0, 0.5], [0.5, 1.0]])
+    np.testing.assert_allclose(convex_part(psd[None])[0], psd, atol=1e-12)

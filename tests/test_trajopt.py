@@ -125,7 +125,9 @@ def _worst_block(blocks, err):
 
 
 @pytest.mark.parametrize("transcription, name", GROUPS, ids=[f"{t}-{n}" for t, n in GROUPS])
-def test_group_derivatives_match_finite_differences(transcription, name):
+def test_group_derivatives_match_finite_differences(transcription, name, monkeypatch):
+    from quadruped_gui.nlp import terrain_groups
+    monkeypatch.setattr(terrain_groups, "SWING_HESSIAN", "exact")  # (the solve's is its convex part)
     nlp = _group_problem(transcription)
     gi = next(i for i, g in enumerate(nlp.groups) if g.name == name)
     g = nlp.groups[gi]

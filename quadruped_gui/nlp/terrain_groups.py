@@ -49,6 +49,16 @@ SWING_KNOT_MARGIN = 0.005
 #: (``StanceEdge``)
 EDGE_MARGIN = 0.01
 _TANH1 = float(np.tanh(1.0))
+#: what the swing rows give the Hessian of the Lagrangian: "exact", "convex" (each row's
+#: 2 × 2 block with its negative eigenvalue dropped) or "none"
+#: (docs/decisions/terrain-iterations.md)
+SWING_HESSIAN = "convex"
+
+
+def convex_part(m: np.ndarray) -> np.ndarray:
+    """Symmetric (N, 2, 2) blocks with their negative eigenvalues set to zero."""
+    w, v = np.linalg.eigh(m)
+    return np.einsum("nij,nj,nkj->nik", v, np.maximum(w, 0.0), v)
 
 
 def gap_terrain(terrain: Terrain) -> Terrain:
@@ -494,6 +504,10 @@ class SwingClearance(Group):
     def hess_parts(self, xs, us, lam):
         p = self._points(xs)
         h = -lam[:, None, None] * self.terrain.hessian(p[:, 0], p[:, 1])
+        if SWING_HESSIAN == "convex":
+            h = convex_part(h)
+        elif SWING_HESSIAN == "none":
+            h = np.zeros_like(h)
         s = self.s[:, None, None]
         hs = h[self.nk:]
         return {"knot": h[:self.nk], "seg00": (1.0 - s) ** 2 * hs, "seg11": s * s * hs,

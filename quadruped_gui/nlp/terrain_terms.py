@@ -128,6 +128,12 @@ class Envelope:
     def height(self, x, y):
         return self.evaluate(x, y)[0]
 
+    def gradient(self, x, y):
+        return self.evaluate(x, y)[1]
+
+    def hessian(self, x, y):
+        return self.evaluate(x, y)[2]
+
 
 @dataclass(frozen=True)
 class Zone:
