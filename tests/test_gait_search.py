@@ -161,3 +161,19 @@ def test_search_beats_a_poor_given_gait_with_real_solves(tmp_path, capsys):
     mask = os.umask(0)
     os.umask(mask)
     assert all((os.stat(f).st_mode & 0o777) == 0o666 & ~mask for f in (out, result_path(out)))
+
+
+@pytest.mark.slow
+def test_the_gait_search_runs_on_a_terrain_scenario_and_keeps_its_terrain():
+    """A small search over the kerb example: every candidate solves over the kerb (its
+    gait's scenario carries the terrain), the given trot converges, and so does the best."""
+    from builders import EXAMPLES
+    scn = load_scenario(EXAMPLES / "kerb.json")
+    with Runner(workers=2) as runner:
+        res = search(scn, budget=4, runner=runner)
+    assert res.evaluated == 4
+    assert res.given.score is not None  # the kerb's trot, over the kerb
+    assert all(r.scenario.terrain == scn.terrain for r in res.ranked) and len(res.ranked) >= 2
+    assert res.best.score is not None and res.best.scenario.terrain == scn.terrain
+    d = gait_scenario_dict(scn, ("walk",) * 3, 0.25)
+    assert d["terrain"] == json.loads((EXAMPLES / "kerb.json").read_text())["terrain"]

@@ -332,3 +332,63 @@ def test_unreachable_scheduler_is_bad_input(tmp_path, capsys, monkeypatch):
     assert main(["sweep", str(st), "--out", str(tmp_path / "r.csv"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     err = capsys.readouterr().err
     assert "--scheduler: cannot connect to 'tcp://127.0.0.1:9'" in err and "Traceback" not in err
+
+
+# --------------------------------------------------------------------------------------
+# Terrain in studies (issue 20).
+
+
+def kerb_study(vary, **extra):
+    base = json.loads((EXAMPLES / "kerb.json").read_text())
+    return study_from_dict({"format": "quadruped-gui/study@1", "name": "kerb", "base": base, "vary": vary, **extra})
+
+
+def test_a_study_varies_a_terrain_features_number():
+    st = kerb_study({"terrain.features[0].height": [0.04, 0.08], "terrain.features[0].center.0": [3.0, 3.2],
+                     "terrain.edge_smoothing": [0.02, 0.05]})
+    cands = st.candidates()
+    assert len(cands) == 8 and all(c.valid for c in cands)
+    last = scenario_from_dict(cands[-1].scenario).terrain
+    assert last.features[0].height == 0.08 and last.features[0].center == (3.2, 1.0) and last.edge_smoothing == 0.05
+    first = scenario_from_dict(cands[0].scenario).terrain
+    assert first.features[0].height == 0.04 and first.features[0].size == (2.0, 3.0)
+    assert st.base["terrain"]["features"][0]["height"] == 0.08  # the base is left as it was
+    with Runner(workers=1, fn=fake) as runner:
+        rows, _ = run_study(st, runner)
+    assert [r["values"]["terrain.features[0].height"] for r in rows[:2]] == [0.04, 0.04]
+
+
+@pytest.mark.parametrize("vary, message", [
+    ({"terrain.features[1].height": [0.1]}, "vary.terrain.features[1].height: the base scenario's terrain has 1 feature"),
+    ({"terrain.features[0].heigth": [0.1]}, "'heigth' is not a field of a terrain feature (did you mean height?)"),
+    ({"terrain.features[0].rise": [0.1]}, "terrain.features[0] is a box and has no rise (its fields: center, size"),
+    ({"terrain.features[0].height.0": [0.1]}, "vary.terrain.features[0].height.0: height has no element 0"),
+    ({"terrain.features[0].kind": ["ramp"]}, "'kind' is not a field of a terrain feature"),
+])
+def test_a_terrain_key_the_base_does_not_have_is_refused_naming_it(vary, message):
+    with pytest.raises(InputError) as e:
+        kerb_study(vary)
+    assert message in str(e.value)
+
+
+def test_a_terrain_study_on_a_flat_base_is_refused():
+    with pytest.raises(InputError, match="the base scenario has no terrain features"):
+        small_study({"terrain.features[0].height": [0.1]})
+
+
+def test_an_invalid_terrain_value_is_an_invalid_row_naming_the_key():
+    cands = kerb_study({"terrain.features[0].size.1": [3.0, -1.0]}).candidates()
+    assert cands[0].valid and not cands[1].valid
+    assert "terrain.features[0].size" in cands[1].error
+
+
+@pytest.mark.slow
+def test_a_kerb_height_sweep_solves_each_height_over_its_own_kerb(tmp_path):
+    st = kerb_study({"terrain.features[0].height": [0.04, 0.1]})
+    with Runner(workers=2) as runner:
+        rows, _ = run_study(st, runner, keep_dir=tmp_path / "res")
+    assert [r["status"] for r in rows] == ["optimal", "optimal"], [r["message"] for r in rows]
+    for r, h in zip(rows, (0.04, 0.1)):
+        saved = json.loads(open(r["result_file"]).read())
+        assert saved["scenario"]["terrain"]["features"][0]["height"] == h
+        assert "PASS" in r["message"] or r["max_pos_defect_m"] > 0

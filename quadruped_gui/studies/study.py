@@ -12,7 +12,9 @@ A study is a base scenario and what to vary::
 
 ``vary`` keys are dotted keys of the scenario format (``model.feet.leg_height``,
 ``timing.dt``, ``final.position``, ``final.position.0`` for one element of a vector,
-``presets``, ``gait``, ``solver.hessian``, …).  The candidates are the cartesian
+``presets``, ``gait``, ``solver.hessian``, …), and a terrain feature's number
+(``terrain.features[0].height``, ``terrain.features[1].start.0``; the feature must be in
+the base and have that field) or ``terrain.edge_smoothing``.  The candidates are the cartesian
 product of the lists, in the study's key order (the last key varies fastest).  A
 ``presets`` value that is one move type (a string) means that move type in every
 cycle; giving ``presets`` drops the base's ``gait`` rows and vice versa.  Every
@@ -29,6 +31,7 @@ import io
 import itertools
 import json
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -45,6 +48,52 @@ STUDY_FORMAT = schema.FORMATS["study"]
 _VECTORS = {"initial.position": 3, "initial.euler_zyx_deg": 3, "final.position": 3,
             "final.euler_zyx_deg": 3, "model.body_size": 3, "model.feet.lf_xy": 2}
 SCENARIO_KEYS = tuple(schema.dotted_keys(schema.SCENARIO))
+#: ``terrain.features[i].<field>`` and ``terrain.features[i].<field>.<j>`` (an xy field's x or y)
+_FEATURE_KEY = re.compile(r"terrain\.features\[(\d+)\]\.([A-Za-z_]+)(?:\.(\d+))?")
+
+
+def _feature_fields() -> dict:
+    """{field key: its rule} over every feature kind (``terrain.KINDS``)."""
+    from ..terrain import KINDS
+    return {f.key: f.rule for cls in KINDS.values() for f in cls.FIELDS}
+
+
+def _feature_key(key: str) -> list | None:
+    """The path of a terrain feature's key, None when ``key`` is not one; ``InputError``
+    naming ``vary.<key>`` for a field no feature has or an element of a non-vector."""
+    m = _FEATURE_KEY.fullmatch(key)
+    if not m:
+        return None
+    index, name, element = int(m.group(1)), m.group(2), m.group(3)
+    fields = _feature_fields()
+    if name not in fields or name == "kind":
+        near = difflib.get_close_matches(name, list(fields), n=1)
+        hint = f" (did you mean {near[0]}?)" if near else f"; a feature's numbers are {', '.join(sorted(fields))}"
+        raise InputError(f"vary.{key}: {name!r} is not a field of a terrain feature{hint}")
+    path = ["terrain", "features", index, name]
+    if element is not None:
+        if fields[name] not in ("xy", "size") or int(element) > 1:
+            raise InputError(f"vary.{key}: {name} has no element {element} (only the x, y of a point or "
+                             "size: .0 or .1)")
+        path.append(int(element))
+    return path
+
+
+def check_feature_key(key: str, path: list, base: dict) -> None:
+    """``InputError`` naming ``vary.<key>`` when the base has no such feature or the
+    feature's kind has no such field."""
+    from ..terrain import KINDS
+    features = (base.get("terrain") or {}).get("features") or []
+    index, name = path[2], path[3]
+    if index >= len(features):
+        raise InputError(f"vary.{key}: the base scenario's terrain has {len(features)} feature"
+                         f"{'' if len(features) == 1 else 's'} (terrain.features[0] … [{len(features) - 1}])"
+                         if features else f"vary.{key}: the base scenario has no terrain features")
+    kind = features[index].get("kind")
+    keys = [f.key for f in KINDS[kind].FIELDS] if kind in KINDS else []
+    if name not in keys:
+        raise InputError(f"vary.{key}: terrain.features[{index}] is a {kind} and has no {name} "
+                         f"(its fields: {', '.join(keys)})")
 
 
 def check_key(key) -> list:
@@ -52,6 +101,11 @@ def check_key(key) -> list:
     ``InputError`` naming ``vary.<key>`` for a key that is not in the scenario format."""
     if not isinstance(key, str) or not key:
         raise InputError(f"vary: keys must be dotted scenario keys, got {key!r}")
+    feature = _feature_key(key)
+    if feature is not None:
+        return feature
+    if key == "terrain.edge_smoothing":
+        return ["terrain", "edge_smoothing"]
     if key in SCENARIO_KEYS:
         return key.split(".")
     head, _, last = key.rpartition(".")
@@ -118,16 +172,18 @@ class Study:
 
 
 def _set(d: dict, resolved: dict, path: list, value) -> None:
-    """Set ``d[path]``, copying missing parents from the resolved base scenario."""
+    """Set ``d[path]``, copying missing parents from the resolved base scenario (an int
+    in the path is a list's element: a vector's, or a terrain feature's)."""
     node, ref = d, resolved
     for i, part in enumerate(path[:-1]):
+        if isinstance(part, int):
+            ref = ref[part] if isinstance(ref, list) and part < len(ref) else None
+            node = node[part]
+            continue
         ref = ref.get(part) if isinstance(ref, dict) else None
         if not isinstance(node.get(part), (dict, list)):
             node[part] = copy.deepcopy(ref) if isinstance(ref, (dict, list)) else {}
         node = node[part]
-        if isinstance(path[i + 1], int):  # the element of a vector
-            node[path[i + 1]] = value
-            return
     node[path[-1]] = copy.deepcopy(value)
 
 
@@ -186,7 +242,9 @@ def study_from_dict(d, base_dir: str | os.PathLike = ".") -> Study:
         raise InputError("vary: expected an object of dotted scenario keys, each with a list of values")
     items = []
     for key, values in vary.items():
-        check_key(key)
+        path = check_key(key)
+        if path[0] == "terrain" and path[1] == "features":
+            check_feature_key(key, path, base)
         if not isinstance(values, list) or not values:
             raise InputError(f"vary.{key}: expected a non-empty list of values, got {values!r}")
         items.append((key, values))
