@@ -2,6 +2,7 @@
 
     python benchmarks/bench_terrain.py                 # the four terrain examples, median of 3
     python benchmarks/bench_terrain.py --repeats 1 --only kerb
+    python benchmarks/bench_terrain.py --shifts=-0.06,-0.03,0,0.03,0.06   # iterations only
 
 The flat twin of an example is the same file without its ``terrain`` key and with its goal
 z lowered by the terrain height under the goal (so the body stands as high above the
@@ -9,6 +10,10 @@ ground as it does on the terrain). The two are solved interleaved (flat, terrain
 terrain, …) in one process with the compiled kernels, as the window's solver process does;
 the table gives the iterations and the median wall time of each, and the ratio of the
 medians (terrain / flat). The issue's target is a ratio ≤ 2.
+
+IPOPT's iteration counts on terrain jump by tens for a centimetre moved: ``--shifts``
+solves each terrain example with its goal moved along x by each shift (m) and prints the
+iterations of each and their median (the measure of docs/decisions/terrain-iterations.md).
 """
 
 from __future__ import annotations
@@ -49,12 +54,30 @@ def timed(scn):
     return time.perf_counter() - t0, r
 
 
+def iterations_over_shifts(names, shifts) -> int:
+    print("| example | " + " | ".join(f"goal x {v:+.2f}" for v in shifts) + " | median |")
+    print("|---|" + "---|" * (len(shifts) + 1))
+    for name in names:
+        its = []
+        for dx in shifts:
+            d = json.loads((ROOT / "examples" / f"{name}.json").read_text())
+            d["final"]["position"][0] += dx
+            r = solve(scenario_from_dict(d))
+            its.append(f"{r.iterations}" + ("" if r.status == "optimal" else f" ({r.status})"))
+        med = statistics.median(int(v.split()[0]) for v in its)
+        print(f"| {name} | " + " | ".join(its) + f" | {med:g} |")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--only", choices=TERRAIN_EXAMPLES, action="append")
+    ap.add_argument("--shifts", help="comma-separated goal shifts along x (m): iterations only")
     args = ap.parse_args(argv)
     kernels.warm_up()
+    if args.shifts:
+        return iterations_over_shifts(args.only or TERRAIN_EXAMPLES, [float(v) for v in args.shifts.split(",")])
     print("| example | flat iterations | flat s | terrain iterations | terrain s | ratio |")
     print("|---|---|---|---|---|---|")
     worst = 0.0

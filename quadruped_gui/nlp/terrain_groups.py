@@ -188,6 +188,62 @@ def _frame(terrain, x, y):
     return terrain.frame(x, y) if isinstance(terrain, Evaluated) else frame(terrain, x, y)
 
 
+class FeetCache:
+    """The terrain at every foot of every knot (K × 4 points), computed once per iterate
+    and shared by the stance rows (contact, slope, friction): IPOPT asks their values,
+    Jacobians and Hessians at the same point, and evaluating the features once for all
+    feet costs about what evaluating them for one group's feet does. ``at(xs, what)``:
+    ``"evaluate"`` (h, ∇h, ∇²h), ``"third"`` (the third derivatives,) or ``"frame"``
+    (``frame``'s three arrays), each shaped (K, 4, …)."""
+
+    def __init__(self, terrain: Terrain):
+        self.terrain = terrain
+        self.edge_smoothing = terrain.edge_smoothing
+        self._key = None
+        self._done: dict = {}
+
+    def at(self, xs, what: str):
+        feet = np.ascontiguousarray(xs[:, FEET]).reshape(-1, N_LEGS, 3)
+        key = (feet.shape, feet[..., :2].tobytes())
+        if key != self._key:
+            self._key, self._done = key, {}
+        if what not in self._done:
+            x, y = feet[..., 0].ravel(), feet[..., 1].ravel()
+            if what == "evaluate":
+                out = self.terrain.evaluate(x, y, order=2)
+            elif what == "third":
+                out = (self.terrain.third(x, y),)
+            else:
+                out = frame(_Shared(self, xs), x, y)
+            self._done[what] = tuple(a.reshape(feet.shape[:2] + a.shape[1:]) for a in out)
+        return self._done[what]
+
+
+class _Shared:
+    """``frame``'s view of a ``FeetCache`` at every foot of ``xs``."""
+
+    def __init__(self, cache: FeetCache, xs):
+        self.cache, self.xs = cache, xs
+
+    def evaluate(self, x, y, order=2):
+        return tuple(a.reshape((-1,) + a.shape[2:]) for a in self.cache.at(self.xs, "evaluate"))
+
+    def third(self, x, y):
+        return self.cache.at(self.xs, "third")[0].reshape((-1, 2, 2, 2))
+
+
+def _at(terrain, xs, k, i, what: str):
+    """The terrain's ``what`` (see ``FeetCache.at``) at the feet ``(k, i)`` of ``xs``."""
+    if isinstance(terrain, FeetCache):
+        return tuple(a[k, i] for a in terrain.at(xs, what))
+    p = xs[:, FEET].reshape(-1, N_LEGS, 3)[k, i]
+    if what == "evaluate":
+        return terrain.evaluate(p[:, 0], p[:, 1], order=2)
+    if what == "third":
+        return (terrain.third(p[:, 0], p[:, 1]),)
+    return _frame(terrain, p[:, 0], p[:, 1])
+
+
 class _PointRows(Group):
     """Rows ``c · (p_z − h(p_x, p_y))``-like on one foot per row: shared set-up."""
 
@@ -217,16 +273,14 @@ class TerrainContact(_PointRows):
 
     def values(self, xs, us):
         p = self._feet(xs)
-        return p[:, 2] - self.terrain.height(p[:, 0], p[:, 1])
+        return p[:, 2] - _at(self.terrain, xs, self.k, self.i, "evaluate")[0]
 
     def jac_parts(self, xs, us):
-        p = self._feet(xs)
-        g = self.terrain.gradient(p[:, 0], p[:, 1])
+        g = _at(self.terrain, xs, self.k, self.i, "evaluate")[1]
         return {"foot": np.concatenate([-g, np.ones((self.n, 1))], axis=1)[:, None, :]}
 
     def hess_parts(self, xs, us, lam):
-        p = self._feet(xs)
-        return {"xy": -lam[:, None, None] * self.terrain.hessian(p[:, 0], p[:, 1])}
+        return {"xy": -lam[:, None, None] * _at(self.terrain, xs, self.k, self.i, "evaluate")[2]}
 
 
 class StanceSlope(_PointRows):
@@ -251,19 +305,16 @@ class StanceSlope(_PointRows):
         return int(self.k[row]), int(self.i[row]), ""
 
     def values(self, xs, us):
-        p = self._feet(xs)
-        g = self.terrain.gradient(p[:, 0], p[:, 1])
+        g = _at(self.terrain, xs, self.k, self.i, "evaluate")[1]
         return (g * g).sum(axis=1)
 
     def jac_parts(self, xs, us):
-        p = self._feet(xs)
-        _, g, hess = self.terrain.evaluate(p[:, 0], p[:, 1])
+        _, g, hess = _at(self.terrain, xs, self.k, self.i, "evaluate")
         return {"xy": 2.0 * np.einsum("nab,na->nb", hess, g)[:, None, :]}
 
     def hess_parts(self, xs, us, lam):
-        p = self._feet(xs)
-        _, g, hess = self.terrain.evaluate(p[:, 0], p[:, 1])
-        third = self.terrain.third(p[:, 0], p[:, 1])
+        _, g, hess = _at(self.terrain, xs, self.k, self.i, "evaluate")
+        third = _at(self.terrain, xs, self.k, self.i, "third")[0]
         h = np.einsum("nka,nkb->nab", hess, hess) + np.einsum("nk,nkab->nab", g, third)
         return {"xy": 2.0 * lam[:, None, None] * h}
 
@@ -561,17 +612,17 @@ class TerrainFriction(Group):
         p, f = self._args(xs, us)
         if not len(p):
             return np.zeros(0)
-        fr, _, _ = _frame(self.terrain, p[:, 0], p[:, 1])
+        fr, _, _ = _at(self.terrain, xs, self.k, self.i, "frame")
         return np.einsum("rj,njc,nc->nr", self.C, fr, f).ravel()
 
     def jac_parts(self, xs, us):
         p, f = self._args(xs, us)
-        fr, d, _ = _frame(self.terrain, p[:, 0], p[:, 1])
+        fr, d, _ = _at(self.terrain, xs, self.k, self.i, "frame")
         return {"f": np.einsum("rj,njc->nrc", self.C, fr), "xy": np.einsum("rj,njca,nc->nra", self.C, d, f)}
 
     def hess_parts(self, xs, us, lam):
         p, f = self._args(xs, us)
-        _, d, d2 = _frame(self.terrain, p[:, 0], p[:, 1])
+        _, d, d2 = _at(self.terrain, xs, self.k, self.i, "frame")
         w = lam.reshape(-1, 5) @ self.C                                    # (N, 3): weights of n, t1, t2
         return {"f/xy": np.einsum("nj,njca->nca", w, d), "xy": np.einsum("nj,njcab,nc->nab", w, d2, f)}
 
@@ -585,16 +636,17 @@ def swing_surface(terrain: Terrain) -> Envelope:
 
 def terrain_groups(lay: Layout, contact: np.ndarray, model, terrain: Terrain) -> list[Group]:
     """The terrain rows of a problem, in the order they are appended (docs/problem.md)."""
-    ev = Evaluated  # each group its own cache: their points differ
-    out = [TerrainContact(lay, contact, ev(terrain)),
-           StanceSlope(lay, contact, ev(terrain), model.max_stance_slope_deg)]
+    ev = Evaluated  # the swing rows' own cache: their points are theirs
+    feet = FeetCache(terrain)  # one for the rows at the feet
+    out = [TerrainContact(lay, contact, feet),
+           StanceSlope(lay, contact, feet, model.max_stance_slope_deg)]
     if any(isinstance(f, Gap) for f in terrain.features):
         out.append(StanceGap(lay, contact, terrain))
     zones = edge_zones(terrain, model.max_stance_slope_deg, EDGE_MARGIN)
     if zones:
         out.append(StanceEdge(lay, contact, terrain, zones))
     out += [SwingClearance(lay, contact, ev(swing_surface(terrain)), model.swing_clearance, model.swing_height),
-            TerrainFriction(lay, contact, ev(terrain), model.friction, model.force_limit)]
+            TerrainFriction(lay, contact, feet, model.friction, model.force_limit)]
     return [g for g in out if g.n > 0]
 
 

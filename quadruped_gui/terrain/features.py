@@ -151,7 +151,11 @@ class Feature:
                     local[..., a, b, c] = g[3 - nv] * w[nv]
         cs, sn = self._axes()
         jac = np.array([[cs, sn], [-sn, cs]])
-        return np.einsum("...abc,ai,bj,ck->...ijk", local, jac, jac, jac)
+        # Σ_abc local_abc J_ai J_bj J_ck, one index at a time (a four-operand einsum is slow)
+        t = np.tensordot(local, jac, axes=([-1], [0]))          # … a b k
+        t = np.tensordot(t, jac, axes=([-2], [0]))              # … a k j
+        t = np.tensordot(t, jac, axes=([-3], [0]))              # … k j i
+        return np.swapaxes(t, -1, -3)
 
     def contains(self, x, y) -> np.ndarray:
         """S booleans: the point lies on the feature's sharp footprint (edges included)."""
