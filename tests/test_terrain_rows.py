@@ -354,3 +354,17 @@ def test_the_swing_rows_give_the_hessian_the_convex_part_of_their_exact_blocks()
     assert any(np.linalg.eigvalsh(b).min() < -1e-6 for b in exact["knot"])  # some were indefinite
     psd = np.array([[2.0, 0.5], [0.5, 1.0]])
     np.testing.assert_allclose(convex_part(psd[None])[0], psd, atol=1e-12)
+
+
+def test_the_swing_envelopes_gradient_and_hessian_match_differences():
+    from quadruped_gui.nlp.terrain_terms import Envelope
+    env = Envelope(STAIRS, 0.1)
+    rng = np.random.default_rng(6)
+    x, y = rng.uniform(-1, 6, 20000), rng.uniform(-4, 4, 20000)
+    e = 1e-6
+    _, g, H = env.evaluate(x, y)
+    gfd = np.stack([env.height(x + e, y) - env.height(x - e, y), env.height(x, y + e) - env.height(x, y - e)], -1)
+    Hfd = np.stack([env.gradient(x + e, y) - env.gradient(x - e, y), env.gradient(x, y + e) - env.gradient(x, y - e)], -1)
+    np.testing.assert_allclose(g, gfd / (2 * e), atol=1e-6 * np.abs(g).max())
+    np.testing.assert_allclose(H, Hfd / (2 * e), atol=1e-6 * np.abs(H).max())
+    assert np.abs(H).max() > 10.0  # the points reach the blends

@@ -425,9 +425,13 @@ class StanceEdge(_PointRows):
 
     def _parts(self, xs, order):
         p = self._feet(xs)
+        key = p[:, :2].tobytes()
+        if getattr(self, "_last", (None,))[0] == key:
+            return self._last[1]
         val = np.zeros(self.n)
         grad = np.zeros((self.n, 2))
         hess = np.zeros((self.n, 2, 2))
+        order = 2  # (all three at once: IPOPT asks them at the same point)
         for j, z in enumerate(self.zones):
             r = self.zone == j
             term = z.term
@@ -448,6 +452,7 @@ class StanceEdge(_PointRows):
                 continue
             local = np.stack([np.stack([w * q2, w1 * q1], -1), np.stack([w1 * q1, w2 * q], -1)], -2)
             hess[r] = jac.T @ local @ jac
+        self._last = (key, (val, grad, hess))
         return val, grad, hess
 
     def values(self, xs, us):

@@ -84,14 +84,6 @@ def terms(terrain: Terrain) -> list[Term]:
     return [Term(t.c, t.s, t.at, t.lo, t.hi, t.kind, coef) for t, coef in out.values() if abs(coef) > 1e-12]
 
 
-def _local_to_world(c, s, ga, gb, haa, hab, hbb):
-    """(a, b) derivatives to (x, y): gradient (N, 2) and Hessian (N, 2, 2)."""
-    j = np.array([[c, s], [-s, c]])
-    g = np.stack([ga, gb], axis=-1) @ j
-    h = np.stack([np.stack([haa, hab], -1), np.stack([hab, hbb], -1)], -2)
-    return g, j.T @ h @ j
-
-
 class Envelope:
     """A smooth surface at or above the solid terrain (see the module): ``evaluate(x, y)``
     gives its height, gradient and Hessian like ``Terrain.evaluate``."""
@@ -112,17 +104,23 @@ class Envelope:
     def evaluate(self, x, y, order: int = 2):
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         h = np.zeros(x.shape)
-        g = np.zeros(x.shape + (2,))
-        H = np.zeros(x.shape + (2, 2))
+        gx, gy = np.zeros(x.shape), np.zeros(x.shape)
+        hxx, hxy, hyy = np.zeros(x.shape), np.zeros(x.shape), np.zeros(x.shape)
         for t in self.terms:
             d, b = t.along(x, y)
-            phi = (step if t.kind == "step" else ramp)(d - self._shift(t), self.wide)
-            w = window(b, t.lo, t.hi, self.e)
-            h += t.coef * phi[0] * w[0]
-            gl, hl = _local_to_world(t.c, t.s, t.coef * phi[1] * w[0], t.coef * phi[0] * w[1],
-                                     t.coef * phi[2] * w[0], t.coef * phi[1] * w[1], t.coef * phi[0] * w[2])
-            g += gl
-            H += hl
+            phi, phi1, phi2 = (step if t.kind == "step" else ramp)(d - self._shift(t), self.wide)
+            w, w1, w2 = window(b, t.lo, t.hi, self.e)
+            h += t.coef * phi * w
+            ga, gb = t.coef * phi1 * w, t.coef * phi * w1
+            haa, hab, hbb = t.coef * phi2 * w, t.coef * phi1 * w1, t.coef * phi * w2
+            c, s = t.c, t.s
+            gx += c * ga - s * gb
+            gy += s * ga + c * gb
+            hxx += c * c * haa - 2.0 * c * s * hab + s * s * hbb
+            hxy += c * s * (haa - hbb) + (c * c - s * s) * hab
+            hyy += s * s * haa + 2.0 * c * s * hab + c * c * hbb
+        g = np.stack([gx, gy], axis=-1)
+        H = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
         return h, g, H
 
     def height(self, x, y):
