@@ -8,8 +8,9 @@ The flat twin of an example is the same file without its ``terrain`` key and wit
 z lowered by the terrain height under the goal (so the body stands as high above the
 ground as it does on the terrain). The two are solved interleaved (flat, terrain, flat,
 terrain, …) in one process with the compiled kernels, as the window's solver process does;
-the table gives the iterations and the median wall time of each, and the ratio of the
-medians (terrain / flat). The issue's target is a ratio ≤ 2.
+the table gives the iterations and the median wall time of each, the ratio of the
+medians (terrain / flat), and the ratio of the median CPU times of the process (steadier
+than wall time when other work shares the machine). The issue's target is a ratio ≤ 2.
 
 IPOPT's iteration counts on terrain jump by tens for a centimetre moved: ``--shifts``
 solves each terrain example with its goal moved along x by each shift (m) and prints the
@@ -49,9 +50,10 @@ def flat_twin(d: dict) -> dict:
 
 
 def timed(scn):
-    t0 = time.perf_counter()
+    """(wall s, CPU s of this process, result): the CPU time is steadier on a shared machine."""
+    t0, c0 = time.perf_counter(), time.process_time()
     r = solve(scn)
-    return time.perf_counter() - t0, r
+    return time.perf_counter() - t0, time.process_time() - c0, r
 
 
 def iterations_over_shifts(names, shifts) -> int:
@@ -78,24 +80,27 @@ def main(argv=None) -> int:
     kernels.warm_up()
     if args.shifts:
         return iterations_over_shifts(args.only or TERRAIN_EXAMPLES, [float(v) for v in args.shifts.split(",")])
-    print("| example | flat iterations | flat s | terrain iterations | terrain s | ratio |")
-    print("|---|---|---|---|---|---|")
+    print("| example | flat iterations | flat s | terrain iterations | terrain s | ratio | CPU ratio |")
+    print("|---|---|---|---|---|---|---|")
     worst = 0.0
     for name in args.only or TERRAIN_EXAMPLES:
         d = json.loads((ROOT / "examples" / f"{name}.json").read_text())
         pair = {"flat": scenario_from_dict(flat_twin(d)), "terrain": scenario_from_dict(d)}
         times = {"flat": [], "terrain": []}
+        cpu = {"flat": [], "terrain": []}
         its = {}
         for _ in range(args.repeats):
             for kind, scn in pair.items():
-                t, r = timed(scn)
+                t, c, r = timed(scn)
+                cpu[kind].append(c)
                 if r.status != "optimal":
                     print(f"{name} ({kind}): {r.status}: {r.message}", file=sys.stderr)
                 times[kind].append(t)
                 its[kind] = r.iterations
         tf, tt = statistics.median(times["flat"]), statistics.median(times["terrain"])
         worst = max(worst, tt / tf)
-        print(f"| {name} | {its['flat']} | {tf:.2f} | {its['terrain']} | {tt:.2f} | {tt / tf:.2f} |")
+        cr = statistics.median(cpu["terrain"]) / statistics.median(cpu["flat"])
+        print(f"| {name} | {its['flat']} | {tf:.2f} | {its['terrain']} | {tt:.2f} | {tt / tf:.2f} | {cr:.2f} |")
     print(f"\nlargest ratio {worst:.2f} (target ≤ 2), median of {args.repeats} interleaved runs")
     return 0
 
