@@ -6,9 +6,12 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --thread 20     # also measure a worker *thread* for 20 s
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
     python benchmarks/bench_gui.py --screenshots docs/screenshots --only terrain   # the terrain ones
+    python benchmarks/bench_gui.py --screenshots docs/screenshots --only robots   # only the robots' screenshots
     python benchmarks/bench_gui.py --cancel-check  # only: Cancel, the plan check in a process vs a thread
     python benchmarks/bench_gui.py --live          # only: live edit → new plan, where the time goes
     python benchmarks/bench_gui.py --frames [--profile 300]   # only: frame draw, timeline / overlays
+    python benchmarks/bench_gui.py --frames --robot unitree_go2   # the same with a robot's legs
+    python benchmarks/bench_gui.py --legs          # only: the 3D frame, the seed against robots with knees
     python benchmarks/bench_gui.py --startup [OTHER_TREE]   # only: start-up, median of 5 (and the ratio)
 
 Targets: Tk latency p99 < 50 ms while the 20 s, dt 0.01
@@ -335,16 +338,17 @@ def panel_configurations(app):
     return rows
 
 
-def frame_rows(app, profile: int = 0, example: str = "walk") -> list[tuple]:
+def frame_rows(app, profile: int = 0, example: str = "walk", robot: str | None = None) -> list[tuple]:
     """``--frames``: the example (walk; ``--example stairs``: on terrain) solved twice (the
     first plan is the ghost), then ``panel_configurations`` and the canvas items restacked
     per frame; with ``profile``, that many frames with the timeline shown and every overlay
-    on under cProfile (printed, top 25 by own time)."""
+    on under cProfile (printed, top 25 by own time). With ``robot`` (a library id),
+    ``robot_trot`` of it instead of the example: legs with knees."""
     from quadruped_gui.files.scenario import load_scenario
     from quadruped_gui.gui.logic import AppState
     from quadruped_gui.scene.scene3d import OVERLAYS
 
-    solve_in_app(app, load_scenario(ROOT / "examples" / f"{example}.json"))
+    solve_in_app(app, robot_trot(robot, 1.2) if robot else load_scenario(ROOT / "examples" / f"{example}.json"))
     assert app.start_solve()
     run_until(app.root, lambda: app.state is AppState.DONE, 120)
     app.timeline_panel.bg.wait(60)
@@ -525,7 +529,7 @@ def terrain_shots(app, shot, sw: int, sh: int) -> None:
         app.view.set_overlay("footholds", False)
 
 
-def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), only: str | None = None) -> None:
+def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), only: str | None = None) -> None:  # only: "terrain" or "robots"
     """For each screen size: idle-WxH.png (a new window), grid-WxH.png (a painted grid,
     a goal being typed), replay-WxH.png (mid-replay), overlays-WxH.png (overlays, the
     timeline, the report), unconverged-WxH.png (a solve stopped early, viewed anyway),
@@ -570,6 +574,8 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), only:
             run_until(root, lambda: False, 1.0)
             if only == "terrain":
                 terrain_shots(app, shot, sw, sh)
+            elif only == "robots":
+                robot_screenshots(app, shot)
                 app.close()
                 continue
             shot("idle")
@@ -658,9 +664,98 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), only:
                 shot("reach")
             if (sw, sh) in ((1366, 768), (1024, 640)):
                 terrain_shots(app, shot, sw, sh)
+                app.load(app.doc.scenario(), None)
+                robot_screenshots(app, shot)
             app.close()
         finally:
             vd.stop()
+
+
+def robot_trot(robot_id: str, length: float):
+    """examples/trot_run.json for a library robot: three trot cycles along +x over
+    ``length`` m, the start and the goal at the robot's stand height."""
+    import json
+
+    from quadruped_gui.files.scenario import scenario_from_dict
+    from quadruped_gui.model.robot import library_robot
+
+    d = json.loads((ROOT / "examples" / "trot_run.json").read_text())
+    h = round(library_robot(robot_id).stand_height, 3)
+    d.update(name=f"{robot_id}_trot", model={"robot": robot_id}, presets=["trot", "trot", "trot"])
+    d["description"] = f"trot_run's timing, trotting {length:g} m on a {robot_id}"
+    d["initial"] = {"position": [1.0, 1.5, h], "euler_zyx_deg": [0, 0, 0]}
+    d["final"] = {"position": [1.0 + length, 1.5, h], "euler_zyx_deg": [0, 0, 0]}
+    return scenario_from_dict(d)
+
+
+def leg_rows(app, rounds: int = 3, frames: int = 200) -> list[tuple]:
+    """``--legs``: the 3D view's own frame (``Canvas3D.draw``) and the scene it draws
+    (``robot_scene``), the seed's walk against a Go2 and an ANYmal C trot (legs with knees
+    by inverse kinematics), interleaved in rounds so that the machine's load falls on all."""
+    from quadruped_gui.files.scenario import load_scenario
+    from quadruped_gui.scene.scene3d import robot_scene
+
+    root, plans = app.root, {}
+    for name, sc in (("seed, walk example", load_scenario(ROOT / "examples" / "walk.json")),
+                     ("unitree_go2, robot_trot 1.2 m", robot_trot("unitree_go2", 1.2)),
+                     ("anymal_c, robot_trot 2.0 m", robot_trot("anymal_c", 2.0))):
+        solve_in_app(app, sc)
+        run_until(root, lambda: app.doc.plan is not None, 30)
+        plans[name] = (app.doc.scenario(), app.doc.plan.result)
+    draw = {n: [] for n in plans}
+    scene = {n: [] for n in plans}
+    cv = app.view.canvas3d
+    for _ in range(rounds):
+        for n, (sc, result) in plans.items():
+            app.load(sc, None)
+            app.doc.set_plan(result, app.doc.portable_dict())
+            run_until(root, lambda: False, 0.3)
+            tr = app.doc.plan.trajectory
+            for t in np.linspace(0.0, tr.duration, frames):
+                app.view.show_frame(float(t))
+                root.update_idletasks()
+                draw[n].append(cv.frame_times[-1])
+            model, robot = app.doc.model, cv.robots[0]
+            t0 = time.perf_counter()
+            for _ in range(300):
+                robot_scene(model, [robot], True, True, cv.path)
+            scene[n].append((time.perf_counter() - t0) / 300)
+    rows = []
+    for n in plans:
+        rows.append((f"{n}: 3D frame (Canvas3D.draw) median / p95",
+                     f"{percentile(draw[n], 50):.2f} / {percentile(draw[n], 95):.2f} ms", "< 5 ms median"))
+        rows.append((f"{n}: robot_scene, best round", f"{1e3 * min(scene[n]):.2f} ms", ""))
+    return rows
+
+
+def robot_screenshots(app, shot) -> None:
+    """robot-select-: trot_run opened, ANYmal C chosen in the Robot tab (the offer to stand
+    the start and goal at its height); robot-go2- and robot-anymal-: each robot's trot solved
+    and replayed mid-way, the Robot tab with the legs unfolded."""
+    from quadruped_gui.gui.logic import AppState
+
+    root, mf = app.root, app.model_form
+    app.open_path(str(ROOT / "examples" / "trot_run.json"))
+    app.side.select(app.side_tabs["Robot"])
+    mf.choose("anymal_c")
+    run_until(root, lambda: False, 0.5)
+    shot("robot-select")
+    for name, robot_id, length, leg in (("robot-go2", "unitree_go2", 1.2, "LF"),
+                                        ("robot-anymal", "anymal_c", 2.0, "LH")):
+        app.load(robot_trot(robot_id, length), None)
+        app.start_solve()
+        run_until(root, lambda: app.state is AppState.DONE, 120)
+        app.side.select(app.side_tabs["Robot"])
+        if not mf.legs_open.get():
+            mf.legs_button.invoke()
+        mf.leg_var.set(leg)
+        mf._show_leg()
+        app.view.fit()
+        app.replay_bar.seek(app.doc.plan.trajectory.duration * 0.4)
+        app.lower.select(0)
+        run_until(root, lambda: False, 0.5)
+        app.side_scrolls["Robot"].see(mf.legs_frame)
+        shot(name)
 
 
 def print_rows(rows) -> None:
@@ -678,7 +773,11 @@ def main(argv=None) -> int:
                     help="also measure a worker thread for S seconds of the long solve")
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
     ap.add_argument("--size", metavar="WxH", help="with --screenshots: only this screen size")
-    ap.add_argument("--only", choices=["terrain"], help="with --screenshots: only these (terrain-stairs, terrain-gap)")
+    ap.add_argument("--only", choices=["terrain", "robots"],
+                    help="with --screenshots: only these (terrain-stairs, terrain-gap; or the robots' at 1366x768, 1024x640)")
+    ap.add_argument("--robot", metavar="ID", help="with --frames: a trot of this library robot instead of the example")
+    ap.add_argument("--legs", action="store_true",
+                    help="only: the 3D frame of the seed against robots with knees, interleaved")
     ap.add_argument("--startup", nargs="*", metavar="TREE",
                     help="only: start-up to a usable window, median of 5; with TREEs, this tree and each "
                          "of those (other checkouts) interleaved, and the ratios")
@@ -706,7 +805,7 @@ def main(argv=None) -> int:
         if args.size:
             screenshots(Path(args.screenshots), [tuple(int(v) for v in args.size.split("x"))], only=args.only)
             return 0
-        sizes = ("1366x768", "1024x640") if args.only == "terrain" else ("1366x768", "1024x640", "1920x1080")
+        sizes = ("1366x768", "1024x640") if args.only else ("1366x768", "1024x640", "1920x1080")
         for size in sizes:
             subprocess.run([sys.executable, __file__, "--screenshots", args.screenshots, "--size", size]
                            + (["--only", args.only] if args.only else []), check=True)
@@ -742,7 +841,16 @@ def main(argv=None) -> int:
             app = App(root, worker_kind="process")
             root.update()
             run_until(root, lambda: False, 1.5)
-            print_rows(frame_rows(app, args.profile, args.example))
+            print_rows(frame_rows(app, args.profile, args.example, args.robot))
+            app.close()
+            return 0
+        if args.legs:
+            root = tk.Tk()
+            root.geometry("1346x678+0+0")
+            app = App(root, worker_kind="process")
+            root.update()
+            run_until(root, lambda: False, 1.5)
+            print_rows(leg_rows(app))
             app.close()
             return 0
         if args.cancel_check:

@@ -8,6 +8,8 @@ these, so their problem is the one they always had).
   one row per contact run (its foothold does not move);
 * ``StanceGap``: no foothold over a gap's strip or its blended rim, per gap and contact
   run, a row that pushes a foot out of the gap along its length (see the class);
+* ``StanceEdge``: no foothold on the blend of a step edge too steep to stand on, per
+  edge and contact run, a row that pushes a foot off the edge to its nearer side;
 * ``SwingClearance``: ``p_z − h(p_x, p_y) ≥ c`` at every free swing knot (c =
   ``swing_clearance``, and at least ``swing_height`` at each swing's middle knot) and at
   ``N_SAMPLES`` interior points of the straight segment between consecutive knots of a
@@ -32,9 +34,31 @@ from ..terrain import Gap, Terrain
 from ..terrain.height_map import window
 from .groups import Group
 from .sparse import INF, Block, Layout
+from .terrain_terms import Envelope, edge_zones, off_zones
 
 #: interior points sampled on the segment between consecutive knots of a swing
 N_SAMPLES = 4
+#: the width (m) over which the swing rows' surface (``terrain_terms.Envelope``) blends the
+#: edges: the terrain's own ``edge_smoothing`` if wider (docs/decisions/terrain-iterations.md)
+SWING_EDGE_WIDTH = 0.1
+#: how much higher (m) than the segments between them the swing rows hold the feet at the
+#: knots, so that on even ground the segment rows are not active with the knot rows that
+#: imply them (docs/decisions/terrain-iterations.md)
+SWING_KNOT_MARGIN = 0.005
+#: how far (m) beyond its blend a step edge too steep to stand on keeps the footholds
+#: (``StanceEdge``)
+EDGE_MARGIN = 0.01
+_TANH1 = float(np.tanh(1.0))
+#: what the swing rows give the Hessian of the Lagrangian: "exact", "convex" (each row's
+#: 2 × 2 block with its negative eigenvalue dropped) or "none"
+#: (docs/decisions/terrain-iterations.md)
+SWING_HESSIAN = "convex"
+
+
+def convex_part(m: np.ndarray) -> np.ndarray:
+    """Symmetric (N, 2, 2) blocks with their negative eigenvalues set to zero."""
+    w, v = np.linalg.eigh(m)
+    return np.einsum("nij,nj,nkj->nik", v, np.maximum(w, 0.0), v)
 
 
 def gap_terrain(terrain: Terrain) -> Terrain:
@@ -164,6 +188,62 @@ def _frame(terrain, x, y):
     return terrain.frame(x, y) if isinstance(terrain, Evaluated) else frame(terrain, x, y)
 
 
+class FeetCache:
+    """The terrain at every foot of every knot (K × 4 points), computed once per iterate
+    and shared by the stance rows (contact, slope, friction): IPOPT asks their values,
+    Jacobians and Hessians at the same point, and evaluating the features once for all
+    feet costs about what evaluating them for one group's feet does. ``at(xs, what)``:
+    ``"evaluate"`` (h, ∇h, ∇²h), ``"third"`` (the third derivatives,) or ``"frame"``
+    (``frame``'s three arrays), each shaped (K, 4, …)."""
+
+    def __init__(self, terrain: Terrain):
+        self.terrain = terrain
+        self.edge_smoothing = terrain.edge_smoothing
+        self._key = None
+        self._done: dict = {}
+
+    def at(self, xs, what: str):
+        feet = np.ascontiguousarray(xs[:, FEET]).reshape(-1, N_LEGS, 3)
+        key = (feet.shape, feet[..., :2].tobytes())
+        if key != self._key:
+            self._key, self._done = key, {}
+        if what not in self._done:
+            x, y = feet[..., 0].ravel(), feet[..., 1].ravel()
+            if what == "evaluate":
+                out = self.terrain.evaluate(x, y, order=2)
+            elif what == "third":
+                out = (self.terrain.third(x, y),)
+            else:
+                out = frame(_Shared(self, xs), x, y)
+            self._done[what] = tuple(a.reshape(feet.shape[:2] + a.shape[1:]) for a in out)
+        return self._done[what]
+
+
+class _Shared:
+    """``frame``'s view of a ``FeetCache`` at every foot of ``xs``."""
+
+    def __init__(self, cache: FeetCache, xs):
+        self.cache, self.xs = cache, xs
+
+    def evaluate(self, x, y, order=2):
+        return tuple(a.reshape((-1,) + a.shape[2:]) for a in self.cache.at(self.xs, "evaluate"))
+
+    def third(self, x, y):
+        return self.cache.at(self.xs, "third")[0].reshape((-1, 2, 2, 2))
+
+
+def _at(terrain, xs, k, i, what: str):
+    """The terrain's ``what`` (see ``FeetCache.at``) at the feet ``(k, i)`` of ``xs``."""
+    if isinstance(terrain, FeetCache):
+        return tuple(a[k, i] for a in terrain.at(xs, what))
+    p = xs[:, FEET].reshape(-1, N_LEGS, 3)[k, i]
+    if what == "evaluate":
+        return terrain.evaluate(p[:, 0], p[:, 1], order=2)
+    if what == "third":
+        return (terrain.third(p[:, 0], p[:, 1]),)
+    return _frame(terrain, p[:, 0], p[:, 1])
+
+
 class _PointRows(Group):
     """Rows ``c · (p_z − h(p_x, p_y))``-like on one foot per row: shared set-up."""
 
@@ -193,16 +273,14 @@ class TerrainContact(_PointRows):
 
     def values(self, xs, us):
         p = self._feet(xs)
-        return p[:, 2] - self.terrain.height(p[:, 0], p[:, 1])
+        return p[:, 2] - _at(self.terrain, xs, self.k, self.i, "evaluate")[0]
 
     def jac_parts(self, xs, us):
-        p = self._feet(xs)
-        g = self.terrain.gradient(p[:, 0], p[:, 1])
+        g = _at(self.terrain, xs, self.k, self.i, "evaluate")[1]
         return {"foot": np.concatenate([-g, np.ones((self.n, 1))], axis=1)[:, None, :]}
 
     def hess_parts(self, xs, us, lam):
-        p = self._feet(xs)
-        return {"xy": -lam[:, None, None] * self.terrain.hessian(p[:, 0], p[:, 1])}
+        return {"xy": -lam[:, None, None] * _at(self.terrain, xs, self.k, self.i, "evaluate")[2]}
 
 
 class StanceSlope(_PointRows):
@@ -227,19 +305,16 @@ class StanceSlope(_PointRows):
         return int(self.k[row]), int(self.i[row]), ""
 
     def values(self, xs, us):
-        p = self._feet(xs)
-        g = self.terrain.gradient(p[:, 0], p[:, 1])
+        g = _at(self.terrain, xs, self.k, self.i, "evaluate")[1]
         return (g * g).sum(axis=1)
 
     def jac_parts(self, xs, us):
-        p = self._feet(xs)
-        _, g, hess = self.terrain.evaluate(p[:, 0], p[:, 1])
+        _, g, hess = _at(self.terrain, xs, self.k, self.i, "evaluate")
         return {"xy": 2.0 * np.einsum("nab,na->nb", hess, g)[:, None, :]}
 
     def hess_parts(self, xs, us, lam):
-        p = self._feet(xs)
-        _, g, hess = self.terrain.evaluate(p[:, 0], p[:, 1])
-        third = self.terrain.third(p[:, 0], p[:, 1])
+        _, g, hess = _at(self.terrain, xs, self.k, self.i, "evaluate")
+        third = _at(self.terrain, xs, self.k, self.i, "third")[0]
         h = np.einsum("nka,nkb->nab", hess, hess) + np.einsum("nk,nkab->nab", g, third)
         return {"xy": 2.0 * lam[:, None, None] * h}
 
@@ -316,6 +391,86 @@ class StanceGap(_PointRows):
         return int(self.k[row]), int(self.i[row]), "m²"
 
 
+class StanceEdge(_PointRows):
+    """For every step edge too steep to stand on (``terrain_terms.edge_zones``: its strip
+    ``|d| < half``, half = edge_smoothing/2 + ``EDGE_MARGIN``, d the distance along the
+    edge's direction, b across) and one knot of every contact run::
+
+        w(b) · (1 − tanh²(d / half) / tanh²(1)) ≤ 0
+
+    with ``w`` the edge's blended window across: no foothold on an edge's blend, where the
+    normal turns and the height bends most, and the row's gradient points out of the strip
+    to the nearer side wherever the foot is in it (the slope limit alone is flat outside the
+    steep part, so it let the feet slide onto the edge's rounded lip). The row is bounded
+    (−0.72 far from the edge): a quadratic in d grew to thousands for a foothold a metre
+    away and cost iterations although it was never active."""
+
+    name = "stance_edge"
+
+    def __init__(self, lay: Layout, contact: np.ndarray, terrain: Terrain, zones):
+        super().__init__()
+        self.e = terrain.edge_smoothing
+        self.zones = list(zones)
+        k, i = _run_knots(contact)
+        Z = len(self.zones)
+        self.k, self.i = np.repeat(k, Z), np.repeat(i, Z)
+        self.zone = np.tile(np.arange(Z), len(k))
+        self.n = len(self.k)
+        col = lay.x(self.k, FEET0) + 3 * self.i
+        self.jac = {"xy": Block(np.arange(self.n), col, 1, 2)}
+        self.hess = {"xy": Block(col, col, 2, 2, "lower")}
+
+    def bounds(self):
+        return np.full(self.n, -INF), np.zeros(self.n)
+
+    def _parts(self, xs, order):
+        p = self._feet(xs)
+        key = p[:, :2].tobytes()
+        if getattr(self, "_last", (None,))[0] == key:
+            return self._last[1]
+        val = np.zeros(self.n)
+        grad = np.zeros((self.n, 2))
+        hess = np.zeros((self.n, 2, 2))
+        order = 2  # (all three at once: IPOPT asks them at the same point)
+        for j, z in enumerate(self.zones):
+            r = self.zone == j
+            term = z.term
+            d, b = term.along(p[r, 0], p[r, 1])
+            w, w1, w2 = window(b, term.lo, term.hi, self.e)
+            t = np.tanh(d / z.half)
+            sech2 = 1.0 - t * t
+            k = 1.0 / _TANH1 ** 2
+            q = 1.0 - k * t * t
+            q1 = -2.0 * k * t * sech2 / z.half
+            q2 = -2.0 * k * (sech2 * sech2 - 2.0 * t * t * sech2) / z.half ** 2
+            val[r] = w * q
+            if order < 1:
+                continue
+            jac = np.array([[term.c, term.s], [-term.s, term.c]])
+            grad[r] = np.stack([w * q1, w1 * q], axis=-1) @ jac
+            if order < 2:
+                continue
+            local = np.stack([np.stack([w * q2, w1 * q1], -1), np.stack([w1 * q1, w2 * q], -1)], -2)
+            hess[r] = jac.T @ local @ jac
+        self._last = (key, (val, grad, hess))
+        return val, grad, hess
+
+    def values(self, xs, us):
+        return self._parts(xs, 0)[0]
+
+    def jac_parts(self, xs, us):
+        return {"xy": self._parts(xs, 1)[1][:, None, :]}
+
+    def hess_parts(self, xs, us, lam):
+        return {"xy": lam[:, None, None] * self._parts(xs, 2)[2]}
+
+    def row_keys(self):
+        return self.k.copy(), (len(self.zones) * self.i + self.zone)
+
+    def locate(self, row):
+        return int(self.k[row]), int(self.i[row]), ""
+
+
 def swing_rows(contact: np.ndarray, clearance: float, swing_height: float = 0.0):
     """The clearance rows of a gait: knot rows ``(k, i, c)`` (free swing knots) and
     segment rows ``(k, i, s, c)`` (interior points ``s = j/(N_SAMPLES+1)`` of the segment
@@ -365,7 +520,7 @@ class SwingClearance(Group):
         self.sk = np.array([r[0] for r in seg], int)
         self.si = np.array([r[1] for r in seg], int)
         self.s = np.array([r[2] for r in seg], float)
-        self.lower = np.array([r[2] for r in knot] + [r[3] for r in seg], float)
+        self.lower = np.array([r[2] + SWING_KNOT_MARGIN for r in knot] + [r[3] for r in seg], float)
         nk, ns = len(knot), len(seg)
         self.nk = nk
         self.n = nk + ns
@@ -405,6 +560,10 @@ class SwingClearance(Group):
     def hess_parts(self, xs, us, lam):
         p = self._points(xs)
         h = -lam[:, None, None] * self.terrain.hessian(p[:, 0], p[:, 1])
+        if SWING_HESSIAN == "convex":
+            h = convex_part(h)
+        elif SWING_HESSIAN == "none":
+            h = np.zeros_like(h)
         s = self.s[:, None, None]
         hs = h[self.nk:]
         return {"knot": h[:self.nk], "seg00": (1.0 - s) ** 2 * hs, "seg11": s * s * hs,
@@ -458,30 +617,41 @@ class TerrainFriction(Group):
         p, f = self._args(xs, us)
         if not len(p):
             return np.zeros(0)
-        fr, _, _ = _frame(self.terrain, p[:, 0], p[:, 1])
+        fr, _, _ = _at(self.terrain, xs, self.k, self.i, "frame")
         return np.einsum("rj,njc,nc->nr", self.C, fr, f).ravel()
 
     def jac_parts(self, xs, us):
         p, f = self._args(xs, us)
-        fr, d, _ = _frame(self.terrain, p[:, 0], p[:, 1])
+        fr, d, _ = _at(self.terrain, xs, self.k, self.i, "frame")
         return {"f": np.einsum("rj,njc->nrc", self.C, fr), "xy": np.einsum("rj,njca,nc->nra", self.C, d, f)}
 
     def hess_parts(self, xs, us, lam):
         p, f = self._args(xs, us)
-        _, d, d2 = _frame(self.terrain, p[:, 0], p[:, 1])
+        _, d, d2 = _at(self.terrain, xs, self.k, self.i, "frame")
         w = lam.reshape(-1, 5) @ self.C                                    # (N, 3): weights of n, t1, t2
         return {"f/xy": np.einsum("nj,njca->nca", w, d), "xy": np.einsum("nj,njcab,nc->nab", w, d2, f)}
 
 
+def swing_surface(terrain: Terrain) -> Envelope:
+    """The surface the swing rows keep the feet above: the solid terrain's envelope with its
+    edges blended over ``SWING_EDGE_WIDTH`` (``terrain_terms.Envelope``, at or above the
+    terrain everywhere, gaps left out: a swing passes over a gap's far floor)."""
+    return Envelope(terrain, SWING_EDGE_WIDTH)
+
+
 def terrain_groups(lay: Layout, contact: np.ndarray, model, terrain: Terrain) -> list[Group]:
     """The terrain rows of a problem, in the order they are appended (docs/problem.md)."""
-    ev = Evaluated  # each group its own cache: their points differ
-    out = [TerrainContact(lay, contact, ev(terrain)),
-           StanceSlope(lay, contact, ev(terrain), model.max_stance_slope_deg)]
+    ev = Evaluated  # the swing rows' own cache: their points are theirs
+    feet = FeetCache(terrain)  # one for the rows at the feet
+    out = [TerrainContact(lay, contact, feet),
+           StanceSlope(lay, contact, feet, model.max_stance_slope_deg)]
     if any(isinstance(f, Gap) for f in terrain.features):
         out.append(StanceGap(lay, contact, terrain))
-    out += [SwingClearance(lay, contact, ev(terrain), model.swing_clearance, model.swing_height),
-            TerrainFriction(lay, contact, ev(terrain), model.friction, model.force_limit)]
+    zones = edge_zones(terrain, model.max_stance_slope_deg, EDGE_MARGIN)
+    if zones:
+        out.append(StanceEdge(lay, contact, terrain, zones))
+    out += [SwingClearance(lay, contact, ev(swing_surface(terrain)), model.swing_clearance, model.swing_height),
+            TerrainFriction(lay, contact, feet, model.friction, model.force_limit)]
     return [g for g in out if g.n > 0]
 
 
@@ -505,28 +675,27 @@ def off_gaps(terrain: Terrain, xy: np.ndarray, margin: float) -> np.ndarray:
 def place_feet(terrain: Terrain, xs: np.ndarray, contact: np.ndarray, clearance: float,
                lift: np.ndarray | None = None) -> None:
     """In place on ``xs`` (K, 25): stance feet on the surface under them, swing feet
-    ``clearance`` (+ ``lift`` (K, 4) m, if given) above the solid ground (gaps left out)
-    under them; the first and last knot are left as they are (fixed by the bounds)."""
+    ``clearance`` + ``SWING_KNOT_MARGIN`` (+ ``lift`` (K, 4) m, if given) above the swing
+    rows' surface (``swing_surface``) under them; the first and last knot are left as they
+    are (fixed by the bounds)."""
     K = len(xs)
     feet = xs[:, FEET].reshape(K, N_LEGS, 3)
-    solid = solid_terrain(terrain)
     inner = slice(1, K - 1)
     f = feet[inner]
     on = contact[inner]
     h = terrain.height(f[..., 0], f[..., 1])
-    hs = solid.height(f[..., 0], f[..., 1])
-    up = clearance + (0.0 if lift is None else lift[inner])
+    hs = swing_surface(terrain).height(f[..., 0], f[..., 1])
+    up = clearance + SWING_KNOT_MARGIN + (0.0 if lift is None else lift[inner])
     f[..., 2] = np.where(on, h, np.maximum(hs, h) + up)
     xs[inner, FEET] = f.reshape(-1, 3 * N_LEGS)
-
 
 
 def terrain_guess(terrain: Terrain, xs: np.ndarray, contact: np.ndarray, model) -> None:
     """In place on the flat initial guess ``xs`` (K, 25) (feet z: 0 in stance, the swing
     lift in swing): the body at its nominal height above the solid ground under it (its
     height over the start's and the goal's ground interpolated), the footholds moved out of
-    the gaps and put on the surface, the swing feet ``swing_clearance`` plus their lift
-    above it (``place_feet``)."""
+    the gaps and off the edges too steep to stand on (``StanceEdge``'s strips) and put on the
+    surface, the swing feet above the swing rows' surface (``place_feet``)."""
     K = len(xs)
     solid = solid_terrain(terrain)
     p = xs[:, 0:3]
@@ -539,6 +708,7 @@ def terrain_guess(terrain: Terrain, xs: np.ndarray, contact: np.ndarray, model) 
     inner = feet[1:K - 1]
     on = contact[1:K - 1]
     moved = off_gaps(terrain, inner[on][:, :2], margin)
+    moved = off_zones(edge_zones(terrain, model.max_stance_slope_deg, EDGE_MARGIN), moved, 0.01)
     inner[on, :2] = moved
     xs[1:K - 1, FEET] = inner.reshape(-1, 3 * N_LEGS)
     place_feet(terrain, xs, contact, model.swing_clearance, lift)
