@@ -572,10 +572,8 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), only:
                 print("wrote", path)
 
             run_until(root, lambda: False, 1.0)
-            if only == "terrain":
-                terrain_shots(app, shot, sw, sh)
-            elif only == "robots":
-                robot_screenshots(app, shot)
+            if only in ("terrain", "robots"):
+                (terrain_shots(app, shot, sw, sh) if only == "terrain" else robot_screenshots(app, shot))
                 app.close()
                 continue
             shot("idle")
