@@ -198,3 +198,30 @@ def test_where_numba_cannot_compile_the_numpy_blocks_solve(tmp_path, transcripti
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["False", "optimal"]
     assert "the compiled kernels are off: numba could not compile them" in out.stderr
+
+
+def _terrain_both(make, seed):
+    """A terrain problem's (constraints, Jacobian, Hessian) with the terrain evaluated by the
+    kernels and by numpy (two problems: the terrain caches are per problem)."""
+    from quadruped_gui.nlp.terrain_groups import use_kernels
+    fast_nlp, slow_nlp = make(), make()
+    assert fast_nlp.kernels
+    slow_nlp.kernels = False
+    use_kernels(slow_nlp.groups, False)
+    z, lam = _point(fast_nlp, seed)
+    out = []
+    for nlp in (fast_nlp, slow_nlp):
+        out.append((nlp.constraints(z), nlp.jacobian(z), nlp.hessian(z, lam, 0.9)))
+    return out
+
+
+@pytest.mark.parametrize("example", ["kerb", "stairs", "ramp", "gap"])
+def test_the_terrain_by_the_kernels_matches_its_numpy_on_the_examples(example):
+    # the terrain's edge terms and the friction frame (kernels.terms_evaluate, frame_from)
+    _assert_same(*_terrain_both(lambda: QuadrupedNLP(load_scenario(EXAMPLES / f"{example}.json"), SolveOptions()), 5))
+
+
+def test_the_terrain_by_the_kernels_matches_its_numpy_in_the_blends():
+    # turned features with wide blends under every foot (the finite-difference problem's)
+    from test_trajopt import _group_problem
+    _assert_same(*_terrain_both(lambda: _group_problem("terrain"), 6))

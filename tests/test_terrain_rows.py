@@ -233,6 +233,39 @@ def test_the_edge_terms_sum_to_the_solid_terrain_and_the_stairs_top_cancels_the_
     assert 3.05 not in steps and steps[:3] == [2.0, 2.35, 2.7]  # the −0.15 at 3.05 and the +0.15 cancel
 
 
+#: turned features of every kind, overlapping, with their blends under the sampled points
+TURNED = {"edge_smoothing": 0.03, "features": [
+    {"kind": "box", "center": [1, 1], "size": [1, 0.5], "height": 0.1, "yaw_deg": 30},
+    {"kind": "ramp", "start": [0.5, 0.2], "direction_deg": 70, "width": 1.0, "length": 0.8, "rise": 0.2},
+    {"kind": "stairs", "start": [1.2, 0.5], "direction_deg": -40, "width": 1.0, "run": 0.3, "rise": 0.05,
+     "count": 3},
+    {"kind": "gap", "start": [0.2, 1.5], "direction_deg": 120, "width": 0.7, "length": 0.3}]}
+
+
+def test_the_terms_summed_at_once_are_the_terrains_height_and_its_derivatives_to_rounding():
+    # (the stance rows' FeetCache evaluates the terrain so, gaps included; e = 0 is the sharp terrain)
+    from quadruped_gui.nlp.terrain_terms import TermSum, terms
+    rng = np.random.default_rng(7)
+    x, y = rng.uniform(-1, 3, 40000), rng.uniform(-1, 3, 40000)
+    for e in (0.03, 0.0):
+        terrain = terrain_from_dict(dict(TURNED, edge_smoothing=e))
+        h, g, hess, third = TermSum(terms(terrain, gaps=True), e, e).evaluate(x, y, third=True)
+        h0, g0, hess0 = terrain.evaluate(x, y)
+        for a, b in ((h, h0), (g, g0), (hess, hess0), (third, terrain.third(x, y))):
+            assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max())
+
+
+def test_the_convex_part_in_closed_form_is_the_eigen_decompositions():
+    from quadruped_gui.nlp.terrain_groups import convex_part
+    rng = np.random.default_rng(8)
+    m = rng.standard_normal((2000, 2, 2))
+    m = m + np.swapaxes(m, 1, 2)
+    m[:4] = [np.zeros((2, 2)), np.diag([1.0, 2.0]), np.diag([-1.0, -2.0]), np.diag([0.0, -1.0])]
+    w, v = np.linalg.eigh(m)
+    np.testing.assert_allclose(convex_part(m), np.einsum("nij,nj,nkj->nik", v, np.maximum(w, 0.0), v),
+                               atol=1e-13)
+
+
 def test_the_swing_envelope_is_never_below_the_terrain_and_smooths_its_edges():
     from quadruped_gui.nlp.terrain_groups import solid_terrain
     from quadruped_gui.nlp.terrain_terms import Envelope

@@ -1148,6 +1148,134 @@ def kinematics_hessian(xs, lam, pos, out):
         _scatter(pos[k], loc, c, out)
 
 
+# --------------------------------------------------------------------------------------
+# The terrain's edge terms (terrain_terms.TermSum) and the friction frame
+# (terrain_groups.frame_from): per point, the numbers of their numpy definitions.
+
+@_jit
+def _step4(d, e, out, o):
+    """The blended unit step and its three derivatives at ``d`` into ``out[o:o+4]``."""
+    if e <= 0.0:
+        out[o] = 1.0 if d >= 0.0 else 0.0
+        out[o + 1] = out[o + 2] = out[o + 3] = 0.0
+        return
+    t = d / e + 0.5
+    if t <= 0.0:
+        out[o] = out[o + 1] = out[o + 2] = out[o + 3] = 0.0
+        return
+    if t >= 1.0:
+        out[o] = 1.0
+        out[o + 1] = out[o + 2] = out[o + 3] = 0.0
+        return
+    u = 1.0 - t
+    out[o] = t * t * t * (t * (6.0 * t - 15.0) + 10.0)
+    out[o + 1] = 30.0 * t * t * u * u / e
+    out[o + 2] = 60.0 * t * u * (1.0 - 2.0 * t) / (e * e)
+    out[o + 3] = 60.0 * (1.0 - 6.0 * t + 6.0 * t * t) / (e * e * e)
+
+
+@_jit
+def terms_evaluate(x, y, c, s, at, lo, hi, coef, kink, e_along, e_across, h, g, hess, third):
+    """``TermSum.evaluate`` at points (N,) into h (N,), g (N, 2), hess (N, 2, 2) and third
+    (N, 2, 2, 2) (third of length 0: not computed)."""
+    want3 = third.shape[0] > 0
+    buf = np.empty(12)
+    for n in range(x.shape[0]):
+        hv = gx = gy = hxx = hxy = hyy = 0.0
+        txxx = txxy = txyy = tyyy = 0.0
+        for j in range(c.shape[0]):
+            cj, sj = c[j], s[j]
+            b = y[n] * cj - x[n] * sj
+            _step4(b - lo[j], e_across, buf, 4)
+            _step4(b - hi[j], e_across, buf, 8)
+            w0, w1, w2, w3 = buf[4] - buf[8], buf[5] - buf[9], buf[6] - buf[10], buf[7] - buf[11]
+            if w0 == 0.0 and w1 == 0.0 and w2 == 0.0 and w3 == 0.0:
+                continue
+            a = x[n] * cj + y[n] * sj - at[j]
+            _step4(a, e_along, buf, 0)
+            if kink[j]:
+                if e_along <= 0.0:
+                    k0 = a if a > 0.0 else 0.0
+                elif a >= 0.5 * e_along:
+                    k0 = a
+                else:
+                    t = min(max(a / e_along + 0.5, 0.0), 1.0)
+                    k0 = e_along * t ** 4 * (t * (t - 3.0) + 2.5)
+                p0, p1, p2, p3 = k0, buf[0], buf[1], buf[2]
+            else:
+                p0, p1, p2, p3 = buf[0], buf[1], buf[2], buf[3]
+            k = coef[j]
+            hv += k * p0 * w0
+            la, lb = k * p1 * w0, k * p0 * w1
+            gx += cj * la - sj * lb
+            gy += sj * la + cj * lb
+            haa, hab, hbb = k * p2 * w0, k * p1 * w1, k * p0 * w2
+            hxx += cj * cj * haa - 2.0 * cj * sj * hab + sj * sj * hbb
+            hxy += cj * sj * haa + (cj * cj - sj * sj) * hab - cj * sj * hbb
+            hyy += sj * sj * haa + 2.0 * cj * sj * hab + cj * cj * hbb
+            if want3:
+                q0, q1, q2, q3 = k * p3 * w0, k * p2 * w1, k * p1 * w2, k * p0 * w3
+                c2, s2 = cj * cj, sj * sj
+                txxx += c2 * cj * q0 - 3.0 * c2 * sj * q1 + 3.0 * cj * s2 * q2 - s2 * sj * q3
+                txxy += c2 * sj * q0 + (c2 * cj - 2.0 * cj * s2) * q1 + (s2 * sj - 2.0 * c2 * sj) * q2 + cj * s2 * q3
+                txyy += cj * s2 * q0 + (2.0 * c2 * sj - s2 * sj) * q1 + (c2 * cj - 2.0 * cj * s2) * q2 - c2 * sj * q3
+                tyyy += s2 * sj * q0 + 3.0 * s2 * cj * q1 + 3.0 * sj * c2 * q2 + c2 * cj * q3
+        h[n] = hv
+        g[n, 0], g[n, 1] = gx, gy
+        hess[n, 0, 0], hess[n, 0, 1], hess[n, 1, 0], hess[n, 1, 1] = hxx, hxy, hxy, hyy
+        if want3:
+            third[n, 0, 0, 0] = txxx
+            third[n, 0, 0, 1] = third[n, 0, 1, 0] = third[n, 1, 0, 0] = txxy
+            third[n, 0, 1, 1] = third[n, 1, 0, 1] = third[n, 1, 1, 0] = txyy
+            third[n, 1, 1, 1] = tyyy
+
+
+@_jit
+def frame_from(g, hess, third, fr, d, d2):
+    """``terrain_groups.frame_from``: [n, t1, t2] (N, 3, 3) with their first (N, 3, 3, 2) and
+    second (N, 3, 3, 2, 2) derivatives from the height's derivatives."""
+    m = np.zeros(3)
+    dm = np.zeros((3, 2))
+    d2m = np.zeros((3, 2, 2))
+    for n in range(g.shape[0]):
+        for v in range(3):
+            m[:] = 0.0
+            dm[:, :] = 0.0
+            d2m[:, :, :] = 0.0
+            if v == 0:
+                m[0], m[1], m[2] = -g[n, 0], -g[n, 1], 1.0
+                for i in range(2):
+                    for a in range(2):
+                        dm[i, a] = -hess[n, i, a]
+                        for b in range(2):
+                            d2m[i, a, b] = -third[n, i, a, b]
+            else:
+                i = v - 1
+                m[i], m[2] = 1.0, g[n, i]
+                for a in range(2):
+                    dm[2, a] = hess[n, i, a]
+                    for b in range(2):
+                        d2m[2, a, b] = third[n, i, a, b]
+            r = math.sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2])
+            r3 = r * r * r
+            r5 = r3 * r * r
+            aa = np.zeros(2)
+            for a in range(2):
+                aa[a] = m[0] * dm[0, a] + m[1] * dm[1, a] + m[2] * dm[2, a]
+            for i in range(3):
+                fr[n, v, i] = m[i] / r
+                for a in range(2):
+                    d[n, v, i, a] = dm[i, a] / r - m[i] * aa[a] / r3
+            for a in range(2):
+                for b in range(2):
+                    bb = 0.0
+                    for i in range(3):
+                        bb += dm[i, a] * dm[i, b] + m[i] * d2m[i, a, b]
+                    for i in range(3):
+                        d2[n, v, i, a, b] = (d2m[i, a, b] / r - (dm[i, a] * aa[b] + dm[i, b] * aa[a]) / r3
+                                             - m[i] * bb / r3 + 3.0 * m[i] * aa[a] * aa[b] / r5)
+
+
 def _exercise() -> None:
     """Call every kernel once on a problem of no steps (compiles each, or loads it from
     numba's cache: the types are those of a real problem's arrays)."""

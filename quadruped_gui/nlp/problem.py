@@ -38,7 +38,7 @@ from . import ipopt_c, kernels
 from .accurate import N_MID, AccurateDynamics, mid_guess
 from .sparse import INF, Assembler, Layout
 from .joint_groups import N_JOINT, joint_bounds, joint_groups, joint_guess, legs_of
-from .terrain_groups import terrain_groups, terrain_guess
+from .terrain_groups import terrain_groups, terrain_guess, use_kernels
 
 log = logging.getLogger(__name__)
 
@@ -209,6 +209,7 @@ class QuadrupedNLP:
             self.kernels = kernels.enabled()  # (off if numba could not compile them)
         if self.kernels:
             self._plan_kernels()
+        use_kernels(self.groups, self.kernels)
         self.iterations = 0
         self.progress: Callable | None = None
         self.should_stop: Callable | None = None

@@ -34,7 +34,7 @@ from ..terrain import Gap, Terrain
 from ..terrain.height_map import window
 from .groups import Group
 from .sparse import INF, Block, Layout
-from .terrain_terms import Envelope, edge_zones, off_zones
+from .terrain_terms import Envelope, TermSum, edge_zones, off_zones, terms
 
 #: interior points sampled on the segment between consecutive knots of a swing
 N_SAMPLES = 4
@@ -56,9 +56,21 @@ SWING_HESSIAN = "convex"
 
 
 def convex_part(m: np.ndarray) -> np.ndarray:
-    """Symmetric (N, 2, 2) blocks with their negative eigenvalues set to zero."""
-    w, v = np.linalg.eigh(m)
-    return np.einsum("nij,nj,nkj->nik", v, np.maximum(w, 0.0), v)
+    """Symmetric (N, 2, 2) blocks with their negative eigenvalues set to zero, in closed
+    form: with eigenvalues λ₋ ≤ λ₊, the block itself if λ₋ ≥ 0, zero if λ₊ ≤ 0, else
+    ``λ₊ (M − λ₋ I) / (λ₊ − λ₋)`` (the projection on the positive eigenvector)."""
+    a, b, c = m[:, 0, 0], m[:, 0, 1], m[:, 1, 1]
+    mean = 0.5 * (a + c)
+    r = np.hypot(0.5 * (a - c), b)
+    lo, hi = mean - r, mean + r
+    split = (lo < 0.0) & (hi > 0.0)
+    f = np.where(split, hi / np.where(split, 2.0 * r, 1.0), 0.0)
+    out = f[:, None, None] * m
+    out[:, 0, 0] -= f * lo
+    out[:, 1, 1] -= f * lo
+    keep = lo >= 0.0
+    out[keep] = m[keep]
+    return out
 
 
 def gap_terrain(terrain: Terrain) -> Terrain:
@@ -91,25 +103,47 @@ def frame(terrain: Terrain, x, y):
     """At points (N,): ``[n, t1, t2]`` (N, 3, 3), their derivatives (N, 3, 3, 2) and
     second derivatives (N, 3, 3, 2, 2) in (x, y)."""
     _, g, hess = terrain.evaluate(x, y, order=2)
-    third = terrain.third(x, y)
-    N = len(x)
-    out = []
-    m = np.concatenate([-g, np.ones((N, 1))], axis=1)
-    dm = np.zeros((N, 3, 2))
-    dm[:, :2] = -hess
-    d2m = np.zeros((N, 3, 2, 2))
-    d2m[:, :2] = -third
-    out.append(_unit(m, dm, d2m))
-    for i in range(2):
-        m = np.zeros((N, 3))
-        m[:, i] = 1.0
-        m[:, 2] = g[:, i]
-        dm = np.zeros((N, 3, 2))
-        dm[:, 2] = hess[:, i]
-        d2m = np.zeros((N, 3, 2, 2))
-        d2m[:, 2] = third[:, i]
-        out.append(_unit(m, dm, d2m))
-    return tuple(np.stack([o[j] for o in out], axis=1) for j in range(3))
+    return frame_from(g, hess, terrain.third(x, y))
+
+
+def frame_from(g, hess, third):
+    """``frame`` from the height's gradient (N, 2), Hessian (N, 2, 2) and third derivatives
+    (N, 2, 2, 2): the three unit vectors normalised in one pass (N·3 of them)."""
+    N = len(g)
+    m = np.zeros((N, 3, 3))
+    dm = np.zeros((N, 3, 3, 2))
+    d2m = np.zeros((N, 3, 3, 2, 2))
+    m[:, 0, :2] = -g                   # n ∝ (−h_x, −h_y, 1)
+    m[:, 0, 2] = 1.0
+    dm[:, 0, :2] = -hess
+    d2m[:, 0, :2] = -third
+    for i in range(2):                 # t1 ∝ (1, 0, h_x), t2 ∝ (0, 1, h_y)
+        m[:, 1 + i, i] = 1.0
+        m[:, 1 + i, 2] = g[:, i]
+        dm[:, 1 + i, 2] = hess[:, i]
+        d2m[:, 1 + i, 2] = third[:, i]
+    n, d, d2 = _unit(m.reshape(3 * N, 3), dm.reshape(3 * N, 3, 2), d2m.reshape(3 * N, 3, 2, 2))
+    return n.reshape(N, 3, 3), d.reshape(N, 3, 3, 2), d2.reshape(N, 3, 3, 2, 2)
+
+
+def _compiled_frame(g, hess, third):
+    """``frame_from`` by the compiled kernel (``kernels.frame_from``)."""
+    from . import kernels
+    N = len(g)
+    out = np.empty((N, 3, 3)), np.empty((N, 3, 3, 2)), np.empty((N, 3, 3, 2, 2))
+    kernels.frame_from(np.ascontiguousarray(g), np.ascontiguousarray(hess), np.ascontiguousarray(third), *out)
+    return out
+
+
+def use_kernels(groups, on: bool) -> None:
+    """Have the terrain rows of ``groups`` evaluate the terrain by the compiled kernels
+    (``on``, where the problem uses them: ``QuadrupedNLP``) or by numpy."""
+    for g in groups:
+        t = getattr(g, "terrain", None)
+        if isinstance(t, Evaluated):  # (the swing surface's cache)
+            t = t.terrain
+        if isinstance(t, (FeetCache, Envelope)):
+            t.sum.kernel = bool(on)
 
 
 def _stance_knots(contact: np.ndarray):
@@ -191,14 +225,17 @@ def _frame(terrain, x, y):
 class FeetCache:
     """The terrain at every foot of every knot (K × 4 points), computed once per iterate
     and shared by the stance rows (contact, slope, friction): IPOPT asks their values,
-    Jacobians and Hessians at the same point, and evaluating the features once for all
-    feet costs about what evaluating them for one group's feet does. ``at(xs, what)``:
+    Jacobians and Hessians at the same point, and evaluating the terrain once for all
+    feet costs about what evaluating it for one group's feet does. The height and its
+    derivatives come from the terrain's edge terms, all at once (``terrain_terms.TermSum``:
+    the same numbers as ``Terrain.evaluate`` and ``third`` to rounding). ``at(xs, what)``:
     ``"evaluate"`` (h, ∇h, ∇²h), ``"third"`` (the third derivatives,) or ``"frame"``
     (``frame``'s three arrays), each shaped (K, 4, …)."""
 
     def __init__(self, terrain: Terrain):
         self.terrain = terrain
         self.edge_smoothing = terrain.edge_smoothing
+        self.sum = TermSum(terms(terrain, gaps=True), terrain.edge_smoothing, terrain.edge_smoothing)
         self._key = None
         self._done: dict = {}
 
@@ -209,27 +246,17 @@ class FeetCache:
             self._key, self._done = key, {}
         if what not in self._done:
             x, y = feet[..., 0].ravel(), feet[..., 1].ravel()
-            if what == "evaluate":
-                out = self.terrain.evaluate(x, y, order=2)
-            elif what == "third":
-                out = (self.terrain.third(x, y),)
+            if what in ("evaluate", "third"):
+                h, g, hess, third = self.sum.evaluate(x, y, third=True)
+                shape = feet.shape[:2]
+                self._done["evaluate"] = (h.reshape(shape), g.reshape(shape + (2,)), hess.reshape(shape + (2, 2)))
+                self._done["third"] = (third.reshape(shape + (2, 2, 2)),)
             else:
-                out = frame(_Shared(self, xs), x, y)
-            self._done[what] = tuple(a.reshape(feet.shape[:2] + a.shape[1:]) for a in out)
+                _, g, hess = (a.reshape((-1,) + a.shape[2:]) for a in self.at(xs, "evaluate"))
+                third = self.at(xs, "third")[0].reshape(-1, 2, 2, 2)
+                out = _compiled_frame(g, hess, third) if self.sum.kernel else frame_from(g, hess, third)
+                self._done[what] = tuple(a.reshape(feet.shape[:2] + a.shape[1:]) for a in out)
         return self._done[what]
-
-
-class _Shared:
-    """``frame``'s view of a ``FeetCache`` at every foot of ``xs``."""
-
-    def __init__(self, cache: FeetCache, xs):
-        self.cache, self.xs = cache, xs
-
-    def evaluate(self, x, y, order=2):
-        return tuple(a.reshape((-1,) + a.shape[2:]) for a in self.cache.at(self.xs, "evaluate"))
-
-    def third(self, x, y):
-        return self.cache.at(self.xs, "third")[0].reshape((-1, 2, 2, 2))
 
 
 def _at(terrain, xs, k, i, what: str):
@@ -416,6 +443,9 @@ class StanceEdge(_PointRows):
         self.k, self.i = np.repeat(k, Z), np.repeat(i, Z)
         self.zone = np.tile(np.arange(Z), len(k))
         self.n = len(self.k)
+        # each row's edge: (c, s, at, lo, hi, half)
+        self._per_row = tuple(np.array([getattr(q.term, a) if a != "half" else q.half for q in self.zones]
+                                       + [0.0])[self.zone] for a in ("c", "s", "at", "lo", "hi", "half"))
         col = lay.x(self.k, FEET0) + 3 * self.i
         self.jac = {"xy": Block(np.arange(self.n), col, 1, 2)}
         self.hess = {"xy": Block(col, col, 2, 2, "lower")}
@@ -428,30 +458,24 @@ class StanceEdge(_PointRows):
         key = p[:, :2].tobytes()
         if getattr(self, "_last", (None,))[0] == key:
             return self._last[1]
-        val = np.zeros(self.n)
-        grad = np.zeros((self.n, 2))
-        hess = np.zeros((self.n, 2, 2))
-        order = 2  # (all three at once: IPOPT asks them at the same point)
-        for j, z in enumerate(self.zones):
-            r = self.zone == j
-            term = z.term
-            d, b = term.along(p[r, 0], p[r, 1])
-            w, w1, w2 = window(b, term.lo, term.hi, self.e)
-            t = np.tanh(d / z.half)
-            sech2 = 1.0 - t * t
-            k = 1.0 / _TANH1 ** 2
-            q = 1.0 - k * t * t
-            q1 = -2.0 * k * t * sech2 / z.half
-            q2 = -2.0 * k * (sech2 * sech2 - 2.0 * t * t * sech2) / z.half ** 2
-            val[r] = w * q
-            if order < 1:
-                continue
-            jac = np.array([[term.c, term.s], [-term.s, term.c]])
-            grad[r] = np.stack([w * q1, w1 * q], axis=-1) @ jac
-            if order < 2:
-                continue
-            local = np.stack([np.stack([w * q2, w1 * q1], -1), np.stack([w1 * q1, w2 * q], -1)], -2)
-            hess[r] = jac.T @ local @ jac
+        c, sn, at, lo, hi, half = self._per_row  # every row at once
+        x, y = p[:, 0], p[:, 1]
+        d, b = c * x + sn * y - at, -sn * x + c * y
+        w, w1, w2 = window(b, lo, hi, self.e)
+        t = np.tanh(d / half)
+        sech2 = 1.0 - t * t
+        k = 1.0 / _TANH1 ** 2
+        q = 1.0 - k * t * t
+        q1 = -2.0 * k * t * sech2 / half
+        q2 = -2.0 * k * (sech2 * sech2 - 2.0 * t * t * sech2) / half ** 2
+        val = w * q
+        ga, gb = w * q1, w1 * q
+        grad = np.stack([c * ga - sn * gb, sn * ga + c * gb], axis=-1)
+        haa, hab, hbb = w * q2, w1 * q1, w2 * q
+        hxx = c * c * haa - 2.0 * c * sn * hab + sn * sn * hbb
+        hxy = c * sn * (haa - hbb) + (c * c - sn * sn) * hab
+        hyy = sn * sn * haa + 2.0 * c * sn * hab + c * c * hbb
+        hess = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
         self._last = (key, (val, grad, hess))
         return val, grad, hess
 

@@ -71,17 +71,133 @@ def _feature_terms(f) -> list[Term]:
     raise TypeError(f"no terms for a {type(f).__name__}")
 
 
-def terms(terrain: Terrain) -> list[Term]:
-    """The solid terrain's (gaps left out) terms, those on one line with one window summed,
-    the ones summing to zero left out."""
+def _gap_terms(f) -> list[Term]:
+    """A gap's ``−depth · w(u; 0, length) · w(v)`` as two steps."""
+    c, s = f._axes()
+    ox, oy = f.origin
+    a0, b0 = c * ox + s * oy, -s * ox + c * oy
+    lo, hi = b0 - f.half_width, b0 + f.half_width
+    return [Term(c, s, a0, lo, hi, "step", -f.depth), Term(c, s, a0 + f.length, lo, hi, "step", f.depth)]
+
+
+def terms(terrain: Terrain, gaps: bool = False) -> list[Term]:
+    """The solid terrain's (gaps left out, unless ``gaps``) terms, those on one line with one
+    window summed, the ones summing to zero left out."""
     out: dict = {}
     for f in terrain.features:
         if isinstance(f, Gap):
-            continue
-        for t in _feature_terms(f):
+            if not gaps:
+                continue
+            parts = _gap_terms(f)
+        else:
+            parts = _feature_terms(f)
+        for t in parts:
             key = tuple(round(v, 9) for v in (t.c, t.s, t.at, t.lo, t.hi)) + (t.kind,)
             out[key] = (t, out[key][1] + t.coef) if key in out else (t, t.coef)
     return [Term(t.c, t.s, t.at, t.lo, t.hi, t.kind, coef) for t, coef in out.values() if abs(coef) > 1e-12]
+
+
+def _step4(d: np.ndarray, e: float):
+    """The blended unit step (``height_map.step``) and its first three derivatives, for
+    arrays ``d`` of any shape; ``e = 0``: the sharp step."""
+    if e <= 0.0:
+        zero = np.zeros_like(d)
+        return (d >= 0.0).astype(float), zero, zero, zero
+    t = np.clip(d / e + 0.5, 0.0, 1.0)
+    u = 1.0 - t
+    value = t * t * t * (t * (6.0 * t - 15.0) + 10.0)
+    first = 30.0 * t * t * u * u / e
+    second = 60.0 * t * u * (1.0 - 2.0 * t) / (e * e)
+    third = np.where((t > 0.0) & (t < 1.0), 60.0 * (1.0 - 6.0 * t + 6.0 * t * t) / e ** 3, 0.0)
+    return value, first, second, third
+
+
+def _kink0(d: np.ndarray, e: float):
+    """The blended kink's value (``height_map.ramp``): its derivatives are the step's."""
+    if e <= 0.0:
+        return np.maximum(d, 0.0)
+    t = np.clip(d / e + 0.5, 0.0, 1.0)
+    return np.where(d >= 0.5 * e, d, e * t ** 4 * (t * (t - 3.0) + 2.5))
+
+
+class TermSum:
+    """``h = Σ_j coef_j · φ_j(a_j − at_j − shift_j) · w(b_j; lo_j, hi_j)`` evaluated for all
+    terms at once (one array operation per quantity, whatever the number of terms): ``φ``
+    blended over ``e_along``, the window over ``e_across``. The terrain's own rows use it with
+    both widths the edge smoothing (the same height as ``Terrain.evaluate``, to rounding), the
+    swing rows' ``Envelope`` with its wider, moved blends along."""
+
+    def __init__(self, terms_: list[Term], e_along: float, e_across: float, shifts=None):
+        n = len(terms_)
+        self.n_terms = n
+        self.e_along, self.e_across = float(e_along), float(e_across)
+        shifts = np.zeros(n) if shifts is None else np.asarray(shifts, float)
+        self.c = np.array([t.c for t in terms_], float)
+        self.s = np.array([t.s for t in terms_], float)
+        self.at = np.array([t.at for t in terms_], float) + shifts
+        self.lo = np.array([t.lo for t in terms_], float)
+        self.hi = np.array([t.hi for t in terms_], float)
+        self.coef = np.array([t.coef for t in terms_], float)
+        self.kink = np.array([t.kind == "kink" for t in terms_], bool)
+        self.any_kink = bool(self.kink.any())
+        #: whether ``evaluate`` runs the compiled kernel (``kernels.terms_evaluate``), set by
+        #: the problem when it uses the kernels (``terrain_groups.use_kernels``)
+        self.kernel = False
+        c, s = self.c, self.s
+        # the rotations of the local derivatives (along a, across b) to x, y, per term
+        self.rot1 = np.array([[c, -s], [s, c]])                                   # (2 x/y, 2 a/b, T)
+        self.rot2 = np.array([[c * c, -2 * c * s, s * s], [c * s, c * c - s * s, -c * s],
+                              [s * s, 2 * c * s, c * c]])                          # xx, xy, yy from aa, ab, bb
+        self.rot3 = np.array([[c ** 3, -3 * c * c * s, 3 * c * s * s, -s ** 3],
+                              [c * c * s, c ** 3 - 2 * c * s * s, s ** 3 - 2 * c * c * s, c * s * s],
+                              [c * s * s, 2 * c * c * s - s ** 3, c ** 3 - 2 * c * s * s, -c * c * s],
+                              [s ** 3, 3 * s * s * c, 3 * s * c * c, c ** 3]])       # xxx, xxy, xyy, yyy
+
+    def evaluate(self, x, y, third: bool = False):
+        """(h S, ∇h S + (2,), ∇²h S + (2, 2)) at the points, and with ``third`` the third
+        derivatives S + (2, 2, 2) as a fourth item."""
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        shape = x.shape
+        if self.kernel:
+            return self._compiled(x.ravel(), y.ravel(), third, shape)
+        x, y = x.reshape(-1, 1), y.reshape(-1, 1)
+        a = x * self.c + y * self.s - self.at
+        b = y * self.c - x * self.s
+        p0, p1, p2, p3 = _step4(a, self.e_along)
+        if self.any_kink:  # a kink's derivatives are the step's, one order down
+            p0, p1, p2, p3 = (np.where(self.kink, _kink0(a, self.e_along), p0), np.where(self.kink, p0, p1),
+                              np.where(self.kink, p1, p2), np.where(self.kink, p2, p3))
+        lo, hi = _step4(b - self.lo, self.e_across), _step4(b - self.hi, self.e_across)
+        w0, w1, w2, w3 = (lo[j] - hi[j] for j in range(4))
+        cp0, cp1, cp2 = self.coef * p0, self.coef * p1, self.coef * p2
+        h = (cp0 * w0).sum(axis=1)
+        la, lb = cp1 * w0, cp0 * w1
+        g = np.stack([(self.rot1[0, 0] * la + self.rot1[0, 1] * lb).sum(axis=1),
+                      (self.rot1[1, 0] * la + self.rot1[1, 1] * lb).sum(axis=1)], axis=-1)
+        loc2 = (cp2 * w0, cp1 * w1, cp0 * w2)
+        hxx, hxy, hyy = ((r[0] * loc2[0] + r[1] * loc2[1] + r[2] * loc2[2]).sum(axis=1) for r in self.rot2)
+        H = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
+        out = (h.reshape(shape), g.reshape(shape + (2,)), H.reshape(shape + (2, 2)))
+        if not third:
+            return out
+        loc3 = (self.coef * p3 * w0, cp2 * w1, cp1 * w2, cp0 * w3)
+        t = [(r[0] * loc3[0] + r[1] * loc3[1] + r[2] * loc3[2] + r[3] * loc3[3]).sum(axis=1) for r in self.rot3]
+        T = np.empty((len(h), 2, 2, 2))
+        T[:, 0, 0, 0] = t[0]
+        T[:, 0, 0, 1] = T[:, 0, 1, 0] = T[:, 1, 0, 0] = t[1]
+        T[:, 0, 1, 1] = T[:, 1, 0, 1] = T[:, 1, 1, 0] = t[2]
+        T[:, 1, 1, 1] = t[3]
+        return out + (T.reshape(shape + (2, 2, 2)),)
+
+    def _compiled(self, x, y, third, shape):
+        from . import kernels
+        N = len(x)
+        h, g, H = np.empty(N), np.empty((N, 2)), np.empty((N, 2, 2))
+        T = np.empty((N if third else 0, 2, 2, 2))
+        kernels.terms_evaluate(np.ascontiguousarray(x), np.ascontiguousarray(y), self.c, self.s, self.at,
+                               self.lo, self.hi, self.coef, self.kink, self.e_along, self.e_across, h, g, H, T)
+        out = (h.reshape(shape), g.reshape(shape + (2,)), H.reshape(shape + (2, 2)))
+        return out + (T.reshape(shape + (2, 2, 2)),) if third else out
 
 
 class Envelope:
@@ -93,6 +209,7 @@ class Envelope:
         self.wide = max(float(width), self.e)
         self.terms = terms(terrain)
         self.edge_smoothing = self.e
+        self.sum = TermSum(self.terms, self.wide, self.e, [self._shift(t) for t in self.terms])
 
     def _shift(self, t: Term) -> float:
         """How far the term's blend moves along ``a`` (its argument is ``a − at − shift``)."""
@@ -102,26 +219,7 @@ class Envelope:
         return 0.0 if t.coef > 0 else delta
 
     def evaluate(self, x, y, order: int = 2):
-        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-        h = np.zeros(x.shape)
-        gx, gy = np.zeros(x.shape), np.zeros(x.shape)
-        hxx, hxy, hyy = np.zeros(x.shape), np.zeros(x.shape), np.zeros(x.shape)
-        for t in self.terms:
-            d, b = t.along(x, y)
-            phi, phi1, phi2 = (step if t.kind == "step" else ramp)(d - self._shift(t), self.wide)
-            w, w1, w2 = window(b, t.lo, t.hi, self.e)
-            h += t.coef * phi * w
-            ga, gb = t.coef * phi1 * w, t.coef * phi * w1
-            haa, hab, hbb = t.coef * phi2 * w, t.coef * phi1 * w1, t.coef * phi * w2
-            c, s = t.c, t.s
-            gx += c * ga - s * gb
-            gy += s * ga + c * gb
-            hxx += c * c * haa - 2.0 * c * s * hab + s * s * hbb
-            hxy += c * s * (haa - hbb) + (c * c - s * s) * hab
-            hyy += s * s * haa + 2.0 * c * s * hab + c * c * hbb
-        g = np.stack([gx, gy], axis=-1)
-        H = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
-        return h, g, H
+        return self.sum.evaluate(x, y)
 
     def height(self, x, y):
         return self.evaluate(x, y)[0]
