@@ -11,6 +11,7 @@ import numpy as np
 from builders import EXAMPLES as EXAMPLES_DIR, make_scenario
 from plans import solved_terrain_result
 from quadruped_gui.files.results import validate_result
+from quadruped_gui.nlp import terrain_groups
 from quadruped_gui.nlp.sparse import Layout
 from quadruped_gui.nlp.terrain_groups import (N_SAMPLES, StanceGap, StanceSlope, SwingClearance, TerrainContact,
                                               TerrainFriction, swing_rows)
@@ -80,11 +81,38 @@ def test_swing_rows_sample_each_segment_and_ask_the_clearance_between_free_swing
     # on the ramp h = 0.1 x
     feet = np.zeros((5, 4, 3))
     feet[:, 0] = [(0.0, 0, 0), (0.2, 0, 0.06), (0.4, 0, 0.08), (0.6, 0, 0.09), (0.8, 0, 0.08)]
-    g = SwingClearance(Layout(5), contact, RAMP, 0.03, 0.05)
+    g = SwingClearance(Layout(5), contact, RAMP, 0.03, 0.05, segments="samples")
     v = g.values(knots(feet), None)
     np.testing.assert_allclose(v[:3], [0.06 - 0.02, 0.08 - 0.04, 0.09 - 0.06], atol=1e-12)
     # the first sample between knots 1 and 2: (0.24, 0.064) over h = 0.024
     np.testing.assert_allclose(v[3 + N_SAMPLES], 0.064 - 0.024, atol=1e-12)
+    # the solve's rows: one per segment, the smooth minimum of its samples' clearances, at
+    # most log(N)/β below the least of them (so a row at its bound keeps every sample above it)
+    soft = SwingClearance(Layout(5), contact, RAMP, 0.03, 0.05)
+    w = soft.values(knots(feet), None)
+    assert soft.n == 3 + 4 and soft.lower.tolist()[3:] == [0.0, 0.03, 0.03, 0.0]
+    np.testing.assert_allclose(w[:3], v[:3], atol=1e-15)
+    samples = v[3:].reshape(4, N_SAMPLES)
+    beta = terrain_groups.SWING_SOFTMIN_BETA
+    np.testing.assert_allclose(w[3:], -np.log(np.exp(-beta * samples).sum(axis=1)) / beta, atol=1e-12)
+    assert np.all(w[3:] <= samples.min(axis=1)) and np.all(w[3:] >= samples.min(axis=1) - np.log(N_SAMPLES) / beta)
+
+
+def test_a_segment_cut_through_a_kerbs_edge_between_knots_breaks_its_one_row():
+    # knots before and on an 8 cm kerb at x = 2, both 3 cm above the ground under them: the
+    # straight segment between them passes through the edge, which its one row sees
+    kerb = terrain_from_dict({"edge_smoothing": 0.02, "features": [
+        {"kind": "box", "center": [3.0, 0.0], "size": [2.0, 10.0], "height": 0.08}]})
+    contact = np.ones((4, 4), bool)
+    contact[1:3, 0] = False
+    feet = np.zeros((4, 4, 3))
+    feet[:, 0] = [(1.8, 0, 0), (1.9, 0, 0.031), (2.1, 0, 0.111), (2.2, 0, 0.08)]
+    g = SwingClearance(Layout(4), contact, kerb, 0.03)
+    v = g.values(knots(feet), None)
+    assert np.all(v[:2] >= 0.03)                        # the knots are clear
+    assert v[g.nk + 1] < 0.0                             # the segment from knot 1 to 2 is not
+    feet[1:3, 0, 2] += 0.1                               # lifted 10 cm it clears the edge
+    assert g.values(knots(feet), None)[g.nk + 1] > 0.03
 
 
 def test_the_gap_row_refuses_a_foothold_over_the_gap_and_its_rims_only():

@@ -53,6 +53,13 @@ _TANH1 = float(np.tanh(1.0))
 #: 2 × 2 block with its negative eigenvalue dropped) or "none"
 #: (docs/decisions/terrain-iterations.md)
 SWING_HESSIAN = "convex"
+#: how the swing rows hold a segment's ``N_SAMPLES`` points: "softmin" (one row per
+#: segment, the smooth minimum of their clearances) or "samples" (a row per point)
+#: (docs/decisions/terrain-iterations.md)
+SWING_SEGMENTS = "softmin"
+#: the sharpness β (1/m) of that smooth minimum: it lies within log(N_SAMPLES)/β below the
+#: samples' least clearance
+SWING_SOFTMIN_BETA = 250.0
 
 
 def convex_part(m: np.ndarray) -> np.ndarray:
@@ -530,20 +537,31 @@ def swing_rows(contact: np.ndarray, clearance: float, swing_height: float = 0.0)
 
 
 class SwingClearance(Group):
-    """``p_z − h(p_x, p_y) ≥ c`` for swing feet at the knots and between them (``swing_rows``)."""
+    """``p_z − h(p_x, p_y) ≥ c`` for swing feet at the knots and between them (``swing_rows``).
+
+    With ``SWING_SEGMENTS = "softmin"`` (the solve's) the ``N_SAMPLES`` points of a segment
+    are one row: the smooth minimum of their clearances, ``m − log Σ_j exp(−β (x_j − m)) / β``
+    (``m = min_j x_j``, β = ``SWING_SOFTMIN_BETA``), which is below every sample's clearance,
+    so the row at its bound keeps every sample above it (by up to ``log N / β`` more). One row
+    instead of ``N_SAMPLES`` makes IPOPT's linear systems smaller (docs/decisions/
+    terrain-iterations.md); ``"samples"`` keeps one row per sample."""
 
     name = "swing_clearance"
 
     def __init__(self, lay: Layout, contact: np.ndarray, terrain: Terrain, clearance: float,
-                 swing_height: float = 0.0):
+                 swing_height: float = 0.0, segments: str | None = None):
         super().__init__()
         self.terrain = terrain
+        self.softmin = (segments or SWING_SEGMENTS) == "softmin"
         knot, seg = swing_rows(contact, clearance, swing_height)
+        if self.softmin:  # one row per segment: its samples' clearances combined
+            seg = seg[::N_SAMPLES]
         self.kk = np.array([r[0] for r in knot], int)
         self.ki = np.array([r[1] for r in knot], int)
         self.sk = np.array([r[0] for r in seg], int)
         self.si = np.array([r[1] for r in seg], int)
         self.s = np.array([r[2] for r in seg], float)
+        self.samples = np.arange(1, N_SAMPLES + 1) / (N_SAMPLES + 1)
         self.lower = np.array([r[2] + SWING_KNOT_MARGIN for r in knot] + [r[3] for r in seg], float)
         nk, ns = len(knot), len(seg)
         self.nk = nk
@@ -553,17 +571,25 @@ class SwingClearance(Group):
         c1 = lay.x(self.sk + 1, FEET0) + 3 * self.si
         rk, rs = np.arange(nk), nk + np.arange(ns)
         self.jac = {"knot": Block(rk, ck, 1, 3), "seg0": Block(rs, c0, 1, 3), "seg1": Block(rs, c1, 1, 3)}
-        self.hess = {"knot": Block(ck, ck, 2, 2, "lower"), "seg00": Block(c0, c0, 2, 2, "lower"),
-                     "seg11": Block(c1, c1, 2, 2, "lower"), "seg10": Block(c1, c0, 2, 2)}
+        w = 3 if self.softmin else 2  # (the smooth minimum's curvature reaches the feet's z)
+        self.hess = {"knot": Block(ck, ck, 2, 2, "lower"), "seg00": Block(c0, c0, w, w, "lower"),
+                     "seg11": Block(c1, c1, w, w, "lower"), "seg10": Block(c1, c0, w, w)}
 
     def bounds(self):
         return self.lower.copy(), np.full(self.n, INF)
 
     def _points(self, xs):
+        """The knot rows' points (nk, 3), then the segments' sample points: (ns, 3) one per
+        row, or with the smooth minimum (ns·N_SAMPLES, 3), segment by segment."""
         feet = xs[:, FEET].reshape(-1, N_LEGS, 3)
         pk = feet[self.kk, self.ki]
-        s = self.s[:, None]
-        ps = (1.0 - s) * feet[self.sk, self.si] + s * feet[self.sk + 1, self.si]
+        a, b = feet[self.sk, self.si], feet[self.sk + 1, self.si]
+        if self.softmin:
+            s = self.samples[None, :, None]
+            ps = ((1.0 - s) * a[:, None] + s * b[:, None]).reshape(-1, 3)
+        else:
+            s = self.s[:, None]
+            ps = (1.0 - s) * a + s * b
         return np.concatenate([pk, ps])
 
     def locate(self, row):
@@ -571,27 +597,78 @@ class SwingClearance(Group):
             return int(self.kk[row]), int(self.ki[row]), "m"
         return int(self.sk[row - self.nk]), int(self.si[row - self.nk]), "m"
 
-    def values(self, xs, us):
+    def _soft(self, x):
+        """The smooth minimum of each segment's sample clearances x (ns, N) and the weights
+        (ns, N) of the samples in it (its gradient in them)."""
+        m = x.min(axis=1, keepdims=True)
+        e = np.exp(-SWING_SOFTMIN_BETA * (x - m))
+        total = e.sum(axis=1, keepdims=True)
+        return m[:, 0] - np.log(total[:, 0]) / SWING_SOFTMIN_BETA, e / total
+
+    def _clearances(self, xs):
         p = self._points(xs)
-        return p[:, 2] - self.terrain.height(p[:, 0], p[:, 1])
+        h, g, hess = self.terrain.evaluate(p[:, 0], p[:, 1])
+        return p[:, 2] - h, g, hess
+
+    def values(self, xs, us):
+        x, _, _ = self._clearances(xs)
+        if not self.softmin:
+            return x
+        return np.concatenate([x[:self.nk], self._soft(x[self.nk:].reshape(-1, N_SAMPLES))[0]])
 
     def jac_parts(self, xs, us):
-        p = self._points(xs)
-        d = np.concatenate([-self.terrain.gradient(p[:, 0], p[:, 1]), np.ones((self.n, 1))], axis=1)[:, None, :]
-        s = self.s[:, None, None]
-        return {"knot": d[:self.nk], "seg0": (1.0 - s) * d[self.nk:], "seg1": s * d[self.nk:]}
+        x, g, _ = self._clearances(xs)
+        d = np.concatenate([-g, np.ones((len(x), 1))], axis=1)
+        if not self.softmin:
+            d = d[:, None, :]
+            s = self.s[:, None, None]
+            return {"knot": d[:self.nk], "seg0": (1.0 - s) * d[self.nk:], "seg1": s * d[self.nk:]}
+        _, w = self._soft(x[self.nk:].reshape(-1, N_SAMPLES))
+        ds = d[self.nk:].reshape(-1, N_SAMPLES, 3)
+        s = self.samples[None, :, None]
+        return {"knot": d[:self.nk, None, :], "seg0": ((w[..., None] * (1.0 - s)) * ds).sum(axis=1)[:, None, :],
+                "seg1": ((w[..., None] * s) * ds).sum(axis=1)[:, None, :]}
+
+    def _curvature(self, hess, lam):
+        """λ times the samples' own curvature, −λ ∇²h (N, 2, 2), as ``SWING_HESSIAN`` asks."""
+        h = -lam[:, None, None] * hess
+        if SWING_HESSIAN == "convex":
+            return convex_part(h)
+        if SWING_HESSIAN == "none":
+            return np.zeros_like(h)
+        return h
 
     def hess_parts(self, xs, us, lam):
-        p = self._points(xs)
-        h = -lam[:, None, None] * self.terrain.hessian(p[:, 0], p[:, 1])
-        if SWING_HESSIAN == "convex":
-            h = convex_part(h)
-        elif SWING_HESSIAN == "none":
-            h = np.zeros_like(h)
-        s = self.s[:, None, None]
-        hs = h[self.nk:]
-        return {"knot": h[:self.nk], "seg00": (1.0 - s) ** 2 * hs, "seg11": s * s * hs,
-                "seg10": s * (1.0 - s) * hs}
+        x, g, hess = self._clearances(xs)
+        nk = self.nk
+        if not self.softmin:
+            h = self._curvature(hess, lam)
+            s = self.s[:, None, None]
+            hs = h[nk:]
+            return {"knot": h[:nk], "seg00": (1.0 - s) ** 2 * hs, "seg11": s * s * hs, "seg10": s * (1.0 - s) * hs}
+        ls = lam[nk:]
+        _, w = self._soft(x[nk:].reshape(-1, N_SAMPLES))
+        ns = len(ls)
+        hk = self._curvature(hess[:nk], lam[:nk])
+        # the samples' curvature, each weighted by its share w_j of the row's gradient
+        hj = self._curvature(hess[nk:], np.repeat(ls, N_SAMPLES)).reshape(ns, N_SAMPLES, 2, 2) * w[..., None, None]
+        s = self.samples[None, :, None, None]
+        H = np.zeros((ns, 6, 6))
+        H[:, 0:2, 0:2] = ((1.0 - s) ** 2 * hj).sum(axis=1)
+        H[:, 3:5, 3:5] = (s * s * hj).sum(axis=1)
+        H[:, 3:5, 0:2] = (s * (1.0 - s) * hj).sum(axis=1)
+        # the smooth minimum's own curvature: −β (Σ w_j g_j g_jᵀ − ḡ ḡᵀ) times λ, negative
+        # semidefinite for λ > 0 (where "convex" leaves it out)
+        d = np.concatenate([-g[nk:], np.ones((len(x) - nk, 1))], axis=1).reshape(ns, N_SAMPLES, 3)
+        sv = self.samples[None, :, None]
+        gj = np.concatenate([(1.0 - sv) * d, sv * d], axis=2)                      # (ns, N, 6)
+        gm = (w[..., None] * gj).sum(axis=1)
+        cov = np.einsum("nj,nja,njb->nab", w, gj, gj) - gm[:, :, None] * gm[:, None, :]
+        f = -SWING_SOFTMIN_BETA * ls
+        if SWING_HESSIAN != "exact":
+            f = np.maximum(f, 0.0)
+        H += f[:, None, None] * cov
+        return {"knot": hk, "seg00": H[:, 0:3, 0:3], "seg11": H[:, 3:6, 3:6], "seg10": H[:, 3:6, 0:3]}
 
 
 class TerrainFriction(Group):
