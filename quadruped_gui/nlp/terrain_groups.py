@@ -14,13 +14,14 @@ these, so their problem is the one they always had).
   ``swing_clearance``, and at least ``swing_height`` at each swing's middle knot) and at
   ``N_SAMPLES`` interior points of the straight segment between consecutive knots of a
   swing (c = ``swing_clearance`` between two free swing knots, 0 from or to a stance knot
-  or the fixed start or goal feet);
+  or the fixed start or goal feet), a segment's samples one row (their smooth minimum);
 * ``TerrainFriction``: the pyramid on the normal n with towr's tangents t1, t2 at the
   foothold: ``0 ≤ f·n ≤ force limit``, ``±f·t_i − μ f·n ≤ 0`` (replacing ``Friction``).
 
 The values come from the terrain's height map (``terrain.HeightMap``: height, gradient,
-Hessian and third derivatives, all analytic); the blocks are numpy (no compiled kernels
-for these groups yet).  ``place_feet`` puts a plan's feet on the terrain (the initial
+Hessian and third derivatives, all analytic), evaluated by the terrain's edge terms all
+at once (``terrain_terms.TermSum``; compiled where the problem uses the kernels, as is the
+friction frame: ``use_kernels``); the blocks are numpy.  ``place_feet`` puts a plan's feet on the terrain (the initial
 guess and the warm start).
 """
 
