@@ -11,6 +11,7 @@ import numpy as np
 from builders import EXAMPLES as EXAMPLES_DIR, make_scenario
 from plans import solved_terrain_result
 from quadruped_gui.files.results import validate_result
+from quadruped_gui.nlp import terrain_groups
 from quadruped_gui.nlp.sparse import Layout
 from quadruped_gui.nlp.terrain_groups import (N_SAMPLES, StanceGap, StanceSlope, SwingClearance, TerrainContact,
                                               TerrainFriction, swing_rows)
@@ -80,11 +81,38 @@ def test_swing_rows_sample_each_segment_and_ask_the_clearance_between_free_swing
     # on the ramp h = 0.1 x
     feet = np.zeros((5, 4, 3))
     feet[:, 0] = [(0.0, 0, 0), (0.2, 0, 0.06), (0.4, 0, 0.08), (0.6, 0, 0.09), (0.8, 0, 0.08)]
-    g = SwingClearance(Layout(5), contact, RAMP, 0.03, 0.05)
+    g = SwingClearance(Layout(5), contact, RAMP, 0.03, 0.05, segments="samples")
     v = g.values(knots(feet), None)
     np.testing.assert_allclose(v[:3], [0.06 - 0.02, 0.08 - 0.04, 0.09 - 0.06], atol=1e-12)
     # the first sample between knots 1 and 2: (0.24, 0.064) over h = 0.024
     np.testing.assert_allclose(v[3 + N_SAMPLES], 0.064 - 0.024, atol=1e-12)
+    # the solve's rows: one per segment, the smooth minimum of its samples' clearances, at
+    # most log(N)/β below the least of them (so a row at its bound keeps every sample above it)
+    soft = SwingClearance(Layout(5), contact, RAMP, 0.03, 0.05)
+    w = soft.values(knots(feet), None)
+    assert soft.n == 3 + 4 and soft.lower.tolist()[3:] == [0.0, 0.03, 0.03, 0.0]
+    np.testing.assert_allclose(w[:3], v[:3], atol=1e-15)
+    samples = v[3:].reshape(4, N_SAMPLES)
+    beta = terrain_groups.SWING_SOFTMIN_BETA
+    np.testing.assert_allclose(w[3:], -np.log(np.exp(-beta * samples).sum(axis=1)) / beta, atol=1e-12)
+    assert np.all(w[3:] <= samples.min(axis=1)) and np.all(w[3:] >= samples.min(axis=1) - np.log(N_SAMPLES) / beta)
+
+
+def test_a_segment_cut_through_a_kerbs_edge_between_knots_breaks_its_one_row():
+    # knots before and on an 8 cm kerb at x = 2, both 3 cm above the ground under them: the
+    # straight segment between them passes through the edge, which its one row sees
+    kerb = terrain_from_dict({"edge_smoothing": 0.02, "features": [
+        {"kind": "box", "center": [3.0, 0.0], "size": [2.0, 10.0], "height": 0.08}]})
+    contact = np.ones((4, 4), bool)
+    contact[1:3, 0] = False
+    feet = np.zeros((4, 4, 3))
+    feet[:, 0] = [(1.8, 0, 0), (1.9, 0, 0.031), (2.1, 0, 0.111), (2.2, 0, 0.08)]
+    g = SwingClearance(Layout(4), contact, kerb, 0.03)
+    v = g.values(knots(feet), None)
+    assert np.all(v[:2] >= 0.03)                        # the knots are clear
+    assert v[g.nk + 1] < 0.0                             # the segment from knot 1 to 2 is not
+    feet[1:3, 0, 2] += 0.1                               # lifted 10 cm it clears the edge
+    assert g.values(knots(feet), None)[g.nk + 1] > 0.03
 
 
 def test_the_gap_row_refuses_a_foothold_over_the_gap_and_its_rims_only():
@@ -231,6 +259,39 @@ def test_the_edge_terms_sum_to_the_solid_terrain_and_the_stairs_top_cancels_the_
     np.testing.assert_allclose(Envelope(STAIRS, 0.0).height(x, y), solid_terrain(STAIRS).height(x, y), atol=1e-12)
     steps = sorted(round(t.at, 9) for t in terms(STAIRS) if t.kind == "step" and t.c == 1.0)
     assert 3.05 not in steps and steps[:3] == [2.0, 2.35, 2.7]  # the −0.15 at 3.05 and the +0.15 cancel
+
+
+#: turned features of every kind, overlapping, with their blends under the sampled points
+TURNED = {"edge_smoothing": 0.03, "features": [
+    {"kind": "box", "center": [1, 1], "size": [1, 0.5], "height": 0.1, "yaw_deg": 30},
+    {"kind": "ramp", "start": [0.5, 0.2], "direction_deg": 70, "width": 1.0, "length": 0.8, "rise": 0.2},
+    {"kind": "stairs", "start": [1.2, 0.5], "direction_deg": -40, "width": 1.0, "run": 0.3, "rise": 0.05,
+     "count": 3},
+    {"kind": "gap", "start": [0.2, 1.5], "direction_deg": 120, "width": 0.7, "length": 0.3}]}
+
+
+def test_the_terms_summed_at_once_are_the_terrains_height_and_its_derivatives_to_rounding():
+    # (the stance rows' FeetCache evaluates the terrain so, gaps included; e = 0 is the sharp terrain)
+    from quadruped_gui.nlp.terrain_terms import TermSum, terms
+    rng = np.random.default_rng(7)
+    x, y = rng.uniform(-1, 3, 40000), rng.uniform(-1, 3, 40000)
+    for e in (0.03, 0.0):
+        terrain = terrain_from_dict(dict(TURNED, edge_smoothing=e))
+        h, g, hess, third = TermSum(terms(terrain, gaps=True), e, e).evaluate(x, y, third=True)
+        h0, g0, hess0 = terrain.evaluate(x, y)
+        for a, b in ((h, h0), (g, g0), (hess, hess0), (third, terrain.third(x, y))):
+            assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max())
+
+
+def test_the_convex_part_in_closed_form_is_the_eigen_decompositions():
+    from quadruped_gui.nlp.terrain_groups import convex_part
+    rng = np.random.default_rng(8)
+    m = rng.standard_normal((2000, 2, 2))
+    m = m + np.swapaxes(m, 1, 2)
+    m[:4] = [np.zeros((2, 2)), np.diag([1.0, 2.0]), np.diag([-1.0, -2.0]), np.diag([0.0, -1.0])]
+    w, v = np.linalg.eigh(m)
+    np.testing.assert_allclose(convex_part(m), np.einsum("nij,nj,nkj->nik", v, np.maximum(w, 0.0), v),
+                               atol=1e-13)
 
 
 def test_the_swing_envelope_is_never_below_the_terrain_and_smooths_its_edges():

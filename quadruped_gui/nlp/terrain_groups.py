@@ -14,13 +14,14 @@ these, so their problem is the one they always had).
   ``swing_clearance``, and at least ``swing_height`` at each swing's middle knot) and at
   ``N_SAMPLES`` interior points of the straight segment between consecutive knots of a
   swing (c = ``swing_clearance`` between two free swing knots, 0 from or to a stance knot
-  or the fixed start or goal feet);
+  or the fixed start or goal feet), a segment's samples one row (their smooth minimum);
 * ``TerrainFriction``: the pyramid on the normal n with towr's tangents t1, t2 at the
   foothold: ``0 ≤ f·n ≤ force limit``, ``±f·t_i − μ f·n ≤ 0`` (replacing ``Friction``).
 
 The values come from the terrain's height map (``terrain.HeightMap``: height, gradient,
-Hessian and third derivatives, all analytic); the blocks are numpy (no compiled kernels
-for these groups yet).  ``place_feet`` puts a plan's feet on the terrain (the initial
+Hessian and third derivatives, all analytic), evaluated by the terrain's edge terms all
+at once (``terrain_terms.TermSum``; compiled where the problem uses the kernels, as is the
+friction frame: ``use_kernels``); the blocks are numpy.  ``place_feet`` puts a plan's feet on the terrain (the initial
 guess and the warm start).
 """
 
@@ -34,7 +35,7 @@ from ..terrain import Gap, Terrain
 from ..terrain.height_map import window
 from .groups import Group
 from .sparse import INF, Block, Layout
-from .terrain_terms import Envelope, edge_zones, off_zones
+from .terrain_terms import Envelope, TermSum, edge_zones, off_zones, terms
 
 #: interior points sampled on the segment between consecutive knots of a swing
 N_SAMPLES = 4
@@ -53,12 +54,31 @@ _TANH1 = float(np.tanh(1.0))
 #: 2 × 2 block with its negative eigenvalue dropped) or "none"
 #: (docs/decisions/terrain-iterations.md)
 SWING_HESSIAN = "convex"
+#: how the swing rows hold a segment's ``N_SAMPLES`` points: "softmin" (one row per
+#: segment, the smooth minimum of their clearances) or "samples" (a row per point)
+#: (docs/decisions/terrain-iterations.md)
+SWING_SEGMENTS = "softmin"
+#: the sharpness β (1/m) of that smooth minimum: it lies within log(N_SAMPLES)/β below the
+#: samples' least clearance
+SWING_SOFTMIN_BETA = 250.0
 
 
 def convex_part(m: np.ndarray) -> np.ndarray:
-    """Symmetric (N, 2, 2) blocks with their negative eigenvalues set to zero."""
-    w, v = np.linalg.eigh(m)
-    return np.einsum("nij,nj,nkj->nik", v, np.maximum(w, 0.0), v)
+    """Symmetric (N, 2, 2) blocks with their negative eigenvalues set to zero, in closed
+    form: with eigenvalues λ₋ ≤ λ₊, the block itself if λ₋ ≥ 0, zero if λ₊ ≤ 0, else
+    ``λ₊ (M − λ₋ I) / (λ₊ − λ₋)`` (the projection on the positive eigenvector)."""
+    a, b, c = m[:, 0, 0], m[:, 0, 1], m[:, 1, 1]
+    mean = 0.5 * (a + c)
+    r = np.hypot(0.5 * (a - c), b)
+    lo, hi = mean - r, mean + r
+    split = (lo < 0.0) & (hi > 0.0)
+    f = np.where(split, hi / np.where(split, 2.0 * r, 1.0), 0.0)
+    out = f[:, None, None] * m
+    out[:, 0, 0] -= f * lo
+    out[:, 1, 1] -= f * lo
+    keep = lo >= 0.0
+    out[keep] = m[keep]
+    return out
 
 
 def gap_terrain(terrain: Terrain) -> Terrain:
@@ -91,25 +111,47 @@ def frame(terrain: Terrain, x, y):
     """At points (N,): ``[n, t1, t2]`` (N, 3, 3), their derivatives (N, 3, 3, 2) and
     second derivatives (N, 3, 3, 2, 2) in (x, y)."""
     _, g, hess = terrain.evaluate(x, y, order=2)
-    third = terrain.third(x, y)
-    N = len(x)
-    out = []
-    m = np.concatenate([-g, np.ones((N, 1))], axis=1)
-    dm = np.zeros((N, 3, 2))
-    dm[:, :2] = -hess
-    d2m = np.zeros((N, 3, 2, 2))
-    d2m[:, :2] = -third
-    out.append(_unit(m, dm, d2m))
-    for i in range(2):
-        m = np.zeros((N, 3))
-        m[:, i] = 1.0
-        m[:, 2] = g[:, i]
-        dm = np.zeros((N, 3, 2))
-        dm[:, 2] = hess[:, i]
-        d2m = np.zeros((N, 3, 2, 2))
-        d2m[:, 2] = third[:, i]
-        out.append(_unit(m, dm, d2m))
-    return tuple(np.stack([o[j] for o in out], axis=1) for j in range(3))
+    return frame_from(g, hess, terrain.third(x, y))
+
+
+def frame_from(g, hess, third):
+    """``frame`` from the height's gradient (N, 2), Hessian (N, 2, 2) and third derivatives
+    (N, 2, 2, 2): the three unit vectors normalised in one pass (N·3 of them)."""
+    N = len(g)
+    m = np.zeros((N, 3, 3))
+    dm = np.zeros((N, 3, 3, 2))
+    d2m = np.zeros((N, 3, 3, 2, 2))
+    m[:, 0, :2] = -g                   # n ∝ (−h_x, −h_y, 1)
+    m[:, 0, 2] = 1.0
+    dm[:, 0, :2] = -hess
+    d2m[:, 0, :2] = -third
+    for i in range(2):                 # t1 ∝ (1, 0, h_x), t2 ∝ (0, 1, h_y)
+        m[:, 1 + i, i] = 1.0
+        m[:, 1 + i, 2] = g[:, i]
+        dm[:, 1 + i, 2] = hess[:, i]
+        d2m[:, 1 + i, 2] = third[:, i]
+    n, d, d2 = _unit(m.reshape(3 * N, 3), dm.reshape(3 * N, 3, 2), d2m.reshape(3 * N, 3, 2, 2))
+    return n.reshape(N, 3, 3), d.reshape(N, 3, 3, 2), d2.reshape(N, 3, 3, 2, 2)
+
+
+def _compiled_frame(g, hess, third):
+    """``frame_from`` by the compiled kernel (``kernels.frame_from``)."""
+    from . import kernels
+    N = len(g)
+    out = np.empty((N, 3, 3)), np.empty((N, 3, 3, 2)), np.empty((N, 3, 3, 2, 2))
+    kernels.frame_from(np.ascontiguousarray(g), np.ascontiguousarray(hess), np.ascontiguousarray(third), *out)
+    return out
+
+
+def use_kernels(groups, on: bool) -> None:
+    """Have the terrain rows of ``groups`` evaluate the terrain by the compiled kernels
+    (``on``, where the problem uses them: ``QuadrupedNLP``) or by numpy."""
+    for g in groups:
+        t = getattr(g, "terrain", None)
+        if isinstance(t, Evaluated):  # (the swing surface's cache)
+            t = t.terrain
+        if isinstance(t, (FeetCache, Envelope)):
+            t.sum.kernel = bool(on)
 
 
 def _stance_knots(contact: np.ndarray):
@@ -191,14 +233,17 @@ def _frame(terrain, x, y):
 class FeetCache:
     """The terrain at every foot of every knot (K × 4 points), computed once per iterate
     and shared by the stance rows (contact, slope, friction): IPOPT asks their values,
-    Jacobians and Hessians at the same point, and evaluating the features once for all
-    feet costs about what evaluating them for one group's feet does. ``at(xs, what)``:
+    Jacobians and Hessians at the same point, and evaluating the terrain once for all
+    feet costs about what evaluating it for one group's feet does. The height and its
+    derivatives come from the terrain's edge terms, all at once (``terrain_terms.TermSum``:
+    the same numbers as ``Terrain.evaluate`` and ``third`` to rounding). ``at(xs, what)``:
     ``"evaluate"`` (h, ∇h, ∇²h), ``"third"`` (the third derivatives,) or ``"frame"``
     (``frame``'s three arrays), each shaped (K, 4, …)."""
 
     def __init__(self, terrain: Terrain):
         self.terrain = terrain
         self.edge_smoothing = terrain.edge_smoothing
+        self.sum = TermSum(terms(terrain, gaps=True), terrain.edge_smoothing, terrain.edge_smoothing)
         self._key = None
         self._done: dict = {}
 
@@ -209,27 +254,17 @@ class FeetCache:
             self._key, self._done = key, {}
         if what not in self._done:
             x, y = feet[..., 0].ravel(), feet[..., 1].ravel()
-            if what == "evaluate":
-                out = self.terrain.evaluate(x, y, order=2)
-            elif what == "third":
-                out = (self.terrain.third(x, y),)
+            if what in ("evaluate", "third"):
+                h, g, hess, third = self.sum.evaluate(x, y, third=True)
+                shape = feet.shape[:2]
+                self._done["evaluate"] = (h.reshape(shape), g.reshape(shape + (2,)), hess.reshape(shape + (2, 2)))
+                self._done["third"] = (third.reshape(shape + (2, 2, 2)),)
             else:
-                out = frame(_Shared(self, xs), x, y)
-            self._done[what] = tuple(a.reshape(feet.shape[:2] + a.shape[1:]) for a in out)
+                _, g, hess = (a.reshape((-1,) + a.shape[2:]) for a in self.at(xs, "evaluate"))
+                third = self.at(xs, "third")[0].reshape(-1, 2, 2, 2)
+                out = _compiled_frame(g, hess, third) if self.sum.kernel else frame_from(g, hess, third)
+                self._done[what] = tuple(a.reshape(feet.shape[:2] + a.shape[1:]) for a in out)
         return self._done[what]
-
-
-class _Shared:
-    """``frame``'s view of a ``FeetCache`` at every foot of ``xs``."""
-
-    def __init__(self, cache: FeetCache, xs):
-        self.cache, self.xs = cache, xs
-
-    def evaluate(self, x, y, order=2):
-        return tuple(a.reshape((-1,) + a.shape[2:]) for a in self.cache.at(self.xs, "evaluate"))
-
-    def third(self, x, y):
-        return self.cache.at(self.xs, "third")[0].reshape((-1, 2, 2, 2))
 
 
 def _at(terrain, xs, k, i, what: str):
@@ -416,6 +451,9 @@ class StanceEdge(_PointRows):
         self.k, self.i = np.repeat(k, Z), np.repeat(i, Z)
         self.zone = np.tile(np.arange(Z), len(k))
         self.n = len(self.k)
+        # each row's edge: (c, s, at, lo, hi, half)
+        self._per_row = tuple(np.array([getattr(q.term, a) if a != "half" else q.half for q in self.zones]
+                                       + [0.0])[self.zone] for a in ("c", "s", "at", "lo", "hi", "half"))
         col = lay.x(self.k, FEET0) + 3 * self.i
         self.jac = {"xy": Block(np.arange(self.n), col, 1, 2)}
         self.hess = {"xy": Block(col, col, 2, 2, "lower")}
@@ -428,30 +466,24 @@ class StanceEdge(_PointRows):
         key = p[:, :2].tobytes()
         if getattr(self, "_last", (None,))[0] == key:
             return self._last[1]
-        val = np.zeros(self.n)
-        grad = np.zeros((self.n, 2))
-        hess = np.zeros((self.n, 2, 2))
-        order = 2  # (all three at once: IPOPT asks them at the same point)
-        for j, z in enumerate(self.zones):
-            r = self.zone == j
-            term = z.term
-            d, b = term.along(p[r, 0], p[r, 1])
-            w, w1, w2 = window(b, term.lo, term.hi, self.e)
-            t = np.tanh(d / z.half)
-            sech2 = 1.0 - t * t
-            k = 1.0 / _TANH1 ** 2
-            q = 1.0 - k * t * t
-            q1 = -2.0 * k * t * sech2 / z.half
-            q2 = -2.0 * k * (sech2 * sech2 - 2.0 * t * t * sech2) / z.half ** 2
-            val[r] = w * q
-            if order < 1:
-                continue
-            jac = np.array([[term.c, term.s], [-term.s, term.c]])
-            grad[r] = np.stack([w * q1, w1 * q], axis=-1) @ jac
-            if order < 2:
-                continue
-            local = np.stack([np.stack([w * q2, w1 * q1], -1), np.stack([w1 * q1, w2 * q], -1)], -2)
-            hess[r] = jac.T @ local @ jac
+        c, sn, at, lo, hi, half = self._per_row  # every row at once
+        x, y = p[:, 0], p[:, 1]
+        d, b = c * x + sn * y - at, -sn * x + c * y
+        w, w1, w2 = window(b, lo, hi, self.e)
+        t = np.tanh(d / half)
+        sech2 = 1.0 - t * t
+        k = 1.0 / _TANH1 ** 2
+        q = 1.0 - k * t * t
+        q1 = -2.0 * k * t * sech2 / half
+        q2 = -2.0 * k * (sech2 * sech2 - 2.0 * t * t * sech2) / half ** 2
+        val = w * q
+        ga, gb = w * q1, w1 * q
+        grad = np.stack([c * ga - sn * gb, sn * ga + c * gb], axis=-1)
+        haa, hab, hbb = w * q2, w1 * q1, w2 * q
+        hxx = c * c * haa - 2.0 * c * sn * hab + sn * sn * hbb
+        hxy = c * sn * (haa - hbb) + (c * c - sn * sn) * hab
+        hyy = sn * sn * haa + 2.0 * c * sn * hab + c * c * hbb
+        hess = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
         self._last = (key, (val, grad, hess))
         return val, grad, hess
 
@@ -506,20 +538,31 @@ def swing_rows(contact: np.ndarray, clearance: float, swing_height: float = 0.0)
 
 
 class SwingClearance(Group):
-    """``p_z − h(p_x, p_y) ≥ c`` for swing feet at the knots and between them (``swing_rows``)."""
+    """``p_z − h(p_x, p_y) ≥ c`` for swing feet at the knots and between them (``swing_rows``).
+
+    With ``SWING_SEGMENTS = "softmin"`` (the solve's) the ``N_SAMPLES`` points of a segment
+    are one row: the smooth minimum of their clearances, ``m − log Σ_j exp(−β (x_j − m)) / β``
+    (``m = min_j x_j``, β = ``SWING_SOFTMIN_BETA``), which is below every sample's clearance,
+    so the row at its bound keeps every sample above it (by up to ``log N / β`` more). One row
+    instead of ``N_SAMPLES`` makes IPOPT's linear systems smaller (docs/decisions/
+    terrain-iterations.md); ``"samples"`` keeps one row per sample."""
 
     name = "swing_clearance"
 
     def __init__(self, lay: Layout, contact: np.ndarray, terrain: Terrain, clearance: float,
-                 swing_height: float = 0.0):
+                 swing_height: float = 0.0, segments: str | None = None):
         super().__init__()
         self.terrain = terrain
+        self.softmin = (segments or SWING_SEGMENTS) == "softmin"
         knot, seg = swing_rows(contact, clearance, swing_height)
+        if self.softmin:  # one row per segment: its samples' clearances combined
+            seg = seg[::N_SAMPLES]
         self.kk = np.array([r[0] for r in knot], int)
         self.ki = np.array([r[1] for r in knot], int)
         self.sk = np.array([r[0] for r in seg], int)
         self.si = np.array([r[1] for r in seg], int)
         self.s = np.array([r[2] for r in seg], float)
+        self.samples = np.arange(1, N_SAMPLES + 1) / (N_SAMPLES + 1)
         self.lower = np.array([r[2] + SWING_KNOT_MARGIN for r in knot] + [r[3] for r in seg], float)
         nk, ns = len(knot), len(seg)
         self.nk = nk
@@ -529,17 +572,25 @@ class SwingClearance(Group):
         c1 = lay.x(self.sk + 1, FEET0) + 3 * self.si
         rk, rs = np.arange(nk), nk + np.arange(ns)
         self.jac = {"knot": Block(rk, ck, 1, 3), "seg0": Block(rs, c0, 1, 3), "seg1": Block(rs, c1, 1, 3)}
-        self.hess = {"knot": Block(ck, ck, 2, 2, "lower"), "seg00": Block(c0, c0, 2, 2, "lower"),
-                     "seg11": Block(c1, c1, 2, 2, "lower"), "seg10": Block(c1, c0, 2, 2)}
+        w = 3 if self.softmin else 2  # (the smooth minimum's curvature reaches the feet's z)
+        self.hess = {"knot": Block(ck, ck, 2, 2, "lower"), "seg00": Block(c0, c0, w, w, "lower"),
+                     "seg11": Block(c1, c1, w, w, "lower"), "seg10": Block(c1, c0, w, w)}
 
     def bounds(self):
         return self.lower.copy(), np.full(self.n, INF)
 
     def _points(self, xs):
+        """The knot rows' points (nk, 3), then the segments' sample points: (ns, 3) one per
+        row, or with the smooth minimum (ns·N_SAMPLES, 3), segment by segment."""
         feet = xs[:, FEET].reshape(-1, N_LEGS, 3)
         pk = feet[self.kk, self.ki]
-        s = self.s[:, None]
-        ps = (1.0 - s) * feet[self.sk, self.si] + s * feet[self.sk + 1, self.si]
+        a, b = feet[self.sk, self.si], feet[self.sk + 1, self.si]
+        if self.softmin:
+            s = self.samples[None, :, None]
+            ps = ((1.0 - s) * a[:, None] + s * b[:, None]).reshape(-1, 3)
+        else:
+            s = self.s[:, None]
+            ps = (1.0 - s) * a + s * b
         return np.concatenate([pk, ps])
 
     def locate(self, row):
@@ -547,27 +598,78 @@ class SwingClearance(Group):
             return int(self.kk[row]), int(self.ki[row]), "m"
         return int(self.sk[row - self.nk]), int(self.si[row - self.nk]), "m"
 
-    def values(self, xs, us):
+    def _soft(self, x):
+        """The smooth minimum of each segment's sample clearances x (ns, N) and the weights
+        (ns, N) of the samples in it (its gradient in them)."""
+        m = x.min(axis=1, keepdims=True)
+        e = np.exp(-SWING_SOFTMIN_BETA * (x - m))
+        total = e.sum(axis=1, keepdims=True)
+        return m[:, 0] - np.log(total[:, 0]) / SWING_SOFTMIN_BETA, e / total
+
+    def _clearances(self, xs):
         p = self._points(xs)
-        return p[:, 2] - self.terrain.height(p[:, 0], p[:, 1])
+        h, g, hess = self.terrain.evaluate(p[:, 0], p[:, 1])
+        return p[:, 2] - h, g, hess
+
+    def values(self, xs, us):
+        x, _, _ = self._clearances(xs)
+        if not self.softmin:
+            return x
+        return np.concatenate([x[:self.nk], self._soft(x[self.nk:].reshape(-1, N_SAMPLES))[0]])
 
     def jac_parts(self, xs, us):
-        p = self._points(xs)
-        d = np.concatenate([-self.terrain.gradient(p[:, 0], p[:, 1]), np.ones((self.n, 1))], axis=1)[:, None, :]
-        s = self.s[:, None, None]
-        return {"knot": d[:self.nk], "seg0": (1.0 - s) * d[self.nk:], "seg1": s * d[self.nk:]}
+        x, g, _ = self._clearances(xs)
+        d = np.concatenate([-g, np.ones((len(x), 1))], axis=1)
+        if not self.softmin:
+            d = d[:, None, :]
+            s = self.s[:, None, None]
+            return {"knot": d[:self.nk], "seg0": (1.0 - s) * d[self.nk:], "seg1": s * d[self.nk:]}
+        _, w = self._soft(x[self.nk:].reshape(-1, N_SAMPLES))
+        ds = d[self.nk:].reshape(-1, N_SAMPLES, 3)
+        s = self.samples[None, :, None]
+        return {"knot": d[:self.nk, None, :], "seg0": ((w[..., None] * (1.0 - s)) * ds).sum(axis=1)[:, None, :],
+                "seg1": ((w[..., None] * s) * ds).sum(axis=1)[:, None, :]}
+
+    def _curvature(self, hess, lam):
+        """λ times the samples' own curvature, −λ ∇²h (N, 2, 2), as ``SWING_HESSIAN`` asks."""
+        h = -lam[:, None, None] * hess
+        if SWING_HESSIAN == "convex":
+            return convex_part(h)
+        if SWING_HESSIAN == "none":
+            return np.zeros_like(h)
+        return h
 
     def hess_parts(self, xs, us, lam):
-        p = self._points(xs)
-        h = -lam[:, None, None] * self.terrain.hessian(p[:, 0], p[:, 1])
-        if SWING_HESSIAN == "convex":
-            h = convex_part(h)
-        elif SWING_HESSIAN == "none":
-            h = np.zeros_like(h)
-        s = self.s[:, None, None]
-        hs = h[self.nk:]
-        return {"knot": h[:self.nk], "seg00": (1.0 - s) ** 2 * hs, "seg11": s * s * hs,
-                "seg10": s * (1.0 - s) * hs}
+        x, g, hess = self._clearances(xs)
+        nk = self.nk
+        if not self.softmin:
+            h = self._curvature(hess, lam)
+            s = self.s[:, None, None]
+            hs = h[nk:]
+            return {"knot": h[:nk], "seg00": (1.0 - s) ** 2 * hs, "seg11": s * s * hs, "seg10": s * (1.0 - s) * hs}
+        ls = lam[nk:]
+        _, w = self._soft(x[nk:].reshape(-1, N_SAMPLES))
+        ns = len(ls)
+        hk = self._curvature(hess[:nk], lam[:nk])
+        # the samples' curvature, each weighted by its share w_j of the row's gradient
+        hj = self._curvature(hess[nk:], np.repeat(ls, N_SAMPLES)).reshape(ns, N_SAMPLES, 2, 2) * w[..., None, None]
+        s = self.samples[None, :, None, None]
+        H = np.zeros((ns, 6, 6))
+        H[:, 0:2, 0:2] = ((1.0 - s) ** 2 * hj).sum(axis=1)
+        H[:, 3:5, 3:5] = (s * s * hj).sum(axis=1)
+        H[:, 3:5, 0:2] = (s * (1.0 - s) * hj).sum(axis=1)
+        # the smooth minimum's own curvature: −β (Σ w_j g_j g_jᵀ − ḡ ḡᵀ) times λ, negative
+        # semidefinite for λ > 0 (where "convex" leaves it out)
+        d = np.concatenate([-g[nk:], np.ones((len(x) - nk, 1))], axis=1).reshape(ns, N_SAMPLES, 3)
+        sv = self.samples[None, :, None]
+        gj = np.concatenate([(1.0 - sv) * d, sv * d], axis=2)                      # (ns, N, 6)
+        gm = (w[..., None] * gj).sum(axis=1)
+        cov = np.einsum("nj,nja,njb->nab", w, gj, gj) - gm[:, :, None] * gm[:, None, :]
+        f = -SWING_SOFTMIN_BETA * ls
+        if SWING_HESSIAN != "exact":
+            f = np.maximum(f, 0.0)
+        H += f[:, None, None] * cov
+        return {"knot": hk, "seg00": H[:, 0:3, 0:3], "seg11": H[:, 3:6, 3:6], "seg10": H[:, 3:6, 0:3]}
 
 
 class TerrainFriction(Group):
