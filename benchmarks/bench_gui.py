@@ -5,9 +5,13 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --no-long       # skip the 20 s trot solves
     python benchmarks/bench_gui.py --thread 20     # also measure a worker *thread* for 20 s
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
+    python benchmarks/bench_gui.py --screenshots docs/screenshots --only terrain   # the terrain ones
+    python benchmarks/bench_gui.py --screenshots docs/screenshots --only robots   # only the robots' screenshots
     python benchmarks/bench_gui.py --cancel-check  # only: Cancel, the plan check in a process vs a thread
     python benchmarks/bench_gui.py --live          # only: live edit → new plan, where the time goes
     python benchmarks/bench_gui.py --frames [--profile 300]   # only: frame draw, timeline / overlays
+    python benchmarks/bench_gui.py --frames --robot unitree_go2   # the same with a robot's legs
+    python benchmarks/bench_gui.py --legs          # only: the 3D frame, the seed against robots with knees
     python benchmarks/bench_gui.py --startup [OTHER_TREE]   # only: start-up, median of 5 (and the ratio)
 
 Targets: Tk latency p99 < 50 ms while the 20 s, dt 0.01
@@ -334,19 +338,27 @@ def panel_configurations(app):
     return rows
 
 
-def frame_rows(app, profile: int = 0) -> list[tuple]:
-    """``--frames``: the walk example solved twice (the first plan is the ghost), then
-    ``panel_configurations``; with ``profile``, that many frames with the timeline shown
-    and every overlay on under cProfile (printed, top 25 by own time)."""
+def frame_rows(app, profile: int = 0, example: str = "walk", robot: str | None = None) -> list[tuple]:
+    """``--frames``: the example (walk; ``--example stairs``: on terrain) solved twice (the
+    first plan is the ghost), then ``panel_configurations`` and the canvas items restacked
+    per frame; with ``profile``, that many frames with the timeline shown and every overlay
+    on under cProfile (printed, top 25 by own time). With ``robot`` (a library id),
+    ``robot_trot`` of it instead of the example: legs with knees."""
     from quadruped_gui.files.scenario import load_scenario
     from quadruped_gui.gui.logic import AppState
     from quadruped_gui.scene.scene3d import OVERLAYS
 
-    solve_in_app(app, load_scenario(ROOT / "examples" / "walk.json"))
+    solve_in_app(app, robot_trot(robot, 1.2) if robot else load_scenario(ROOT / "examples" / f"{example}.json"))
     assert app.start_solve()
     run_until(app.root, lambda: app.state is AppState.DONE, 120)
     app.timeline_panel.bg.wait(60)
     rows = panel_configurations(app)
+    cv = app.view.canvas3d
+    raises, n = cv.raises, 300
+    frame_times(app, n)
+    items = sum(1 for k in cv._items if k[0] == "feature")
+    rows.append((f"{example}: items restacked per frame (terrain items drawn)", f"{(cv.raises - raises) / n:.2f} ({items})",
+                 ""))
     if profile:
         import cProfile
         import pstats
@@ -477,13 +489,54 @@ def live_rows(app, examples) -> list[tuple]:
     return rows + lines
 
 
-def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> None:
+def terrain_shots(app, shot, sw: int, sh: int) -> None:
+    """terrain-stairs- and terrain-gap-WxH.png: the example solved, mid-replay, with the
+    Terrain tab and the timeline's height strip (the ground under the CoM); then
+    footholds-stairs- and footholds-gap-WxH.png: the footholds overlay in the top camera,
+    the gait grid's badges of the features stood on."""
+    from quadruped_gui.gui.background import plan_validated
+    from quadruped_gui.gui.logic import AppState
+    from quadruped_gui.scene.sampler import plan_footholds
+
+    for name, at in (("stairs", 0.55), ("gap", 0.45)):
+        app.load(app.doc.scenario(), None)  # not modified: opening asks nothing
+        app.open_path(str(ROOT / "examples" / f"{name}.json"))
+        app.start_solve()
+        run_until(app.root, lambda: app.state is AppState.DONE, 300)
+        app.side.select(app.side_tabs["Terrain"])
+        app.lower.select(1)  # the Timeline tab, its height strip: the ground under the CoM
+        app.timeline_panel.set_strips(["height", "force"])
+        app.timeline_panel.bg.wait(60)
+        run_until(app.root, lambda: False, 0.5)
+        app.view.fit()  # the robot, its path and the terrain; then closer, about the robot
+        app.replay_bar.seek(app.doc.plan.trajectory.duration * at)
+        cv = app.view.canvas3d
+        robot = cv.screen_of(cv.robots[0].position)
+        cv.set_view(cv.view.zoomed(3, at=robot, size=cv._canvas_size()))
+        app.replay_bar.seek(app.doc.plan.trajectory.duration * at)
+        run_until(app.root, lambda: False, 0.5)
+        shot(f"terrain-{name}")
+        # The footholds overlay in the top camera, framed on the plan; the gait grid's badges.
+        app.lower.select(0)
+        app.view.set_overlay("footholds", True)
+        cv.fit("top")
+        feet = np.array([f.position for f in plan_footholds(plan_validated(app.doc.plan))[0]])
+        middle = cv.screen_of((feet.min(axis=0) + feet.max(axis=0)) / 2.0)
+        cv.set_view(cv.view.zoomed(4, at=middle, size=cv._canvas_size()))  # four wheel notches over the feet
+        app.replay_bar.seek(app.doc.plan.trajectory.duration * 0.1)  # the robot near its start, off the features
+        run_until(app.root, lambda: False, 0.5)
+        shot(f"footholds-{name}")
+        app.view.set_overlay("footholds", False)
+
+
+def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), only: str | None = None) -> None:  # only: "terrain" or "robots"
     """For each screen size: idle-WxH.png (a new window), grid-WxH.png (a painted grid,
     a goal being typed), replay-WxH.png (mid-replay), overlays-WxH.png (overlays, the
     timeline, the report), unconverged-WxH.png (a solve stopped early, viewed anyway),
     and at 1366 × 768 failure- (a solve stopped early, not viewed: its mark on the grid)
-    and reach- (a start height out of the legs' reach), each of the whole screen with
-    the window opened at the size it takes on that screen."""
+    and reach- (a start height out of the legs' reach), at 1366 × 768 and 1024 × 640
+    terrain-stairs- and terrain-gap- (``terrain_shots``; ``only="terrain"``: just those),
+    each of the whole screen with the window opened at the size it takes on that screen."""
     import tkinter as tk
 
     from quadruped_gui.app import App
@@ -519,6 +572,10 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> No
                 print("wrote", path)
 
             run_until(root, lambda: False, 1.0)
+            if only in ("terrain", "robots"):
+                (terrain_shots(app, shot, sw, sh) if only == "terrain" else robot_screenshots(app, shot))
+                app.close()
+                continue
             shot("idle")
             app.open_path(str(ROOT / "examples" / "trot_run.json"))
             gp = app.grid_panel
@@ -603,9 +660,100 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080))) -> No
                 field.var.set("1.5")
                 field.commit()
                 shot("reach")
+            if (sw, sh) in ((1366, 768), (1024, 640)):
+                terrain_shots(app, shot, sw, sh)
+                app.load(app.doc.scenario(), None)
+                robot_screenshots(app, shot)
             app.close()
         finally:
             vd.stop()
+
+
+def robot_trot(robot_id: str, length: float):
+    """examples/trot_run.json for a library robot: three trot cycles along +x over
+    ``length`` m, the start and the goal at the robot's stand height."""
+    import json
+
+    from quadruped_gui.files.scenario import scenario_from_dict
+    from quadruped_gui.model.robot import library_robot
+
+    d = json.loads((ROOT / "examples" / "trot_run.json").read_text())
+    h = round(library_robot(robot_id).stand_height, 3)
+    d.update(name=f"{robot_id}_trot", model={"robot": robot_id}, presets=["trot", "trot", "trot"])
+    d["description"] = f"trot_run's timing, trotting {length:g} m on a {robot_id}"
+    d["initial"] = {"position": [1.0, 1.5, h], "euler_zyx_deg": [0, 0, 0]}
+    d["final"] = {"position": [1.0 + length, 1.5, h], "euler_zyx_deg": [0, 0, 0]}
+    return scenario_from_dict(d)
+
+
+def leg_rows(app, rounds: int = 3, frames: int = 200) -> list[tuple]:
+    """``--legs``: the 3D view's own frame (``Canvas3D.draw``) and the scene it draws
+    (``robot_scene``), the seed's walk against a Go2 and an ANYmal C trot (legs with knees
+    by inverse kinematics), interleaved in rounds so that the machine's load falls on all."""
+    from quadruped_gui.files.scenario import load_scenario
+    from quadruped_gui.scene.scene3d import robot_scene
+
+    root, plans = app.root, {}
+    for name, sc in (("seed, walk example", load_scenario(ROOT / "examples" / "walk.json")),
+                     ("unitree_go2, robot_trot 1.2 m", robot_trot("unitree_go2", 1.2)),
+                     ("anymal_c, robot_trot 2.0 m", robot_trot("anymal_c", 2.0))):
+        solve_in_app(app, sc)
+        run_until(root, lambda: app.doc.plan is not None, 30)
+        plans[name] = (app.doc.scenario(), app.doc.plan.result)
+    draw = {n: [] for n in plans}
+    scene = {n: [] for n in plans}
+    cv = app.view.canvas3d
+    for _ in range(rounds):
+        for n, (sc, result) in plans.items():
+            app.load(sc, None)
+            app.doc.set_plan(result, app.doc.portable_dict())
+            run_until(root, lambda: False, 0.3)
+            tr = app.doc.plan.trajectory
+            for t in np.linspace(0.0, tr.duration, frames):
+                app.view.show_frame(float(t))
+                root.update_idletasks()
+                draw[n].append(cv.frame_times[-1])
+            model, robot = app.doc.model, cv.robots[0]
+            t0 = time.perf_counter()
+            for _ in range(300):
+                robot_scene(model, [robot], True, True, cv.path)
+            scene[n].append((time.perf_counter() - t0) / 300)
+    rows = []
+    for n in plans:
+        rows.append((f"{n}: 3D frame (Canvas3D.draw) median / p95",
+                     f"{percentile(draw[n], 50):.2f} / {percentile(draw[n], 95):.2f} ms", "< 5 ms median"))
+        rows.append((f"{n}: robot_scene, best round", f"{1e3 * min(scene[n]):.2f} ms", ""))
+    return rows
+
+
+def robot_screenshots(app, shot) -> None:
+    """robot-select-: trot_run opened, ANYmal C chosen in the Robot tab (the offer to stand
+    the start and goal at its height); robot-go2- and robot-anymal-: each robot's trot solved
+    and replayed mid-way, the Robot tab with the legs unfolded."""
+    from quadruped_gui.gui.logic import AppState
+
+    root, mf = app.root, app.model_form
+    app.open_path(str(ROOT / "examples" / "trot_run.json"))
+    app.side.select(app.side_tabs["Robot"])
+    mf.choose("anymal_c")
+    run_until(root, lambda: False, 0.5)
+    shot("robot-select")
+    for name, robot_id, length, leg in (("robot-go2", "unitree_go2", 1.2, "LF"),
+                                        ("robot-anymal", "anymal_c", 2.0, "LH")):
+        app.load(robot_trot(robot_id, length), None)
+        app.start_solve()
+        run_until(root, lambda: app.state is AppState.DONE, 120)
+        app.side.select(app.side_tabs["Robot"])
+        if not mf.legs_open.get():
+            mf.legs_button.invoke()
+        mf.leg_var.set(leg)
+        mf._show_leg()
+        app.view.fit()
+        app.replay_bar.seek(app.doc.plan.trajectory.duration * 0.4)
+        app.lower.select(0)
+        run_until(root, lambda: False, 0.5)
+        app.side_scrolls["Robot"].see(mf.legs_frame)
+        shot(name)
 
 
 def print_rows(rows) -> None:
@@ -623,6 +771,11 @@ def main(argv=None) -> int:
                     help="also measure a worker thread for S seconds of the long solve")
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
     ap.add_argument("--size", metavar="WxH", help="with --screenshots: only this screen size")
+    ap.add_argument("--only", choices=["terrain", "robots"],
+                    help="with --screenshots: only these (terrain-stairs, terrain-gap; or the robots' at 1366x768, 1024x640)")
+    ap.add_argument("--robot", metavar="ID", help="with --frames: a trot of this library robot instead of the example")
+    ap.add_argument("--legs", action="store_true",
+                    help="only: the 3D frame of the seed against robots with knees, interleaved")
     ap.add_argument("--startup", nargs="*", metavar="TREE",
                     help="only: start-up to a usable window, median of 5; with TREEs, this tree and each "
                          "of those (other checkouts) interleaved, and the ratios")
@@ -633,6 +786,8 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", action="store_true",
                     help="only: frame draw (walk example) with the timeline hidden / shown and the overlays "
                          "off / on, the replay's fps")
+    ap.add_argument("--example", default="walk", metavar="NAME",
+                    help="with --frames: the example to replay (default walk; stairs: on terrain)")
     ap.add_argument("--profile", type=int, default=0, metavar="N",
                     help="with --frames: also profile N frames with the timeline shown and the overlays on "
                          "(cProfile, the top 25 by own time)")
@@ -646,11 +801,12 @@ def main(argv=None) -> int:
 
     if args.screenshots:  # each size on a virtual screen of its own, in a process of its own
         if args.size:
-            screenshots(Path(args.screenshots), [tuple(int(v) for v in args.size.split("x"))])
+            screenshots(Path(args.screenshots), [tuple(int(v) for v in args.size.split("x"))], only=args.only)
             return 0
-        for size in ("1366x768", "1024x640", "1920x1080"):
-            subprocess.run([sys.executable, __file__, "--screenshots", args.screenshots, "--size", size],
-                           check=True)
+        sizes = ("1366x768", "1024x640") if args.only else ("1366x768", "1024x640", "1920x1080")
+        for size in sizes:
+            subprocess.run([sys.executable, __file__, "--screenshots", args.screenshots, "--size", size]
+                           + (["--only", args.only] if args.only else []), check=True)
         return 0
     vd = None
     if not display_usable()[0]:
@@ -683,7 +839,16 @@ def main(argv=None) -> int:
             app = App(root, worker_kind="process")
             root.update()
             run_until(root, lambda: False, 1.5)
-            print_rows(frame_rows(app, args.profile))
+            print_rows(frame_rows(app, args.profile, args.example, args.robot))
+            app.close()
+            return 0
+        if args.legs:
+            root = tk.Tk()
+            root.geometry("1346x678+0+0")
+            app = App(root, worker_kind="process")
+            root.update()
+            run_until(root, lambda: False, 1.5)
+            print_rows(leg_rows(app))
             app.close()
             return 0
         if args.cancel_check:

@@ -6,7 +6,7 @@ Layout (a new panel is one file plus a few lines in ``_build``)::
     ┌ menus: File Edit Solve Replay View Help ─────────────────────────────────┐
     │ view column (PanedWindow, vertical)      │ side panel (scrolls)          │
     │   3D view: strip + canvas                │   solve panel                 │
-    │   timeline (collapsible pane)            │   notebook: Motion │ Model    │
+    │   timeline (collapsible pane)            │   notebook: Motion │ Robot │…  │
     │                                          │   solve report                │
     │ replay bar (always visible)              │                               │
     ├──────────────────────────────────────────┴───────────────────────────────┤
@@ -41,6 +41,7 @@ from .gui.document import Document
 from .gui.export_menu import ExportActions
 from .gui.keys import WindowKeys, bind_select_all
 from .gui.failure_mark import FailureMark
+from .gui.foothold_marks import FootholdMarks
 from .gait_grid import GridPanel
 from .gui.model_form import ModelForm
 from .gui.motion_form import MotionForm
@@ -51,6 +52,7 @@ from .gui.replay_bar import ReplayBar
 from .gui.report_panel import ReportPanel
 from .gui.solve_panel import SolvePanel
 from .gui.suggest_gaits import SuggestDialog
+from .gui.terrain_form import TerrainForm
 from .gui.timeline_panel import TimelinePanel, preload_matplotlib
 from .gui.view_panel import ViewPanel
 from .gui.widgets import ScrollFrame
@@ -60,6 +62,7 @@ from .outputs.report import CONVERGED
 log = logging.getLogger(__name__)
 
 SCENARIO_FILETYPES = [("Scenario files", "*.json"), ("All files", "*")]
+ROBOT_FILETYPES = [("Robot files", "*.json"), ("All files", "*")]
 ROBOT_SOURCE_FILETYPES = [("URDF or MJCF files", "*.urdf *.xml"), ("All files", "*")]
 RESULT_FILETYPES = [("Result files", "*.result.json"), ("JSON files", "*.json"), ("All files", "*")]
 TICK_MS = 250  # lets Python run signal handlers (SIGTERM) while Tk waits for events
@@ -224,7 +227,8 @@ class App:
         side = self.side_frame = ttk.Frame(self.upper, width=SIDE_WIDTH)
         self.upper.add(side, weight=0)
         self.side = ttk.Notebook(side)
-        tabs = {name: ScrollFrame(self.side, width=SIDE_WIDTH - 20) for name in ("Motion", "Robot", "Solver")}
+        tabs = {name: ScrollFrame(self.side, width=SIDE_WIDTH - 20) for name in ("Motion", "Robot", "Terrain",
+                                                                                "Solver")}
         self.solve_panel = SolvePanel(side, doc, self.worker, commit_all=self.commit_all,
                                       on_state=self._update_controls, settings_parent=tabs["Solver"].inner,
                                       refused=self.refused_fields)
@@ -233,10 +237,14 @@ class App:
         self.side.pack(side="top", fill="both", expand=True)
         self.motion_form = MotionForm(tabs["Motion"].inner, doc, on_preview=self.view.preview_pose)
         self.motion_form.frame.pack(fill="x")
-        self.model_form = ModelForm(tabs["Robot"].inner, doc, on_preview=self.view.preview_model)
+        self.model_form = ModelForm(tabs["Robot"].inner, doc, on_preview=self.view.preview_model,
+                                    ask_file=lambda: self.ask_open_path("Robot file", ROBOT_FILETYPES))
         self.model_form.frame.pack(fill="x")
+        self.terrain_form = TerrainForm(tabs["Terrain"].inner, doc)
+        self.terrain_form.frame.pack(fill="x")
+        self.view.terrain_drag.on_select = self.terrain_form.select  # a feature grabbed in the view: its fields
         self.report_panel = ReportPanel(self.side, doc, title=None)
-        for name in ("Motion", "Robot", "Solver"):
+        for name in ("Motion", "Robot", "Terrain", "Solver"):
             self.side.add(tabs[name].frame, text=name)
         self.side.add(self.report_panel.frame, text="Report")
         self.side_tabs = {name: tabs[name].frame for name in tabs} | {"Report": self.report_panel.frame}
@@ -251,6 +259,7 @@ class App:
         self.reach_marks = ReachMarks(doc, self.motion_form)  # reach problems at the pose fields
         self.failure_mark = FailureMark(doc, self.grid_panel)  # where a failed solve failed
         self.solve_panel.result_listeners.append(self.failure_mark.on_result)
+        self.foothold_marks = FootholdMarks(doc, self.grid_panel)  # the terrain features the plan stands on
         self.solve_panel.result_listeners.append(self._solve_ended)
         self.layout = Layout(self)
         self.whole: str | None = None  # a view in the whole window ("3d", "plan") or None
@@ -433,13 +442,16 @@ class App:
         """Commit every field being typed in; False when one was refused."""
         ok = self.model_form.commit_all()
         ok = self.motion_form.commit_all() and ok
+        ok = self.terrain_form.commit_all() and ok
         ok = self.solve_panel.commit_settings() and ok
         self.view.ranges_changed()
         return ok
 
     def refused_fields(self) -> list:
-        """The fields holding a refused value: the Motion tab's, the Robot tab's, the Solver tab's."""
-        forms = (self.motion_form.fields, self.model_form.fields, self.solve_panel.setting_fields)
+        """The fields holding a refused value: the Motion tab's, the Robot tab's, the Terrain
+        tab's, the Solver tab's."""
+        terrain = {"edge_smoothing": self.terrain_form.smoothing, **self.terrain_form.fields}
+        forms = (self.motion_form.fields, self.model_form.fields, terrain, self.solve_panel.setting_fields)
         return [f for fields in forms for f in fields.values() if f.error]
 
     def undo(self) -> None:
@@ -523,6 +535,7 @@ class App:
         if not self.commit_all():
             self.show_error("Cannot save", "A field holds a value that was refused; see the message under it.")
             return False
+        self.doc.rebase_robot(Path(path).resolve().parent)  # a robot file relative to the scenario
         scenario = self.doc.scenario()
         if scenario.name == "untitled":
             scenario.name = Path(path).stem
@@ -570,7 +583,7 @@ class App:
     def import_robot(self, source: str, out: str) -> bool:
         """Write the robot file ``out`` from ``source`` and make it the document's model."""
         from .files.robot_import import import_file
-        from .model.robot_model import model_from_object
+        from .model.robot_choice import model_with_robot
         try:
             imported = import_file(source, out)
         except (InputError, OSError) as e:
@@ -583,13 +596,14 @@ class App:
         ref = str(out_path)
         if base is not None and out_path.is_relative_to(base):
             ref = out_path.relative_to(base).as_posix()
-        try:
-            model = model_from_object({"robot": ref}, base)
+        try:  # the fields a seed and a robot share (friction, gravity, …) kept, as the Robot tab does
+            model = model_with_robot(self.doc.model, ref, base)
         except InputError as e:
             self.show_error("Cannot use the imported robot", str(e))
             return False
         r = imported.robot
         self.doc.set_model(model, label=f"import robot {r.name}")
+        self.model_form.offer_stand_heights()  # as choosing it in the Robot tab does
         self.solve_panel.show_message(
             f"Imported {r.name} ({r.mass:.2f} kg, stand height {r.stand_height:.3f} m) from "
             f"{Path(source).name}; wrote {Path(out).name}. Edit › Undo goes back to the previous robot.")
@@ -711,7 +725,7 @@ class App:
         """The recovery file now: the edits when there are unsaved ones, else none."""
         self._recovery_due = None
         if self.doc.modified:
-            self.recovery.keep(self.doc.to_dict(), self.doc.path)
+            self.recovery.keep(self.doc.portable_dict(), self.doc.path)
         else:
             self.recovery.remove()
 

@@ -213,8 +213,10 @@ class SolvePanel:
         except InputError as e:
             self.show_message(f"Cannot solve: {e}")
             return False
-        self._sent = scenario.to_dict()  # what the plan will be said to be solved for
-        sent = scenario.to_dict(portable=True)  # the solver's process may not share our folder
+        # The plan's key and the solver alike: a robot file by its absolute path (the solver's
+        # process may not share our folder; ``Document.key`` names it so too).
+        self._sent = scenario.to_dict(portable=True)
+        sent = self._sent
         self._started_at_load = self._loads
         warm = self.warm_start_source()
         self.session.start()
@@ -290,13 +292,13 @@ class SolvePanel:
             if self.session.result.get("warm_start"):
                 self.session.outcome += " (Warm start from the previous plan.)"
             try:
-                self.doc.set_plan(self.session.result, self._sent or self.doc.to_dict())
+                self.doc.set_plan(self.session.result, self._sent or self.doc.portable_dict())
             except InputError as e:
                 self.session.outcome += f" (cannot replay it: {e})"
         elif verdict == "rejected" and had_plan and "previous" not in self.session.outcome:
             self.session.outcome += " The previous plan is kept."
         if verdict == "rejected" and msg[0] == "done" and self._started_at_load == self._loads:
-            self.doc.set_attempt(msg[1], self._sent or self.doc.to_dict())  # can be viewed, marked
+            self.doc.set_attempt(msg[1], self._sent or self.doc.portable_dict())  # can be viewed, marked
         if verdict is not None:
             self._show_outcome()
 

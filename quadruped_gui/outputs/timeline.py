@@ -4,7 +4,9 @@ Tk with ``FigureCanvasTkAgg``.
 
 Strips (``STRIPS``, top to bottom): the contact schedule per leg in the grid's slots,
 the normal force per foot (N, and × body weight on the right), friction use per foot in
-contact, base height, roll / pitch / yaw, CoM speed, and the per-step fidelity against
+contact, for a robot with legs the torque use per leg in stance (each leg's largest
+``|τ| / limit`` over its joints, ``joints.plan_joints``; shown only for a model with legs),
+base height (and the terrain under the CoM), roll / pitch / yaw, CoM speed, and the per-step fidelity against
 an accurate (RK4) integration of the step's forces (``check.step_defects``).
 
 Friction use is ``max(|f_x|, |f_y|) / (μ f_z)``: the linearised pyramid of the problem
@@ -35,6 +37,7 @@ from ..errors import InputError
 from ..scene.sampler import sample_plan, validated
 from ..scene.scene3d import AXIS_COLOURS, LEG_COLOURS
 from ..srbd import LEGS, N_LEGS
+from . import joints as _joints
 
 if TYPE_CHECKING:  # matplotlib is loaded where a timeline is drawn, not by importing this module
     from matplotlib.figure import Figure
@@ -43,12 +46,15 @@ STRIPS = {
     "contact": "contact",
     "force": "normal force",
     "friction": "friction use",
+    "torque": "torque / limit",
     "height": "base height",
     "angles": "roll / pitch / yaw",
     "speed": "CoM speed",
     "fidelity": "fidelity per step",
 }
 DEFAULT_STRIPS = tuple(STRIPS)
+#: Strips a plan shows only when its model has legs (``model.robot``).
+LEGS_STRIPS = ("torque",)
 _HEIGHT_RATIO = {"contact": 0.8}
 # The figure's height beyond its strips' plots (px at 100 dpi): the top margin, the time
 # axis (ticks and label) at the bottom, and the gap between two strips.
@@ -63,6 +69,9 @@ def figure_height_for(strips: Sequence[str], plot_px: float, dpi: float = 100.0)
     plots = plot_px / min(ratios) * sum(ratios)
     return int(math.ceil(plots + (FIGURE_TOP_PX + FIGURE_BOTTOM_PX + STRIP_GAP_PX * (len(ratios) - 1)) * scale))
 CURSOR_COLOUR = "#111111"
+GROUND_COLOUR = "#cfd8c4"  # the terrain, as the 3D view fills it
+GROUND_EDGE = "#7d8a70"
+GAP_COLOUR = "#3a3a3a"
 # A foot in contact bearing less than this carries no load: its friction use (the
 # solver's tangential noise over ~0 N, e.g. 1.08) is not drawn, as out of contact.
 UNLOADED_N = 0.5  # N (what the readout rounds to "0 N")
@@ -78,7 +87,9 @@ class TimelineData:
     roll) deg; ``tk`` (K,) knot times; per step (K−1,): ``fn`` (K−1, 4) normal force N,
     ``friction`` (K−1, 4) use (NaN out of contact), ``contact`` (K−1, 4) bool; ``slots``
     (4, S) bool contact grid with ``slot_time`` s per slot and ``slots_per_cycle``;
-    ``weight`` N, ``mu``; ``fidelity`` {position m, rotation_deg, rate rad/s} (K−1,) or None.
+    ``weight`` N, ``mu``; ``fidelity`` {position m, rotation_deg, rate rad/s} (K−1,) or None;
+    for a model with legs ``joints`` (``joints.PlanJoints`` at ``t``) and ``torque_use`` (N, 4)
+    each leg's largest ``|τ| / limit`` over its joints (NaN out of contact), else None.
     """
 
     t: np.ndarray
@@ -96,6 +107,10 @@ class TimelineData:
     mu: float
     fidelity: dict | None
     result: dict | None = None
+    joints: object = None
+    torque_use: np.ndarray | None = None
+    ground: np.ndarray | None = None  # (N,) m: the terrain's height under the CoM at t (None: flat)
+    gap: np.ndarray | None = None  # (N,) bool: the CoM is over a gap at t
 
     @classmethod
     def from_result(cls, result: dict, fidelity: dict | None | bool = None) -> "TimelineData":
@@ -120,14 +135,41 @@ class TimelineData:
         if fidelity is None:
             from ..verify.check import step_defects
             fidelity = step_defects(d)
+        robot = _joints.robot_of(d)
+        plan_joints = torque_use = None
+        if robot is not None:
+            plan_joints = _joints.samples_joints(robot, s)
+            torque_use = np.where(s.contact, plan_joints.ratio, np.nan)
+        terrain = getattr(d.get("scenario_obj"), "terrain", None)
+        ground = gap = None
+        if terrain is not None and not terrain.is_flat:
+            ground = terrain.height(s.p[:, 0], s.p[:, 1])
+            gap = _over_gap(terrain, s.p[:, 0], s.p[:, 1])
         return cls(t=s.t, p=s.p, v=s.v, euler=s.euler_zyx_deg, tk=tk, fn=fn, friction=use, contact=c,
                    slots=slots, slot_time=slot_time, slots_per_cycle=per_cycle,
                    weight=weight, mu=mu,
-                   fidelity=fidelity or None, result=d)
+                   fidelity=fidelity or None, result=d, joints=plan_joints, torque_use=torque_use,
+                   ground=ground, gap=gap)
+
+    @property
+    def has_legs(self) -> bool:
+        """The model has legs: the torque strip can be shown."""
+        return self.joints is not None
 
     def step_at(self, t: float) -> int:
         """Index of the step containing ``t`` (the last step at the final time)."""
         return int(np.clip(np.searchsorted(self.tk, t + 1e-9, side="right") - 1, 0, len(self.tk) - 2))
+
+
+def _over_gap(terrain, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(N,) bool: the points lie over a gap or its blended rim (within edge_smoothing / 2)."""
+    e = 0.5 * terrain.edge_smoothing
+    out = np.zeros(np.shape(x), bool)
+    for f in terrain.features:
+        if f.kind == "gap":
+            u, v = f.local(x, y)
+            out |= (u >= -e) & (u <= f.length + e) & (np.abs(v) <= f.half_width + e)
+    return out
 
 
 def _slots(d: dict, step_contact: np.ndarray) -> tuple[np.ndarray, float, int]:
@@ -198,8 +240,15 @@ class Timeline:
 
     def set_strips(self, strips: Sequence[str]) -> None:
         """Show these strips (in ``STRIPS`` order) and rebuild the figure; a full draw is
-        needed afterwards (``figure.canvas.draw_idle()``)."""
+        needed afterwards (``figure.canvas.draw_idle()``).  The strips of a robot with legs
+        (``LEGS_STRIPS``) are left out for a model without legs."""
         strips = self._checked(strips)
+        if not self.data.has_legs:
+            shown = tuple(s for s in strips if s not in LEGS_STRIPS)
+            if not shown:
+                raise InputError(f"strips: {', '.join(strips)} needs a robot with legs (model.robot); "
+                                 "this plan's model has none")
+            strips = shown
         if "fidelity" in strips and self.data.fidelity is None:
             from ..verify.check import step_defects
             self.data.fidelity = step_defects(self.data.result)
@@ -257,7 +306,7 @@ class Timeline:
                   handlelength=1.2, columnspacing=0.9, borderpad=0.3)
 
     def _first_per_leg(self):
-        for name in ("force", "friction"):
+        for name in ("force", "friction", "torque"):
             if name in self.axes:
                 return self.axes[name]
         return None
@@ -286,9 +335,34 @@ class Timeline:
         self._per_leg_legend(ax)
         self._ylabel(ax, "|f_t| / μ f_z")
 
-    def _draw_height(self, ax):
+    def _draw_torque(self, ax):
         d = self.data
-        ax.plot(d.t, d.p[:, 2], color="#37474f", lw=1.3)
+        for i, leg in enumerate(LEGS):
+            ax.plot(d.t, d.torque_use[:, i], color=LEG_COLOURS[leg], lw=1.2, label=leg)
+        ax.axhline(1.0, color="#c62828", lw=1.0, ls="--")
+        ax.text(1.0, 1.0, "motor limit ", transform=ax.get_yaxis_transform(), ha="right", va="bottom",
+                fontsize=7.5, color="#c62828")
+        top = float(np.nanmax(d.torque_use)) if np.any(np.isfinite(d.torque_use)) else 1.0
+        ax.set_ylim(0.0, max(1.15, top * 1.1))
+        self._per_leg_legend(ax)
+        self._ylabel(ax, "|τ| / limit")
+
+    def _draw_height(self, ax):
+        """The CoM's height and, on terrain, the ground under it (filled; the times the
+        CoM is over a gap shaded dark, the gap's drop left out of the scale)."""
+        d = self.data
+        ax.plot(d.t, d.p[:, 2], color="#37474f", lw=1.3, label="CoM")
+        if d.ground is not None:
+            g = np.where(d.gap, np.nan, d.ground)
+            low = min(0.0, float(np.nanmin(g))) if np.isfinite(g).any() else 0.0
+            ax.fill_between(d.t, low, g, color=GROUND_COLOUR, alpha=0.6, lw=0, label="terrain under the CoM")
+            ax.plot(d.t, g, color=GROUND_EDGE, lw=1.0)
+            if d.gap.any():
+                ax.fill_between(d.t, 0, 1, where=d.gap, transform=ax.get_xaxis_transform(), color=GAP_COLOUR,
+                                alpha=0.35, lw=0, label="over a gap")
+            ax.set_ylim(low, max(float(np.max(d.p[:, 2])), float(np.nanmax(g)) if np.isfinite(g).any() else 0) * 1.1
+                        + 1e-3)
+            ax.legend(loc="lower right", fontsize=7, ncol=3, frameon=False, borderaxespad=0.2)
         self._ylabel(ax, "height (m)")
 
     def _draw_angles(self, ax):
@@ -411,7 +485,9 @@ class Timeline:
         ``normal_force_N``, ``friction_use`` (None out of contact); ``height_m``,
         ``roll_deg``, ``pitch_deg``, ``yaw_deg``, ``speed_m_s`` (the plan sampled at t by
         its step rule, ``sampler.sample_plan``); and, when known, the step's
-        ``position_defect_m`` and ``rotation_defect_deg``."""
+        ``position_defect_m`` and ``rotation_defect_deg``; for a model with legs per leg
+        ``torque_use`` (its largest ``|τ| / limit`` over its joints, None out of contact) and
+        ``torque_joint`` (which joint that is)."""
         d = self.data
         t = float(np.clip(t, d.tk[0], d.tk[-1]))
         k = d.step_at(t)
@@ -422,12 +498,26 @@ class Timeline:
                "normal_force_N": {leg: float(d.fn[k, i]) for i, leg in enumerate(LEGS)},
                "friction_use": {leg: (None if math.isnan(d.friction[k, i]) else float(d.friction[k, i]))
                                 for i, leg in enumerate(LEGS)},
-               "height_m": float(s.p[0, 2]), "roll_deg": roll, "pitch_deg": pitch, "yaw_deg": yaw,
+               "height_m": float(s.p[0, 2]), "ground_m": self._ground_at(float(s.p[0, 0]), float(s.p[0, 1])),
+               "roll_deg": roll, "pitch_deg": pitch, "yaw_deg": yaw,
                "speed_m_s": float(np.linalg.norm(s.v[0]))}
         if d.fidelity is not None:
             out["position_defect_m"] = float(d.fidelity["position"][k])
             out["rotation_defect_deg"] = float(d.fidelity["rotation_deg"][k])
+        if d.has_legs:
+            j = _joints.samples_joints(_joints.robot_of(d.result), s)
+            use = np.abs(j.tau[0]) / j.limit
+            out["torque_use"] = {leg: (float(use[i].max()) if s.contact[0, i] else None)
+                                 for i, leg in enumerate(LEGS)}
+            out["torque_joint"] = {leg: _joints.JOINTS[int(np.argmax(use[i]))] for i, leg in enumerate(LEGS)}
         return out
+
+    def _ground_at(self, x: float, y: float) -> float | None:
+        """The terrain's height at (x, y) (None on flat ground or over a gap)."""
+        terrain = getattr(self.data.result.get("scenario_obj"), "terrain", None) if self.data.result else None
+        if terrain is None or terrain.is_flat or bool(terrain.in_gap(x, y)):
+            return None
+        return float(terrain.height(x, y))
 
     def readout(self, t: float | None) -> str:
         """One line for a hover label: the values under the pointer at ``t``."""
@@ -437,11 +527,14 @@ class Timeline:
         feet = "  ".join(f"{leg} {v['normal_force_N'][leg]:.0f} N" + (
             f" ({v['friction_use'][leg]:.2f})" if v["friction_use"][leg] is not None else "")
             if v["contact"][leg] else f"{leg} swing" for leg in LEGS)
-        line = (f"t {v['t']:.3f} s (step {v['step']})  {feet}  |  height {v['height_m']:.3f} m  "
+        over = f" ({v['height_m'] - v['ground_m']:.3f} over the ground)" if v.get("ground_m") is not None else ""
+        line = (f"t {v['t']:.3f} s (step {v['step']})  {feet}  |  height {v['height_m']:.3f} m{over}  "
                 f"roll {v['roll_deg']:.1f}°  pitch {v['pitch_deg']:.1f}°  yaw {v['yaw_deg']:.1f}°  "
                 f"speed {v['speed_m_s']:.2f} m/s")
         if "position_defect_m" in v:
             line += f"  |  defect {v['position_defect_m'] * 1000:.2g} mm, {v['rotation_defect_deg']:.2g}°"
+        if "torque_use" in v:
+            line += "  |  " + torque_words(v)
         return line
 
     # Output -------------------------------------------------------------------------------
@@ -463,6 +556,13 @@ class Timeline:
                 line.set_animated(True)
             self._saving = False
             self._background = None  # the saved draw may have left the canvas at another size
+
+
+def torque_words(v: dict) -> str:
+    """``τ/limit LF 0.31 kfe  RH 0.28 kfe`` from ``values_at``'s torque use (legs in stance)."""
+    use = [f"{leg} {v['torque_use'][leg]:.2f} {v['torque_joint'][leg]}" for leg in LEGS
+           if v["torque_use"][leg] is not None]
+    return "τ/limit " + ("  ".join(use) if use else "(no foot in contact)")
 
 
 # --------------------------------------------------------------------------------------
@@ -506,7 +606,12 @@ def run(args) -> int:
     if args.cursor is not None and not (math.isfinite(args.cursor) and d["arrays"]["t"][0] <= args.cursor
                                         <= d["arrays"]["t"][-1]):
         raise InputError(f"--cursor: must be a time within the plan, 0–{d['arrays']['t'][-1]:g} s")
-    tl = Timeline(d, strips, size_px=size)
+    try:
+        tl = Timeline(d, strips, size_px=size)
+    except InputError as e:
+        if str(e).startswith("strips:"):
+            raise InputError(f"--{e}") from None
+        raise
     if args.cursor is not None:
         tl.set_cursor(args.cursor)
     tl.save(args.out)

@@ -28,6 +28,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..model import kinematics
 from ..srbd import LEGS, Model, foot_slice, quat_to_rot
 from ..schedule.contacts import swing_spans
 
@@ -349,7 +350,8 @@ FRONT_LENGTH = 0.18  # m, the front marker's length beyond the body's front face
 def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, show_points: bool,
                 path: np.ndarray | None = None, start: int = 0,
                 path_current: bool = True) -> tuple[np.ndarray, list[Primitive]]:
-    """Body boxes, legs (hip → foot), the CoM point, a front marker (a line from the
+    """Body boxes, legs (the seed's hip → foot; a robot's with legs hip → knee → foot,
+    ``leg_chains``), the CoM point, a front marker (a line from the
     front face's centre along the body x axis), vertex and foot points, contact marks
     and the CoM path (grey when ``path_current`` is False: a plan of earlier edits);
     point indices start at ``start``."""
@@ -373,13 +375,17 @@ def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, sho
         for e, (a, b) in enumerate(BOX_EDGES):
             sb.prims.append(Primitive(("robot", r, "edge", e), "line", (ci[a], ci[b]), SPACE,
                                       {"fill": body, "width": width, "dash": dash}))
+        chains = leg_chains(model, p, rot, feet) if model.robot is not None else None
         for i, leg in enumerate(LEGS):
             colour = GHOST_COLOUR if robot.ghost else LEG_COLOURS[leg]
-            sb.prims.append(Primitive(("robot", r, "leg", i), "line", (hi[i], fi[i]), SPACE,
-                                      {"fill": colour, "width": width + 1, "dash": dash}))
+            if chains is None:
+                sb.prims.append(Primitive(("robot", r, "leg", i), "line", (hi[i], fi[i]), SPACE,
+                                          {"fill": colour, "width": width + 1, "dash": dash}))
+            else:
+                _leg_prims(sb, chains, r, i, hi[i], fi[i], start, colour, width, dash,
+                           "goal" if robot.ghost else "robot", show_points)
             if robot.contact is not None and robot.contact[i]:
-                g = feet[i].copy()
-                g[2] = 0.0
+                g = feet[i].copy()  # on the ground under the foot (a step's tread on terrain)
                 sb.prims.append(Primitive(("robot", r, "contact", i), "mark", (start + sb.add_point(g),),
                                           GROUND, {"outline": LEG_COLOURS[leg], "width": 2, "fill": ""},
                                           radius=7.0))
@@ -411,9 +417,125 @@ def robot_scene(model: Model, robots: Sequence[RobotPose], show_robot: bool, sho
     return sb.array(), sb.prims
 
 
+STATIC_KEYS = ("terrain", "grid", "axis", "axis-label", "tick")  # key heads of ``static_scene``
+
+UNREACHABLE_COLOUR = "#000000"  # apart from every leg's colour
+UNREACHABLE_SIZE = 0.03  # m, half the cross on a foot out of reach
+
+
+@dataclass(frozen=True)
+class LegChains:
+    """A robot's legs drawn at one pose, world m, (4, 3) each in the order LF LH RF RH:
+    ``hfe`` the hip flexion joint (the hip abduction joint's offset), ``knee``, ``tip`` the
+    foot's centre as the leg reaches it (the plan's foot raised by the foot radius, or, for
+    a foot out of reach, the leg stretched towards it); ``q`` (4, 3) the joint angles (rad)
+    and ``reachable`` (4,) bool."""
+
+    hfe: np.ndarray
+    knee: np.ndarray
+    tip: np.ndarray
+    q: np.ndarray
+    reachable: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Legs:
+    """A robot's four legs as one leg of array parameters, (4,) each (``lower``/``upper``
+    (4, 3)), in the order LF LH RF RH: ``model.kinematics``'s functions broadcast over them,
+    so one call computes all four legs."""
+
+    hip: np.ndarray
+    foot_radius: np.ndarray
+    thigh: np.ndarray
+    shank: np.ndarray
+    hfe_offset: tuple
+    abduction_offset: np.ndarray
+    side: np.ndarray
+    knee_sign: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+_LEGS_CACHE: list = []  # (robot, _Legs), the latest few robots drawn
+
+
+def _stacked_legs(robot) -> _Legs:
+    for r, legs in _LEGS_CACHE:
+        if r is robot:
+            return legs
+    gs = [robot.leg(name) for name in LEGS]
+
+    def arr(attr):
+        return np.array([getattr(g, attr) for g in gs], dtype=float)
+
+    legs = _Legs(hip=arr("hip"), foot_radius=arr("foot_radius"), thigh=arr("thigh"), shank=arr("shank"),
+                 hfe_offset=tuple(arr("hfe_offset").T), abduction_offset=arr("abduction_offset"),
+                 side=arr("side"), knee_sign=arr("knee_sign"), lower=arr("lower"), upper=arr("upper"))
+    _LEGS_CACHE.insert(0, (robot, legs))
+    del _LEGS_CACHE[8:]
+    return legs
+
+
+def leg_chains(model: Model, position, rot, feet) -> LegChains:
+    """Each leg of ``model.robot`` with its foot (contact point) at ``feet`` (4, 3) world m,
+    the body at ``position`` (3,) with rotation ``rot`` (3, 3) body→world: the joint angles
+    by ``model.kinematics.inverse_kinematics`` (each leg's knee direction), the knee by
+    ``kinematics.knee_position`` and the stretched foot by ``kinematics.foot_position``
+    (the four legs in one call of each)."""
+    legs = _stacked_legs(model.robot)
+    p = np.asarray(position, float)
+    rot = np.asarray(rot, float)
+    centre = np.asarray(feet, float).reshape(4, 3).copy()
+    centre[:, 2] += legs.foot_radius
+    ik = kinematics.inverse_kinematics(legs, (centre - p) @ rot - legs.hip)
+    q = ik.q
+    c, s = np.cos(q[:, 0]), np.sin(q[:, 0])
+    ox, oz = legs.hfe_offset
+    vy = legs.side * legs.abduction_offset
+    hfe_b = np.stack([ox, c * vy - s * oz, s * vy + c * oz], axis=-1)
+    joints_b = np.concatenate([hfe_b, kinematics.knee_position(legs, q), kinematics.foot_position(legs, q)])
+    joints_b += np.tile(legs.hip, (3, 1))
+    w = p + joints_b @ rot.T
+    return LegChains(w[:4], w[4:8], w[8:], q, np.asarray(ik.reachable, bool))
+
+
+def _leg_prims(sb: SceneBuilder, chains: LegChains, r: int, i: int, hip: int, foot: int, start: int,
+               colour: str, width: int, dash, who: str, show_points: bool) -> None:
+    """One leg of a robot with legs: hip → hip flexion joint (thin), thigh, shank to the
+    foot; a foot out of reach: the shank ends where the stretched leg does, a dashed line
+    goes on to the foot and a black cross marks it (``UNREACHABLE_COLOUR``)."""
+    leg = LEGS[i]
+    a, k = (start + j for j in sb.add_points([chains.hfe[i], chains.knee[i]]))
+    style = {"fill": colour, "width": width + 1, "dash": dash}
+    sb.prims.append(Primitive(("robot", r, "hip", i), "line", (hip, a), SPACE,
+                              {"fill": colour, "width": width, "dash": dash}))
+    sb.prims.append(Primitive(("robot", r, "thigh", i), "line", (a, k), SPACE, style))
+    if chains.reachable[i]:
+        sb.prims.append(Primitive(("robot", r, "shank", i), "line", (k, foot), SPACE, style))
+    else:
+        t = start + sb.add_point(chains.tip[i])
+        sb.prims.append(Primitive(("robot", r, "shank", i), "line", (k, t), SPACE, style))
+        sb.prims.append(Primitive(("robot", r, "reach", i), "line", (t, foot), SPACE,
+                                  {"fill": UNREACHABLE_COLOUR, "width": 1, "dash": (2, 2)}))
+        # A cross on the foot, UNREACHABLE_SIZE m each way, over the leg colours' rings.
+        f = sb.points[foot - start]
+        d = UNREACHABLE_SIZE
+        x = [start + j for j in sb.add_points(f + np.array([[d, d, 0], [-d, -d, 0], [d, -d, 0], [-d, d, 0]]))]
+        for n, (a, b) in enumerate(((x[0], x[1]), (x[2], x[3]))):
+            sb.prims.append(Primitive(("robot", r, "unreachable", i, n), "line", (a, b), SPACE,
+                                      {"fill": UNREACHABLE_COLOUR, "width": width + 1}))
+        sb.prims.append(Primitive(("robot", r, "unreachable", i), "point", (foot,), SPACE,
+                                  {"fill": UNREACHABLE_COLOUR, "outline": UNREACHABLE_COLOUR}, radius=2.0,
+                                  label=f"{who} {leg} foot out of the leg's reach"))
+    if show_points:
+        sb.prims.append(Primitive(("robot", r, "knee", i), "point", (k,), SPACE,
+                                  {"fill": colour, "outline": "#000000"}, radius=3.0, label=f"{who} {leg} knee"))
+
+
 def paint_order(prims: Sequence[Primitive], depth: np.ndarray, eye_above_ground: bool) -> list[int]:
     """Indices of ``prims`` in drawing order: ground layer first when the eye is above the
-    ground (else last), and inside the 3D layer far-to-near by the mean depth of each
+    ground (else last; in it the ground plane, its grid, the terrain's features far to
+    near, then the marks on them), and inside the 3D layer far-to-near by the mean depth of each
     primitive's points (points a hair nearer than the lines that end on them)."""
     ground = [n for n, pr in enumerate(prims) if pr.layer == GROUND]
     space = [n for n, pr in enumerate(prims) if pr.layer != GROUND]
@@ -426,17 +548,32 @@ def paint_order(prims: Sequence[Primitive], depth: np.ndarray, eye_above_ground:
         far_to_near = [space[j] for j in np.argsort(-d, kind="stable").tolist()]
     else:
         far_to_near = []
-    # Terrain polygon under the grid lines and marks.
-    ground.sort(key=lambda n: 0 if prims[n].kind == "polygon" else 1)
+    # The ground plane under its grid and axes; over them the terrain's features, far to
+    # near (a step's riser hides the tread behind it); over those the marks on the ground
+    # (contact marks, the support polygon), polygons first.
+    groups: list[list[int]] = [[], [], [], []]
+    for n in ground:
+        head, kind = prims[n].key[0], prims[n].kind
+        if head == "feature":
+            groups[2].append(n)
+        elif head in STATIC_KEYS:
+            groups[0 if kind == "polygon" else 1].append(n)
+        else:
+            groups[3].append(n)
+    if groups[2]:
+        d = np.array([np.mean(np.asarray(depth, float)[list(prims[n].idx)]) for n in groups[2]])
+        groups[2] = [groups[2][j] for j in np.argsort(-d, kind="stable").tolist()]
+    groups[3].sort(key=lambda n: 0 if prims[n].kind == "polygon" else 1)
+    ground = groups[0] + groups[1] + groups[2] + groups[3]
     return ground + far_to_near if eye_above_ground else far_to_near + ground
 
 
 # --------------------------------------------------------------------------------------
 # Overlays (display-free): forces, friction pyramids, support polygon, CoM projection,
-# swing-foot paths and a ghost of another plan. Each function returns (points (N, 3),
+# swing-foot paths, the plan's footholds and a ghost of another plan. Each function returns (points (N, 3),
 # primitives) with point indices starting at ``start``, as ``robot_scene`` does.
 
-OVERLAYS = ("forces", "pyramids", "support", "com", "swing", "ghost")
+OVERLAYS = ("forces", "pyramids", "support", "com", "swing", "footholds", "ghost")
 DEFAULT_FORCE_SCALE_BW = 0.5  # arrow length (m) of a force equal to the body weight
 PYRAMID_HEIGHT = 0.15  # m
 SUPPORT_FILL = "#cfe0f3"
@@ -546,17 +683,28 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1], dtype=int)
 
 
-def support_polygon(feet, contact, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
-    """The support polygon on the ground: convex hull of the feet in contact (a line for
-    two feet, a mark for one, nothing in flight); the key names the kind, so a canvas
-    that keeps items by key never reshapes one kind into another."""
+def ground_under(terrain, xy) -> np.ndarray:
+    """(N,) the height (m) the view draws the ground at under the points ``xy`` (N, 2):
+    0 on flat ground (``terrain`` None or flat), else ``Terrain.ground_height`` (the
+    terrain's height, a gap at its rim's level, where its hole is drawn)."""
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    if terrain is None or terrain.is_flat:
+        return np.zeros(len(xy))
+    return np.asarray(terrain.ground_height(xy[:, 0], xy[:, 1]), float).reshape(-1)
+
+
+def support_polygon(feet, contact, start: int = 0, terrain=None) -> tuple[np.ndarray, list[Primitive]]:
+    """The support polygon on the ground (on ``terrain``'s surface under each foot, when
+    given): convex hull of the feet in contact (a line for two feet, a mark for one,
+    nothing in flight); the key names the kind, so a canvas that keeps items by key never
+    reshapes one kind into another."""
     feet = np.asarray(feet, float).reshape(4, 3)
     on = [i for i in range(4) if contact[i]]
     sb = SceneBuilder()
     if not on:
         return sb.array(), []
     g = feet[on].copy()
-    g[:, 2] = 0.0
+    g[:, 2] = ground_under(terrain, g[:, :2])
     hull = convex_hull_2d(g[:, :2]) if len(on) >= 3 else np.arange(len(on))
     idx = tuple(sb.add_points(g[hull]))
     if len(idx) >= 3:
@@ -571,12 +719,13 @@ def support_polygon(feet, contact, start: int = 0) -> tuple[np.ndarray, list[Pri
     return sb.array(), _offset(sb.prims, start)
 
 
-def com_projection(position, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
-    """The CoM's ground projection: a filled mark at ``(x, y, 0)`` and a dashed drop line
-    from the CoM, ``position`` (3,) world m."""
+def com_projection(position, start: int = 0, terrain=None) -> tuple[np.ndarray, list[Primitive]]:
+    """The CoM's ground projection: a filled mark on the ground under the CoM (at
+    ``(x, y, 0)``, or on ``terrain``'s surface there: ``ground_under``) and a dashed drop
+    line from the CoM, ``position`` (3,) world m."""
     p = np.asarray(position, float).reshape(3)
     g = p.copy()
-    g[2] = 0.0
+    g[2] = ground_under(terrain, p[:2])[0]
     sb = SceneBuilder()
     a, b = sb.add_point(p), sb.add_point(g)
     sb.prims.append(Primitive(("overlay", "com", "drop"), "line", (a, b), SPACE,
@@ -625,11 +774,113 @@ def ghost_plan(model: Model, pose: RobotPose, path: np.ndarray | None = None,
 
 
 @dataclass(frozen=True)
+class Foothold:
+    """Where a foot stands in one contact run of a plan (``contacts.planted_feet``): leg
+    index ``leg``, the run's knots ``first`` … ``last`` and their times ``t_down`` …
+    ``t_up`` s, the foot's ``position`` (3,) world m at the run's planted knot, and the
+    terrain feature under it (``Terrain.feature_at``: its index, −1 for none) with its
+    ``kind``."""
+
+    leg: int
+    first: int
+    last: int
+    t_down: float
+    t_up: float
+    position: tuple
+    feature: int = -1
+    kind: str = ""
+
+    def words(self) -> str:
+        """``LF foothold 1.20–1.55 s, on 2 stairs`` (the feature as the Terrain tab lists it)."""
+        on = f", on {self.feature + 1} {self.kind}" if self.feature >= 0 else ""
+        return f"{LEGS[self.leg]} foothold {self.t_down:.2f}–{self.t_up:.2f} s{on}"
+
+
+FOOTHOLD_RADIUS = 4.0  # px
+FOOTHOLD_OUTLINE = "#263238"
+FOOTHOLD_LABEL = "#263238"
+LABEL_OFFSET_PX = 15.0  # a time label's centre from its foothold, outward from the body
+LABEL_SPACING_PX = 26.0  # labels closer than this (at the zoom) to a label kept are left out
+LABEL_CLEAR_PX = 8.0  # … and so are those this close to another foothold's mark
+_LABEL_DIRS = np.array([[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]]) / math.sqrt(2.0)  # LF LH RF RH, body
+
+
+def time_label(t: float) -> str:
+    """A foothold's landing time, short: ``0``, ``0.25``, ``1.5`` (s)."""
+    return f"{t:.2f}".rstrip("0").rstrip(".")
+
+
+def foothold_marks(footholds: Sequence[Foothold], terrain=None, px_per_m: float | None = None,
+                   yaws=None, start: int = 0) -> tuple[np.ndarray, list[Primitive]]:
+    """A mark at every foothold of a plan, on the ground under it (``ground_under``), in
+    the leg's colour, hoverable (``Foothold.words``); with ``px_per_m`` (the view's
+    zoom) each also gets its landing time (``time_label``) as a small label
+    ``LABEL_OFFSET_PX`` out from the mark, diagonally away from the body (``yaws`` (N,)
+    rad, the body's yaw at each foothold; 0 when None), where it keeps clear of the labels
+    already placed (earliest first) and of the other marks: more show as the view zooms
+    in. A label over a gap's hole is white. The footholds do not move during a replay:
+    the last answer is kept while the same footholds, terrain, yaws and zoom are asked
+    for (a replay frame then costs only the shift of its indices to ``start``)."""
+    zoom = None if px_per_m is None or px_per_m <= 0 else float(px_per_m)
+    hit = _FOOTHOLD_CACHE.get("last")
+    if hit is not None and hit[0] is footholds and hit[1] is terrain and hit[2] is yaws and hit[3] == zoom:
+        pts, prims = hit[4]
+    else:
+        pts, prims = _foothold_marks(list(footholds), terrain, zoom, yaws)
+        _FOOTHOLD_CACHE["last"] = (footholds, terrain, yaws, zoom, (pts, prims))
+    return pts.copy(), _offset(prims, start)
+
+
+_FOOTHOLD_CACHE: dict = {}
+
+
+def _foothold_marks(fh: list, terrain, zoom: float | None, yaws) -> tuple[np.ndarray, list[Primitive]]:
+    sb = SceneBuilder()
+    if not fh:
+        return sb.array(), []
+    xyz = np.array([f.position for f in fh], float).reshape(-1, 3)
+    xyz[:, 2] = ground_under(terrain, xyz[:, :2])
+    idx = sb.add_points(xyz)
+    for n, (f, i) in enumerate(zip(fh, idx)):
+        leg = LEGS[f.leg]
+        sb.prims.append(Primitive(("overlay", "foothold", n), "mark", (i,), GROUND,
+                                  {"fill": LEG_COLOURS[leg], "outline": FOOTHOLD_OUTLINE, "width": 1},
+                                  radius=FOOTHOLD_RADIUS, label=f.words()))
+    if zoom is None:
+        return sb.array(), sb.prims
+    m_per_px = 1.0 / zoom
+    yaw = np.zeros(len(fh)) if yaws is None else np.asarray(yaws, float).reshape(-1)
+    c, s = np.cos(yaw), np.sin(yaw)
+    d = _LABEL_DIRS[[f.leg for f in fh]]
+    out = np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]])
+    anchors = xyz[:, :2] + LABEL_OFFSET_PX * m_per_px * out
+    # Which labels would crowd which (n × n), and which sit on another foothold's mark.
+    crowd = np.linalg.norm(anchors[:, None] - anchors[None], axis=2) < LABEL_SPACING_PX * m_per_px
+    on_mark = np.linalg.norm(anchors[:, None] - xyz[None, :, :2], axis=2) < LABEL_CLEAR_PX * m_per_px
+    np.fill_diagonal(on_mark, False)
+    free = ~on_mark.any(axis=1)
+    over_hole = (np.asarray(terrain.in_gap(anchors[:, 0], anchors[:, 1]), bool) if terrain is not None
+                 else np.zeros(len(fh), bool))  # white on a gap's dark hole
+    taken = np.zeros(len(fh), bool)  # near a label kept
+    for n in sorted(range(len(fh)), key=lambda n: (fh[n].t_down, fh[n].leg)):
+        if taken[n] or not free[n]:
+            continue
+        taken |= crowd[n]
+        p = sb.add_point([anchors[n, 0], anchors[n, 1], xyz[n, 2]])
+        sb.prims.append(Primitive(("overlay", "foothold-time", n), "text", (p,), GROUND,
+                                  {"fill": "#ffffff" if over_hole[n] else FOOTHOLD_LABEL,
+                                   "font": ("TkDefaultFont", 7)}, text=time_label(fh[n].t_down)))
+    return sb.array(), sb.prims
+
+
+@dataclass(frozen=True)
 class OverlayState:
     """What the overlays show at one instant: the robot's CoM ``position`` (3,), ``feet``
     (4, 3) world m, ``forces`` (4, 3) world N, ``contact`` (4,) bool; the whole plan's
-    ``x`` (K, 25) and ``contact`` (K, 4) for the swing paths; and a ghost robot (with its
-    path) of another plan, if any."""
+    ``x`` (K, 25) and ``contact`` (K, 4) for the swing paths; a ghost robot (with its
+    path) of another plan, if any; the plan's ``footholds`` (``Foothold``) with the body's
+    yaw at each (``foothold_yaws``, rad); and the ``terrain`` the plan stands on (None:
+    flat), under the CoM projection, the support polygon and the footholds."""
 
     position: tuple
     feet: tuple
@@ -639,14 +890,18 @@ class OverlayState:
     plan_contact: np.ndarray | None = None
     ghost: RobotPose | None = None
     ghost_path: np.ndarray | None = None
+    footholds: tuple = ()
+    foothold_yaws: np.ndarray | None = None
+    terrain: object = None
 
 
 def overlay_scene(model: Model, state: OverlayState, overlays: Sequence[str], mu: float,
                   force_scale: float | None = None, start: int = 0, pyramid_height: float = PYRAMID_HEIGHT,
-                  width_scale: float = 1.0) -> tuple[np.ndarray, list[Primitive]]:
+                  width_scale: float = 1.0, px_per_m: float | None = None) -> tuple[np.ndarray, list[Primitive]]:
     """The overlays named in ``overlays`` (from ``OVERLAYS``); ``force_scale`` m per N
     (default ``DEFAULT_FORCE_SCALE_BW / (m g)``), pyramids ``pyramid_height`` m tall,
-    line widths times ``width_scale`` (``overlay_sizes`` gives the three for a view)."""
+    line widths times ``width_scale`` (``overlay_sizes`` gives the three for a view);
+    ``px_per_m`` the view's zoom, for the footholds' time labels (None: no labels)."""
     unknown = [o for o in overlays if o not in OVERLAYS]
     if unknown:
         raise ValueError(f"unknown overlays {unknown}; expected some of {OVERLAYS}")
@@ -660,9 +915,11 @@ def overlay_scene(model: Model, state: OverlayState, overlays: Sequence[str], mu
         n += len(part[0])
 
     if "support" in overlays:
-        add(support_polygon(state.feet, state.contact, n))
+        add(support_polygon(state.feet, state.contact, n, state.terrain))
     if "com" in overlays:
-        add(com_projection(state.position, n))
+        add(com_projection(state.position, n, state.terrain))
+    if "footholds" in overlays:
+        add(foothold_marks(state.footholds, state.terrain, px_per_m, state.foothold_yaws, n))
     if "swing" in overlays and state.plan_x is not None:
         add(swing_paths(state.plan_x, state.plan_contact, n))
     if "pyramids" in overlays:

@@ -1,0 +1,278 @@
+"""The terrain written as a sum of edge terms, for the solver's terrain rows (numpy only).
+
+Every feature but a gap is a sum of terms ``coef · φ(a − at) · w(b; lo, hi)`` in a frame of
+its direction (``a = c x + s y`` along, ``b = −s x + c y`` across, absolute): ``φ`` the
+blended unit step (a jump of ``coef`` m) or the blended kink (a jump of the slope by ``coef``),
+``w`` the blended window across (docs/formats.md, "Terrain"). A box is two steps, stairs
+``count + 1`` steps, a ramp two kinks and a step. Terms on the same line with the same window
+are summed (``terms``): the drop at the top of a flight of stairs and the rise of the landing
+placed there cancel, as they do in the height.
+
+Two things are built from the terms:
+
+* ``Envelope``: a surface at or above the solid terrain everywhere whose edges are blended
+  over a wider width ``e′`` (so ``e²/e′²`` of the curvature). A rising step's blend is moved
+  before its edge and a falling one's after it, so that each ends where the sharp blend ends,
+  and a kink of falling slope is moved after its corner by ``(e′ − e)/2``; each term is then
+  at or above the term it replaces (docs/decisions/terrain-iterations.md). The swing rows
+  keep the feet above it: above the envelope is above the terrain.
+* ``edge_zones``: the strips about each step edge whose blend is steeper than the stance
+  slope limit (widened by a margin), where no foothold may be (``StanceEdge``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..terrain import Box, Gap, Ramp, Stairs, Terrain
+from ..terrain.height_map import ramp, step, window
+
+#: 30 t²(1 − t)² at t = ½: the steepest slope of a blended step of height H is 1.875 H / e
+_STEEPEST = 1.875
+
+
+@dataclass(frozen=True)
+class Term:
+    """``coef · φ(a − at) · w(b; lo, hi)``; ``kind``: "step" or "kink"."""
+
+    c: float
+    s: float
+    at: float
+    lo: float
+    hi: float
+    kind: str
+    coef: float
+
+    def along(self, x, y):
+        return self.c * x + self.s * y - self.at, -self.s * x + self.c * y
+
+
+def _feature_terms(f) -> list[Term]:
+    c, s = f._axes()
+    ox, oy = f.origin
+    a0, b0 = c * ox + s * oy, -s * ox + c * oy
+    lo, hi = b0 - f.half_width, b0 + f.half_width
+
+    def t(at, kind, coef):
+        return Term(c, s, a0 + at, lo, hi, kind, coef)
+
+    if isinstance(f, Box):
+        u0, u1 = f.u_extent
+        return [t(u0, "step", f.height), t(u1, "step", -f.height)]
+    if isinstance(f, Stairs):
+        return ([t(i * f.run, "step", f.rise) for i in range(f.count)]
+                + [t(f.count * f.run, "step", -f.count * f.rise)])
+    if isinstance(f, Ramp):
+        slope = f.rise / f.length
+        return [t(0.0, "kink", slope), t(f.length, "kink", -slope), t(f.length, "step", -f.rise)]
+    raise TypeError(f"no terms for a {type(f).__name__}")
+
+
+def _gap_terms(f) -> list[Term]:
+    """A gap's ``−depth · w(u; 0, length) · w(v)`` as two steps."""
+    c, s = f._axes()
+    ox, oy = f.origin
+    a0, b0 = c * ox + s * oy, -s * ox + c * oy
+    lo, hi = b0 - f.half_width, b0 + f.half_width
+    return [Term(c, s, a0, lo, hi, "step", -f.depth), Term(c, s, a0 + f.length, lo, hi, "step", f.depth)]
+
+
+def terms(terrain: Terrain, gaps: bool = False) -> list[Term]:
+    """The solid terrain's (gaps left out, unless ``gaps``) terms, those on one line with one
+    window summed, the ones summing to zero left out."""
+    out: dict = {}
+    for f in terrain.features:
+        if isinstance(f, Gap):
+            if not gaps:
+                continue
+            parts = _gap_terms(f)
+        else:
+            parts = _feature_terms(f)
+        for t in parts:
+            key = tuple(round(v, 9) for v in (t.c, t.s, t.at, t.lo, t.hi)) + (t.kind,)
+            out[key] = (t, out[key][1] + t.coef) if key in out else (t, t.coef)
+    return [Term(t.c, t.s, t.at, t.lo, t.hi, t.kind, coef) for t, coef in out.values() if abs(coef) > 1e-12]
+
+
+def _step4(d: np.ndarray, e: float):
+    """The blended unit step (``height_map.step``) and its first three derivatives, for
+    arrays ``d`` of any shape; ``e = 0``: the sharp step."""
+    if e <= 0.0:
+        zero = np.zeros_like(d)
+        return (d >= 0.0).astype(float), zero, zero, zero
+    t = np.clip(d / e + 0.5, 0.0, 1.0)
+    u = 1.0 - t
+    value = t * t * t * (t * (6.0 * t - 15.0) + 10.0)
+    first = 30.0 * t * t * u * u / e
+    second = 60.0 * t * u * (1.0 - 2.0 * t) / (e * e)
+    third = np.where((t > 0.0) & (t < 1.0), 60.0 * (1.0 - 6.0 * t + 6.0 * t * t) / e ** 3, 0.0)
+    return value, first, second, third
+
+
+def _kink0(d: np.ndarray, e: float):
+    """The blended kink's value (``height_map.ramp``): its derivatives are the step's."""
+    if e <= 0.0:
+        return np.maximum(d, 0.0)
+    t = np.clip(d / e + 0.5, 0.0, 1.0)
+    return np.where(d >= 0.5 * e, d, e * t ** 4 * (t * (t - 3.0) + 2.5))
+
+
+class TermSum:
+    """``h = Σ_j coef_j · φ_j(a_j − at_j − shift_j) · w(b_j; lo_j, hi_j)`` evaluated for all
+    terms at once (one array operation per quantity, whatever the number of terms): ``φ``
+    blended over ``e_along``, the window over ``e_across``. The terrain's own rows use it with
+    both widths the edge smoothing (the same height as ``Terrain.evaluate``, to rounding), the
+    swing rows' ``Envelope`` with its wider, moved blends along."""
+
+    def __init__(self, terms_: list[Term], e_along: float, e_across: float, shifts=None):
+        n = len(terms_)
+        self.n_terms = n
+        self.e_along, self.e_across = float(e_along), float(e_across)
+        shifts = np.zeros(n) if shifts is None else np.asarray(shifts, float)
+        self.c = np.array([t.c for t in terms_], float)
+        self.s = np.array([t.s for t in terms_], float)
+        self.at = np.array([t.at for t in terms_], float) + shifts
+        self.lo = np.array([t.lo for t in terms_], float)
+        self.hi = np.array([t.hi for t in terms_], float)
+        self.coef = np.array([t.coef for t in terms_], float)
+        self.kink = np.array([t.kind == "kink" for t in terms_], bool)
+        self.any_kink = bool(self.kink.any())
+        #: whether ``evaluate`` runs the compiled kernel (``kernels.terms_evaluate``), set by
+        #: the problem when it uses the kernels (``terrain_groups.use_kernels``)
+        self.kernel = False
+        c, s = self.c, self.s
+        # the rotations of the local derivatives (along a, across b) to x, y, per term
+        self.rot1 = np.array([[c, -s], [s, c]])                                   # (2 x/y, 2 a/b, T)
+        self.rot2 = np.array([[c * c, -2 * c * s, s * s], [c * s, c * c - s * s, -c * s],
+                              [s * s, 2 * c * s, c * c]])                          # xx, xy, yy from aa, ab, bb
+        self.rot3 = np.array([[c ** 3, -3 * c * c * s, 3 * c * s * s, -s ** 3],
+                              [c * c * s, c ** 3 - 2 * c * s * s, s ** 3 - 2 * c * c * s, c * s * s],
+                              [c * s * s, 2 * c * c * s - s ** 3, c ** 3 - 2 * c * s * s, -c * c * s],
+                              [s ** 3, 3 * s * s * c, 3 * s * c * c, c ** 3]])       # xxx, xxy, xyy, yyy
+
+    def evaluate(self, x, y, third: bool = False):
+        """(h S, ∇h S + (2,), ∇²h S + (2, 2)) at the points, and with ``third`` the third
+        derivatives S + (2, 2, 2) as a fourth item."""
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        shape = x.shape
+        if self.kernel:
+            return self._compiled(x.ravel(), y.ravel(), third, shape)
+        x, y = x.reshape(-1, 1), y.reshape(-1, 1)
+        a = x * self.c + y * self.s - self.at
+        b = y * self.c - x * self.s
+        p0, p1, p2, p3 = _step4(a, self.e_along)
+        if self.any_kink:  # a kink's derivatives are the step's, one order down
+            p0, p1, p2, p3 = (np.where(self.kink, _kink0(a, self.e_along), p0), np.where(self.kink, p0, p1),
+                              np.where(self.kink, p1, p2), np.where(self.kink, p2, p3))
+        lo, hi = _step4(b - self.lo, self.e_across), _step4(b - self.hi, self.e_across)
+        w0, w1, w2, w3 = (lo[j] - hi[j] for j in range(4))
+        cp0, cp1, cp2 = self.coef * p0, self.coef * p1, self.coef * p2
+        h = (cp0 * w0).sum(axis=1)
+        la, lb = cp1 * w0, cp0 * w1
+        g = np.stack([(self.rot1[0, 0] * la + self.rot1[0, 1] * lb).sum(axis=1),
+                      (self.rot1[1, 0] * la + self.rot1[1, 1] * lb).sum(axis=1)], axis=-1)
+        loc2 = (cp2 * w0, cp1 * w1, cp0 * w2)
+        hxx, hxy, hyy = ((r[0] * loc2[0] + r[1] * loc2[1] + r[2] * loc2[2]).sum(axis=1) for r in self.rot2)
+        H = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
+        out = (h.reshape(shape), g.reshape(shape + (2,)), H.reshape(shape + (2, 2)))
+        if not third:
+            return out
+        loc3 = (self.coef * p3 * w0, cp2 * w1, cp1 * w2, cp0 * w3)
+        t = [(r[0] * loc3[0] + r[1] * loc3[1] + r[2] * loc3[2] + r[3] * loc3[3]).sum(axis=1) for r in self.rot3]
+        T = np.empty((len(h), 2, 2, 2))
+        T[:, 0, 0, 0] = t[0]
+        T[:, 0, 0, 1] = T[:, 0, 1, 0] = T[:, 1, 0, 0] = t[1]
+        T[:, 0, 1, 1] = T[:, 1, 0, 1] = T[:, 1, 1, 0] = t[2]
+        T[:, 1, 1, 1] = t[3]
+        return out + (T.reshape(shape + (2, 2, 2)),)
+
+    def _compiled(self, x, y, third, shape):
+        from . import kernels
+        N = len(x)
+        h, g, H = np.empty(N), np.empty((N, 2)), np.empty((N, 2, 2))
+        T = np.empty((N if third else 0, 2, 2, 2))
+        kernels.terms_evaluate(np.ascontiguousarray(x), np.ascontiguousarray(y), self.c, self.s, self.at,
+                               self.lo, self.hi, self.coef, self.kink, self.e_along, self.e_across, h, g, H, T)
+        out = (h.reshape(shape), g.reshape(shape + (2,)), H.reshape(shape + (2, 2)))
+        return out + (T.reshape(shape + (2, 2, 2)),) if third else out
+
+
+class Envelope:
+    """A smooth surface at or above the solid terrain (see the module): ``evaluate(x, y)``
+    gives its height, gradient and Hessian like ``Terrain.evaluate``."""
+
+    def __init__(self, terrain: Terrain, width: float):
+        self.e = terrain.edge_smoothing
+        self.wide = max(float(width), self.e)
+        self.terms = terms(terrain)
+        self.edge_smoothing = self.e
+        self.sum = TermSum(self.terms, self.wide, self.e, [self._shift(t) for t in self.terms])
+
+    def _shift(self, t: Term) -> float:
+        """How far the term's blend moves along ``a`` (its argument is ``a − at − shift``)."""
+        delta = 0.5 * (self.wide - self.e)
+        if t.kind == "step":
+            return -delta if t.coef > 0 else delta
+        return 0.0 if t.coef > 0 else delta
+
+    def evaluate(self, x, y, order: int = 2):
+        return self.sum.evaluate(x, y)
+
+    def height(self, x, y):
+        return self.evaluate(x, y)[0]
+
+    def gradient(self, x, y):
+        return self.evaluate(x, y)[1]
+
+    def hessian(self, x, y):
+        return self.evaluate(x, y)[2]
+
+
+@dataclass(frozen=True)
+class Zone:
+    """A strip ``|a − at| < half`` within the window ``[lo, hi]`` across: no foothold there."""
+
+    term: Term
+    half: float
+
+    def inside(self, x, y, margin: float = 0.0):
+        d, b = self.term.along(np.asarray(x, float), np.asarray(y, float))
+        return (np.abs(d) < self.half + margin) & (b > self.term.lo - margin) & (b < self.term.hi + margin)
+
+
+def edge_zones(terrain: Terrain, max_slope_deg: float, margin: float) -> list[Zone]:
+    """The strips about the step edges of the solid terrain whose blend is steeper than
+    ``max_slope_deg``: the blend's half width ``e/2`` plus ``margin`` on either side."""
+    e = terrain.edge_smoothing
+    limit = math.tan(math.radians(max_slope_deg))
+    out = []
+    for t in terms(terrain):
+        if t.kind != "step":
+            continue
+        if e <= 0.0 or _STEEPEST * abs(t.coef) / e > limit:
+            out.append(Zone(t, 0.5 * e + margin))
+    return out
+
+
+def off_zones(zones: list[Zone], xy: np.ndarray, margin: float) -> np.ndarray:
+    """Points (N, 2) moved out of every zone (widened by ``margin``) to its nearer side along
+    its direction: footholds for a first guess (a few passes, for zones close together)."""
+    xy = np.array(xy, float)
+    for _ in range(3):
+        moved = False
+        for z in zones:
+            inside = z.inside(xy[:, 0], xy[:, 1], margin)
+            if not inside.any():
+                continue
+            d, _ = z.term.along(xy[:, 0], xy[:, 1])
+            to = np.where(d < 0.0, -(z.half + margin), z.half + margin)
+            du = np.where(inside, to - d, 0.0)
+            xy[:, 0] += du * z.term.c
+            xy[:, 1] += du * z.term.s
+            moved = True
+        if not moved:
+            break
+    return xy
