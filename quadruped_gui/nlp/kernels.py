@@ -1,8 +1,8 @@
 """Compiled per-knot kernels of the dynamics (Euler and accurate), the foot boxes and the
 joint limits' leg kinematics and joint torques (numba).
 
-The numpy code of ``groups``, ``accurate`` and ``joint_groups`` computes each Jacobian and Hessian block
-for all knots in one array operation; on the examples' few dozen knots that is mostly
+The numpy code of ``groups``, ``accurate`` and ``joint_groups`` computes each Jacobian and
+Hessian block for all knots in one array operation; on the examples' few dozen knots that is mostly
 numpy's per-call overhead.  These kernels compute the same numbers in one loop over the
 knots and add them straight into IPOPT's value buffers.
 
