@@ -121,6 +121,14 @@ def test_the_kinematics_rows_are_the_foot_against_its_legs_reach():
     xs[0, 6:10] = (math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))
     xs[0, 13:25] = (xs[0, 0:3] + body[:, [1, 0, 2]] * [-1.0, 1.0, 1.0]).ravel()
     np.testing.assert_allclose(g.values(xs, None, js), 0.0, atol=1e-15)
+    # the body pitched 30°: the foot's centre is its contact point 0.02 m up the world's
+    # vertical (not the body's), as check's robot limits take it
+    a = math.radians(30.0)
+    xs[0, 6:10] = (math.cos(a / 2), 0.0, math.sin(a / 2), 0.0)
+    R = srbd.quat_to_rot(xs[0, 6:10])
+    centre = body + [0.0, 0.0, 0.02]  # the leg straight down, body frame
+    xs[0, 13:25] = (xs[0, 0:3] + centre @ R.T - [0.0, 0.0, 0.02]).ravel()
+    np.testing.assert_allclose(g.values(xs, None, js), 0.0, atol=1e-15)
 
 
 def test_the_torque_rows_are_the_forces_lever_arms():
@@ -319,11 +327,27 @@ def test_each_robot_example_solves_within_its_joint_limits_and_passes_check(name
     check = subprocess.run([sys.executable, "-m", "quadruped_gui", "check", str(out)], capture_output=True, text=True,
                            cwd=ROOT, timeout=300)
     assert check.returncode == 0 and "PASS" in check.stdout, check.stdout + check.stderr
+    assert "robot limits: PASS" in check.stdout, check.stdout
     scn = load_scenario(path)
     assert scn.initial.position[2] == pytest.approx(scn.model.robot.stand_height, abs=1e-3)
     d = json.loads(out.read_text())
     worst, ok = within_limits(scn, np.array(d["x"]), np.array(d["u"]))
     assert ok and worst <= TORQUE_SHARE + 1e-6, worst
+
+
+@pytest.mark.slow
+def test_the_go2_trot_run_over_its_motors_keeps_them_with_joint_limits(tmp_path):
+    """go2_trot_run asks up to 1.9 times a motor's torque without joint limits; with them
+    check's own robot limits pass (its foot centre and the solver's agree: a body pitched in
+    the run once put them 4 % apart)."""
+    out = tmp_path / "r.json"
+    run = subprocess.run([sys.executable, "-m", "quadruped_gui", "solve", str(EXAMPLES / "go2_trot_run.json"),
+                          "--joint-limits", "--quiet", "--out", str(out)], capture_output=True, text=True, cwd=ROOT,
+                         timeout=600)
+    assert run.returncode == 0 and "optimal" in run.stdout, run.stdout + run.stderr
+    check = subprocess.run([sys.executable, "-m", "quadruped_gui", "check", str(out)], capture_output=True, text=True,
+                           cwd=ROOT, timeout=300)
+    assert check.returncode == 0 and "robot limits: PASS" in check.stdout, check.stdout
 
 
 @pytest.mark.slow

@@ -70,17 +70,21 @@ def joint_bounds(model: Model) -> tuple[np.ndarray, np.ndarray]:
 
 
 def hip_shift(model: Model) -> np.ndarray:
-    """(4, 3) what turns a foot's contact point relative to the CoM (body frame) into its
-    centre relative to its hip: ``r_i e_z − h_i``."""
+    """(4, 4) per leg: ``−h_i`` (body frame, m; what turns a foot's centre relative to the CoM
+    into its centre relative to its hip) and the foot radius ``r_i`` (m).  The foot's centre
+    is its contact point raised by ``r_i`` along the world's vertical (a sphere standing on
+    level ground), as ``check``'s robot limits take it (docs/robots.md)."""
     legs = legs_of(model)
-    return np.array([[0.0, 0.0, leg.foot_radius] for leg in legs]) - np.array([leg.hip for leg in legs])
+    return np.array([[-leg.hip[0], -leg.hip[1], -leg.hip[2], leg.foot_radius] for leg in legs])
 
 
 def foot_targets(model: Model, xs: np.ndarray, shift: np.ndarray | None = None) -> np.ndarray:
     """(K, 4, 3) each foot's centre relative to its hip in the body frame, for states ``xs``."""
+    shift = hip_shift(model) if shift is None else shift
     rel = xs[:, FEET].reshape(len(xs), N_LEGS, 3) - xs[:, None, P]
+    rel[..., 2] += shift[:, 3]
     body = rel @ srbd.quat_to_rot(xs[:, Q])  # Rᵀ rel, leg by leg
-    return body + (hip_shift(model) if shift is None else shift)
+    return body + shift[:, :3]
 
 
 def joint_guess(model: Model, xs: np.ndarray) -> np.ndarray:
@@ -288,12 +292,15 @@ class LegKinematics(Group):
         return row // (3 * N_LEGS), (row % (3 * N_LEGS)) // 3, "m"
 
     def _rel(self, xs):
-        """(4K, 3) each foot's contact point relative to the CoM (world frame), knot by knot, leg by leg."""
-        return (xs[:, FEET].reshape(self.K, N_LEGS, 3) - xs[:, None, P]).reshape(-1, 3)
+        """(4K, 3) each foot's centre (its contact point raised by its radius) relative to the
+        CoM (world frame), knot by knot, leg by leg."""
+        rel = xs[:, FEET].reshape(self.K, N_LEGS, 3) - xs[:, None, P]
+        rel[..., 2] += self.shift[:, 3]
+        return rel.reshape(-1, 3)
 
     def values(self, xs, us, js):
         body = self._rel(xs).reshape(self.K, N_LEGS, 3) @ self.state.rot(xs)  # Rᵀ rel, leg by leg
-        return (self.state.level(js, 0) - self.shift - body).ravel()
+        return (self.state.level(js, 0) - self.shift[:, :3] - body).ravel()
 
     def jac_values(self, xs, us, js):
         return take_blocks(self.jac, self.jac_parts(xs, us, js), self.name)

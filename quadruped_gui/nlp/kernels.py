@@ -1188,8 +1188,8 @@ def _leg_level(base, level, idx, coef, out):
 
 @_jit
 def _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w):
-    """w (3,) = FK(θ_k,leg) − shift[leg], the leg's foot relative to the CoM (body frame), less
-    its foot radius; base (15,) left for the other levels."""
+    """w (3,) = FK(θ_k,leg) − shift[leg, :3], the leg's foot centre relative to the CoM (body
+    frame); base (15,) left for the other levels."""
     _leg_base(js[k, 3 * leg:3 * leg + 3], geom, leg, base)
     _leg_level(base, 0, idx, coef, w)
     for a in range(3):
@@ -1198,7 +1198,8 @@ def _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w):
 
 @_jit
 def leg_kinematics_values(xs, js, geom, shift, idx, coef, out):
-    """Row values of ``LegKinematics.values`` into ``out``: FK − shift − Rᵀ(p_leg − p)."""
+    """Row values of ``LegKinematics.values`` into ``out``: FK − shift − Rᵀ(p_leg + r e_z − p),
+    with ``shift[leg]`` = (−h, r) (``joint_groups.hip_shift``)."""
     r = np.empty((3, 3))
     base = np.empty(15)
     w = np.empty(3)
@@ -1209,6 +1210,7 @@ def leg_kinematics_values(xs, js, geom, shift, idx, coef, out):
         for leg in range(N_LEGS):
             _leg_point(xs, js, k, leg, geom, shift, idx, coef, base, w)
             _leg_rel(x, leg, rel)
+            rel[2] += shift[leg, 3]                      # the foot centre, r above the contact
             o = 3 * (N_LEGS * k + leg)
             for a in range(3):
                 out[o + a] = w[a] - (r[0, a] * rel[0] + r[1, a] * rel[1] + r[2, a] * rel[2])
@@ -1232,6 +1234,7 @@ def leg_kinematics_jacobian(xs, js, geom, shift, idx, coef, pos, out):
             _leg_base(js[k, 3 * leg:3 * leg + 3], geom, leg, base)
             _leg_level(base, 1, idx, coef, jf)
             _leg_rel(x, leg, rel)
+            rel[2] += shift[leg, 3]                      # the foot centre, r above the contact
             c = 0
             for j in range(9):                             # th = J
                 loc[c] = jf[j]
@@ -1272,6 +1275,7 @@ def leg_kinematics_hessian(xs, js, lam, geom, shift, idx, coef, pos, out):
             _leg_base(js[k, 3 * leg:3 * leg + 3], geom, leg, base)
             _leg_level(base, 2, idx, coef, hf)
             _leg_rel(x, leg, rel)
+            rel[2] += shift[leg, 3]                      # the foot centre, r above the contact
             c = 0
             for b in range(3):                             # thth (lower): Σ_a λ_a H[a, b, c]
                 for cc in range(b + 1):
@@ -1572,7 +1576,7 @@ def _exercise() -> None:
     accurate_values(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, out)
     accurate_jacobian(xs, us, ys, 0.05, 1.0, 9.81, eye, eye, plan, out)
     accurate_hessian(xs, us, ys, lam, 0.05, 9.81, eye, eye, plan, out)
-    js, geom, shift, idx = np.zeros((1, 12)), np.ones((N_LEGS, 5)), np.zeros((N_LEGS, 3)), np.zeros(0, np.int64)
+    js, geom, shift, idx = np.zeros((1, 12)), np.ones((N_LEGS, 5)), np.zeros((N_LEGS, 4)), np.zeros(0, np.int64)
     m_idx, m_coef = np.zeros((4, 81), np.int64), np.zeros((4, 81))
     leg_kinematics_values(xs[:0], js[:0], geom, shift, m_idx, m_coef, out)
     leg_kinematics_jacobian(xs[:0], js[:0], geom, shift, m_idx, m_coef, plan, out)
