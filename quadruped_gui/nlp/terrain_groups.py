@@ -292,6 +292,20 @@ class _PointRows(Group):
         return self.k.copy(), self.i.copy()
 
 
+class _FootholdRows(_PointRows):
+    """Rows of a function of a foothold's (x, y) alone, ``_parts(xs, order)`` giving its
+    values (n,), gradients (n, 2) and Hessians (n, 2, 2) (those up to ``order``)."""
+
+    def values(self, xs, us):
+        return self._parts(xs, 0)[0]
+
+    def jac_parts(self, xs, us):
+        return {"xy": self._parts(xs, 1)[1][:, None, :]}
+
+    def hess_parts(self, xs, us, lam):
+        return {"xy": lam[:, None, None] * self._parts(xs, 2)[2]}
+
+
 class TerrainContact(_PointRows):
     """``p_z − h(p_x, p_y) = 0`` for every stance knot k (free feet) and leg i."""
 
@@ -354,7 +368,7 @@ class StanceSlope(_PointRows):
         return {"xy": 2.0 * lam[:, None, None] * h}
 
 
-class StanceGap(_PointRows):
+class StanceGap(_FootholdRows):
     """For every gap and one knot of every contact run, in the gap's frame (u along it from
     its start, v across; length L, half width b, centre c = L/2, margin m = edge_smoothing/2)::
 
@@ -410,15 +424,6 @@ class StanceGap(_PointRows):
             hess[r] = jac.T @ local @ jac
         return val, grad, hess
 
-    def values(self, xs, us):
-        return self._parts(xs, 0)[0]
-
-    def jac_parts(self, xs, us):
-        return {"xy": self._parts(xs, 1)[1][:, None, :]}
-
-    def hess_parts(self, xs, us, lam):
-        return {"xy": lam[:, None, None] * self._parts(xs, 2)[2]}
-
     def row_keys(self):
         return self.k.copy(), (len(self.gaps) * self.i + self.gap)
 
@@ -426,7 +431,7 @@ class StanceGap(_PointRows):
         return int(self.k[row]), int(self.i[row]), "m²"
 
 
-class StanceEdge(_PointRows):
+class StanceEdge(_FootholdRows):
     """For every step edge too steep to stand on (``terrain_terms.edge_zones``: its strip
     ``|d| < half``, half = edge_smoothing/2 + ``EDGE_MARGIN``, d the distance along the
     edge's direction, b across) and one knot of every contact run::
@@ -486,15 +491,6 @@ class StanceEdge(_PointRows):
         hess = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
         self._last = (key, (val, grad, hess))
         return val, grad, hess
-
-    def values(self, xs, us):
-        return self._parts(xs, 0)[0]
-
-    def jac_parts(self, xs, us):
-        return {"xy": self._parts(xs, 1)[1][:, None, :]}
-
-    def hess_parts(self, xs, us, lam):
-        return {"xy": lam[:, None, None] * self._parts(xs, 2)[2]}
 
     def row_keys(self):
         return self.k.copy(), (len(self.zones) * self.i + self.zone)
