@@ -327,25 +327,24 @@ class Timeline:
         d = self.data
         for i, leg in enumerate(LEGS):
             ax.stairs(d.friction[:, i], d.tk, color=LEG_COLOURS[leg], lw=1.2, label=leg, baseline=None)
-        ax.axhline(1.0, color="#c62828", lw=1.0, ls="--")
-        ax.text(1.0, 1.0, "pyramid face ", transform=ax.get_yaxis_transform(), ha="right", va="bottom",
-                fontsize=7.5, color="#c62828")
-        top = float(np.nanmax(d.friction)) if np.any(np.isfinite(d.friction)) else 1.0
-        ax.set_ylim(0.0, max(1.15, top * 1.1))
-        self._per_leg_legend(ax)
-        self._ylabel(ax, "|f_t| / μ f_z")
+        self._limit_strip(ax, d.friction, "pyramid face ", "|f_t| / μ f_z")
 
     def _draw_torque(self, ax):
         d = self.data
         for i, leg in enumerate(LEGS):
             ax.plot(d.t, d.torque_use[:, i], color=LEG_COLOURS[leg], lw=1.2, label=leg)
+        self._limit_strip(ax, d.torque_use, "motor limit ", "|τ| / limit")
+
+    def _limit_strip(self, ax, ratios, limit_label: str, ylabel: str) -> None:
+        """A strip of per-leg ratios to a limit: the dashed limit at 1 with its label, the axis
+        from 0 to a little above the largest ratio (at least 1.15), the legend and label."""
         ax.axhline(1.0, color="#c62828", lw=1.0, ls="--")
-        ax.text(1.0, 1.0, "motor limit ", transform=ax.get_yaxis_transform(), ha="right", va="bottom",
+        ax.text(1.0, 1.0, limit_label, transform=ax.get_yaxis_transform(), ha="right", va="bottom",
                 fontsize=7.5, color="#c62828")
-        top = float(np.nanmax(d.torque_use)) if np.any(np.isfinite(d.torque_use)) else 1.0
+        top = float(np.nanmax(ratios)) if np.any(np.isfinite(ratios)) else 1.0
         ax.set_ylim(0.0, max(1.15, top * 1.1))
         self._per_leg_legend(ax)
-        self._ylabel(ax, "|τ| / limit")
+        self._ylabel(ax, ylabel)
 
     def _draw_height(self, ax):
         """The CoM's height and, on terrain, the ground under it (filled; the times the
