@@ -35,7 +35,10 @@ sys.path.insert(0, str(ROOT))
 
 from quadruped_gui.model.importer import import_robot  # noqa: E402
 from quadruped_gui.model.kinematics import inverse_kinematics  # noqa: E402
-from quadruped_gui.model.robot import LIBRARY, robot_from_dict, robot_json, robot_to_dict  # noqa: E402
+from quadruped_gui.model.robot import LIBRARY, robot_from_dict, robot_to_dict  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from compute_library import write_entry  # noqa: E402  (the same entry writer)
 
 ANYMAL_POSE = {f"{leg}_{j}": v for leg in ("LF", "RF", "LH", "RH")
                for j, v in (("HAA", 0.0), ("HFE", 0.4 if leg[1] == "F" else -0.4),
@@ -126,12 +129,7 @@ def main(argv=None) -> int:
     if args.hyq and args.towr:
         robots.append(hyq(args.hyq, args.towr))
     for robot in robots:
-        (args.out / f"{robot.id}.json").write_text(robot_json(robot), encoding="utf-8")
-        lf = robot.leg("LF")
-        print(f"{robot.id}: {robot.mass:.2f} kg, I {robot.inertia[0]:.3f}/{robot.inertia[1]:.3f}/"
-              f"{robot.inertia[2]:.3f}, CoM height {robot.stand_height:.3f}, LF hip "
-              f"({lf.hip[0]:.3f}, {lf.hip[1]:.3f}, {lf.hip[2]:.3f}), thigh/shank {lf.thigh:.3f}/{lf.shank:.3f}, "
-              f"knee {lf.knee}")
+        write_entry(robot, args.out)
     return 0
 
 
