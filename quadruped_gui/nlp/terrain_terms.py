@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..terrain import Box, Gap, Ramp, Stairs, Terrain
-from ..terrain.height_map import ramp, step, window
+from ..terrain.height_map import HeightMap, ramp, step, window
 
 #: 30 t²(1 − t)² at t = ½: the steepest slope of a blended step of height H is 1.875 H / e
 _STEEPEST = 1.875
@@ -200,9 +200,10 @@ class TermSum:
         return out + (T.reshape(shape + (2, 2, 2)),) if third else out
 
 
-class Envelope:
+class Envelope(HeightMap):
     """A smooth surface at or above the solid terrain (see the module): ``evaluate(x, y)``
-    gives its height, gradient and Hessian like ``Terrain.evaluate``."""
+    gives its height, gradient and Hessian like ``Terrain.evaluate`` (and ``HeightMap`` the
+    rest from it; no gaps: the envelope leaves them out)."""
 
     def __init__(self, terrain: Terrain, width: float):
         self.e = terrain.edge_smoothing
@@ -220,15 +221,6 @@ class Envelope:
 
     def evaluate(self, x, y, order: int = 2):
         return self.sum.evaluate(x, y)
-
-    def height(self, x, y):
-        return self.evaluate(x, y)[0]
-
-    def gradient(self, x, y):
-        return self.evaluate(x, y)[1]
-
-    def hessian(self, x, y):
-        return self.evaluate(x, y)[2]
 
 
 @dataclass(frozen=True)
