@@ -27,10 +27,7 @@ def _bound_location(nlp, j: int) -> tuple[str, int, int | None, str]:
     if j < lay.n_xu:
         k, off = divmod(j - lay.n_x, NU)
         return "bounds", k, off // 3, "N"
-    if j < lay.n_xum:
-        return "bounds", (j - lay.n_xu) // max(lay.n_mid, 1), None, ""
-    k, off = divmod(j - lay.n_xum, max(lay.n_joint, 1))  # the joint angles (nlp/joint_groups.py)
-    return "bounds", k, off // 3, "rad"
+    return "bounds", (j - lay.n_xu) // max(lay.n_mid, 1), None, ""
 
 
 def locate_failure(nlp, z: np.ndarray) -> dict:

@@ -34,7 +34,6 @@ class Group:
     name = "group"
     n = 0
     needs_mid = False  # True: the methods also take the midpoint variables ys after us
-    needs_joints = False  # True: they take the joint angles js after us (nlp/joint_groups.py)
     #: True: ``fill_values`` / ``add_jacobian`` / ``add_hessian`` (compiled kernels, the
     #: same numbers as the blocks) can stand in for the numpy methods (``kernels``)
     has_kernels = False

@@ -1,24 +1,30 @@
-"""The robot's joints in the NLP: joint angles as variables, their legs' forward kinematics
-and the joint torque limits (``solver.joint_limits``; docs/decisions/joint-limits.md).
+"""The robot's joints in the NLP (``solver.joint_limits``; docs/decisions/joint-limits.md).
 
-With joint limits on, a scenario's model must have legs (``model.robot``).  The problem then
-has 12 more variables per knot, the joint angles ``θ_k,i = (haa, hfe, kfe)`` of each leg
-(``Layout.joint``), bounded by the joint's range less ``RANGE_MARGIN`` (and the knee kept on
-its side, at least ``KNEE_MARGIN`` from straight), and two groups:
+With joint limits on, a scenario's model must have legs (``model.robot``).  The joints enter
+through the inverse kinematics of the state's feet, with no variables of their own: for a
+knot k and a leg i, the foot's centre relative to its hip in the body frame
 
-* ``LegKinematics`` (3 rows per knot and leg): the leg's forward kinematics reaches the
-  state's foot, ``FK_i(θ_k,i) = R_kᵀ(p_i,k − p_k) + r_i e_z − h_i`` (the foot's centre ``r_i``
-  above its contact point in the body frame, as ``robot.Leg.nominal_foot_from_hip``; ``h_i``
-  the hip), written in the body frame, so the foot's reach from its hip and the joint
-  ranges hold at every knot;
+    y_k,i = R_kᵀ(p_i,k + r_i e_z − p_k) − h_i
+
+(the contact point raised by the foot's radius along the world's vertical, as ``check``'s
+robot limits take it) has the joint angles ``θ_k,i = IK_i(y_k,i)`` (the knee on its side;
+``FootIK``), whose derivatives are those of the forward kinematics inverted,
+``∂θ/∂y = J(θ)⁻¹`` (``fk_derivatives``).  The groups:
+
 * ``JointTorque`` (3 rows per stance interval and leg): ``|τ| ≤ TORQUE_SHARE · τ_max`` with
-  ``τ = J_i(θ_k,i)ᵀ(−R_kᵀ f_i,k)`` (``kinematics.joint_torques``).
+  ``τ = J_i(θ)ᵀ(−R_kᵀ f_i,k)`` (``kinematics.joint_torques``);
+* ``JointRange`` (a row per knot, leg and joint where needed): the angle inside its range
+  less ``RANGE_MARGIN``, a knee ``KNEE_MARGIN`` from straight.  The feet's kinematic boxes,
+  derived from the joint ranges, keep the joints in range nearly always, and a row on every
+  angle would cost a third of the solve (docs/decisions/joint-limits.md), so the rows are
+  generated: a solve whose plan takes a joint out of its range (``RangeWatch``) is solved
+  again from that plan with rows at that joint around those knots (``range_rows``), and a
+  last time with rows at that joint at every knot (``nlp.solve``).
 
-The kinematics are ``model.kinematics``' (``foot_position``, ``foot_jacobian``); their
-second and third derivatives, which the Jacobian of the torque rows and the Hessians need,
-are worked out here from the same formula (``fk_derivatives``).  On the compiled path
-(``kernels.use_for``) the two groups' kernels (``kernels.leg_kinematics_*``,
-``kernels.joint_torque_*``) compute the same numbers knot by knot.
+The inverse kinematics has no value beyond the leg's reach and unbounded derivatives at a
+straight knee, where an interior-point iterate may well be; the rows' inverse kinematics is
+therefore bent smoothly there (``FootIK.angles``): exact while the knee is ``KNEE_MARGIN``
+from straight, which ``JointRange`` asks of every plan.
 """
 
 from __future__ import annotations
@@ -28,18 +34,23 @@ import numpy as np
 from .. import srbd
 from ..errors import InputError
 from ..srbd import FEET, FEET0, LEGS, N_LEGS, P, P0, Q, Q0, Model
-from . import kernels
 from .groups import Group
 from .sparse import Block, Layout, take_blocks
 
-#: joint angles per knot: (haa, hfe, kfe) for LF, LH, RF, RH
-N_JOINT = 3 * N_LEGS
-#: rad kept inside each end of a joint's range
+#: rad kept inside each end of a joint's range (``JointRange``)
 RANGE_MARGIN = 0.01
-#: rad a knee keeps from straight, on its own side (``robot.Leg.knee``)
+#: rad a knee keeps from straight, on its own side (``JointRange``, and a start's feet)
 KNEE_MARGIN = 0.1
+#: rad from a straight (or folded) knee the rows' inverse kinematics bends towards and never
+#: reaches (``FootIK.angles``)
+STRETCH_KNEE = 0.02
 #: the share of each motor's torque limit the plan may use
 TORQUE_SHARE = 0.99
+#: rad beyond ``range_bounds`` a plan's joint may be before its range gets rows (IPOPT's
+#: tolerance on the rows it has)
+RANGE_SLACK = 1e-6
+#: knots each side of a joint out of range whose angles get rows in the next solve
+RANGE_SPREAD = 2
 
 
 def legs_of(model: Model):
@@ -50,32 +61,34 @@ def legs_of(model: Model):
     return [model.robot.leg(name) for name in LEGS]
 
 
-def joint_bounds(model: Model) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper), each (12,): the joint angle variables' bounds of one knot."""
-    lo, hi = [], []
-    for leg in legs_of(model):
-        a = leg.lower + RANGE_MARGIN
-        b = leg.upper - RANGE_MARGIN
-        if leg.knee_sign < 0:
-            b[2] = min(b[2], -KNEE_MARGIN)
-        else:
-            a[2] = max(a[2], KNEE_MARGIN)
-        if np.any(a >= b):
-            j = int(np.argmax(a >= b))
-            raise InputError(f"model.legs.{leg.name}.joints: the range of {('haa', 'hfe', 'kfe')[j]} leaves no room "
-                             f"inside its margins ({RANGE_MARGIN} rad, the knee {KNEE_MARGIN} rad from straight)")
-        lo.append(a)
-        hi.append(b)
-    return np.concatenate(lo), np.concatenate(hi)
+def range_bounds(leg) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper), each (3,): the angles ``JointRange`` keeps a leg's joints within: each
+    range less ``RANGE_MARGIN``, and the knee on its side of straight, ``KNEE_MARGIN`` from
+    straight and from folded (the inverse kinematics' knee, in (0, π) times its side, is
+    compared unwrapped; the hip joints within half a turn of their range's middle)."""
+    a = leg.lower + RANGE_MARGIN
+    b = leg.upper - RANGE_MARGIN
+    if leg.knee_sign < 0:
+        a[2], b[2] = max(a[2], -np.pi + KNEE_MARGIN), min(b[2], -KNEE_MARGIN)
+    else:
+        a[2], b[2] = max(a[2], KNEE_MARGIN), min(b[2], np.pi - KNEE_MARGIN)
+    if np.any(a >= b):
+        j = int(np.argmax(a >= b))
+        raise InputError(f"model.legs.{leg.name}.joints: the range of {('haa', 'hfe', 'kfe')[j]} leaves no room "
+                         f"inside its margins ({RANGE_MARGIN} rad, the knee {KNEE_MARGIN} rad from straight)")
+    return a, b
+
+
+def _in_turn(th: np.ndarray, mid: np.ndarray, joint: np.ndarray) -> np.ndarray:
+    """The angles ``th`` as ``range_bounds`` compares them: a hip joint's shifted by whole turns
+    to within half a turn of ``mid``, the knee's (``joint`` 2) as they are."""
+    return np.where(joint == 2, th, th - 2 * np.pi * np.round((th - mid) / (2 * np.pi)))
 
 
 def hip_shift(model: Model) -> np.ndarray:
     """(4, 4) per leg: ``−h_i`` (body frame, m; what turns a foot's centre relative to the CoM
-    into its centre relative to its hip) and the foot radius ``r_i`` (m).  The foot's centre
-    is its contact point raised by ``r_i`` along the world's vertical (a sphere standing on
-    level ground), as ``check``'s robot limits take it (docs/robots.md)."""
-    legs = legs_of(model)
-    return np.array([[-leg.hip[0], -leg.hip[1], -leg.hip[2], leg.foot_radius] for leg in legs])
+    into its centre relative to its hip) and the foot radius ``r_i`` (m)."""
+    return np.array([[-leg.hip[0], -leg.hip[1], -leg.hip[2], leg.foot_radius] for leg in legs_of(model)])
 
 
 def foot_targets(model: Model, xs: np.ndarray, shift: np.ndarray | None = None) -> np.ndarray:
@@ -85,15 +98,6 @@ def foot_targets(model: Model, xs: np.ndarray, shift: np.ndarray | None = None) 
     rel[..., 2] += shift[:, 3]
     body = rel @ srbd.quat_to_rot(xs[:, Q])  # Rᵀ rel, leg by leg
     return body + shift[:, :3]
-
-
-def joint_guess(model: Model, xs: np.ndarray) -> np.ndarray:
-    """(K, 12) joint angles putting each leg's foot where the states ``xs`` have it
-    (``kinematics.inverse_kinematics``; the nearest pose for a foot out of reach)."""
-    from ..model.kinematics import inverse_kinematics
-    targets = foot_targets(model, xs)
-    return np.concatenate([inverse_kinematics(leg, targets[:, i]).q for i, leg in enumerate(legs_of(model))],
-                          axis=1)
 
 
 # --------------------------------------------------------------------------------------
@@ -145,25 +149,20 @@ def _derivative_map(order: int) -> np.ndarray:
 
 
 _MAPS = [_derivative_map(order) for order in range(4)]
-#: the map of each level alone: ``p`` (15, 3), ``J`` (15, 9), ``H`` (15, 27), ``T`` (15, 81)
-_LEVEL_MAPS = [np.ascontiguousarray(_MAPS[level][:, sum(3 ** (j + 1) for j in range(level)):][:, :3 ** (level + 1)])
-               for level in range(4)]
 
 
-def kernel_maps() -> tuple[np.ndarray, np.ndarray]:
-    """``_LEVEL_MAPS`` for the kernels: (idx, coef), each (4, 81), level n in the first 3^(n+1)
-    columns: entry s of level n is ``coef[n, s] · base[idx[n, s]]`` (every column of the maps
-    has at most one entry, ±1: a row of Xⁿ picks one component)."""
-    idx, coef = np.zeros((4, 81), np.int64), np.zeros((4, 81))
-    for n, m in enumerate(_LEVEL_MAPS):
-        if np.any(np.count_nonzero(m, axis=0) > 1):  # pragma: no cover - the maps' construction
-            raise AssertionError("a derivative map column with more than one entry")
-        idx[n, :m.shape[1]] = np.argmax(np.abs(m), axis=0)
-        coef[n, :m.shape[1]] = m[idx[n, :m.shape[1]], np.arange(m.shape[1])]
-    return idx, coef
+def _gathers(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A map's columns as gathers: entry s is ``coef[s] · base[idx[s]]`` (each column of the
+    maps holds one ±1, a row of Xⁿ picking one component).  A gather, not a matrix product:
+    the product of a few hundred rows by the order-3 map (120 columns) had BLAS start its
+    threads, whose spinning then cost CPU time in everything after."""
+    if np.any(np.count_nonzero(m, axis=0) > 1):  # pragma: no cover - the maps' construction
+        raise AssertionError("a derivative map column with more than one entry")
+    idx = np.argmax(np.abs(m), axis=0)
+    return idx, m[idx, np.arange(m.shape[1])]
 
 
-_KERNEL_MAPS = kernel_maps()
+_GATHERS = [_gathers(m) for m in _MAPS]
 
 
 def _base(geom: dict, th: np.ndarray) -> np.ndarray:
@@ -199,10 +198,11 @@ def fk_derivatives(geom: dict, th, order: int = 1) -> list[np.ndarray]:
 
     From ``p = Rx(θ1)·(ox + ux, vy, oz + uz)`` (``kinematics.foot_position``): every derivative
     is ± Xⁿ (n θ1-derivatives) applied to one of five base vectors (``_basis_of``), so all of
-    them are one constant linear map (``_MAPS``) of those."""
+    them are one constant linear map (``_MAPS``) of those, taken as a gather (``_gathers``)."""
     th = np.asarray(th, dtype=float)
     shape = th.shape[:-1]
-    flat = _base(geom, th) @ _MAPS[order]
+    idx, coef = _GATHERS[order]
+    flat = _base(geom, th)[:, idx] * coef
     out, start = [], 0
     for level in range(order + 1):
         size = 3 ** (level + 1)
@@ -211,210 +211,425 @@ def fk_derivatives(geom: dict, th, order: int = 1) -> list[np.ndarray]:
     return out
 
 
-class LegState:
-    """The legs' kinematics at the current point, shared by the two groups and computed once
-    per point (IPOPT asks for the rows, their Jacobian and the Hessian at the same point):
-    ``level(js, n)`` the n-th derivative of every leg's foot position at every knot,
-    (K, 4, 3, …), ``rot(xs)`` the body's rotations (K, 3, 3)."""
+# --------------------------------------------------------------------------------------
+# The inverse kinematics at the current point.
 
-    def __init__(self, model: Model, K: int):
-        self.geom = geometry(legs_of(model))
-        #: (4, 5) the same numbers for the kernels, a row per leg
-        self.geom_array = np.ascontiguousarray(np.stack([self.geom[k] for k in GEOMETRY_KEYS], axis=1))
-        self.K = K
-        self._js = None
-        self._q = None
+class _Jet:
+    """A function of ``y`` (M, 3) with its derivatives: value ``v`` (M,), gradient ``g``
+    (M, 3) and Hessian ``h`` (M, 3, 3) (forward-mode, for the inverse kinematics)."""
 
-    def level(self, js: np.ndarray, n: int) -> np.ndarray:
-        if self._js is None or not np.array_equal(js, self._js):
-            self._js = np.array(js, dtype=float)
-            self._base = _base(self.geom, self._js.reshape(self.K, N_LEGS, 3))
-            self._levels = {}
-        if n not in self._levels:
-            self._levels[n] = (self._base @ _LEVEL_MAPS[n]).reshape((self.K, N_LEGS) + (3,) * (n + 1))
-        return self._levels[n]
+    __slots__ = ("v", "g", "h")
+    __array_ufunc__ = None  # (an array times a jet is the jet's __rmul__)
 
-    def rot(self, xs: np.ndarray) -> np.ndarray:
-        q = xs[:, Q]
-        if self._q is None or not np.array_equal(q, self._q):
-            self._q = np.array(q, dtype=float)
-            self._rot = srbd.quat_to_rot(self._q)
-        return self._rot
+    def __init__(self, v, g, h):
+        self.v, self.g, self.h = v, g, h
+
+    @classmethod
+    def of(cls, y: np.ndarray, j: int) -> "_Jet":
+        g = np.zeros(y.shape)
+        g[:, j] = 1.0
+        return cls(y[:, j].copy(), g, np.zeros(y.shape + (3,)))
+
+    def map(self, f, f1, f2) -> "_Jet":
+        """``f(self)`` from its value ``f`` and first and second derivatives ``f1``, ``f2``."""
+        return _Jet(f, f1[:, None] * self.g, f1[:, None, None] * self.h
+                    + f2[:, None, None] * self.g[:, :, None] * self.g[:, None, :])
+
+    def pair(self, o: "_Jet", f, fa, fb, faa, fab, fbb) -> "_Jet":
+        """``f(self, o)`` from its value and partial derivatives."""
+        ga, gb = self.g, o.g
+        outer = lambda u, w: u[:, :, None] * w[:, None, :]  # noqa: E731
+        h = (fa[:, None, None] * self.h + fb[:, None, None] * o.h + faa[:, None, None] * outer(ga, ga)
+             + fbb[:, None, None] * outer(gb, gb) + fab[:, None, None] * (outer(ga, gb) + outer(gb, ga)))
+        return _Jet(f, fa[:, None] * ga + fb[:, None] * gb, h)
+
+    def __add__(self, c):
+        if isinstance(c, _Jet):
+            return _Jet(self.v + c.v, self.g + c.g, self.h + c.h)
+        return _Jet(self.v + c, self.g, self.h)
+
+    def __sub__(self, c):
+        return self + (-1.0 * c if isinstance(c, _Jet) else -c)
+
+    def __rmul__(self, c):  # an array or number times the jet
+        c = np.asarray(c, float)
+        return _Jet(c * self.v, c[..., None] * self.g if c.ndim else c * self.g,
+                    c[..., None, None] * self.h if c.ndim else c * self.h)
+
+    def __mul__(self, o: "_Jet") -> "_Jet":
+        one, zero = np.ones_like(self.v), np.zeros_like(self.v)
+        return self.pair(o, self.v * o.v, o.v, self.v, zero, one, zero)
+
+
+def _atan2(a: _Jet, b: _Jet) -> _Jet:
+    r2 = a.v * a.v + b.v * b.v
+    r4 = r2 * r2
+    return a.pair(b, np.arctan2(a.v, b.v), b.v / r2, -a.v / r2, -2 * a.v * b.v / r4, (a.v * a.v - b.v * b.v) / r4,
+                  2 * a.v * b.v / r4)
+
+
+def _sqrt(a: _Jet) -> _Jet:
+    r = np.sqrt(a.v)
+    return a.map(r, 0.5 / r, -0.25 / (r * a.v))
+
+
+def _acos(a: _Jet) -> _Jet:
+    s = np.sqrt(1.0 - a.v * a.v)
+    return a.map(np.arccos(a.v), -1.0 / s, -a.v / (s * s * s))
+
+
+def _soft_clip(a: _Jet, lo: np.ndarray, hi: np.ndarray, width: np.ndarray) -> _Jet:
+    """``a`` itself inside [lo, hi], beyond them bent smoothly (twice differentiable) towards
+    ``lo − width`` and ``hi + width``, never reaching them (``x + w·tanh((a − x)/w)``)."""
+    v, f1, f2 = a.v.copy(), np.ones_like(a.v), np.zeros_like(a.v)
+    for edge, sign in ((hi, 1.0), (lo, -1.0)):
+        out = sign * (a.v - edge) > 0.0
+        t = np.tanh((a.v - edge) / width)
+        sech2 = 1.0 - t * t
+        v = np.where(out, edge + width * t, v)
+        f1 = np.where(out, sech2, f1)
+        f2 = np.where(out, -2.0 * t * sech2 / width, f2)
+    return a.map(v, f1, f2)
+
+
+class FootIK:
+    """The joint angles of the (knot, leg) pairs ``k``, ``i`` (M,) by inverse kinematics of the
+    state's feet, with their derivatives, computed once per point (IPOPT asks for the rows,
+    their Jacobian and the Hessian at the same point): ``y`` (M, 3) the foot's centre
+    relative to its hip (body frame), ``th`` (M, 3) the angles and ``A`` (M, 3, 3) ``∂θ/∂y``,
+    ``th2`` (M, 3, 3, 3) ``∂²θ/∂y²`` (``angles``), ``fk`` the forward kinematics ``[p, J, H,
+    T]`` at ``th`` (``fk_derivatives``), ``w`` (M, 3) the foot's centre relative to the CoM
+    (world frame), ``q`` (M, 4) and ``R`` (M, 3, 3) the body's orientation."""
+
+    def __init__(self, model: Model, k: np.ndarray, i: np.ndarray):
+        legs = legs_of(model)
+        self.k, self.i = k, i
+        geom = geometry(legs)
+        self.geom = {key: geom[key][i] for key in GEOMETRY_KEYS}
+        self.shift = hip_shift(model)[i]  # (M, 4): −h, r
+        self.d = np.array([legs[n].abduction_offset for n in i])
+        self.knee = np.array([legs[n].knee_sign for n in i], float)
+        l1, l2 = self.geom["l1"], self.geom["l2"]
+        # the cosine of the knee angle: exact while the knee is KNEE_MARGIN from straight or
+        # folded, bent smoothly towards STRETCH_KNEE beyond (``angles``)
+        self.c_hi = np.full(len(k), np.cos(KNEE_MARGIN))
+        self.c_width = np.cos(STRETCH_KNEE) - self.c_hi
+        self._xs = None
+
+    def inverse(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(M, 3) the angles and (M,) reachable, exactly (no bend; ``RangeWatch``): the formula
+        of ``kinematics.inverse_kinematics`` for every row at once, the angles not wrapped."""
+        l1, l2, ox, oz, vy = (self.geom[key] for key in GEOMETRY_KEYS)
+        r2 = y[:, 1] ** 2 + y[:, 2] ** 2
+        ok = r2 > self.d ** 2
+        vz = -np.sqrt(np.maximum(r2 - self.d ** 2, 0.0))
+        q1 = np.arctan2(y[:, 2], y[:, 1]) - np.arctan2(vz, vy)
+        ux, uz = y[:, 0] - ox, vz - oz
+        D = (ux * ux + uz * uz - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+        ok &= np.abs(D) <= 1.0
+        q3 = self.knee * np.arccos(np.clip(D, -1.0, 1.0))
+        q2 = np.arctan2(-ux, -uz) - np.arctan2(l2 * np.sin(q3), l1 + l2 * np.cos(q3))
+        return np.stack([q1, q2, q3], axis=-1), ok
+
+    def angles(self, y: np.ndarray, rows=slice(None)) -> list[_Jet]:
+        """The three angles as functions of ``y`` (``_Jet``): ``inverse``'s formula, except
+        that the knee's cosine D is bent smoothly (``_soft_clip``) where the knee is within
+        ``KNEE_MARGIN`` of straight or folded, so that the angles have a value and bounded
+        derivatives for every foot, beyond the leg's reach too (the rows then see a leg that
+        will not stretch; ``RangeWatch`` holds the plan to where they are exact), for the pairs
+        ``rows``."""
+        l1, l2, ox, oz, vy = (self.geom[key][rows] for key in GEOMETRY_KEYS)
+        y0, y1, y2 = (_Jet.of(y, j) for j in range(3))
+        r2 = y1 * y1 + y2 * y2
+        vz = -1.0 * _sqrt(r2 - self.d[rows] ** 2)
+        q1 = _atan2(y2, y1) - _atan2(vz, _Jet(vy + 0 * vz.v, 0 * vz.g, 0 * vz.h))
+        ux, uz = y0 - ox, vz - oz
+        D = (1.0 / (2 * l1 * l2)) * (ux * ux + uz * uz - (l1 * l1 + l2 * l2))
+        D = _soft_clip(D, -self.c_hi[rows], self.c_hi[rows], self.c_width[rows])
+        q3 = self.knee[rows] * _acos(D)
+        s3 = q3.map(np.sin(q3.v), np.cos(q3.v), -np.sin(q3.v))
+        c3 = q3.map(np.cos(q3.v), -np.sin(q3.v), -np.cos(q3.v))
+        q2 = _atan2(-1.0 * ux, -1.0 * uz) - _atan2(l2 * s3, l2 * c3 + l1)
+        return [q1, q2, q3]
+
+    def at(self, xs: np.ndarray) -> "FootIK":
+        if self._xs is not None and np.array_equal(xs, self._xs):
+            return self
+        self._xs = np.array(xs, dtype=float)
+        k, i = self.k, self.i
+        self.w = xs[:, FEET].reshape(len(xs), N_LEGS, 3)[k, i] - xs[k][:, P]
+        self.w[:, 2] += self.shift[:, 3]
+        self.q = xs[k][:, Q]
+        self.R = srbd.quat_to_rot(self.q)
+        self.y = (self.w[:, None, :] @ self.R)[:, 0] + self.shift[:, :3]  # Rᵀ w − h
+        # Where the knee is KNEE_MARGIN from straight and from folded, the angles are the exact
+        # inverse kinematics, with ∂θ/∂y = J⁻¹ and ∂²θ/∂y² from differentiating J(θ(y))·∂θ/∂y
+        # = I; elsewhere (few rows, at few points) their bent form by ``angles``.
+        th, ok = self.inverse(self.y)
+        self.bent = ~ok | (np.abs(th[:, 2]) < KNEE_MARGIN) | (np.abs(th[:, 2]) > np.pi - KNEE_MARGIN)
+        self.th2 = None
+        if self.bent.any():
+            rows = np.nonzero(self.bent)[0]
+            jets = self.angles(self.y[rows], rows)
+            th[rows] = np.stack([j.v for j in jets], axis=-1)
+            self._bent_A = np.stack([j.g for j in jets], axis=1)
+            self.th2 = np.zeros(self.y.shape + (3, 3))
+            self.th2[rows] = np.stack([j.h for j in jets], axis=1)
+        self.th = th
+        self.fk = fk_derivatives(self.geom, th, 3)
+        J = self.fk[1]
+        self.A = np.linalg.inv(np.where(self.bent[:, None, None], np.eye(3), J))
+        if self.th2 is not None:
+            self.A[self.bent] = self._bent_A
+        return self
+
+    def chain(self) -> np.ndarray:
+        """``∂y/∂z`` (M, 3, 10) over each pair's ``z = (p, q, p_foot)``."""
+        rt = np.swapaxes(self.R, -1, -2)
+        Y = np.empty((len(self.k), 3, 10))
+        Y[:, :, 0:3] = -rt
+        Y[:, :, 3:7] = srbd.rot_t_dq(self.w, self.q)
+        Y[:, :, 7:10] = rt
+        return Y
+
+    def add_curvature(self, full: np.ndarray, L_y: np.ndarray) -> None:
+        """Adds to ``full`` (M, n ≥ 10, n) the Hessian of ``L_yᵀ y`` in ``z`` (y's own
+        curvature: ``Rᵀ w`` in the quaternion, and in the quaternion and ``w = p_foot − p``)."""
+        full[:, 3:7, 3:7] += 2.0 * srbd.rot_qq(self.w, L_y)
+        qw = 2.0 * srbd.rot_wq(L_y, self.q)  # (M, 4, 3)
+        for sl, blk in ((slice(7, 10), qw), (slice(0, 3), -qw)):
+            full[:, 3:7, sl] += blk
+            full[:, sl, 3:7] += np.swapaxes(blk, -1, -2)
+
+    def theta_hessian(self, lam: np.ndarray) -> np.ndarray:
+        """(M, 3, 3) ``Σ_e λ_e ∂²θ_e/∂y∂y``: ``−Aᵀ (Σ_d (Aᵀλ)_d H_d) A`` where the angles are
+        exact, the bent angles' own second derivatives elsewhere."""
+        A, H = self.A, self.fk[2]
+        w = np.einsum("me,med->md", lam, A)
+        out = -np.swapaxes(A, -1, -2) @ np.einsum("md,mdst->mst", w, H) @ A
+        if self.th2 is not None:
+            out[self.bent] = np.einsum("me,mebc->mbc", lam[self.bent], self.th2[self.bent])
+        return out
 
 
 # --------------------------------------------------------------------------------------
 # The groups.
 
-class LegKinematics(Group):
-    """``FK_i(θ_k,i) − r_i e_z + h_i − R_kᵀ(p_i,k − p_k) = 0`` for every knot k and leg i (rows
-    knot by knot, leg by leg, x y z; the body frame, m): the leg's forward kinematics puts the
-    foot's contact point where the state has it.  Written in the body frame (not the world
-    frame, ``R_k(FK_i − r_i e_z + h_i) + p_k − p_i,k``), each row takes every component of the
-    CoM and the foot (``Rᵀ`` blocks), so the three rows of a leg and knot are alike to MUMPS,
-    which eliminates them as one (docs/decisions/joint-limits.md)."""
-
-    name = "leg_kinematics"
-    needs_joints = True
-    has_kernels = True
-
-    def __init__(self, lay: Layout, model: Model, state: LegState | None = None):
-        super().__init__()
-        self.K = K = lay.K
-        self.state = LegState(model, K) if state is None else state
-        self.shift = np.ascontiguousarray(hip_shift(model))
-        self.n = 3 * N_LEGS * K
-        k = np.repeat(np.arange(K), N_LEGS)
-        i = np.tile(np.arange(N_LEGS), K)
-        r = 3 * np.arange(N_LEGS * K)
-        x, th = lay.x(k), lay.joint(k, 3 * i)
-        B = Block
-        self.jac = {"th": B(r, th, 3, 3), "q": B(r, x + Q0, 3, 4), "p": B(r, x + P0, 3, 3),
-                    "foot": B(r, x + FEET0 + 3 * i, 3, 3)}
-        self.hess = {"thth": B(th, th, 3, 3, "lower"), "qq": B(x + Q0, x + Q0, 4, 4, "lower"),
-                     "qfoot": B(x + Q0, x + FEET0 + 3 * i, 4, 3), "qp": B(x + Q0, x + P0, 4, 3)}
-
-    def row_keys(self):
-        return np.repeat(np.arange(self.K), 3 * N_LEGS), np.tile(np.arange(3 * N_LEGS), self.K)
-
-    def _kernel_args(self):
-        return self.state.geom_array, self.shift
-
-    def fill_values(self, xs, us, js, out):
-        kernels.leg_kinematics_values(xs, js, *self._kernel_args(), *_KERNEL_MAPS, out)
-
-    def add_jacobian(self, xs, us, js, pos, out):
-        kernels.leg_kinematics_jacobian(xs, js, *self._kernel_args(), *_KERNEL_MAPS, pos, out)
-
-    def add_hessian(self, xs, us, js, lam, pos, out):
-        kernels.leg_kinematics_hessian(xs, js, lam, *self._kernel_args(), *_KERNEL_MAPS, pos, out)
-
-    def locate(self, row):
-        return row // (3 * N_LEGS), (row % (3 * N_LEGS)) // 3, "m"
-
-    def _rel(self, xs):
-        """(4K, 3) each foot's centre (its contact point raised by its radius) relative to the
-        CoM (world frame), knot by knot, leg by leg."""
-        rel = xs[:, FEET].reshape(self.K, N_LEGS, 3) - xs[:, None, P]
-        rel[..., 2] += self.shift[:, 3]
-        return rel.reshape(-1, 3)
-
-    def values(self, xs, us, js):
-        body = self._rel(xs).reshape(self.K, N_LEGS, 3) @ self.state.rot(xs)  # Rᵀ rel, leg by leg
-        return (self.state.level(js, 0) - self.shift[:, :3] - body).ravel()
-
-    def jac_values(self, xs, us, js):
-        return take_blocks(self.jac, self.jac_parts(xs, us, js), self.name)
-
-    def hess_values(self, xs, us, js, lam):
-        return take_blocks(self.hess, self.hess_parts(xs, us, js, lam), self.name)
-
-    def jac_parts(self, xs, us, js):
-        N = self.K * N_LEGS
-        q = np.repeat(xs[:, Q], N_LEGS, axis=0)
-        rt = np.repeat(np.swapaxes(self.state.rot(xs), -1, -2), N_LEGS, axis=0)  # Rᵀ per leg
-        return {"th": self.state.level(js, 1).reshape(N, 3, 3), "q": -srbd.rot_t_dq(self._rel(xs), q),
-                "p": rt, "foot": -rt}
-
-    def hess_parts(self, xs, us, js, lam):
-        N = self.K * N_LEGS
-        q = np.repeat(xs[:, Q], N_LEGS, axis=0)
-        lam = lam.reshape(N, 3)
-        thth = (lam[:, None, :] @ self.state.level(js, 2).reshape(N, 3, 9)).reshape(N, 3, 3)  # Σ_a λ_a H[a]
-        g = 2.0 * srbd.rot_wq(lam, q)  # ∂²(λᵀRᵀ rel)/∂q∂rel
-        return {"thth": thth, "qq": -2.0 * srbd.rot_qq(self._rel(xs), lam), "qfoot": -g, "qp": g}
-
-
-class JointTorque(Group):
-    """``−TORQUE_SHARE · τ_max ≤ J_i(θ_k,i)ᵀ(−R_kᵀ f_i,k) ≤ TORQUE_SHARE · τ_max`` for every leg i
-    in contact during interval k (rows interval by interval, leg by leg, haa hfe kfe), N·m.
-    IPOPT sees each row in units of its limit (``row_scale``)."""
-
-    name = "joint_torque"
-    needs_joints = True
-    has_kernels = True
-
-    def __init__(self, lay: Layout, model: Model, contact: np.ndarray, state: LegState | None = None):
-        super().__init__()
-        legs = legs_of(model)
-        self.state = LegState(model, lay.K) if state is None else state
-        k, i = (np.ascontiguousarray(a) for a in np.nonzero(contact[:-1]))  # (as the kernels' warm-up types)
-        self.k, self.i = k, i
-        self.n = 3 * len(k)
-        limit = np.array([leg.torque_limit for leg in legs])  # (4, 3)
-        self.limit = (TORQUE_SHARE * limit[i]).ravel()
-        self.row_scale = 1.0 / self.limit
-        r = 3 * np.arange(len(k))
-        x, th, f = lay.x(k), lay.joint(k, 3 * i), lay.u(k, 3 * i)
-        B = Block
-        self.jac = {"th": B(r, th, 3, 3), "q": B(r, x + Q0, 3, 4), "f": B(r, f, 3, 3)}
-        self.hess = {"thth": B(th, th, 3, 3, "lower"), "thq": B(th, x + Q0, 3, 4), "thf": B(th, f, 3, 3),
-                     "qq": B(x + Q0, x + Q0, 4, 4, "lower"), "qf": B(x + Q0, f, 4, 3)}
-
-    def bounds(self):
-        return -self.limit, self.limit
+class _IKGroup(Group):
+    """Rows of the pairs' joint angles through ``FootIK``."""
 
     def row_keys(self):
         return np.repeat(self.k, 3), (3 * self.i[:, None] + np.arange(3)).ravel()
 
+    def jac_values(self, xs, us):
+        return take_blocks(self.jac, self.jac_parts(xs, us), self.name)
+
+    def hess_values(self, xs, us, lam):
+        return take_blocks(self.hess, self.hess_parts(xs, us, lam), self.name)
+
+    def _declare(self, lay: Layout, with_force: bool):
+        k, i = self.k, self.i
+        r = 3 * np.arange(len(k))
+        x = lay.x(k)
+        slots = {"p": (x + P0, 3), "q": (x + Q0, 4), "foot": (x + FEET0 + 3 * i, 3)}
+        if with_force:
+            slots["f"] = (lay.u(k, 3 * i), 3)
+        self._slices = dict(zip(slots, (slice(0, 3), slice(3, 7), slice(7, 10), slice(10, 13))))
+        self.jac = {name: Block(r, c, 3, m) for name, (c, m) in slots.items()}
+        names = list(slots)
+        self.hess = {}
+        for a, na in enumerate(names):
+            for nb in names[:a + 1]:
+                if na == nb == "f":
+                    continue  # (τ is linear in the force)
+                (ca, ma), (cb, mb) = slots[na], slots[nb]
+                self.hess[na + nb] = Block(ca, cb, ma, mb, "lower" if na == nb else "dense")
+
+    def _blocks(self, full, blocks):
+        """The named blocks' values from ``full`` (M, rows, 13 or 10)."""
+        out = {}
+        for name in blocks:
+            a = next(s for s in self._slices if name.startswith(s))
+            b = name[len(a):] if blocks is self.hess else None
+            out[name] = full[:, self._slices[a], self._slices[b]] if b else full[:, :, self._slices[a]]
+        return out
+
+
+class JointTorque(_IKGroup):
+    """``−TORQUE_SHARE · τ_max ≤ J_i(θ)ᵀ(−R_kᵀ f_i,k) ≤ TORQUE_SHARE · τ_max`` for every leg i
+    in contact during interval k, ``θ = IK(y_k,i)`` (rows interval by interval, leg by leg, haa
+    hfe kfe, N·m; IPOPT sees each row in units of its limit, ``row_scale``)."""
+
+    name = "joint_torque"
+
+    def __init__(self, lay: Layout, model: Model, contact: np.ndarray):
+        super().__init__()
+        legs = legs_of(model)
+        self.k, self.i = (np.ascontiguousarray(a) for a in np.nonzero(contact[:-1]))
+        self.ik = FootIK(model, self.k, self.i)
+        self.n = 3 * len(self.k)
+        limit = np.array([leg.torque_limit for leg in legs])  # (4, 3)
+        self.limit = (TORQUE_SHARE * limit[self.i]).ravel()
+        self.row_scale = 1.0 / self.limit
+        self._declare(lay, with_force=True)
+        self._cache = None
+
+    def bounds(self):
+        return -self.limit, self.limit
+
     def locate(self, row):
         return int(self.k[row // 3]), int(self.i[row // 3]), "N·m"
 
-    def fill_values(self, xs, us, js, out):
-        kernels.joint_torque_values(xs, us, js, self.k, self.i, self.state.geom_array, *_KERNEL_MAPS, out)
+    def _force(self, us):
+        return us.reshape(len(us), N_LEGS, 3)[self.k, self.i]
 
-    def add_jacobian(self, xs, us, js, pos, out):
-        kernels.joint_torque_jacobian(xs, us, js, self.k, self.i, self.state.geom_array, *_KERNEL_MAPS, pos, out)
+    def values(self, xs, us):
+        s = self.ik.at(xs)
+        g = -(self._force(us)[:, None, :] @ s.R)[:, 0]  # −Rᵀ f
+        return np.einsum("ma,maj->mj", g, s.fk[1]).ravel()
 
-    def add_hessian(self, xs, us, js, lam, pos, out):
-        kernels.joint_torque_hessian(xs, us, js, self.k, self.i, lam, self.state.geom_array, *_KERNEL_MAPS, pos, out)
-
-    def _take(self, xs, us):
-        """Per row triple: the quaternion (M, 4), the rotation (M, 3, 3), the force (M, 3)."""
-        return (xs[self.k][:, Q], self.state.rot(xs)[self.k],
-                us.reshape(len(us), N_LEGS, 3)[self.k, self.i])
-
-    def values(self, xs, us, js):
-        _, rot, f = self._take(xs, us)
-        J = self.state.level(js, 1)[self.k, self.i]
-        g = (f[:, None, :] @ rot)[:, 0]  # Rᵀ f
-        return -(g[:, None, :] @ J)[:, 0].ravel()
-
-    def jac_values(self, xs, us, js):
-        return take_blocks(self.jac, self.jac_parts(xs, us, js), self.name)
-
-    def hess_values(self, xs, us, js, lam):
-        return take_blocks(self.hess, self.hess_parts(xs, us, js, lam), self.name)
-
-    def jac_parts(self, xs, us, js):
-        q, rot, f = self._take(xs, us)
-        J = self.state.level(js, 1)[self.k, self.i]
-        H = self.state.level(js, 2)[self.k, self.i]
-        g = (f[:, None, :] @ rot)[:, 0]  # Rᵀ f
-        dg = srbd.rot_t_dq(f, q)  # (M, 3, 4) ∂(Rᵀf)/∂q
-        Jt = np.swapaxes(J, -1, -2)
-        th = -(g[:, None, :] @ H.reshape(-1, 3, 9)).reshape(-1, 3, 3)
-        return {"th": th, "q": -Jt @ dg, "f": -Jt @ np.swapaxes(rot, -1, -2)}
-
-    def hess_parts(self, xs, us, js, lam):
-        q, rot, f = self._take(xs, us)
+    def _parts(self, xs, us):
+        """The point's ``FootIK``, the force, ``g = −Rᵀf``, ``D = ∂τ/∂y`` (M, 3, 3),
+        ``∂y/∂z`` and ``∂g/∂z`` (M, 3, 13) over ``z = (p, q, p_foot, f)``."""
+        s = self.ik.at(xs)
+        f = self._force(us)
+        if self._cache is not None and s is self._cache[0] and np.array_equal(f, self._cache[1]) \
+                and self._cache[2] is s._xs:
+            return self._cache[3]
+        g = -(f[:, None, :] @ s.R)[:, 0]
         M = len(self.k)
-        lm = lam.reshape(M, 3)
-        J = self.state.level(js, 1)[self.k, self.i]
-        H = self.state.level(js, 2)[self.k, self.i]
-        T = self.state.level(js, 3)[self.k, self.i]
-        g = (f[:, None, :] @ rot)[:, 0]
-        dg = srbd.rot_t_dq(f, q)
-        w = (J @ lm[:, :, None])[:, :, 0]  # J λ
-        hl = (H.transpose(0, 1, 3, 2) @ lm[:, None, :, None])[..., 0]  # (Hλ)[a, b] = Σ_j H[a, j, b] λ_j
-        tg = (g[:, None, :] @ T.reshape(M, 3, 27)).reshape(M, 3, 9)  # Σ_a g_a T[a, j, b, c]
-        thth = -(lm[:, None, :] @ tg).reshape(M, 3, 3)
-        hlt = np.swapaxes(hl, -1, -2)
-        return {"thth": thth, "thq": -hlt @ dg, "thf": -hlt @ np.swapaxes(rot, -1, -2),
-                "qq": -2.0 * srbd.rot_qq(f, w), "qf": -2.0 * srbd.rot_wq(w, q)}
+        Y = np.zeros((M, 3, 13))
+        Y[:, :, :10] = s.chain()
+        Gz = np.zeros((M, 3, 13))
+        Gz[:, :, 3:7] = -srbd.rot_t_dq(f, s.q)
+        Gz[:, :, 10:13] = -np.swapaxes(s.R, -1, -2)
+        G = np.einsum("ma,maje->mje", g, s.fk[2])  # Σ_a g_a ∂J_aj/∂θ_e
+        out = s, f, g, G, G @ s.A, Y, Gz
+        self._cache = (s, f.copy(), s._xs, out)  # (the Jacobian and the Hessian at one point)
+        return out
+
+    def jac_parts(self, xs, us):
+        s, f, g, G, D, Y, Gz = self._parts(xs, us)
+        return self._blocks(D @ Y + np.swapaxes(s.fk[1], -1, -2) @ Gz, self.jac)
+
+    def hess_parts(self, xs, us, lam):
+        s, f, g, G, D, Y, Gz = self._parts(xs, us)
+        lm = lam.reshape(len(self.k), 3)
+        J, H, T, A = s.fk[1], s.fk[2], s.fk[3], s.A
+        L_y = np.einsum("mj,mjb->mb", lm, D)  # ∂(λᵀτ)/∂y
+        L_g = np.einsum("maj,mj->ma", J, lm)  # ∂(λᵀτ)/∂g = J λ
+        L_gy = np.einsum("maje,mj->mae", H, lm) @ A
+        # ∂²(λᵀτ)/∂y²: through J(θ) twice, and through θ's own curvature
+        L_yy = np.swapaxes(A, -1, -2) @ np.einsum("ma,mj,majef->mef", g, lm, T) @ A
+        L_yy += s.theta_hessian(np.einsum("mj,mje->me", lm, G))
+        Yt = np.swapaxes(Y, -1, -2)
+        cross = Yt @ np.swapaxes(L_gy, -1, -2) @ Gz
+        full = Yt @ L_yy @ Y + cross + np.swapaxes(cross, -1, -2)
+        s.add_curvature(full, L_y)
+        # g = −Rᵀ f's own curvature, in the quaternion and in the quaternion and the force
+        full[:, 3:7, 3:7] -= 2.0 * srbd.rot_qq(f, L_g)
+        qf = -2.0 * srbd.rot_wq(L_g, s.q)
+        full[:, 3:7, 10:13] += qf
+        full[:, 10:13, 3:7] += np.swapaxes(qf, -1, -2)
+        return self._blocks(full, self.hess)
 
 
-def joint_groups(lay: Layout, model: Model, contact: np.ndarray) -> list:
-    """The groups ``solver.joint_limits`` adds (the layout holds the joint angles), sharing
-    one ``LegState``."""
-    state = LegState(model, lay.K)
-    return [LegKinematics(lay, model, state), JointTorque(lay, model, contact, state)]
+class JointRange(_IKGroup):
+    """``range_bounds`` ≤ ``θ_k,i,j`` ≤ ``range_bounds``, ``θ_k,i = IK(y_k,i)``, for the given
+    ``rows`` (R, 3) of (knot, leg, joint) (rad; ``range_rows``: where a solve without them
+    took a joint out of its range).  Each angle is taken within half a turn of its range's
+    middle, the knee's unwrapped (``range_bounds``)."""
+
+    name = "joint_range"
+
+    def __init__(self, lay: Layout, model: Model, rows: np.ndarray):
+        super().__init__()
+        rows = np.unique(np.asarray(rows, dtype=np.int64).reshape(-1, 3), axis=0)
+        pairs, self.pair = np.unique(rows[:, :2], axis=0, return_inverse=True)
+        self.pair = np.ascontiguousarray(self.pair.ravel())
+        self.k, self.i = (np.ascontiguousarray(a) for a in pairs.T)
+        self.joint = np.ascontiguousarray(rows[:, 2])
+        self.ik = FootIK(model, self.k, self.i)
+        self.n = len(rows)
+        bounds = [range_bounds(leg) for leg in legs_of(model)]
+        leg_of_row = self.i[self.pair]
+        self.lo = np.array([bounds[n][0][j] for n, j in zip(leg_of_row, self.joint)])
+        self.hi = np.array([bounds[n][1][j] for n, j in zip(leg_of_row, self.joint)])
+        self.mid = 0.5 * (self.lo + self.hi)
+        self._declare(lay, with_force=False)
+        r = np.arange(self.n)  # one row a block in the Jacobian
+        self.jac = {name: Block(r, b.cols0[self.pair], 1, b.n) for name, b in self.jac.items()}
+
+    def bounds(self):
+        return self.lo, self.hi
+
+    def row_keys(self):
+        return self.k[self.pair], 3 * self.i[self.pair] + self.joint
+
+    def locate(self, row):
+        return int(self.k[self.pair[row]]), int(self.i[self.pair[row]]), "rad"
+
+    def values(self, xs, us):
+        return _in_turn(self.ik.at(xs).th[self.pair, self.joint], self.mid, self.joint)
+
+    def jac_parts(self, xs, us):
+        s = self.ik.at(xs)
+        rows = (s.A @ s.chain())[self.pair, self.joint][:, None, :]  # (n, 1, 10)
+        return self._blocks(rows, self.jac)
+
+    def hess_parts(self, xs, us, lam):
+        s = self.ik.at(xs)
+        lm = np.zeros((len(self.k), 3))
+        np.add.at(lm, (self.pair, self.joint), lam)
+        Y = s.chain()
+        full = np.swapaxes(Y, -1, -2) @ s.theta_hessian(lm) @ Y
+        s.add_curvature(full, np.einsum("me,meb->mb", lm, s.A))
+        return self._blocks(full, self.hess)
+
+
+class RangeWatch:
+    """Every leg's joint angles at every knot but the first (fixed), by the same inverse
+    kinematics, to find where a plan leaves ``range_bounds`` (``range_rows``)."""
+
+    def __init__(self, model: Model, K: int):
+        k = np.repeat(np.arange(1, K), N_LEGS)
+        i = np.tile(np.arange(N_LEGS), K - 1)
+        self.ik = FootIK(model, k, i)
+        bounds = [range_bounds(leg) for leg in legs_of(model)]
+        self.lo = np.array([b[0] for b in bounds])[i]
+        self.hi = np.array([b[1] for b in bounds])[i]
+
+    def outside(self, xs: np.ndarray) -> np.ndarray:
+        """(R, 3) (knot, leg, joint) where ``xs`` has a joint outside its range's margins, or a
+        foot beyond its leg's reach (taken as its knee's), by the exact inverse kinematics."""
+        th, ok = self.ik.inverse(self.ik.at(xs).y)
+        th = _in_turn(th, 0.5 * (self.lo + self.hi), np.arange(3))
+        bad = (th < self.lo - RANGE_SLACK) | (th > self.hi + RANGE_SLACK)
+        bad[:, 2] |= ~ok
+        m, j = np.nonzero(bad)
+        return np.stack([self.ik.k[m], self.ik.i[m], j], axis=1)
+
+
+def range_rows(watch: RangeWatch, xs: np.ndarray, rows: np.ndarray | None, K: int,
+               spread: int | None = RANGE_SPREAD) -> np.ndarray | None:
+    """The ``JointRange`` rows of the next solve, or None when ``xs`` keeps every joint in
+    range: ``rows`` (the last solve's) with, for each joint ``xs`` takes out of its range,
+    that joint at the knots within ``spread`` of it (all knots but the first for ``None``)."""
+    out = watch.outside(xs)
+    if not len(out):
+        return None
+    new = []
+    for k, i, j in out:
+        ks = np.arange(1, K) if spread is None else np.arange(max(1, k - spread), min(K, k + spread + 1))
+        new.append(np.stack([ks, np.full_like(ks, i), np.full_like(ks, j)], axis=1))
+    new = np.concatenate(new + ([] if rows is None else [np.asarray(rows).reshape(-1, 3)]))
+    return np.unique(new, axis=0)
+
+
+def joint_groups(lay: Layout, model: Model, contact: np.ndarray, rows: np.ndarray | None = None) -> list:
+    """The groups ``solver.joint_limits`` adds: the torques, and the ranges at ``rows``
+    (``range_rows``) when given."""
+    groups = [JointTorque(lay, model, contact)]
+    if rows is not None and len(rows):
+        groups.append(JointRange(lay, model, rows))
+    return groups

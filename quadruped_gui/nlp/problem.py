@@ -37,7 +37,7 @@ from .groups import (Dynamics, FinalOrientation, Friction, Group, Kinematics, No
 from . import ipopt_c, kernels
 from .accurate import N_MID, AccurateDynamics, mid_guess
 from .sparse import INF, Assembler, Layout
-from .joint_groups import N_JOINT, joint_bounds, joint_groups, joint_guess, legs_of
+from .joint_groups import joint_groups, legs_of
 from .terrain_groups import terrain_groups, terrain_guess, use_kernels
 
 log = logging.getLogger(__name__)
@@ -149,7 +149,7 @@ class SolveResult:
 class QuadrupedNLP:
     """The trajectory optimisation problem of a scenario, as a cyipopt problem object."""
 
-    def __init__(self, scenario: Scenario, options: SolveOptions = SolveOptions()):
+    def __init__(self, scenario: Scenario, options: SolveOptions = SolveOptions(), range_rows=None):
         refuse_impossible_gait(scenario.grid)
         refuse_unreachable_poses(scenario)
         self.scenario = scenario
@@ -161,7 +161,7 @@ class QuadrupedNLP:
         accurate = options.transcription == "accurate"
         if options.joint_limits:
             legs_of(model)  # (refuses a model without legs)
-        self.lay = lay = Layout(K, N_MID if accurate else 0, N_JOINT if options.joint_limits else 0)
+        self.lay = lay = Layout(K, N_MID if accurate else 0)
         self.n = lay.n
         self.contact = scenario.grid.knot_contacts()
         self.q_start = scenario.initial.quat
@@ -179,8 +179,8 @@ class QuadrupedNLP:
         if not self.terrain.is_flat:  # the ground rows in their terrain forms (terrain_groups)
             self.groups = [g for g in self.groups if not isinstance(g, Friction)]
             self.groups += terrain_groups(lay, self.contact, model, self.terrain)
-        if options.joint_limits:  # joint angles, ranges and motor torques (joint_groups)
-            self.groups += joint_groups(lay, model, self.contact)
+        if options.joint_limits:  # the motor torques and joint ranges (joint_groups)
+            self.groups += joint_groups(lay, model, self.contact, range_rows)
         self.offsets = np.cumsum([0] + [g.n for g in self.groups])
         self.m = int(self.offsets[-1])
         cl, cu = zip(*(g.bounds() for g in self.groups))
@@ -273,10 +273,6 @@ class QuadrupedNLP:
         uu = np.where(c, np.full(3, lim), 0.0).reshape(K - 1, NU)
         yl = np.full(self.lay.n_xum - self.lay.n_xu, -INF)
         lower, upper = [xl.ravel(), ul.ravel(), yl], [xu.ravel(), uu.ravel(), -yl]
-        if self.lay.n_joint:
-            jl, ju = joint_bounds(model)
-            lower.append(np.tile(jl, K))
-            upper.append(np.tile(ju, K))
         return np.concatenate(lower), np.concatenate(upper)
 
     def initial_guess(self) -> np.ndarray:
@@ -311,17 +307,7 @@ class QuadrupedNLP:
         z = np.concatenate([xs.ravel(), us.ravel()])
         if self.lay.n_mid:
             z = np.concatenate([z, mid_guess(xs).ravel()])
-        return np.clip(self.with_joints(z), self.lb, self.ub)
-
-    def with_joints(self, z: np.ndarray) -> np.ndarray:
-        """``z`` with the joint angles appended where the problem has them and ``z`` lacks them
-        (a start of states, forces and midpoints): by inverse kinematics of its feet
-        (``joint_groups.joint_guess``)."""
-        z = np.asarray(z, dtype=float)
-        if not self.lay.n_joint or len(z) == self.n:
-            return z
-        xs, _ = self.lay.split(z)
-        return np.concatenate([z[:self.lay.n_xum], joint_guess(self.model, xs).ravel()])
+        return np.clip(z, self.lb, self.ub)
 
     # cyipopt callbacks ---------------------------------------------------------------
     def objective(self, z):
@@ -334,20 +320,18 @@ class QuadrupedNLP:
         """Per group, the variables its methods take: ``(xs, us)``, or ``(xs, us, ys)``."""
         xs, us = self.lay.split(z)
         full = (xs, us, self.lay.split_mid(z))
-        if not self.lay.n_joint:
-            return [full if g.needs_mid else full[:2] for g in self.groups]
-        joints = (xs, us, self.lay.split_joints(z))
-        return [joints if g.needs_joints else full if g.needs_mid else full[:2] for g in self.groups]
+        return [full if g.needs_mid else full[:2] for g in self.groups]
 
     def constraints(self, z):
         if not self.kernels:
-            return np.concatenate([g.values(*a) for g, a in zip(self.groups, self._args(z), strict=True)])
-        out = np.empty(self.m)
-        for off, g, a in zip(self.offsets, self.groups, self._args(z)):
-            if g.has_kernels:
-                g.fill_values(*a, out[off:off + g.n])
-            else:
-                out[off:off + g.n] = g.values(*a)
+            out = np.concatenate([g.values(*a) for g, a in zip(self.groups, self._args(z), strict=True)])
+        else:
+            out = np.empty(self.m)
+            for off, g, a in zip(self.offsets, self.groups, self._args(z)):
+                if g.has_kernels:
+                    g.fill_values(*a, out[off:off + g.n])
+                else:
+                    out[off:off + g.n] = g.values(*a)
         return out
 
     def jacobianstructure(self):

@@ -126,17 +126,15 @@ class Assembler:
 class Layout:
     """Index arithmetic of ``z``: state ``x_k`` at ``25k``, force ``u_k`` at ``25K + 12k``,
     for a transcription with midpoint variables (``n_mid`` per interval) the midpoint
-    ``y_k`` at ``37K − 12 + n_mid k`` and, with joint limits (``n_joint`` = 12 per knot:
-    the legs' joint angles, ``nlp/joint_groups.py``), the angles ``θ_k`` after them."""
+    ``y_k`` at ``37K − 12 + n_mid k``."""
 
-    def __init__(self, n_knots: int, n_mid: int = 0, n_joint: int = 0):
+    def __init__(self, n_knots: int, n_mid: int = 0):
         self.K = n_knots
         self.n_mid = n_mid
-        self.n_joint = n_joint
         self.n_x = NX * n_knots
         self.n_xu = self.n_x + NU * (n_knots - 1)
         self.n_xum = self.n_xu + n_mid * (n_knots - 1)
-        self.n = self.n_xum + n_joint * n_knots
+        self.n = self.n_xum
 
     def x(self, k, offset: int = 0) -> np.ndarray:
         return NX * np.asarray(k) + offset
@@ -147,9 +145,6 @@ class Layout:
     def mid(self, k, offset: int = 0) -> np.ndarray:
         return self.n_xu + self.n_mid * np.asarray(k) + offset
 
-    def joint(self, k, offset: int = 0) -> np.ndarray:
-        return self.n_xum + self.n_joint * np.asarray(k) + offset
-
     def split(self, z: np.ndarray):
         """``xs`` (K, 25), ``us`` (K−1, 12) views of ``z``."""
         return z[:self.n_x].reshape(self.K, NX), z[self.n_x:self.n_xu].reshape(self.K - 1, NU)
@@ -157,7 +152,3 @@ class Layout:
     def split_mid(self, z: np.ndarray) -> np.ndarray:
         """The midpoint variables (K−1, n_mid) of ``z`` (an empty (K−1, 0) without them)."""
         return z[self.n_xu:self.n_xum].reshape(self.K - 1, self.n_mid)
-
-    def split_joints(self, z: np.ndarray) -> np.ndarray:
-        """The joint angles (K, n_joint) of ``z`` (an empty (K, 0) without them)."""
-        return z[self.n_xum:self.n].reshape(self.K, self.n_joint)

@@ -254,7 +254,6 @@ def lift_weak_forces(u: np.ndarray, contact: np.ndarray, weight: float) -> None:
 def friction_violation(nlp, z) -> float:
     """How far (N) the forces of ``z`` (clipped into the variable bounds) are outside
     ``nlp``'s friction pyramids: the largest violation of its friction rows."""
-    z = nlp.with_joints(z) if hasattr(nlp, "with_joints") else z
     return nlp.violations(np.clip(z, nlp.lb, nlp.ub)).get("friction", 0.0)
 
 
@@ -297,8 +296,6 @@ def prepare(previous, nlp, map_multipliers: bool = False) -> WarmStart:
     if nlp.lay.n_mid:
         from .accurate import mid_guess
         z = np.concatenate([z, mid_guess(x).ravel()])
-    if hasattr(nlp, "with_joints"):  # (the joint angles, with joint limits on, by inverse kinematics)
-        z = nlp.with_joints(z)
     if max(nlp.violations(np.clip(z, nlp.lb, nlp.ub)).values()) > LIFT_ABOVE:
         lift_weak_forces(u, nlp.contact, nlp.model.weight)
     same = (len(src["t"]) == nlp.K and np.allclose(_normalised(src["t"]), _normalised(t_new), atol=SAME_TIME)
