@@ -1,8 +1,9 @@
-"""solver.joint_limits (nlp/joint_groups.py): the legs' kinematics and torque rows on cases
-worked out by hand, the setting's one rule for files, flags and options, its refusal for a
-model without legs, the problem unchanged when it is off, the initial guess, the compiled
-path beside the joint groups' numpy blocks, a warm start; and (slow) the robot examples
-solved and checked, the demanding one exceeding a motor limit without joint limits."""
+"""solver.joint_limits (nlp/joint_groups.py): the rows' inverse kinematics, the torque and
+range rows on cases worked out by hand, the range rows generated where a plan leaves a range,
+the setting's one rule for files, flags and options, its refusal for a model without legs,
+the problem unchanged when it is off, the compiled path beside the joint groups' numpy blocks,
+a warm start; and (slow) the robot examples solved and checked, the demanding one exceeding a
+motor limit without joint limits."""
 
 import argparse
 import json
@@ -22,8 +23,9 @@ from quadruped_gui.files.solver_settings import SETTINGS_BY_KEY, add_arguments, 
 from quadruped_gui.model import kinematics
 from quadruped_gui.model.robot import Joint, Leg, library_robot
 from quadruped_gui.nlp import kernels
-from quadruped_gui.nlp.joint_groups import (KNEE_MARGIN, RANGE_MARGIN, TORQUE_SHARE, JointTorque, LegKinematics,
-                                            fk_derivatives, geometry, joint_bounds)
+from quadruped_gui.nlp import solve as solve_module
+from quadruped_gui.nlp.joint_groups import (KNEE_MARGIN, RANGE_MARGIN, TORQUE_SHARE, FootIK, JointRange, JointTorque,
+                                            RangeWatch, fk_derivatives, geometry, range_bounds, range_rows)
 from quadruped_gui.nlp.sparse import Layout
 from quadruped_gui.srbd import LEGS
 from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve, solve_options
@@ -99,79 +101,176 @@ class OneLegRobot:
 
 class Model:
     robot = OneLegRobot()
+    feet = ((0.3, 0.2, -0.42),) * 4
 
 
-def test_the_kinematics_rows_are_the_foot_against_its_legs_reach():
-    lay = Layout(1, 0, 12)
-    g = LegKinematics(lay, Model())
-    xs = np.zeros((1, 25))
-    xs[0, 0:3] = (1.0, 2.0, 0.4)
-    xs[0, 6] = 1.0  # unrotated
-    # every leg straight down: its foot's centre 0.1 m out of its hip and 0.4 m below, the
-    # contact point 0.02 m lower: (0.3, ±0.2, −0.42) from the CoM on the left, (0.3, 0, −0.42) on the right
-    body = np.array([[0.3, 0.2, -0.42], [0.3, 0.2, -0.42], [0.3, 0.0, -0.42], [0.3, 0.0, -0.42]])
-    xs[0, 13:25] = (xs[0, 0:3] + body).ravel()
-    js = np.zeros((1, 12))
-    np.testing.assert_allclose(g.values(xs, None, js), 0.0, atol=1e-15)
-    xs[0, 13 + 3 * 2 + 0] += 0.01  # RF's foot 1 cm ahead of where its leg puts it
-    v = g.values(xs, None, js).reshape(4, 3)
-    np.testing.assert_allclose(v[2], [-0.01, 0.0, 0.0], atol=1e-15)
-    np.testing.assert_allclose(v[[0, 1, 3]], 0.0, atol=1e-15)
-    # the body yawed 90°: the body's (x, y) is the world's (y, −x)
-    xs[0, 6:10] = (math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))
-    xs[0, 13:25] = (xs[0, 0:3] + body[:, [1, 0, 2]] * [-1.0, 1.0, 1.0]).ravel()
-    np.testing.assert_allclose(g.values(xs, None, js), 0.0, atol=1e-15)
-    # the body pitched 30°: the foot's centre is its contact point 0.02 m up the world's
-    # vertical (not the body's), as check's robot limits take it
+#: ``simple_leg``'s shank turned a right angle back (kfe = −π/2): the foot's centre 0.2 m ahead
+#: of the hip, 0.1 m out, 0.2 m down; its contact point 0.02 m lower
+BENT = np.array([0.0, 0.0, -math.pi / 2])
+BENT_FOOT = np.array([0.2, 0.1, -0.2])
+
+
+def feet_at(th):
+    """(4, 3) each ``simple_leg``'s foot centre from its hip at angles ``th`` (the right legs'
+    planes on their own side)."""
+    return np.array([kinematics.foot_position(simple_leg(n), th) for n in LEGS])
+
+
+def _states(centres, quat=(1.0, 0.0, 0.0, 0.0), p=(1.0, 2.0, 0.4)):
+    """One knot's state with the CoM at ``p`` and each foot's centre at ``centres`` (4, 3)
+    relative to its hip (body frame; ``simple_leg``'s hips, left and right alike)."""
+    xs = np.zeros((2, 25))
+    xs[:, 0:3] = p
+    xs[:, 6:10] = quat
+    R = srbd.quat_to_rot(np.asarray(quat, float))
+    hip = np.array(simple_leg().hip)
+    for n in range(4):
+        contact = np.asarray(p) + R @ (centres[n] + hip) - [0.0, 0.0, 0.02]
+        xs[:, 13 + 3 * n:16 + 3 * n] = contact
+    return xs
+
+
+def test_the_rows_inverse_kinematics_takes_each_foots_centre_from_its_hip():
+    k, i = np.zeros(4, np.int64), np.arange(4)
+    ik = FootIK(Model(), k, i)
+    # unrotated: the angles of the leg bent by hand
+    s = ik.at(_states(feet_at(BENT)))
+    np.testing.assert_allclose(feet_at(BENT)[0], BENT_FOOT, atol=1e-15)
+    np.testing.assert_allclose(s.th, [BENT] * 4, atol=1e-12)
+    assert not s.bent.any()
+    # yawed 90° and pitched 30°: the same, the foot's centre its contact point 0.02 m up the
+    # world's vertical (as check's robot limits take it)
     a = math.radians(30.0)
-    xs[0, 6:10] = (math.cos(a / 2), 0.0, math.sin(a / 2), 0.0)
-    R = srbd.quat_to_rot(xs[0, 6:10])
-    centre = body + [0.0, 0.0, 0.02]  # the leg straight down, body frame
-    xs[0, 13:25] = (xs[0, 0:3] + centre @ R.T - [0.0, 0.0, 0.02]).ravel()
-    np.testing.assert_allclose(g.values(xs, None, js), 0.0, atol=1e-15)
+    yaw = np.array([math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)])
+    pitch = np.array([math.cos(a / 2), 0.0, math.sin(a / 2), 0.0])
+    for q in (yaw, srbd.quat_mul(yaw, pitch)):
+        np.testing.assert_allclose(ik.at(_states(feet_at(BENT), quat=q)).th, [BENT] * 4, atol=1e-12)
+    # the same angles as the kinematics module's inverse, and ∂θ/∂y = J⁻¹
+    rng = np.random.default_rng(5)
+    th = np.column_stack([rng.uniform(-0.3, 0.3, 4), rng.uniform(-0.5, 0.5, 4), rng.uniform(-1.8, -0.3, 4)])
+    s = ik.at(_states(np.array([kinematics.foot_position(simple_leg(n), th[i]) for i, n in enumerate(LEGS)])))
+    assert not s.bent.any()
+    np.testing.assert_allclose(s.th, th, atol=1e-10)
+    for i, n in enumerate(LEGS):
+        np.testing.assert_allclose(s.A[i], np.linalg.inv(kinematics.foot_jacobian(simple_leg(n), th[i])), atol=1e-9)
+
+
+def test_beyond_reach_the_rows_see_a_leg_that_will_not_stretch():
+    # the rows' angles are exact while the knee is KNEE_MARGIN from straight; beyond, and
+    # beyond the leg's reach, bent smoothly: a value, bounded derivatives, no jump
+    ik = FootIK(Model(), np.zeros(1, np.int64), np.zeros(1, np.int64))
+    down = lambda r: _states(feet_at(np.zeros(3)) * [1.0, 1.0, r / 0.4])  # noqa: E731  (straight below, r from the hip)
+    r_edge = 2 * 0.2 * math.cos(KNEE_MARGIN / 2)  # the leg's length with the knee at the margin
+    s = ik.at(down(r_edge - 1e-9))
+    assert not s.bent[0]
+    th_in, A_in = s.th[0].copy(), s.A[0].copy()
+    s = ik.at(down(r_edge + 1e-9))
+    assert s.bent[0]
+    np.testing.assert_allclose(s.th[0], th_in, atol=1e-5)
+    np.testing.assert_allclose(s.A[0], A_in, rtol=1e-3, atol=1e-3)
+    for r in (0.41, 0.45, 0.6, 1.0):  # beyond reach (0.4 m)
+        s = ik.at(down(r))
+        assert np.all(np.isfinite(s.th)) and np.all(np.isfinite(s.A)) and np.all(np.isfinite(s.th2))
+        assert 0.02 < abs(s.th[0, 2]) < KNEE_MARGIN
+        assert np.abs(s.A).max() < 1e3
+    # and RangeWatch, by the exact inverse kinematics, calls such a knee out of its range
+    watch = RangeWatch(Model(), 2)
+    assert {tuple(r) for r in watch.outside(down(0.45))} == {(1, n, 2) for n in range(4)}
+    assert len(watch.outside(down(0.3))) == 0
 
 
 def test_the_torque_rows_are_the_forces_lever_arms():
     contact = np.ones((2, 4), bool)
     contact[0, 1:] = False  # LF alone in contact
-    lay = Layout(2, 0, 12)
+    lay = Layout(2)
     g = JointTorque(lay, Model(), contact)
     assert g.n == 3
-    xs = np.zeros((2, 25))
-    xs[:, 6] = 1.0
-    js = np.zeros((2, 12))  # the leg straight down, its foot 0.1 m out of the abduction axis
+    xs = _states(feet_at(BENT))  # the shank a right angle back: the knee 0.2 m below the hip
     us = np.zeros((1, 12))
-    us[0, 0:3] = (0.0, 0.0, 100.0)  # 100 N up: 10 N·m about the abduction axis
-    np.testing.assert_allclose(g.values(xs, us, js), [-10.0, 0.0, 0.0], atol=1e-12)
-    us[0, 0:3] = (50.0, 0.0, 0.0)  # 50 N forward: 0.4 m below the hip flexion, 0.2 m below the knee
-    np.testing.assert_allclose(g.values(xs, us, js), [0.0, 20.0, 10.0], atol=1e-12)
-    xs[0, 6:10] = (math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))  # yawed 90°: the world's +y is the body's +x
+    us[0, 0:3] = (0.0, 0.0, 100.0)  # 100 N up at (0.2, 0.1, −0.2) from the hip, (0.2, 0, 0) from the knee:
+    np.testing.assert_allclose(g.values(xs, us), [-10.0, 20.0, 20.0], atol=1e-12)
+    us[0, 0:3] = (50.0, 0.0, 0.0)  # 50 N forward: 0.2 m below the hip flexion, level with the knee
+    np.testing.assert_allclose(g.values(xs, us), [0.0, 10.0, 0.0], atol=1e-12)
+    yaw = (math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))  # yawed 90°: the world's +y is the body's +x
+    xs = _states(feet_at(BENT), quat=yaw)
     us[0, 0:3] = (0.0, 50.0, 0.0)
-    np.testing.assert_allclose(g.values(xs, us, js), [0.0, 20.0, 10.0], atol=1e-12)
+    np.testing.assert_allclose(g.values(xs, us), [0.0, 10.0, 0.0], atol=1e-12)
     # the same as the kinematics module's, and bounded by the share of the motors' limits
-    tau = kinematics.joint_torques(simple_leg(), js[0, :3], us[0, :3], srbd.quat_to_rot(xs[0, 6:10]))
-    np.testing.assert_allclose(g.values(xs, us, js), tau, atol=1e-12)
+    tau = kinematics.joint_torques(simple_leg(), BENT, us[0, :3], srbd.quat_to_rot(xs[0, 6:10]))
+    np.testing.assert_allclose(g.values(xs, us), tau, atol=1e-12)
     lo, hi = g.bounds()
     np.testing.assert_allclose(hi, [TORQUE_SHARE * 50.0] * 3)
     np.testing.assert_allclose(lo, -hi)
 
 
-def test_the_joint_bounds_are_the_ranges_less_the_margins_and_the_knee_on_its_side():
+def test_the_range_rows_are_the_angles_against_the_ranges_less_the_margins():
     r = library_robot("unitree_go2")
-
-    class M:
-        robot = r
-    lo, hi = joint_bounds(M())
     lf = r.leg("LF")
-    np.testing.assert_allclose(lo[:3], lf.lower + RANGE_MARGIN)
-    np.testing.assert_allclose(hi[:3], lf.upper - RANGE_MARGIN)
-    a = library_robot("anymal_c")  # its knees may turn both ways: the bounds keep each on its side
+    lo, hi = range_bounds(lf)
+    np.testing.assert_allclose(lo, lf.lower + RANGE_MARGIN)
+    np.testing.assert_allclose(hi, lf.upper - RANGE_MARGIN)
+    a = library_robot("anymal_c")  # knees that may turn all ways: each kept on its side of straight
+    lo, hi = range_bounds(a.leg("LF"))
+    assert a.leg("LF").knee == "backward" and (lo[2], hi[2]) == (-math.pi + KNEE_MARGIN, -KNEE_MARGIN)
+    lo, hi = range_bounds(a.leg("LH"))
+    assert a.leg("LH").knee == "forward" and (lo[2], hi[2]) == (KNEE_MARGIN, math.pi - KNEE_MARGIN)
+    # rows at two joints of one knot: the angles of the foot where it stands, in radians
+    g = JointRange(Layout(2), Model(), np.array([[1, 0, 2], [1, 3, 0]]))
+    assert g.n == 2
+    th = BENT + [0.3, 0.0, 0.0]  # abducted 0.3 rad
+    xs = _states(feet_at(th))
+    np.testing.assert_allclose(g.values(xs, None), [-math.pi / 2, 0.3], atol=1e-12)
+    lo, hi = g.bounds()
+    np.testing.assert_allclose(lo, [-3.0 + RANGE_MARGIN, -3.0 + RANGE_MARGIN])
+    np.testing.assert_allclose(hi, [-KNEE_MARGIN, 3.0 - RANGE_MARGIN])
 
-    class A:
-        robot = a
-    lo, hi = joint_bounds(A())
-    assert hi[2] == -KNEE_MARGIN and a.leg("LF").knee == "backward"
-    assert lo[5] == KNEE_MARGIN and a.leg("LH").knee == "forward"
+
+def test_range_rows_are_added_around_the_knots_where_a_joint_leaves_its_range():
+    watch = RangeWatch(Model(), 10)
+    xs = np.repeat(_states(feet_at(BENT))[:1], 10, axis=0)
+    assert range_rows(watch, xs, None, 10) is None
+    far = _states(feet_at(np.zeros(3)) * [1.0, 1.0, 0.45 / 0.4])[0]  # beyond reach: the knee's rows
+    xs[5, 13:16] = far[13:16]  # LF at knot 5
+    rows = range_rows(watch, xs, None, 10, spread=2)
+    np.testing.assert_array_equal(rows, [[k, 0, 2] for k in range(3, 8)])
+    # with the last solve's rows kept, and at every knot but the first for the last round
+    rows = range_rows(watch, xs, np.array([[1, 3, 1]]), 10, spread=None)
+    np.testing.assert_array_equal(rows, [[1, 0, 2], [1, 3, 1]] + [[k, 0, 2] for k in range(2, 10)])
+
+
+def big_box_scenario():
+    """A Go2 trotting 0.9 m in 1.5 s with its boxes 6 cm longer fore and aft and deeper than its
+    joints allow: without joint limits the plan takes knees out of their ranges."""
+    from quadruped_gui.model.robot_model import robot_model
+    m = robot_model(library_robot("unitree_go2"))
+    lo, hi = np.array(m.boxes[0]), np.array(m.boxes[1])
+    boxes = {leg: {"lower": (lo[n] - [0.06, 0.0, 0.06]).tolist(), "upper": (hi[n] + [0.06, 0.0, 0.0]).tolist()}
+             for n, leg in enumerate(LEGS)}
+    return make_scenario(total_time=1.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot"] * 3,
+                         start=(0.0, 0.0, GO2_Z), goal=(0.9, 0.0, GO2_Z), model={"robot": "unitree_go2", "boxes": boxes})
+
+
+def test_a_plan_that_leaves_a_joint_range_is_solved_again_with_rows_there(monkeypatch):
+    scn = big_box_scenario()
+    free = solve(scn, SolveOptions())
+    assert free.status == "optimal"
+    assert not within_limits(scn, free.x, free.u)[1]  # (a knee beyond its range)
+    rounds = []
+    real = solve_module.QuadrupedNLP
+
+    def counted(*a, **kw):
+        rounds.append(kw.get("range_rows"))
+        return real(*a, **kw)
+    monkeypatch.setattr(solve_module, "QuadrupedNLP", counted)
+    r = solve(scn, SolveOptions(joint_limits=True))
+    assert r.status == "optimal", r.message
+    assert rounds[0] is None and len(rounds) >= 2 and len(rounds[-1]) > 0
+    worst, ok = within_limits(scn, r.x, r.u)
+    assert ok and worst <= TORQUE_SHARE + 1e-6
+    d = validate_result(json.loads(json.dumps(result_to_dict(scn, r, SolveOptions(joint_limits=True)))))
+    assert check_result(d).passed
+    # iterations are counted over the rounds
+    assert r.iterations > 0
 
 
 # The setting ---------------------------------------------------------------------------------
@@ -211,23 +310,22 @@ def test_a_model_without_legs_is_refused_naming_the_setting(tmp_path):
         assert "solver.joint_limits: the model has no legs" in run.stderr and "Traceback" not in run.stderr
 
 
-def test_off_the_problem_is_unchanged_and_on_it_adds_the_angles_and_the_two_groups():
+def test_off_the_problem_is_unchanged_and_on_it_adds_the_torque_rows_and_no_variables():
     scn = go2_scenario()
     off = QuadrupedNLP(scn, SolveOptions())
     K = off.K
-    assert off.n == 37 * K - 12 and off.lay.n_joint == 0
+    assert off.n == 37 * K - 12
     names = ["dynamics", "final_orientation", "no_slip", "friction", "kinematics"]
     assert [g.name for g in off.groups] == names
     on = QuadrupedNLP(scn, SolveOptions(joint_limits=True))
-    assert on.n == off.n + 12 * K
-    assert [g.name for g in on.groups] == names + ["leg_kinematics", "joint_torque"]
-    np.testing.assert_array_equal(on.lb[:off.n], off.lb)
-    np.testing.assert_array_equal(on.initial_guess()[:off.n], off.initial_guess())
-    # the initial joint angles put each foot where the initial guess has it
-    z = on.initial_guess()
-    lk = next(g for g in on.groups if g.name == "leg_kinematics")
-    args = on._args(z)[on.groups.index(lk)]
-    assert np.abs(lk.values(*args)).max() < 1e-9
+    assert on.n == off.n
+    assert [g.name for g in on.groups] == names + ["joint_torque"]
+    assert on.groups[-1].n == 3 * int(on.contact[:-1].sum())  # three rows per leg and interval in contact
+    np.testing.assert_array_equal(on.lb, off.lb)
+    np.testing.assert_array_equal(on.initial_guess(), off.initial_guess())
+    rows = np.array([[3, 1, 2], [4, 1, 2]])
+    ranged = QuadrupedNLP(scn, SolveOptions(joint_limits=True), range_rows=rows)
+    assert [g.name for g in ranged.groups] == names + ["joint_torque", "joint_range"] and ranged.groups[-1].n == 2
     # the torque rows scaled by their limits for IPOPT, the others as before
     _, g_scale = on.scaling()
     _, g_off = off.scaling()
@@ -236,19 +334,20 @@ def test_off_the_problem_is_unchanged_and_on_it_adds_the_angles_and_the_two_grou
     np.testing.assert_allclose(g_scale[on.offsets[-2]:], 1.0 / torque.limit)
 
 
-def test_the_compiled_path_computes_the_same_numbers_with_the_joint_groups_kernels(monkeypatch):
+def test_the_compiled_path_computes_the_same_numbers_with_the_joint_groups_blocks(monkeypatch):
     scn = go2_scenario()
+    rows = np.array([[k, i, 2] for k in range(1, 8) for i in range(4)])
     monkeypatch.setattr(kernels, "use_for", lambda n: False)
-    plain = QuadrupedNLP(scn, SolveOptions(joint_limits=True))
+    plain = QuadrupedNLP(scn, SolveOptions(joint_limits=True), range_rows=rows)
     assert not plain.kernels
     kernels.warm_up()
     if not kernels.enabled():
         pytest.skip("numba could not compile the kernels here")
     monkeypatch.setattr(kernels, "use_for", lambda n: True)
-    fast = QuadrupedNLP(scn, SolveOptions(joint_limits=True))
+    fast = QuadrupedNLP(scn, SolveOptions(joint_limits=True), range_rows=rows)
     assert fast.kernels
     plan = dict(zip((g.name for g in fast.groups), fast._jac_plan))
-    assert plan["leg_kinematics"][0] == "kernel" and plan["joint_torque"][0] == "kernel"
+    assert plan["joint_torque"][0] == "blocks" and plan["joint_range"][0] == "blocks"
     assert plan["dynamics"][0] == "kernel"
     rng = np.random.default_rng(4)
     z = plain.initial_guess() + 0.05 * rng.standard_normal(plain.n)
@@ -260,9 +359,8 @@ def test_the_compiled_path_computes_the_same_numbers_with_the_joint_groups_kerne
 
 def test_ipopt_options_of_joint_limits_only_with_them():
     # with joint limits IPOPT starts the multipliers at zero (no least-squares estimate: one
-    # factorisation fewer), MUMPS pivots with a larger threshold (fewer refinements of the
-    # larger KKT system's solutions) and scales by permuting scaling 6 (a cheaper analysis);
-    # without them the options are unchanged
+    # factorisation fewer), MUMPS pivots with a larger threshold (fewer refinements) and scales
+    # by permuting scaling 6 (a cheaper analysis); without them the options are unchanged
     from quadruped_gui.nlp.problem import JOINT_LIMITS_OPTIONS, ipopt_options
     for k in (41, 201):
         for tr in ("euler", "accurate"):

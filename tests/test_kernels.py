@@ -76,37 +76,21 @@ def test_groups_without_kernels_are_added_from_their_blocks(options):
     _assert_same(*_both(nlp, z, lam, 0.4))
 
 
-@pytest.mark.parametrize("example", ["go2_trot", "anymal_c_trot", "spot_trot", "go2_payload_jump"])
-def test_the_joint_kernels_match_their_numpy_blocks(example):
-    # solver.joint_limits: the legs' kinematics and torque rows (nlp/joint_groups.py), each
-    # kernel against its group's blocks on random angles, states and forces
-    nlp = QuadrupedNLP(load_scenario(EXAMPLES / f"{example}.json"), SolveOptions(joint_limits=True))
+@pytest.mark.parametrize("example", ["go2_trot", "go2_payload_jump"])
+def test_the_joint_rows_run_as_numpy_blocks_beside_the_kernels(example):
+    # solver.joint_limits: the torque rows (and range rows where a solve adds them) have no
+    # kernels; their blocks are summed into the kernels' buffers, the same numbers either way
+    from quadruped_gui.srbd import N_LEGS
+    scn = load_scenario(EXAMPLES / f"{example}.json")
+    rows = np.array([[k, i, 2] for k in range(1, 6) for i in range(N_LEGS)])
+    nlp = QuadrupedNLP(scn, SolveOptions(joint_limits=True), range_rows=rows)
     assert nlp.kernels
-    names = [g.name for g, plan in zip(nlp.groups, nlp._jac_plan) if plan is not None and plan[0] == "kernel"]
-    assert "leg_kinematics" in names and "joint_torque" in names
+    plans = {g.name: plan for g, plan in zip(nlp.groups, nlp._jac_plan)}
+    assert plans["dynamics"][0] == "kernel"
+    assert plans["joint_torque"][0] == "blocks" and plans["joint_range"][0] == "blocks"
     for seed in range(2):
         z, lam = _point(nlp, seed, 2.0)
-        z[nlp.lay.n_xum:] += np.random.default_rng(seed).uniform(-1.0, 1.0, nlp.n - nlp.lay.n_xum)
         _assert_same(*_both(nlp, z, lam, 0.9))
-    for g in nlp.groups[-2:]:  # each group's values, alone
-        a = nlp._args(z)[nlp.groups.index(g)]
-        out = np.empty(g.n)
-        g.fill_values(*a, out)
-        np.testing.assert_allclose(out, g.values(*a), rtol=1e-13, atol=1e-13)
-
-
-def test_the_joint_kernels_run_with_their_warm_up_types():
-    # a problem's arrays have the types warm_up compiles for: no second compilation (or a
-    # second load from numba's cache) at the first solve with joint limits (the torque rows'
-    # knot and leg indices came as strided views of np.nonzero's result)
-    kernels.warm_up()
-    nlp = QuadrupedNLP(load_scenario(EXAMPLES / "go2_trot.json"), SolveOptions(joint_limits=True))
-    z, lam = _point(nlp, 3)
-    nlp.constraints(z), nlp.jacobian(z), nlp.hessian(z, lam, 1.0)
-    for group in ("leg_kinematics", "joint_torque"):
-        for what in ("values", "jacobian", "hessian"):
-            fn = getattr(kernels, f"{group}_{what}")
-            assert len(fn.signatures) == 1, (fn.__name__, fn.signatures)
 
 
 def test_each_kernel_entry_lands_in_its_own_place():
@@ -150,9 +134,7 @@ def test_warm_up_runs_every_kernel():
     kernels.warm_up()
     for name in ("dynamics_values", "dynamics_jacobian", "dynamics_hessian",
                  "kinematics_values", "kinematics_jacobian", "kinematics_hessian",
-                 "accurate_values", "accurate_jacobian", "accurate_hessian",
-                 "leg_kinematics_values", "leg_kinematics_jacobian", "leg_kinematics_hessian",
-                 "joint_torque_values", "joint_torque_jacobian", "joint_torque_hessian"):
+                 "accurate_values", "accurate_jacobian", "accurate_hessian"):
         assert getattr(kernels, name).signatures, name
 
 

@@ -89,7 +89,7 @@ GROUPS = [("euler", "dynamics"), ("accurate", "dynamics"), ("euler", "final_orie
           ("euler", "no_slip"), ("euler", "friction"), ("euler", "kinematics"), ("euler", "unit_quaternion"),
           ("terrain", "terrain_contact"), ("terrain", "stance_slope"), ("terrain", "stance_gap"),
           ("terrain", "swing_clearance"), ("terrain", "terrain_friction"),
-          ("joints", "leg_kinematics"), ("joints", "joint_torque"), ("joints-accurate", "joint_torque")]
+          ("joints", "joint_torque"), ("joints", "joint_range"), ("joints-accurate", "joint_torque")]
 
 #: a terrain under the group problem's feet: a turned box, a ramp and a gap whose blended
 #: edges (2 cm wide here) the randomised feet reach, so the derivatives are seen in them
@@ -104,8 +104,10 @@ def _group_problem(transcription="euler"):
         scn = make_scenario(total_time=0.5, cycle_period=0.5, gait_period=0.25, dt=0.05, presets=["trot"],
                             start=(0.0, 0.0, 0.267), goal=(0.15, 0.05, 0.25), goal_euler=(20.0, 5.0, -5.0),
                             model={"robot": "unitree_go2"})
+        rows = np.array([[k, i, j] for k in range(1, scn.timing.n_knots) for i in range(4) for j in range(3)])
         return QuadrupedNLP(scn, SolveOptions(joint_limits=True,
-                                              transcription="accurate" if transcription.endswith("accurate") else "euler"))
+                                              transcription="accurate" if transcription.endswith("accurate") else "euler"),
+                            range_rows=rows)
     terrain = transcription == "terrain"
     scn = make_scenario(total_time=1.0 if terrain else 0.5, cycle_period=0.5, gait_period=0.25, dt=0.05,
                         presets=["trot"] * (2 if terrain else 1), goal=(1.2, 1.1, 0.45), goal_euler=(30.0, 5.0, -5.0),

@@ -44,6 +44,9 @@ KNEE_MARGIN = 0.1
 #: rad from a straight (or folded) knee the rows' inverse kinematics bends towards and never
 #: reaches (``FootIK.angles``)
 STRETCH_KNEE = 0.02
+#: leg lengths (thigh + shank) below the abduction axis, in the leg's plane, down to which the
+#: rows' inverse kinematics is exact (a foot nearer the axis is a singular pose)
+AXIS_DEPTH = 0.1
 #: the share of each motor's torque limit the plan may use
 TORQUE_SHARE = 0.99
 #: rad beyond ``range_bounds`` a plan's joint may be before its range gets rows (IPOPT's
@@ -314,6 +317,11 @@ class FootIK:
         # folded, bent smoothly towards STRETCH_KNEE beyond (``angles``)
         self.c_hi = np.full(len(k), np.cos(KNEE_MARGIN))
         self.c_width = np.cos(STRETCH_KNEE) - self.c_hi
+        # and the foot's depth below the abduction axis in the leg's plane (squared): exact down
+        # to AXIS_DEPTH leg lengths, bent towards half that
+        L2 = (l1 + l2) ** 2
+        self.depth2_lo = AXIS_DEPTH ** 2 * L2
+        self.depth2_width = 0.75 * self.depth2_lo
         self._xs = None
 
     def inverse(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -341,7 +349,9 @@ class FootIK:
         l1, l2, ox, oz, vy = (self.geom[key][rows] for key in GEOMETRY_KEYS)
         y0, y1, y2 = (_Jet.of(y, j) for j in range(3))
         r2 = y1 * y1 + y2 * y2
-        vz = -1.0 * _sqrt(r2 - self.d[rows] ** 2)
+        depth2 = _soft_clip(r2 - self.d[rows] ** 2, self.depth2_lo[rows], np.full(len(r2.v), np.inf),
+                            self.depth2_width[rows])
+        vz = -1.0 * _sqrt(depth2)
         q1 = _atan2(y2, y1) - _atan2(vz, _Jet(vy + 0 * vz.v, 0 * vz.g, 0 * vz.h))
         ux, uz = y0 - ox, vz - oz
         D = (1.0 / (2 * l1 * l2)) * (ux * ux + uz * uz - (l1 * l1 + l2 * l2))
@@ -366,7 +376,8 @@ class FootIK:
         # inverse kinematics, with ∂θ/∂y = J⁻¹ and ∂²θ/∂y² from differentiating J(θ(y))·∂θ/∂y
         # = I; elsewhere (few rows, at few points) their bent form by ``angles``.
         th, ok = self.inverse(self.y)
-        self.bent = ~ok | (np.abs(th[:, 2]) < KNEE_MARGIN) | (np.abs(th[:, 2]) > np.pi - KNEE_MARGIN)
+        shallow = self.y[:, 1] ** 2 + self.y[:, 2] ** 2 - self.d ** 2 < self.depth2_lo
+        self.bent = ~ok | shallow | (np.abs(th[:, 2]) < KNEE_MARGIN) | (np.abs(th[:, 2]) > np.pi - KNEE_MARGIN)
         self.th2 = None
         if self.bent.any():
             rows = np.nonzero(self.bent)[0]
