@@ -211,8 +211,8 @@ def _multipliers(m, n: int, k: int) -> dict | None:
         cons[name] = _array({key: v}, key, (len(v),))
     try:
         lower = m.get("lower")
-        # (plus 7 per step for the accurate transcription's midpoints, 12 per knot for the
-        # joint angles of a solve with joint limits, nlp/joint_groups.py)
+        # (plus 7 per step for the accurate transcription's midpoints, and 12 per knot in
+        # results written when joint limits had joint-angle variables: they still load)
         for extra in (7 * (k - 1), 12 * k, 7 * (k - 1) + 12 * k):
             if isinstance(lower, list) and len(lower) == n + extra:
                 n += extra
