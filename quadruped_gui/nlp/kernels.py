@@ -18,15 +18,18 @@ steps where the leg pushes) are written at every knot and left out where the pla
 −1.  ``tests/test_kernels.py`` and ``tests/test_kernels_accurate.py`` compare every
 kernel with the numpy blocks on random points.
 
-Loading them costs a process a fixed start-up (numba's import and its first dispatch,
-the compiled code read from numba's disk cache; the first run after installing compiles
-them), and they save a little per iteration, so they are used (``use_for``) in the
-processes that load them ahead of their solves (``warm_up``: the window's solver
-process, study workers) and for problems of ``MIN_KNOTS`` knots or more, where one solve
-repays the load; elsewhere (a single small solve from the command line) the numpy blocks
-run.  Why both paths stay, with the figures: docs/decisions/maths-once.md.
-``QUADRUPED_GUI_KERNELS=numba`` uses them always, ``QUADRUPED_GUI_KERNELS=numpy``
-never; without numba installed, or where it cannot compile them (a warning in the log),
+They are compiled ahead of time, once, into an extension module (``kernels_aot``: numba's
+``pycc``, about half a minute on the first solve after installing or after a change of
+their sources), which a process then imports in under a millisecond without numba, so
+every problem uses them (``use_for``).  Where that module cannot be built (no C compiler),
+they are compiled just in time by numba instead, whose import and cache cost a process
+about a second: then only the processes that load them ahead of their solves
+(``warm_up``: the window's solver process, study workers) and problems of ``MIN_KNOTS``
+knots or more use them, and a single small solve from the command line runs the numpy
+blocks.  Why, with the figures: docs/decisions/maths-once.md.
+``QUADRUPED_GUI_KERNELS=numba`` uses them always, ``QUADRUPED_GUI_KERNELS=jit`` always and
+compiled just in time, ``QUADRUPED_GUI_KERNELS=numpy`` never; without numba installed, or
+where it cannot compile them (a warning in the log),
 the numpy blocks run.  The two paths give the same numbers to the last bits or so, and
 IPOPT's path can differ by a few iterations between them (as it does for a 1e-12
 change of the start).
@@ -43,12 +46,14 @@ import threading
 import numpy as np
 
 from ..srbd import FEET0, N_LEGS, NB, NU, NX, P0, Q0, QUAT_BASIS_LEFT, ROT_C, SERIES_BELOW, V0, W0
+from . import kernels_aot
 from .sparse import MID_Q0, MID_W0, N_MID, NROWS_ACCURATE, R_Q_MID, R_W_MID
 
 log = logging.getLogger(__name__)
 
 _JITTED: list[str] = []  # the functions compiled by ``activate``, in definition order
 _active = False
+_aot = False  # the active kernels are the ahead-of-time module's (``kernels_aot``)
 _broken = False  # numba was tried and could not compile the kernels
 _activating = threading.Lock()
 
@@ -69,18 +74,26 @@ def _choice() -> str:
 
 
 def enabled() -> bool:
-    """Whether the kernels can be used: numba installed, not switched off, and (once
-    tried) able to compile them."""
+    """Whether the kernels can be used: built ahead of time or numba installed, not switched
+    off, and (once tried) able to compile them."""
     if _choice() == "numpy" or _broken:
         return False
-    return _active or importlib.util.find_spec("numba") is not None
+    return _active or importlib.util.find_spec("numba") is not None or kernels_aot.built()
 
 
 def use_for(n_knots: int) -> bool:
-    """Whether a problem of ``n_knots`` knots uses the kernels (see the module's text)."""
+    """Whether a problem of ``n_knots`` knots uses the kernels (see the module's text): every
+    problem, unless the ahead-of-time module cannot be built; while another thread of the
+    process is loading them, not (the numpy blocks run meanwhile instead of waiting)."""
     if not enabled():
         return False
-    return _active or _choice() == "numba" or n_knots >= MIN_KNOTS
+    if _active:
+        return True
+    if _activating.locked():
+        return False
+    if _choice() in ("numba", "jit") or n_knots >= MIN_KNOTS:
+        return True
+    return not kernels_aot.failed()
 
 
 def activate() -> None:
@@ -90,11 +103,18 @@ def activate() -> None:
     and the window's own process that never solve do not pay).  Where numba cannot
     compile them, this says so in the log and the kernels stay off (``enabled``): the
     numpy blocks run instead."""
-    global _active, _broken
+    global _active, _broken, _aot
     with _activating:
         if _active or _broken:
             return
         ns = globals()
+        if _choice() != "jit":
+            module = _ahead_of_time()
+            if module is not None:
+                for name in kernels_aot.SIGNATURES:
+                    ns[name] = getattr(module, name)
+                _active = _aot = True
+                return
         plain = {name: ns[name] for name in _JITTED}
         try:
             import numba
@@ -107,6 +127,18 @@ def activate() -> None:
             _broken = True
             return
         _active = True
+
+
+def _ahead_of_time():
+    """The ahead-of-time module, built now if it is not (None where it cannot be)."""
+    try:
+        module = kernels_aot.load()
+        if module is None and kernels_aot.build():
+            module = kernels_aot.load()
+        return module
+    except Exception:  # noqa: BLE001 - a module that does not load: just in time instead
+        log.warning("the ahead-of-time kernels did not load; compiling them just in time", exc_info=True)
+        return None
 
 
 def scatter_plan(blocks: dict, inverse: np.ndarray, raw_offset: int, block_steps: dict | None = None) -> np.ndarray:
