@@ -130,12 +130,16 @@ def test_a_plan_of_another_width_is_refused_not_written_past():
         dyn.add_jacobian(xs, us, np.zeros((len(pos), kernels.LOC_ENTRIES + 1), np.int64), np.zeros(nlp.jac.nnz))
 
 
-def test_warm_up_runs_every_kernel():
+def test_warm_up_loads_every_kernel():
+    # ahead of time: every kernel is the compiled module's; just in time: compiled by numba
     kernels.warm_up()
-    for name in ("dynamics_values", "dynamics_jacobian", "dynamics_hessian",
-                 "kinematics_values", "kinematics_jacobian", "kinematics_hessian",
-                 "accurate_values", "accurate_jacobian", "accurate_hessian"):
-        assert getattr(kernels, name).signatures, name
+    from quadruped_gui.nlp import kernels_aot
+    for name in kernels_aot.SIGNATURES:
+        fn = getattr(kernels, name)
+        if kernels._aot:
+            assert type(fn).__name__ == "builtin_function_or_method" and fn.__module__ == kernels_aot.MODULE, name
+        elif name not in ("terms_evaluate", "frame_from"):  # (compiled by the first terrain problem)
+            assert fn.signatures, name
 
 
 _WHICH = """
@@ -149,18 +153,27 @@ print(small, numba_loaded, big.K, big.kernels)
 """
 
 
-@pytest.mark.parametrize("choice, expected", [("", "False False 2001 True"), ("numba", "True True 2001 True"),
-                                              ("numpy", "False False 2001 False")])
-def test_a_fresh_process_uses_the_kernels_only_where_they_pay(choice, expected):
-    # a single small solve (the command line's) does not pay numba's 0.5 s start-up;
-    # a long horizon does, and the variable decides either way
+@pytest.mark.parametrize("choice, expected", [("", "True False 2001 True"), ("numba", "True False 2001 True"),
+                                              ("jit", "True True 2001 True"), ("numpy", "False False 2001 False"),
+                                              ("unbuilt", "False False 2001 True")])
+def test_a_fresh_process_uses_the_kernels_everywhere_ahead_of_time(choice, expected, tmp_path):
+    # with the kernels compiled ahead of time, every problem uses them and numba is not
+    # imported; compiled just in time (where that module cannot be built, or asked for),
+    # a single small solve (the command line's) does not pay numba's start-up, a long
+    # horizon does
     import os
     import subprocess
     import sys
     from builders import ROOT
+    from quadruped_gui.nlp import kernels_aot
+    kernels_aot.build()
     env = dict(os.environ, PYTHONPATH=f"{ROOT}{os.pathsep}{ROOT / 'tests'}")
     env.pop(kernels.ENV, None)
-    if choice:
+    if choice == "unbuilt":  # an empty cache where building failed before
+        folder = tmp_path / kernels_aot.key()
+        (tmp_path / (folder.name + ".failed")).write_text("no C compiler\n")
+        env[kernels_aot.CACHE_ENV] = str(tmp_path)
+    elif choice:
         env[kernels.ENV] = choice
     out = subprocess.run([sys.executable, "-c", _WHICH], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.split() == expected.split()
@@ -211,9 +224,11 @@ def test_where_numba_cannot_compile_the_numpy_blocks_solve(tmp_path, transcripti
             "print(QuadrupedNLP(sc, o).kernels, solve(sc, o).status)\n")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), str(ROOT), str(ROOT / "tests")]))
     env[kernels.ENV] = "numba"
+    env["QUADRUPED_GUI_KERNEL_CACHE"] = str(tmp_path / "cache")  # (nothing built: the build fails too)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["False", "optimal"]
+    assert "the kernels could not be compiled ahead of time" in out.stderr
     assert "the compiled kernels are off: numba could not compile them" in out.stderr
 
 
