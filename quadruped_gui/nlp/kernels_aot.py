@@ -5,8 +5,8 @@ importing numba (docs/decisions/maths-once.md).
 The module is built on first use into a cache folder (``cache_dir``), named by a key of
 everything its code depends on (``key``: the sources of ``kernels``, ``srbd`` and ``sparse``,
 whose layout constants the kernels take, numba's and Python's versions, the machine), by a
-child process (``python -m quadruped_gui.nlp.kernels_aot FOLDER``: building jits the kernels'
-helpers in that process's copy of ``kernels``), written to a temporary folder and renamed
+child process (``python -m quadruped_gui.nlp.kernels_build FOLDER``: building jits the
+kernels' helpers in that process's copy of ``kernels``), written to a temporary folder and renamed
 into place, one build at a time (a lock file).  Building needs numba and a C compiler
 and takes about half a minute; where it fails, ``kernels`` compiles them just in time as
 before (numba's import and cache, about a second a process).
@@ -51,7 +51,7 @@ SIGNATURES = {
     "frame_from": f"void({_A2}, {_A3}, {_A4}, {_A3}, {_A4}, {_A5})",
 }
 #: the sources the kernels' code depends on (their layout constants included)
-_SOURCES = ("kernels.py", "../srbd.py", "sparse.py", "kernels_aot.py")
+_SOURCES = ("kernels.py", "../srbd.py", "sparse.py", "kernels_aot.py", "kernels_build.py")
 #: seconds a build may take before it is given up
 BUILD_TIMEOUT = 600
 
@@ -142,7 +142,7 @@ def build() -> bool:
         t0 = time.perf_counter()
         log.info("compiling the solver's kernels once into %s (about half a minute)", folder)
         try:
-            run = subprocess.run([sys.executable, "-m", "quadruped_gui.nlp.kernels_aot", str(tmp)],
+            run = subprocess.run([sys.executable, "-m", "quadruped_gui.nlp.kernels_build", str(tmp)],
                                  capture_output=True, text=True, timeout=BUILD_TIMEOUT)
             if run.returncode != 0 or not _module_file(tmp).is_file():
                 why = ((run.stderr or run.stdout).strip().splitlines() or [f"exit {run.returncode}"])[-1]
@@ -158,31 +158,3 @@ def build() -> bool:
             shutil.rmtree(tmp, ignore_errors=True)
         log.info("kernels compiled in %.1f s", time.perf_counter() - t0)
         return True
-
-
-def _compile(out_dir: str) -> None:
-    """The build itself (in a child process): the kernels' helpers jitted in place, the
-    kernels exported with their signatures."""
-    import warnings
-
-    import numba
-    from numba.pycc import CC
-
-    from . import kernels
-    ns = vars(kernels)
-    plain = {name: ns[name] for name in SIGNATURES}
-    for name in kernels._JITTED:
-        if name not in SIGNATURES:
-            ns[name] = numba.njit(nogil=True)(ns[name])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # (pycc's pending deprecation)
-        cc = CC(MODULE)
-        cc.output_dir = out_dir
-        cc.verbose = False
-        for name, sig in SIGNATURES.items():
-            cc.export(name, sig)(plain[name])
-        cc.compile()
-
-
-if __name__ == "__main__":
-    _compile(sys.argv[1])
