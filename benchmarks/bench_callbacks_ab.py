@@ -9,7 +9,7 @@ the comparison does not depend on which process ran on a busier moment.  The ker
 compiled into that folder first (numba's cache), so the first run takes a minute or two.
 For each transcription it times, on the example's initial guess and random multipliers,
 each kernel group (dynamics, foot boxes: values, Jacobian, Hessian) and all the callbacks
-together on the kernels' path and on the numpy blocks' path.  Printed per line: the
+together (the numpy blocks, the tests' reference now, are not timed here).  Printed per line: the
 median µs of each tree (best of 3 per pair) and the median of the pairs' new/old ratios.
 """
 
@@ -54,18 +54,15 @@ def _callbacks(problem, scenario_mod, path: Path, transcription: str) -> dict:
         fs[f"{g.name} Jacobian"] = lambda g=g, a=a, jb=jb, jp=jp: g.add_jacobian(*a, jp, jb)
         fs[f"{g.name} Hessian"] = lambda g=g, a=a, lg=lg, hb=hb, hp=hp: g.add_hessian(*a, lg, hp, hb)
 
-    def every(kernels: bool):
-        nlp.kernels = kernels
+    def every():
         nlp.constraints(z)
         nlp.jacobian(z)
         nlp.hessian(z, lam, 1.0)
-        nlp.kernels = True
 
     fs["constraints, kernels"] = lambda: nlp.constraints(z)
     fs["Jacobian, kernels"] = lambda: nlp.jacobian(z)
     fs["Hessian, kernels"] = lambda: nlp.hessian(z, lam, 1.0)
-    fs["all callbacks, kernels"] = lambda: every(True)
-    fs["all callbacks, numpy"] = lambda: every(False)
+    fs["all callbacks, kernels"] = every
     return fs
 
 

@@ -1,4 +1,4 @@
-"""Compiled kernels (nlp/kernels.py) against the numpy blocks, in one run.
+"""Compiled kernels (nlp/kernels.py) against their numpy reference (tests/reference_blocks.py), in one run.
 
     python benchmarks/bench_kernels.py                 # all tables, about 3 minutes
     python benchmarks/bench_kernels.py --only solves --repeats 5
@@ -6,9 +6,8 @@
 
 Tables:
 
-* ``startup``: what a process pays once: compiling the kernels into an empty numba
-  cache, loading them from the cache in a fresh process (numba's import included), and
-  importing the solver;
+* ``startup``: what a process pays once: compiling the kernels ahead of time into an
+  empty cache, loading the compiled module in a fresh process, and importing the solver;
 * ``evals``: one evaluation of the constraints, the Jacobian and the Hessian by each path
   (median of 50, at a perturbed initial guess), on the examples and on trots of K = 101 …
   2001 knots (cost per knot: linear in K?), then the objective and its gradient (numpy
@@ -35,7 +34,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))  # (the numpy reference of the kernels)
 
+import reference_blocks  # noqa: E402
 from quadruped_gui.nlp import kernels  # noqa: E402
 from quadruped_gui.nlp.problem import QuadrupedNLP, SolveOptions  # noqa: E402
 from quadruped_gui.files.scenario import load_scenario, scenario_from_dict  # noqa: E402
@@ -65,15 +66,15 @@ def startup() -> None:
     imp = "import time; t = time.perf_counter(); import quadruped_gui.trajopt; print(time.perf_counter() - t)"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     with tempfile.TemporaryDirectory() as cache:
-        cold = dict(env, NUMBA_CACHE_DIR=cache)
+        cold = dict(env, QUADRUPED_GUI_KERNEL_CACHE=cache)
         compile_s = _python(load, cold)
         loads = [_python(load, cold) for _ in range(3)]
     imports = [_python(imp, env) for _ in range(3)]
     print("| once per process | seconds |")
     print("|---|---|")
-    print(f"| compile every kernel into an empty cache (first run after install) | {compile_s:.2f} |")
-    print(f"| load them from the cache: numba's import and start-up included (median of 3) | {statistics.median(loads):.2f} |")
-    print(f"| import the solver (`quadruped_gui.trajopt`, numba not imported; median of 3) | {statistics.median(imports):.2f} |")
+    print(f"| compile every kernel ahead of time into an empty cache (the first solve after install) | {compile_s:.2f} |")
+    print(f"| load the compiled module from the cache (median of 3) | {statistics.median(loads):.3f} |")
+    print(f"| import the solver (`quadruped_gui.trajopt`; median of 3) | {statistics.median(imports):.2f} |")
     print()
 
 
@@ -97,15 +98,18 @@ def evals(transcription: str) -> None:
         options = SolveOptions(transcription=transcription)
         setup_ms = _median_us(lambda: QuadrupedNLP(sc, options), n=20) / 1e3  # (kernel plans included)
         nlp = QuadrupedNLP(sc, options)
+        with reference_blocks.numpy_groups():
+            ref_nlp = QuadrupedNLP(sc, options)
         rng = np.random.default_rng(0)
         z = nlp.initial_guess() + 1e-2 * rng.standard_normal(nlp.n)
         lam = rng.standard_normal(nlp.m)
         row, diff = [], 0.0
-        for fn in (lambda: nlp.constraints(z), lambda: nlp.jacobian(z), lambda: nlp.hessian(z, lam, 0.5)):
-            nlp.kernels = False
-            slow, ref = _median_us(fn), fn()
-            nlp.kernels = True
-            fast, val = _median_us(fn), fn()
+        for name_ in ("constraints", "jacobian", "hessian"):
+            def call(p, name_=name_):
+                return getattr(p, name_)(z, lam, 0.5) if name_ == "hessian" else getattr(p, name_)(z)
+            with reference_blocks.numpy_groups():
+                slow, ref = _median_us(lambda: call(ref_nlp)), call(ref_nlp)
+            fast, val = _median_us(lambda: call(nlp)), call(nlp)
             diff = max(diff, float(np.abs(val - ref).max() / max(1.0, np.abs(ref).max())))
             row.append((slow, fast))
         per_knot = (row[1][1] + row[2][1]) / nlp.K
@@ -127,13 +131,12 @@ def solves(repeats: int, transcription: str) -> None:
             out[path] = {"t": [], "cb": []}
         for _ in range(repeats):  # the two paths in turn, so that both see the same minute
             for path in ("numpy", "kernels"):
-                os.environ[kernels.ENV] = path
-                t = time.perf_counter()
-                r = solve(sc, SolveOptions(transcription=transcription,
-                                           extra_ipopt={"print_timing_statistics": "yes"}))
-                out[path]["t"].append(time.perf_counter() - t)
+                with reference_blocks.path(path):
+                    t = time.perf_counter()
+                    r = solve(sc, SolveOptions(transcription=transcription,
+                                               extra_ipopt={"print_timing_statistics": "yes"}))
+                    out[path]["t"].append(time.perf_counter() - t)
                 out[path]["r"] = r
-        os.environ.pop(kernels.ENV, None)
         cells = []
         for path in ("numpy", "kernels"):
             r = out[path]["r"]
@@ -147,7 +150,6 @@ def solves(repeats: int, transcription: str) -> None:
 
 def _callbacks_per_iteration(sc, path: str, transcription: str) -> float:
     """Milliseconds per iteration spent in the five callbacks (timed around them)."""
-    os.environ[kernels.ENV] = path
     spent = [0.0]
     names = ("objective", "gradient", "constraints", "jacobian", "hessian")
     saved = {n: getattr(QuadrupedNLP, n) for n in names}
@@ -163,11 +165,11 @@ def _callbacks_per_iteration(sc, path: str, transcription: str) -> float:
     try:
         for n in names:
             setattr(QuadrupedNLP, n, timed(saved[n]))
-        r = solve(sc, SolveOptions(transcription=transcription))
+        with reference_blocks.path(path):
+            r = solve(sc, SolveOptions(transcription=transcription))
     finally:
         for n in names:
             setattr(QuadrupedNLP, n, saved[n])
-        os.environ.pop(kernels.ENV, None)
     return spent[0] / max(r.iterations, 1) * 1e3
 
 
@@ -178,8 +180,6 @@ def main() -> None:
     ap.add_argument("--transcription", choices=["euler", "accurate"], default="euler",
                     help="the problems of evals and solves (default: euler)")
     a = ap.parse_args()
-    if not kernels.enabled():
-        sys.exit("the kernels are off (numba missing, or QUADRUPED_GUI_KERNELS=numpy)")
     kernels.warm_up()
     if a.only in (None, "startup"):
         startup()

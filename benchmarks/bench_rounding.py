@@ -13,7 +13,6 @@ unperturbed solve and of each perturbed one.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -21,8 +20,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))  # (the numpy reference of the kernels)
 
-from quadruped_gui.nlp import kernels  # noqa: E402
+import reference_blocks  # noqa: E402
 from quadruped_gui.files.scenario import load_scenario  # noqa: E402
 from quadruped_gui.trajopt import QuadrupedNLP, SolveOptions, solve  # noqa: E402
 
@@ -52,16 +52,15 @@ def main() -> None:
             continue
         sc = load_scenario(ROOT / "examples" / f"{example}.json")
         for path in ("numpy", "kernels"):
-            os.environ[kernels.ENV] = path
-            nlp = QuadrupedNLP(sc, options)
-            z0 = nlp.initial_guess()
-            outs = [_outcome(solve(sc, options, x0=z0))]
-            for seed in range(a.seeds):
-                noise = np.random.default_rng(seed).standard_normal(nlp.n)
-                z = np.clip(z0 * (1.0 + 1e-12 * noise), nlp.lb, nlp.ub)
-                outs.append(_outcome(solve(sc, options, x0=z)))
+            with reference_blocks.path(path):
+                nlp = QuadrupedNLP(sc, options)
+                z0 = nlp.initial_guess()
+                outs = [_outcome(solve(sc, options, x0=z0))]
+                for seed in range(a.seeds):
+                    noise = np.random.default_rng(seed).standard_normal(nlp.n)
+                    z = np.clip(z0 * (1.0 + 1e-12 * noise), nlp.lb, nlp.ub)
+                    outs.append(_outcome(solve(sc, options, x0=z)))
             print(f"| {name} | {path} | {outs[0]} | {', '.join(outs[1:])} |", flush=True)
-    os.environ.pop(kernels.ENV, None)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,6 @@ from quadruped_gui.files.scenario import load_scenario
 from quadruped_gui.files.solver_settings import SETTINGS_BY_KEY, add_arguments, settings_from_arguments, validate_settings
 from quadruped_gui.model import kinematics
 from quadruped_gui.model.robot import Joint, Leg, library_robot
-from quadruped_gui.nlp import kernels
 from quadruped_gui.nlp import solve as solve_module
 from quadruped_gui.nlp.joint_groups import (KNEE_MARGIN, RANGE_MARGIN, TORQUE_SHARE, FootIK, JointRange, JointTorque,
                                             RangeWatch, fk_derivatives, geometry, range_bounds, range_rows)
@@ -334,27 +333,23 @@ def test_off_the_problem_is_unchanged_and_on_it_adds_the_torque_rows_and_no_vari
     np.testing.assert_allclose(g_scale[on.offsets[-2]:], 1.0 / torque.limit)
 
 
-def test_the_compiled_path_computes_the_same_numbers_with_the_joint_groups_blocks(monkeypatch):
+def test_the_joint_groups_blocks_are_summed_beside_the_kernels():
+    # the joint rows are numpy blocks, added by bincount into the arrays the kernels fill:
+    # the same numbers as with every group by its numpy blocks (tests/reference_blocks.py)
+    from reference_blocks import numpy_arrays
     scn = go2_scenario()
     rows = np.array([[k, i, 2] for k in range(1, 8) for i in range(4)])
-    monkeypatch.setattr(kernels, "use_for", lambda n: False)
-    plain = QuadrupedNLP(scn, SolveOptions(joint_limits=True), range_rows=rows)
-    assert not plain.kernels
-    kernels.warm_up()
-    if not kernels.enabled():
-        pytest.skip("numba could not compile the kernels here")
-    monkeypatch.setattr(kernels, "use_for", lambda n: True)
-    fast = QuadrupedNLP(scn, SolveOptions(joint_limits=True), range_rows=rows)
-    assert fast.kernels
-    plan = dict(zip((g.name for g in fast.groups), fast._jac_plan))
+    nlp = QuadrupedNLP(scn, SolveOptions(joint_limits=True), range_rows=rows)
+    plan = dict(zip((g.name for g in nlp.groups), nlp._jac_plan))
     assert plan["joint_torque"][0] == "blocks" and plan["joint_range"][0] == "blocks"
     assert plan["dynamics"][0] == "kernel"
     rng = np.random.default_rng(4)
-    z = plain.initial_guess() + 0.05 * rng.standard_normal(plain.n)
-    lam = rng.standard_normal(plain.m)
-    np.testing.assert_allclose(fast.constraints(z), plain.constraints(z), rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(fast.jacobian(z), plain.jacobian(z), rtol=1e-12, atol=1e-10)
-    np.testing.assert_allclose(fast.hessian(z, lam, 0.7), plain.hessian(z, lam, 0.7), rtol=1e-12, atol=1e-9)
+    z = nlp.initial_guess() + 0.05 * rng.standard_normal(nlp.n)
+    lam = rng.standard_normal(nlp.m)
+    c, jac, hess = numpy_arrays(nlp, z, lam, 0.7)
+    np.testing.assert_allclose(nlp.constraints(z), c, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(nlp.jacobian(z), jac, rtol=1e-12, atol=1e-10)
+    np.testing.assert_allclose(nlp.hessian(z, lam, 0.7), hess, rtol=1e-12, atol=1e-9)
 
 
 def test_ipopt_options_of_joint_limits_only_with_them():

@@ -1,9 +1,11 @@
-"""The compiled kernels (nlp/kernels.py) give the numpy blocks' numbers.
+"""The compiled kernels (nlp/kernels.py), the one definition the solver runs of the dynamics,
+the foot boxes and the terrain's terms, give their numpy reference's numbers
+(tests/reference_blocks.py).
 
-The numpy blocks are checked against finite differences in test_trajopt; here every
-value the kernels add to IPOPT's buffers is compared with the numpy path's, on the
-examples and on points that reach both branches of the exponential step's series
-(the accurate transcription's kernel: test_kernels_accurate).
+Both are checked against finite differences in test_trajopt; here every value the kernels
+add to IPOPT's buffers is compared with the reference's, on the examples and on points
+that reach both branches of the exponential step's series (the accurate transcription's
+kernel: test_kernels_accurate); and how a process compiles them.
 """
 import numpy as np
 import pytest
@@ -15,19 +17,13 @@ from quadruped_gui.srbd import W
 
 from builders import EXAMPLES, make_scenario
 
-pytestmark = pytest.mark.skipif(not kernels.enabled(), reason="numba is not installed (a dependency)")
+from reference_blocks import numpy_arrays, numpy_terrain
 
 
 def _both(nlp, z, lam, sigma):
-    """(constraints, Jacobian values, Hessian values) by the kernels and by the numpy blocks."""
-    assert nlp.kernels
+    """(constraints, Jacobian values, Hessian values) by the kernels and by the numpy reference."""
     fast = (nlp.constraints(z), nlp.jacobian(z), nlp.hessian(z, lam, sigma))
-    nlp.kernels = False
-    try:
-        slow = (nlp.constraints(z), nlp.jacobian(z), nlp.hessian(z, lam, sigma))
-    finally:
-        nlp.kernels = True
-    return fast, slow
+    return fast, numpy_arrays(nlp, z, lam, sigma)
 
 
 def _assert_same(fast, slow):
@@ -84,7 +80,6 @@ def test_the_joint_rows_run_as_numpy_blocks_beside_the_kernels(example):
     scn = load_scenario(EXAMPLES / f"{example}.json")
     rows = np.array([[k, i, 2] for k in range(1, 6) for i in range(N_LEGS)])
     nlp = QuadrupedNLP(scn, SolveOptions(joint_limits=True), range_rows=rows)
-    assert nlp.kernels
     plans = {g.name: plan for g, plan in zip(nlp.groups, nlp._jac_plan)}
     assert plans["dynamics"][0] == "kernel"
     assert plans["joint_torque"][0] == "blocks" and plans["joint_range"][0] == "blocks"
@@ -103,14 +98,23 @@ def test_each_kernel_entry_lands_in_its_own_place():
             assert pos.shape == (len(next(iter(g.jac.values())).rows0), sum(len(b.pi) for b in g.jac.values()))
 
 
-def test_the_variable_switches_the_kernels_off(monkeypatch):
-    monkeypatch.setenv(kernels.ENV, "numpy")
-    assert not kernels.enabled()
-    nlp = QuadrupedNLP(make_scenario(), SolveOptions())
-    assert not nlp.kernels
-    monkeypatch.delenv(kernels.ENV)
-    assert kernels.enabled()
-    assert QuadrupedNLP(make_scenario(), SolveOptions()).kernels
+def test_the_kernels_raw_block_values_are_the_references_blocks():
+    # a kernel group's values, Jacobian and Hessian block values (for callers that take the
+    # blocks, as the finite-difference tests do) are its kernels' numbers in declared order
+    from reference_blocks import reference
+    nlp = QuadrupedNLP(make_scenario(goal_euler=(20.0, 5.0, 0.0)), SolveOptions())
+    z, lam = _point(nlp, 7, 2.0)
+    for g, a, off in zip(nlp.groups, nlp._args(z), nlp.offsets):
+        if not g.has_kernels:
+            continue
+        ref = reference(g)
+        assert type(ref) is not type(g)
+        np.testing.assert_allclose(g.values(*a), ref.values(*a), rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(np.concatenate(g.jac_values(*a)), np.concatenate(ref.jac_values(*a)),
+                                   rtol=1e-12, atol=1e-12)
+        la = lam[off:off + g.n]
+        np.testing.assert_allclose(np.concatenate(g.hess_values(*a, la)), np.concatenate(ref.hess_values(*a, la)),
+                                   rtol=1e-12, atol=1e-11)
 
 
 def test_a_plan_of_another_width_is_refused_not_written_past():
@@ -131,52 +135,65 @@ def test_a_plan_of_another_width_is_refused_not_written_past():
 
 
 def test_warm_up_loads_every_kernel():
-    # ahead of time: every kernel is the compiled module's; just in time: compiled by numba
+    # ahead of time: every kernel is the compiled module's
     kernels.warm_up()
     from quadruped_gui.nlp import kernels_aot
+    assert kernels.mode() == "aot"
     for name in kernels_aot.SIGNATURES:
         fn = getattr(kernels, name)
-        if kernels._aot:
-            assert type(fn).__name__ == "builtin_function_or_method" and fn.__module__ == kernels_aot.MODULE, name
-        elif name not in ("terms_evaluate", "frame_from"):  # (compiled by the first terrain problem)
-            assert fn.signatures, name
+        assert type(fn).__name__ == "builtin_function_or_method" and fn.__module__ == kernels_aot.MODULE, name
 
 
 _WHICH = """
 import sys
+from quadruped_gui.nlp import kernels
 from quadruped_gui.nlp.problem import QuadrupedNLP, SolveOptions
+from quadruped_gui.trajopt import solve
 from builders import make_scenario
-small = QuadrupedNLP(make_scenario(), SolveOptions()).kernels
-numba_loaded = "numba" in sys.modules
-big = QuadrupedNLP(make_scenario(total_time=20.0, cycle_period=1.0, gait_period=0.5, dt=0.01), SolveOptions())
-print(small, numba_loaded, big.K, big.kernels)
+r = solve(make_scenario(), SolveOptions())
+print(kernels.mode(), "numba" in sys.modules, r.status)
 """
 
 
-@pytest.mark.parametrize("choice, expected", [("", "True False 2001 True"), ("numba", "True False 2001 True"),
-                                              ("jit", "True True 2001 True"), ("numpy", "False False 2001 False"),
-                                              ("unbuilt", "False False 2001 True")])
-def test_a_fresh_process_uses_the_kernels_everywhere_ahead_of_time(choice, expected, tmp_path):
-    # with the kernels compiled ahead of time, every problem uses them and numba is not
-    # imported; compiled just in time (where that module cannot be built, or asked for),
-    # a single small solve (the command line's) does not pay numba's start-up, a long
-    # horizon does
+@pytest.mark.parametrize("choice, expected", [("", "aot False optimal"), ("jit", "jit True optimal"),
+                                              ("python", "python False optimal"),
+                                              ("unbuilt", "jit True optimal")])
+def test_a_fresh_process_runs_the_kernels_ahead_of_time_without_numba(choice, expected, tmp_path):
+    # compiled ahead of time, the kernels load without numba; where that module cannot be
+    # built (a note of a failed build: no C compiler), numba compiles them just in time;
+    # the variable asks for either, or for the plain functions
     import os
     import subprocess
     import sys
     from builders import ROOT
     from quadruped_gui.nlp import kernels_aot
-    kernels_aot.build()
+    assert kernels_aot.build()
     env = dict(os.environ, PYTHONPATH=f"{ROOT}{os.pathsep}{ROOT / 'tests'}")
     env.pop(kernels.ENV, None)
-    if choice == "unbuilt":  # an empty cache where building failed before
+    if choice == "unbuilt":
         folder = tmp_path / kernels_aot.key()
         (tmp_path / (folder.name + ".failed")).write_text("no C compiler\n")
         env[kernels_aot.CACHE_ENV] = str(tmp_path)
     elif choice:
         env[kernels.ENV] = choice
-    out = subprocess.run([sys.executable, "-c", _WHICH], env=env, capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", _WHICH], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
     assert out.stdout.split() == expected.split()
+
+
+def test_a_changed_kernel_source_is_built_anew(tmp_path, monkeypatch):
+    # the cache is keyed by the kernels' sources: another key finds nothing built, and a
+    # build for it lands in its own folder (here a build that fails leaves its note, and
+    # the next process does not try again)
+    from quadruped_gui.nlp import kernels_aot
+    monkeypatch.setenv(kernels_aot.CACHE_ENV, str(tmp_path))
+    kernels_aot.key.cache_clear()
+    monkeypatch.setattr(kernels_aot, "key", lambda: "another")
+    assert not kernels_aot.built() and kernels_aot.load() is None
+    monkeypatch.setattr(kernels_aot.sys, "executable", "/bin/false")
+    assert not kernels_aot.build()
+    assert kernels_aot.failed() and (tmp_path / "another.failed").is_file()
+    assert not kernels_aot.build()  # (no second try)
 
 
 def test_study_workers_load_the_kernels_before_their_first_candidate():
@@ -187,11 +204,11 @@ def test_study_workers_load_the_kernels_before_their_first_candidate():
     import sys
     from builders import ROOT
     code = ("from quadruped_gui.studies import batch; from quadruped_gui.nlp import kernels; "
-            "before = kernels._active; batch._preload(); print(before, kernels._active)")
+            "before = kernels.mode(); batch._preload(); print(before, kernels.mode())")
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     env.pop(kernels.ENV, None)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["False", "True"]
+    assert out.stdout.split() == ["None", "aot"]
 
 
 _BROKEN_NUMBA = '''
@@ -205,9 +222,10 @@ def njit(**kw):
 
 
 @pytest.mark.parametrize("transcription", ["euler", "accurate"])
-def test_where_numba_cannot_compile_the_numpy_blocks_solve(tmp_path, transcription):
-    # a numba that installs but fails to compile (an exotic machine) turns the kernels
-    # off with a line in the log; the solve runs on the numpy blocks, no traceback
+def test_where_nothing_can_compile_them_the_kernels_run_uncompiled(tmp_path, transcription):
+    # a numba that installs but fails to compile (an exotic machine), and no module built
+    # ahead of time: the kernels run as plain Python, with a line in the log; the solve
+    # converges as before, no traceback
     import os
     import subprocess
     import sys
@@ -216,35 +234,32 @@ def test_where_numba_cannot_compile_the_numpy_blocks_solve(tmp_path, transcripti
     fake.mkdir()
     (fake / "__init__.py").write_text(_BROKEN_NUMBA)
     code = ("import logging; logging.basicConfig(level=logging.WARNING)\n"
-            "from quadruped_gui.nlp.problem import QuadrupedNLP, SolveOptions\n"
-            "from quadruped_gui.trajopt import solve\n"
+            "from quadruped_gui.nlp import kernels\n"
+            "from quadruped_gui.trajopt import solve, SolveOptions\n"
             "from builders import make_scenario\n"
-            "sc = make_scenario()\n"
-            f"o = SolveOptions(transcription={transcription!r})\n"
-            "print(QuadrupedNLP(sc, o).kernels, solve(sc, o).status)\n")
+            f"r = solve(make_scenario(), SolveOptions(transcription={transcription!r}))\n"
+            "print(kernels.mode(), r.status, r.iterations)\n")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), str(ROOT), str(ROOT / "tests")]))
-    env[kernels.ENV] = "numba"
     env["QUADRUPED_GUI_KERNEL_CACHE"] = str(tmp_path / "cache")  # (nothing built: the build fails too)
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["False", "optimal"]
+    mode, status, iterations = out.stdout.split()
+    assert (mode, status) == ("python", "optimal")
     assert "the kernels could not be compiled ahead of time" in out.stderr
     assert "the compiled kernels are off: numba could not compile them" in out.stderr
+    assert "Traceback" not in out.stderr.split("the compiled kernels are off")[0]
 
 
 def _terrain_both(make, seed):
-    """A terrain problem's (constraints, Jacobian, Hessian) with the terrain evaluated by the
-    kernels and by numpy (two problems: the terrain caches are per problem)."""
-    from quadruped_gui.nlp.terrain_groups import use_kernels
-    fast_nlp, slow_nlp = make(), make()
-    assert fast_nlp.kernels
-    slow_nlp.kernels = False
-    use_kernels(slow_nlp.groups, False)
+    """A terrain problem's (constraints, Jacobian, Hessian) by the kernels, and with the
+    terrain's terms, its friction frame and the kernel groups by their numpy reference (two
+    problems: the terrain caches are per problem)."""
+    fast_nlp = make()
     z, lam = _point(fast_nlp, seed)
-    out = []
-    for nlp in (fast_nlp, slow_nlp):
-        out.append((nlp.constraints(z), nlp.jacobian(z), nlp.hessian(z, lam, 0.9)))
-    return out
+    fast = (fast_nlp.constraints(z), fast_nlp.jacobian(z), fast_nlp.hessian(z, lam, 0.9))
+    with numpy_terrain():
+        slow = numpy_arrays(make(), z, lam, 0.9)
+    return fast, slow
 
 
 @pytest.mark.parametrize("example", ["kerb", "stairs", "ramp", "gap"])

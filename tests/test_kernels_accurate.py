@@ -1,10 +1,11 @@
-"""The compiled kernel of the accurate transcription's dynamics gives its numpy blocks' numbers.
+"""The compiled kernel of the accurate transcription's dynamics gives its numpy reference's
+numbers (tests/reference_blocks.py).
 
 The accurate dynamics' per-leg blocks are declared only at the steps where the leg
 pushes; the kernel computes them at every step and its scatter plan holds −1 where
-they are not declared.  The numpy blocks are checked against finite differences in
-test_trajopt; here the kernel's values are compared with theirs on the examples, whose
-gaits leave legs in swing at many steps.
+they are not declared.  Both are checked against finite differences in test_trajopt;
+here the kernel's values are compared with the reference's on the examples, whose gaits
+leave legs in swing at many steps.
 """
 import json
 
@@ -21,16 +22,15 @@ from quadruped_gui.srbd import W
 from quadruped_gui.trajopt import solve
 
 from builders import EXAMPLES, make_scenario
+from reference_blocks import numpy_groups, reference
 from test_kernels import _assert_same, _both
-
-pytestmark = pytest.mark.skipif(not kernels.enabled(), reason="numba is not installed (a dependency)")
 
 ACCURATE = SolveOptions(transcription="accurate")
 
 
 def _accurate(scn, options=ACCURATE):
     nlp = QuadrupedNLP(scn, options)
-    assert nlp.kernels and isinstance(nlp.groups[0], AccurateDynamics) and nlp.groups[0].has_kernels
+    assert isinstance(nlp.groups[0], AccurateDynamics) and nlp.groups[0].has_kernels
     return nlp
 
 
@@ -101,7 +101,7 @@ def test_the_group_values_alone_match():
     ys = nlp.lay.split_mid(z)
     out = np.full(g.n, np.nan)
     g.fill_values(xs, us, ys, out)
-    ref = g.values(xs, us, ys)
+    ref = reference(g).values(xs, us, ys)
     assert np.abs(out - ref).max() <= 1e-13 * max(1.0, np.abs(ref).max())
 
 
@@ -173,12 +173,12 @@ def _checked(scn, r):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("example", ["jump", "walk"])
-def test_an_accurate_solve_with_the_kernel_converges_as_with_the_numpy_blocks(example, monkeypatch):
+def test_an_accurate_solve_with_the_kernel_converges_as_with_the_numpy_reference(example):
     scn = load_scenario(EXAMPLES / f"{example}.json")
-    monkeypatch.setenv(kernels.ENV, "numpy")
-    assert not QuadrupedNLP(scn, ACCURATE).kernels
-    slow = solve(scn, ACCURATE)
-    monkeypatch.setenv(kernels.ENV, "numba")
+    with numpy_groups():
+        assert not QuadrupedNLP(scn, ACCURATE).groups[0].has_kernels
+        slow = solve(scn, ACCURATE)
+    assert QuadrupedNLP(scn, ACCURATE).groups[0].has_kernels
     fast = solve(scn, ACCURATE)
     assert slow.status == fast.status == "optimal", (slow.message, fast.message)
     # the same numbers but for the last bits: IPOPT's path can differ by rounding (a

@@ -197,8 +197,9 @@ def test_regulariser_derivatives_match_finite_differences():
 
 
 def test_block_values_are_paired_by_name():
+    from reference_blocks import reference
     nlp = _group_problem()
-    g = nlp.groups[0]
+    g = reference(nlp.groups[0])  # (the dynamics' numpy blocks)
     xs, us = nlp.lay.split(nlp.initial_guess())
     parts = g.jac_parts(xs, us)
     parts.pop("q/w0")

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import srbd
-from ..srbd import FEET, FEET0, N_LEGS, NB, NU, NX, P, P0, Q, Q0, V, V0, W, W0, Model, foot_slice
+from ..srbd import FEET, FEET0, N_LEGS, NB, NU, NX, P0, Q, Q0, V0, W0, Model
 from . import kernels
 from .sparse import INF, Block, Layout, take_blocks
 
@@ -77,7 +77,44 @@ class Group:
         return None
 
 
-class Dynamics(Group):
+class KernelGroup(Group):
+    """A group whose rows, Jacobian and Hessian are computed by compiled kernels only
+    (``kernels``: ``fill_values``, ``add_jacobian``, ``add_hessian``, each writing its declared
+    blocks' entries in their order; their numpy reference is in ``tests/reference_blocks.py``).
+    The problem adds them into its arrays through its scatter plans; ``values``,
+    ``jac_values`` and ``hess_values`` give the same numbers as a group of numpy blocks does
+    (the raw block values, in declared order) for the callers that want those."""
+
+    has_kernels = True
+
+    def _raw_plans(self):
+        """The scatter plans onto the raw block order (entry c of position k → its index)."""
+        if getattr(self, "_raw", None) is None:
+            nj = sum(len(b.rows0) * len(b.pi) for b in self.jac.values())
+            nh = sum(len(b.rows0) * len(b.pi) for b in self.hess.values())
+            self._raw = (kernels.scatter_plan(self.jac, np.arange(nj), 0, self.block_steps), nj,
+                         kernels.scatter_plan(self.hess, np.arange(nh), 0, self.block_steps), nh)
+        return self._raw
+
+    def values(self, *a) -> np.ndarray:
+        out = np.empty(self.n)
+        self.fill_values(*a, out)
+        return out
+
+    def jac_values(self, *a) -> list[np.ndarray]:
+        plan, n, _, _ = self._raw_plans()
+        out = np.zeros(n)
+        self.add_jacobian(*a, plan, out)
+        return [out]
+
+    def hess_values(self, *a) -> list[np.ndarray]:
+        _, _, plan, n = self._raw_plans()
+        out = np.zeros(n)
+        self.add_hessian(*a, plan, out)
+        return [out]
+
+
+class Dynamics(KernelGroup):
     """Rows per interval k (13), laid out as the body states ``[p, v, q, ω]``::
 
         p_{k+1} − p_k − v_k dt = 0
@@ -129,20 +166,6 @@ class Dynamics(Group):
     def row_keys(self):
         return np.repeat(np.arange(self.N), NB), np.tile(np.arange(NB), self.N)
 
-    def values(self, xs, us):
-        dt, m = self.dt, self.model
-        x0, x1 = xs[:-1], xs[1:]
-        c = np.empty((self.N, NB))
-        c[:, P] = x1[:, P] - x0[:, P] - dt * x0[:, V]
-        acc = us.reshape(self.N, N_LEGS, 3).sum(axis=1) / m.mass
-        acc[:, 2] -= m.gravity
-        c[:, V] = x1[:, V] - x0[:, V] - dt * acc
-        e, _ = srbd.exp_step(x0[:, W], dt)
-        c[:, Q] = x1[:, Q] - srbd.quat_mul(x0[:, Q], e)
-        wdot = srbd.dynamics(m, x0, us)[:, W]
-        c[:, W] = x1[:, W] - x0[:, W] - dt * wdot
-        return c.ravel()
-
     def fill_values(self, xs, us, out):
         m = self.model
         kernels.dynamics_values(xs, us, self.dt, m.mass, m.gravity, self._inertia, self._inertia_inv, out)
@@ -156,58 +179,6 @@ class Dynamics(Group):
     def locate(self, row):
         j = row % NB
         return row // NB, None, ("m" if j < 3 else "m/s" if j < 6 else "" if j < 10 else "rad/s")
-
-    def jac_parts(self, xs, us):
-        dt = self.dt
-        x0 = xs[:-1]
-        a, b = srbd.jacobians(self.model, x0, us)
-        e, je = srbd.exp_step(x0[:, W], dt)
-        legs = range(N_LEGS)
-        return {
-            "p/p1": 1.0, "p/p0": -1.0, "p/v0": -dt,
-            "v/v1": 1.0, "v/v0": -1.0, **{f"v/f{i}": -dt / self.model.mass for i in legs},
-            "q/q1": 1.0, "q/q0": -srbd.quat_right(e), "q/w0": -srbd.quat_left(x0[:, Q]) @ je,
-            "w/w1": 1.0, "w/w0": -np.eye(3) - dt * a[:, W, W], "w/q0": -dt * a[:, W, Q],
-            "w/p0": -dt * a[:, W, P],
-            **{f"w/foot{i}": -dt * a[:, W, foot_slice(i)] for i in legs},
-            **{f"w/f{i}": -dt * b[:, W, 3 * i:3 * i + 3] for i in legs},
-        }
-
-    def hess_parts(self, xs, us, lam):
-        dt, model = self.dt, self.model
-        x0 = xs[:-1]
-        lam = lam.reshape(self.N, NB)
-        q, w = x0[:, Q], x0[:, W]
-        p = x0[:, P]
-        feet = x0[:, FEET].reshape(self.N, N_LEGS, 3)
-        f = us.reshape(self.N, N_LEGS, 3)
-        inertia = model.inertia_matrix
-        # ω rows: λᵀ(−dt I⁻¹(Rᵀτ − ω×Iω)) = μᵀ(Rᵀτ − ω×Iω), μ = −dt I⁻¹ λ_ω
-        mu = -dt * lam[:, W] @ model.inertia_inv.T
-        tau = srbd.torque(x0, us)
-        h_qq = 2.0 * srbd.rot_qq(tau, mu)
-        g_qt = 2.0 * srbd.rot_wq(mu, q)  # ∂²/∂q∂τ (N, 4, 3)
-        fh = srbd.hat(f)
-        rh = srbd.hat(feet - p[:, None, :])
-        nu = np.einsum("kij,kj->ki", srbd.quat_to_rot(q), mu)  # R μ
-        nuh = srbd.hat(nu)
-        muh = srbd.hat(mu)
-        h_ww = muh @ inertia - inertia @ muh
-        # q rows: −λ_qᵀ (q ⊗ e(ω))
-        lq = lam[:, Q]
-        e, je = srbd.exp_step(w, dt)
-        wts = np.einsum("kji,kj->ki", srbd.quat_left(q), lq)  # L(q)ᵀ λ_q
-        h_ww = h_ww - srbd.exp_step_hessian(w, dt, wts)
-        h_qw = -np.einsum("aji,kj,kil->kal", srbd.QUAT_BASIS_LEFT, lq, je)
-        legs = range(N_LEGS)
-        return {
-            "q0q0": h_qq, "q0p0": g_qt @ fh.sum(axis=1),
-            **{f"q0foot{i}": -g_qt @ fh[:, i] for i in legs},
-            **{f"q0f{i}": g_qt @ rh[:, i] for i in legs},
-            **{f"foot{i}f{i}": -nuh for i in legs},
-            **{f"p0f{i}": nuh for i in legs},
-            "w0w0": h_ww, "q0w0": h_qw,
-        }
 
 
 class FinalOrientation(Group):
@@ -302,7 +273,7 @@ class Friction(Group):
         return {"f": self.M[None]}
 
 
-class Kinematics(Group):
+class Kinematics(KernelGroup):
     """Foot boxes in the body frame, every knot k and leg i: ``lb_i ≤ R_kᵀ(p_i,k − p_k) ≤ ub_i``."""
 
     name = "kinematics"
@@ -329,16 +300,8 @@ class Kinematics(Group):
     def bounds(self):
         return self.lb, self.ub
 
-    def _rel(self, xs):
-        return xs[:, FEET].reshape(self.K, N_LEGS, 3) - xs[:, None, P]
-
     def row_keys(self):
         return np.repeat(np.arange(self.K), 3 * N_LEGS), np.tile(np.arange(3 * N_LEGS), self.K)
-
-    def values(self, xs, us):
-        rel = self._rel(xs)
-        rot = srbd.quat_to_rot(xs[:, Q])
-        return np.einsum("kji,klj->kli", rot, rel).ravel()
 
     def fill_values(self, xs, us, out):
         kernels.kinematics_values(xs, out)
@@ -351,27 +314,6 @@ class Kinematics(Group):
 
     def locate(self, row):
         return row // (3 * N_LEGS), (row % (3 * N_LEGS)) // 3, "m"
-
-    def jac_parts(self, xs, us):
-        rel = self._rel(xs)
-        q = xs[:, Q]
-        rt = np.swapaxes(srbd.quat_to_rot(q), -1, -2)
-        dq = srbd.rot_t_dq(rel, q[:, None, :])  # (K, 4, 3, 4)
-        out = {}
-        for i in range(N_LEGS):
-            out.update({f"{i}/q": dq[:, i], f"{i}/p": -rt, f"{i}/foot": rt})
-        return out
-
-    def hess_parts(self, xs, us, lam):
-        rel = self._rel(xs)
-        q = xs[:, Q]
-        lam = lam.reshape(self.K, N_LEGS, 3)
-        h_qq = 2.0 * srbd.rot_qq(rel, lam)  # (K, 4, 4, 4), per leg
-        g = 2.0 * srbd.rot_wq(lam, q[:, None, :])  # (K, 4, 4, 3)
-        out = {}
-        for i in range(N_LEGS):
-            out.update({f"{i}/qq": h_qq[:, i], f"{i}/qfoot": g[:, i], f"{i}/qp": -g[:, i]})
-        return out
 
 
 class UnitQuaternion(Group):

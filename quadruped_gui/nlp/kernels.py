@@ -1,43 +1,32 @@
-"""Compiled per-knot kernels of the dynamics (Euler and accurate), the foot boxes and the
-terrain's edge terms (numba).
+"""The per-knot kernels of the dynamics (Euler and accurate), the foot boxes and the
+terrain's edge terms and friction frame: the one definition of those rows that the solver
+runs (docs/decisions/maths-once.md).
 
-The numpy code of ``groups`` and ``accurate`` computes each Jacobian and
-Hessian block for all knots in one array operation; on the examples' few dozen knots that is mostly
-numpy's per-call overhead.  These kernels compute the same numbers in one loop over the
-knots and add them straight into IPOPT's value buffers.
+Each kernel computes its group's rows, or adds its Jacobian or Hessian entries straight
+into IPOPT's value buffers, in one loop over the knots.  The state's layout is ``srbd``'s
+(``P0``, ``V0``, ``Q0``, ``W0``, ``FEET0``, ``NB``, ``N_LEGS``), the accurate transcription's
+rows and midpoints are ``sparse``'s, and a kernel writes, per knot, the entries of its
+group's declared blocks in their declared order (dense blocks row by row, ``diag`` blocks
+their diagonal, ``lower`` blocks ``np.tril_indices`` order).  ``scatter_plan`` maps those
+onto the assembled structure, its width taken from the declared blocks: a kernel whose
+count of entries differs raises.  Blocks declared at fewer knots than their group's
+others (the accurate dynamics' per-leg blocks, at the steps where the leg pushes) are
+written at every knot and left out where the plan holds −1.  Their numpy reference, the
+same equations as whole-array numpy, is in ``tests/reference_blocks.py``:
+``tests/test_kernels.py`` and ``tests/test_kernels_accurate.py`` hold every kernel to it on
+random points, and ``tests/test_trajopt.py`` to finite differences.
 
-The numpy blocks are the definition and the kernels follow them: the state's layout is
-``srbd``'s (``P0``, ``V0``, ``Q0``, ``W0``, ``FEET0``, ``NB``, ``N_LEGS``), the accurate
-transcription's rows and midpoints are ``sparse``'s, and a kernel writes, per knot, the
-entries of its group's declared blocks in their declared order (dense blocks row by row,
-``diag`` blocks their diagonal, ``lower`` blocks ``np.tril_indices`` order).
-``scatter_plan`` maps those onto the assembled structure, its width taken from the
-declared blocks: a kernel whose count of entries differs raises.  Blocks declared at
-fewer knots than their group's others (the accurate dynamics' per-leg blocks, at the
-steps where the leg pushes) are written at every knot and left out where the plan holds
-−1.  ``tests/test_kernels.py`` and ``tests/test_kernels_accurate.py`` compare every
-kernel with the numpy blocks on random points.
-
-They are compiled ahead of time, once, into an extension module (``kernels_aot``: numba's
-``pycc``, about half a minute on the first solve after installing or after a change of
-their sources), which a process then imports in under a millisecond without numba, so
-every problem uses them (``use_for``).  Where that module cannot be built (no C compiler),
-they are compiled just in time by numba instead, whose import and cache cost a process
-about a second: then only the processes that load them ahead of their solves
-(``warm_up``: the window's solver process, study workers) and problems of ``MIN_KNOTS``
-knots or more use them, and a single small solve from the command line runs the numpy
-blocks.  Why, with the figures: docs/decisions/maths-once.md.
-``QUADRUPED_GUI_KERNELS=numba`` uses them always, ``QUADRUPED_GUI_KERNELS=jit`` always and
-compiled just in time, ``QUADRUPED_GUI_KERNELS=numpy`` never; without numba installed, or
-where it cannot compile them (a warning in the log),
-the numpy blocks run.  The two paths give the same numbers to the last bits or so, and
-IPOPT's path can differ by a few iterations between them (as it does for a 1e-12
-change of the start).
+The functions are plain Python, compiled once per process by ``activate``: ahead of time,
+once per install, into an extension module (``kernels_aot``: numba's ``pycc``, about half a
+minute the first time, then imported in under a millisecond without numba); where that
+module cannot be built (no C compiler), just in time by numba (its import and cache cost
+a process about a second); where numba cannot compile them either, they run uncompiled
+(correct, slow; a warning in the log).  ``QUADRUPED_GUI_KERNELS=jit`` compiles them just
+in time, ``QUADRUPED_GUI_KERNELS=python`` leaves them uncompiled.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import logging
 import math
 import os
@@ -52,9 +41,7 @@ from .sparse import MID_Q0, MID_W0, N_MID, NROWS_ACCURATE, R_Q_MID, R_W_MID
 log = logging.getLogger(__name__)
 
 _JITTED: list[str] = []  # the functions compiled by ``activate``, in definition order
-_active = False
-_aot = False  # the active kernels are the ahead-of-time module's (``kernels_aot``)
-_broken = False  # numba was tried and could not compile the kernels
+_mode: str | None = None  # once activated: "aot", "jit" or "python" (uncompiled)
 _activating = threading.Lock()
 
 ENV = "QUADRUPED_GUI_KERNELS"
@@ -66,54 +53,34 @@ LOC_ENTRIES = 1024
 _QBL = np.ascontiguousarray(QUAT_BASIS_LEFT)  # (4, 4, 4): L(e_a)
 
 
-MIN_KNOTS = 1000  # from here one solve saves more than the kernels' load costs
-
-
 def _choice() -> str:
     return os.environ.get(ENV, "").strip().lower()
 
 
-def enabled() -> bool:
-    """Whether the kernels can be used: built ahead of time or numba installed, not switched
-    off, and (once tried) able to compile them."""
-    if _choice() == "numpy" or _broken:
-        return False
-    return _active or importlib.util.find_spec("numba") is not None or kernels_aot.built()
-
-
-def use_for(n_knots: int) -> bool:
-    """Whether a problem of ``n_knots`` knots uses the kernels (see the module's text): every
-    problem, unless the ahead-of-time module cannot be built; while another thread of the
-    process is loading them, not (the numpy blocks run meanwhile instead of waiting)."""
-    if not enabled():
-        return False
-    if _active:
-        return True
-    if _activating.locked():
-        return False
-    if _choice() in ("numba", "jit") or n_knots >= MIN_KNOTS:
-        return True
-    return not kernels_aot.failed()
+def mode() -> str | None:
+    """How the kernels run once ``activate`` has run: "aot" (the ahead-of-time module), "jit"
+    (numba, just in time) or "python" (uncompiled); None before."""
+    return _mode
 
 
 def activate() -> None:
-    """Import numba, wrap the kernels and compile them (or load them from numba's
-    cache) on a two-knot problem, once per process: by ``warm_up`` or by the first
-    problem that uses them (numba's import alone costs about 0.2 s, which the commands
-    and the window's own process that never solve do not pay).  Where numba cannot
-    compile them, this says so in the log and the kernels stay off (``enabled``): the
-    numpy blocks run instead."""
-    global _active, _broken, _aot
+    """Compile the kernels once per process (see the module's text): by ``warm_up`` or by
+    the first problem.  Thread-safe; a second call returns at once."""
+    global _mode
     with _activating:
-        if _active or _broken:
+        if _mode is not None:
             return
         ns = globals()
-        if _choice() != "jit":
+        choice = _choice()
+        if choice == "python":
+            _mode = "python"
+            return
+        if choice != "jit":
             module = _ahead_of_time()
             if module is not None:
                 for name in kernels_aot.SIGNATURES:
                     ns[name] = getattr(module, name)
-                _active = _aot = True
+                _mode = "aot"
                 return
         plain = {name: ns[name] for name in _JITTED}
         try:
@@ -121,12 +88,13 @@ def activate() -> None:
             for name in _JITTED:  # helpers first, so that the kernels compile against jitted helpers
                 ns[name] = numba.njit(cache=True, nogil=True)(ns[name])
             _exercise()
-        except Exception:  # noqa: BLE001 - any failure of numba: the numpy blocks run
-            log.warning("the compiled kernels are off: numba could not compile them", exc_info=True)
+        except Exception:  # noqa: BLE001 - any failure of numba: the kernels run uncompiled
+            log.warning("the compiled kernels are off: numba could not compile them; the solver runs them "
+                        "uncompiled (slow)", exc_info=True)
             ns.update(plain)
-            _broken = True
+            _mode = "python"
             return
-        _active = True
+        _mode = "jit"
 
 
 def _ahead_of_time():
@@ -1327,7 +1295,5 @@ def _exercise() -> None:
 
 
 def warm_up() -> None:
-    """Load the kernels now (``activate``), so that the first solve does not pay for
-    them.  Does nothing when they are off."""
-    if enabled():
-        activate()
+    """Load the kernels now (``activate``), so that the first solve does not pay for them."""
+    activate()

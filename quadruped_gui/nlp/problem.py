@@ -9,10 +9,9 @@ in contact on the ground, keep swing feet above it, make contact forces push and
 forces zero, and bound every force component by ``force_limit_factor · m g``.
 
 The Jacobian and the Hessian of the Lagrangian are analytic with a sparsity structure
-declared once; values are computed for all knots in one numpy call per block, or, where
-the compiled kernels are used (``kernels.use_for``), by them for the dynamics (of
-either transcription) and the foot boxes, straight into the assembled arrays
-(``_plan_kernels``).
+declared once; values are computed by the compiled kernels for the dynamics (of either
+transcription) and the foot boxes, straight into the assembled arrays, and for all knots
+in one numpy call per block for the other groups (``_plan_kernels``).
 """
 
 from __future__ import annotations
@@ -38,7 +37,7 @@ from . import ipopt_c, kernels
 from .accurate import N_MID, AccurateDynamics, mid_guess
 from .sparse import INF, Assembler, Layout
 from .joint_groups import joint_groups, legs_of
-from .terrain_groups import terrain_groups, terrain_guess, use_kernels
+from .terrain_groups import terrain_groups, terrain_guess
 
 log = logging.getLogger(__name__)
 
@@ -150,6 +149,7 @@ class QuadrupedNLP:
     """The trajectory optimisation problem of a scenario, as a cyipopt problem object."""
 
     def __init__(self, scenario: Scenario, options: SolveOptions = SolveOptions(), range_rows=None):
+        kernels.activate()  # (compiled once per process: the dynamics, boxes and terrain terms run as kernels)
         refuse_impossible_gait(scenario.grid)
         refuse_unreachable_poses(scenario)
         self.scenario = scenario
@@ -203,19 +203,13 @@ class QuadrupedNLP:
                 hc.append(b.cols())
         self.hess = Assembler(np.concatenate(hr), np.concatenate(hc), self.n, lower=True)
         self.lb, self.ub = self._variable_bounds()
-        self.kernels = kernels.use_for(K)
-        if self.kernels:
-            kernels.activate()
-            self.kernels = kernels.enabled()  # (off if numba could not compile them)
-        if self.kernels:
-            self._plan_kernels()
-        use_kernels(self.groups, self.kernels)
+        self._plan_kernels()
         self.iterations = 0
         self.progress: Callable | None = None
         self.should_stop: Callable | None = None
 
     def _plan_kernels(self) -> None:
-        """For the compiled path: where each group's values go in the assembled arrays.
+        """Where each group's values go in the assembled arrays.
         Per group a plan: ("kernel", pos) for groups with kernels, None for constant
         Jacobians (summed once into ``_jac_base``), else ("blocks", indices) to add its
         numpy blocks' raw values by bincount."""
@@ -323,15 +317,12 @@ class QuadrupedNLP:
         return [full if g.needs_mid else full[:2] for g in self.groups]
 
     def constraints(self, z):
-        if not self.kernels:
-            out = np.concatenate([g.values(*a) for g, a in zip(self.groups, self._args(z), strict=True)])
-        else:
-            out = np.empty(self.m)
-            for off, g, a in zip(self.offsets, self.groups, self._args(z)):
-                if g.has_kernels:
-                    g.fill_values(*a, out[off:off + g.n])
-                else:
-                    out[off:off + g.n] = g.values(*a)
+        out = np.empty(self.m)
+        for off, g, a in zip(self.offsets, self.groups, self._args(z)):
+            if g.has_kernels:
+                g.fill_values(*a, out[off:off + g.n])
+            else:
+                out[off:off + g.n] = g.values(*a)
         return out
 
     def jacobianstructure(self):
@@ -339,9 +330,6 @@ class QuadrupedNLP:
 
     def jacobian(self, z):
         args = self._args(z)
-        if not self.kernels:
-            raw = np.concatenate([v for g, a in zip(self.groups, args, strict=True) for v in g.jac_values(*a)])
-            return self.jac.values(raw)
         out = self._jac_base.copy()
         for g, a, plan in zip(self.groups, args, self._jac_plan):
             if plan is None:
@@ -356,22 +344,16 @@ class QuadrupedNLP:
         return self.hess.rows, self.hess.cols
 
     def hessian(self, z, lagrange, obj_factor):
-        if self.kernels:
-            out = obj_factor * self._hess_reg
-            for off, g, a, plan in zip(self.offsets, self.groups, self._args(z), self._hess_plan):
-                if plan is None:
-                    continue
-                lam = lagrange[off:off + g.n]
-                if plan[0] == "kernel":
-                    g.add_hessian(*a, np.ascontiguousarray(lam, dtype=float), plan[1], out)
-                else:
-                    out += np.bincount(plan[1], weights=np.concatenate(g.hess_values(*a, lam)), minlength=len(out))
-            return out
-        parts = [obj_factor * self.reg.h_vals]
-        for off, g, a in zip(self.offsets, self.groups, self._args(z)):
-            if g.hess:
-                parts.extend(g.hess_values(*a, lagrange[off:off + g.n]))
-        return self.hess.values(np.concatenate(parts))
+        out = obj_factor * self._hess_reg
+        for off, g, a, plan in zip(self.offsets, self.groups, self._args(z), self._hess_plan):
+            if plan is None:
+                continue
+            lam = lagrange[off:off + g.n]
+            if plan[0] == "kernel":
+                g.add_hessian(*a, np.ascontiguousarray(lam, dtype=float), plan[1], out)
+            else:
+                out += np.bincount(plan[1], weights=np.concatenate(g.hess_values(*a, lam)), minlength=len(out))
+        return out
 
     def intermediate(self, alg_mod, iter_count, obj_value, inf_pr, inf_du, mu, d_norm,
                      regularization_size, alpha_du, alpha_pr, ls_trials):

@@ -20,8 +20,8 @@ these, so their problem is the one they always had).
 
 The values come from the terrain's height map (``terrain.HeightMap``: height, gradient,
 Hessian and third derivatives, all analytic), evaluated by the terrain's edge terms all
-at once (``terrain_terms.TermSum``; compiled where the problem uses the kernels, as is the
-friction frame: ``use_kernels``); the blocks are numpy.  ``place_feet`` puts a plan's feet on the terrain (the initial
+at once (``terrain_terms.TermSum``, a compiled kernel, as is the friction frame:
+``frame_from``); the blocks are numpy.  ``place_feet`` puts a plan's feet on the terrain (the initial
 guess and the warm start).
 """
 
@@ -91,22 +91,6 @@ def solid_terrain(terrain: Terrain) -> Terrain:
     return Terrain(terrain.edge_smoothing, tuple(f for f in terrain.features if not isinstance(f, Gap)))
 
 
-def _unit(m, dm, d2m):
-    """``n = m/|m|`` (N, 3), ``∂n`` (N, 3, 2) and ``∂²n`` (N, 3, 2, 2) from ``m`` and its
-    first and second derivatives in (x, y)."""
-    r = np.linalg.norm(m, axis=-1)
-    n = m / r[:, None]
-    a = np.einsum("ni,nia->na", m, dm)                                  # m·m_a
-    d = dm / r[:, None, None] - m[:, :, None] * a[:, None, :] / r[:, None, None] ** 3
-    b = np.einsum("nia,nib->nab", dm, dm) + np.einsum("ni,niab->nab", m, d2m)  # m_a·m_b + m·m_ab
-    r3, r5 = r[:, None, None, None] ** 3, r[:, None, None, None] ** 5
-    d2 = (d2m / r[:, None, None, None]
-          - (dm[:, :, :, None] * a[:, None, None, :] + dm[:, :, None, :] * a[:, None, :, None]) / r3
-          - m[:, :, None, None] * b[:, None, :, :] / r3
-          + 3.0 * m[:, :, None, None] * (a[:, :, None] * a[:, None, :])[:, None, :, :] / r5)
-    return n, d, d2
-
-
 def frame(terrain: Terrain, x, y):
     """At points (N,): ``[n, t1, t2]`` (N, 3, 3), their derivatives (N, 3, 3, 2) and
     second derivatives (N, 3, 3, 2, 2) in (x, y)."""
@@ -116,42 +100,14 @@ def frame(terrain: Terrain, x, y):
 
 def frame_from(g, hess, third):
     """``frame`` from the height's gradient (N, 2), Hessian (N, 2, 2) and third derivatives
-    (N, 2, 2, 2): the three unit vectors normalised in one pass (N·3 of them)."""
-    N = len(g)
-    m = np.zeros((N, 3, 3))
-    dm = np.zeros((N, 3, 3, 2))
-    d2m = np.zeros((N, 3, 3, 2, 2))
-    m[:, 0, :2] = -g                   # n ∝ (−h_x, −h_y, 1)
-    m[:, 0, 2] = 1.0
-    dm[:, 0, :2] = -hess
-    d2m[:, 0, :2] = -third
-    for i in range(2):                 # t1 ∝ (1, 0, h_x), t2 ∝ (0, 1, h_y)
-        m[:, 1 + i, i] = 1.0
-        m[:, 1 + i, 2] = g[:, i]
-        dm[:, 1 + i, 2] = hess[:, i]
-        d2m[:, 1 + i, 2] = third[:, i]
-    n, d, d2 = _unit(m.reshape(3 * N, 3), dm.reshape(3 * N, 3, 2), d2m.reshape(3 * N, 3, 2, 2))
-    return n.reshape(N, 3, 3), d.reshape(N, 3, 3, 2), d2.reshape(N, 3, 3, 2, 2)
-
-
-def _compiled_frame(g, hess, third):
-    """``frame_from`` by the compiled kernel (``kernels.frame_from``)."""
+    (N, 2, 2, 2): the three unit vectors ``n ∝ (−h_x, −h_y, 1)``, ``t1 ∝ (1, 0, h_x)``,
+    ``t2 ∝ (0, 1, h_y)`` and their derivatives, by the compiled kernel (``kernels.frame_from``;
+    its numpy reference: ``tests/reference_blocks.py``)."""
     from . import kernels
     N = len(g)
     out = np.empty((N, 3, 3)), np.empty((N, 3, 3, 2)), np.empty((N, 3, 3, 2, 2))
     kernels.frame_from(np.ascontiguousarray(g), np.ascontiguousarray(hess), np.ascontiguousarray(third), *out)
     return out
-
-
-def use_kernels(groups, on: bool) -> None:
-    """Have the terrain rows of ``groups`` evaluate the terrain by the compiled kernels
-    (``on``, where the problem uses them: ``QuadrupedNLP``) or by numpy."""
-    for g in groups:
-        t = getattr(g, "terrain", None)
-        if isinstance(t, Evaluated):  # (the swing surface's cache)
-            t = t.terrain
-        if isinstance(t, (FeetCache, Envelope)):
-            t.sum.kernel = bool(on)
 
 
 def _stance_knots(contact: np.ndarray):
@@ -262,7 +218,7 @@ class FeetCache:
             else:
                 _, g, hess = (a.reshape((-1,) + a.shape[2:]) for a in self.at(xs, "evaluate"))
                 third = self.at(xs, "third")[0].reshape(-1, 2, 2, 2)
-                out = _compiled_frame(g, hess, third) if self.sum.kernel else frame_from(g, hess, third)
+                out = frame_from(g, hess, third)
                 self._done[what] = tuple(a.reshape(feet.shape[:2] + a.shape[1:]) for a in out)
         return self._done[what]
 

@@ -97,29 +97,6 @@ def terms(terrain: Terrain, gaps: bool = False) -> list[Term]:
     return [Term(t.c, t.s, t.at, t.lo, t.hi, t.kind, coef) for t, coef in out.values() if abs(coef) > 1e-12]
 
 
-def _step4(d: np.ndarray, e: float):
-    """The blended unit step (``height_map.step``) and its first three derivatives, for
-    arrays ``d`` of any shape; ``e = 0``: the sharp step."""
-    if e <= 0.0:
-        zero = np.zeros_like(d)
-        return (d >= 0.0).astype(float), zero, zero, zero
-    t = np.clip(d / e + 0.5, 0.0, 1.0)
-    u = 1.0 - t
-    value = t * t * t * (t * (6.0 * t - 15.0) + 10.0)
-    first = 30.0 * t * t * u * u / e
-    second = 60.0 * t * u * (1.0 - 2.0 * t) / (e * e)
-    third = np.where((t > 0.0) & (t < 1.0), 60.0 * (1.0 - 6.0 * t + 6.0 * t * t) / e ** 3, 0.0)
-    return value, first, second, third
-
-
-def _kink0(d: np.ndarray, e: float):
-    """The blended kink's value (``height_map.ramp``): its derivatives are the step's."""
-    if e <= 0.0:
-        return np.maximum(d, 0.0)
-    t = np.clip(d / e + 0.5, 0.0, 1.0)
-    return np.where(d >= 0.5 * e, d, e * t ** 4 * (t * (t - 3.0) + 2.5))
-
-
 class TermSum:
     """``h = Σ_j coef_j · φ_j(a_j − at_j − shift_j) · w(b_j; lo_j, hi_j)`` evaluated for all
     terms at once (one array operation per quantity, whatever the number of terms): ``φ``
@@ -140,54 +117,14 @@ class TermSum:
         self.coef = np.array([t.coef for t in terms_], float)
         self.kink = np.array([t.kind == "kink" for t in terms_], bool)
         self.any_kink = bool(self.kink.any())
-        #: whether ``evaluate`` runs the compiled kernel (``kernels.terms_evaluate``), set by
-        #: the problem when it uses the kernels (``terrain_groups.use_kernels``)
-        self.kernel = False
-        c, s = self.c, self.s
-        # the rotations of the local derivatives (along a, across b) to x, y, per term
-        self.rot1 = np.array([[c, -s], [s, c]])                                   # (2 x/y, 2 a/b, T)
-        self.rot2 = np.array([[c * c, -2 * c * s, s * s], [c * s, c * c - s * s, -c * s],
-                              [s * s, 2 * c * s, c * c]])                          # xx, xy, yy from aa, ab, bb
-        self.rot3 = np.array([[c ** 3, -3 * c * c * s, 3 * c * s * s, -s ** 3],
-                              [c * c * s, c ** 3 - 2 * c * s * s, s ** 3 - 2 * c * c * s, c * s * s],
-                              [c * s * s, 2 * c * c * s - s ** 3, c ** 3 - 2 * c * s * s, -c * c * s],
-                              [s ** 3, 3 * s * s * c, 3 * s * c * c, c ** 3]])       # xxx, xxy, xyy, yyy
 
     def evaluate(self, x, y, third: bool = False):
         """(h S, ∇h S + (2,), ∇²h S + (2, 2)) at the points, and with ``third`` the third
-        derivatives S + (2, 2, 2) as a fourth item."""
+        derivatives S + (2, 2, 2) as a fourth item (by the compiled kernel,
+        ``kernels.terms_evaluate``; its numpy reference: ``tests/reference_blocks.py``)."""
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         shape = x.shape
-        if self.kernel:
-            return self._compiled(x.ravel(), y.ravel(), third, shape)
-        x, y = x.reshape(-1, 1), y.reshape(-1, 1)
-        a = x * self.c + y * self.s - self.at
-        b = y * self.c - x * self.s
-        p0, p1, p2, p3 = _step4(a, self.e_along)
-        if self.any_kink:  # a kink's derivatives are the step's, one order down
-            p0, p1, p2, p3 = (np.where(self.kink, _kink0(a, self.e_along), p0), np.where(self.kink, p0, p1),
-                              np.where(self.kink, p1, p2), np.where(self.kink, p2, p3))
-        lo, hi = _step4(b - self.lo, self.e_across), _step4(b - self.hi, self.e_across)
-        w0, w1, w2, w3 = (lo[j] - hi[j] for j in range(4))
-        cp0, cp1, cp2 = self.coef * p0, self.coef * p1, self.coef * p2
-        h = (cp0 * w0).sum(axis=1)
-        la, lb = cp1 * w0, cp0 * w1
-        g = np.stack([(self.rot1[0, 0] * la + self.rot1[0, 1] * lb).sum(axis=1),
-                      (self.rot1[1, 0] * la + self.rot1[1, 1] * lb).sum(axis=1)], axis=-1)
-        loc2 = (cp2 * w0, cp1 * w1, cp0 * w2)
-        hxx, hxy, hyy = ((r[0] * loc2[0] + r[1] * loc2[1] + r[2] * loc2[2]).sum(axis=1) for r in self.rot2)
-        H = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
-        out = (h.reshape(shape), g.reshape(shape + (2,)), H.reshape(shape + (2, 2)))
-        if not third:
-            return out
-        loc3 = (self.coef * p3 * w0, cp2 * w1, cp1 * w2, cp0 * w3)
-        t = [(r[0] * loc3[0] + r[1] * loc3[1] + r[2] * loc3[2] + r[3] * loc3[3]).sum(axis=1) for r in self.rot3]
-        T = np.empty((len(h), 2, 2, 2))
-        T[:, 0, 0, 0] = t[0]
-        T[:, 0, 0, 1] = T[:, 0, 1, 0] = T[:, 1, 0, 0] = t[1]
-        T[:, 0, 1, 1] = T[:, 1, 0, 1] = T[:, 1, 1, 0] = t[2]
-        T[:, 1, 1, 1] = t[3]
-        return out + (T.reshape(shape + (2, 2, 2)),)
+        return self._compiled(x.ravel(), y.ravel(), third, shape)
 
     def _compiled(self, x, y, third, shape):
         from . import kernels
