@@ -138,9 +138,10 @@ def test_the_worker_and_the_document_need_no_display():
 
 
 def test_the_solver_process_serves_a_job_while_its_kernels_are_still_loading(monkeypatch):
-    # The first time after installing, numba compiles the kernels for about 20 s: a solve
-    # started meanwhile must not wait for it (it runs the numpy blocks).  Here the
-    # warm-up never finishes until the job is done.
+    # The kernels load in a thread beside the job loop (the first time after installing
+    # they are compiled, about half a minute): the loop takes a job meanwhile and answers
+    # it (a solve that needs the kernels waits for them).  Here the warm-up never finishes
+    # until the job is done.
     import queue
     import threading
 

@@ -142,7 +142,7 @@ def _warm_up() -> None:
     try:
         import cyipopt  # noqa: F401  (the first solve then pays nothing for it)
         from ..nlp import kernels
-        kernels.warm_up()  # compiled or loaded from numba's cache now, not in the first solve
+        kernels.warm_up()  # loaded now (compiled, the first time after installing), not in the first solve
     except Exception:  # reported when a job runs
         log.exception("could not warm up the solver")
 
@@ -150,8 +150,8 @@ def _warm_up() -> None:
 def _serve(jobs, out, stop, solve: SolveFunction | None) -> None:
     """Child process: import IPOPT and load the compiled kernels at once (while the user
     edits), then run jobs until ``None`` arrives.  The kernels load beside the jobs, not
-    before them: the first time after installing, numba compiles them (about 20 s), and
-    a solve started meanwhile runs the numpy blocks instead of waiting (``kernels.use_for``)."""
+    before them, so the loop takes jobs at once; the first time after installing they are
+    compiled (about half a minute), and a solve started meanwhile waits for them."""
     exit_with_parent()
     threading.Thread(target=_warm_up, name="solver-warm-up", daemon=True).start()
     while True:
