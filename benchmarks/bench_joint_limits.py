@@ -1,14 +1,12 @@
 """Joint-limits benchmark: each robot example solved with and without ``solver.joint_limits``.
 
     python benchmarks/bench_joint_limits.py                  # the five examples, median of 3
-    python benchmarks/bench_joint_limits.py --kernels        # the compiled path (the window's)
     python benchmarks/bench_joint_limits.py --repeats 1 --only go2_trot
 
 Each example (a file with ``"solver": {"joint_limits": true}``) is solved without joint
-limits and with them, interleaved (off, on, off, on, …) in one process, by the numpy blocks
-(as ``solve`` from the command line does on horizons under ``kernels.MIN_KNOTS``) or with
-``--kernels`` by the compiled kernels for the dynamics and the boxes (as the window's solver
-process does; the joint groups then run as numpy blocks beside them).  The table gives the
+limits and with them, interleaved (off, on, off, on, …) in one process: the dynamics and the
+boxes by their compiled kernels, the joint groups as numpy blocks beside them, as every
+solve runs (the command line's and the window's alike).  The table gives the
 iterations, the median wall time and the median CPU time of the process (the machine may be
 shared: the CPU time is the steadier figure) of each, and the ratios of the medians (on /
 off).  The issue's target is a ratio ≤ 1.5.
@@ -44,11 +42,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--only", choices=EXAMPLES, action="append")
-    ap.add_argument("--kernels", action="store_true", help="the compiled kernels (the window's path)")
     args = ap.parse_args(argv)
-    if args.kernels:
-        kernels.warm_up()
-    print(f"path: {'kernels' if args.kernels else 'numpy blocks'}, median of {args.repeats} interleaved runs\n")
+    kernels.warm_up()
+    print(f"median of {args.repeats} interleaved runs\n")
     print("| example | knots | off iterations | off s | off CPU s | on iterations | on s | on CPU s "
           "| ratio | CPU ratio |")
     print("|---|---|---|---|---|---|---|---|---|---|")
