@@ -192,6 +192,16 @@ def rate_hessian(model: Model, pos, q, w, feet, us, lam) -> dict:
 
 
 class AccurateDynamicsBlocks(_Blocks, accurate.AccurateDynamics):
+    def _scheme(self):
+        """The scheme's weights, from the module docstring: the torque centre p_k + c v_k + d g⃗
+        of each point, the weights of g_s in the ω rows (alpha) and the ω_m rows (beta)."""
+        h = self.dt
+        grav = np.array([0.0, 0.0, -self.model.gravity])
+        self.c = {"0": 0.0, "m": 0.5 * h, "1": h}
+        self.d = {"0": 0.0 * grav, "m": h * h / 8.0 * grav, "1": h * h / 2.0 * grav}
+        self.alpha = {"0": h / 6.0, "m": 4.0 * h / 6.0, "1": h / 6.0}
+        self.beta = {"0": h / 8.0, "m": 0.0, "1": -h / 8.0}
+
     def _args(self, xs, us, ys):
         x0, x1 = xs[:-1], xs[1:]
         pos = {s: x0[:, P] + self.c[s] * x0[:, V] + self.d[s] for s in POINTS}
@@ -349,6 +359,8 @@ def reference(group):
         return group
     ref = object.__new__(cls)
     ref.__dict__ = group.__dict__
+    if hasattr(ref, "_scheme"):
+        ref._scheme()
     return ref
 
 
@@ -499,13 +511,18 @@ def numpy_groups():
         for name in ("jac_parts", "hess_parts", "_rel", "_args", "_stacked", "_psi"):
             if hasattr(ref, name):
                 setattr(cls, name, getattr(ref, name))
+        if hasattr(ref, "_scheme"):  # (its weights, set up with each group)
+            def init(self, *a, _init=cls.__init__, _scheme=ref._scheme, **k):
+                _init(self, *a, **k)
+                _scheme(self)
+            cls.__init__ = init
     try:
         with numpy_terrain():
             yield
     finally:
         for cls, d in saved:
             for name in ("has_kernels", "values", "jac_values", "hess_values", "jac_parts", "hess_parts", "_rel",
-                         "_args", "_stacked", "_psi"):
+                         "_args", "_stacked", "_psi", "__init__"):
                 if name in d:
                     setattr(cls, name, d[name])
                 elif name in cls.__dict__:

@@ -57,7 +57,6 @@ class AccurateDynamics(KernelGroup):
         self.lay, self.model, self.dt = lay, model, dt
         self._inertia = np.ascontiguousarray(model.inertia_matrix, dtype=float)
         self._inertia_inv = np.ascontiguousarray(model.inertia_inv, dtype=float)
-        h = dt
         self.N = N = lay.K - 1
         self.n = NROWS * N
         k = np.arange(N)
@@ -65,15 +64,10 @@ class AccurateDynamics(KernelGroup):
         x0, x1, u0, y0 = lay.x(k), lay.x(k + 1), lay.u(k), lay.mid(k)
         pushes = np.ones((N, N_LEGS), bool) if contact is None else np.asarray(contact[:-1], bool)
         self.steps = ks = [np.nonzero(pushes[:, i])[0] for i in range(N_LEGS)]  # steps where leg i pushes
-        grav = np.array([0.0, 0.0, -model.gravity])
-        # torque centre p_k + c v_k + d g⃗ and the (q, ω) variables of each point
-        self.c = {"0": 0.0, "m": 0.5 * h, "1": h}
-        self.d = {"0": 0.0 * grav, "m": h * h / 8.0 * grav, "1": h * h / 2.0 * grav}
+        # the (q, ω) variables of each point (the scheme's weights are the kernels',
+        # ``kernels._acc_weights``)
         self.qcol = {"0": x0 + Q0, "m": y0 + MID_Q0, "1": x1 + Q0}
         self.wcol = {"0": x0 + W0, "m": y0 + MID_W0, "1": x1 + W0}
-        # weights of g_s in the ω rows and in the ω_m rows
-        self.alpha = {"0": h / 6.0, "m": 4.0 * h / 6.0, "1": h / 6.0}
-        self.beta = {"0": h / 8.0, "m": 0.0, "1": -h / 8.0}
         B = Block
         legs = range(N_LEGS)
         rw = r + R_W  # the six rows ω, ω_m
