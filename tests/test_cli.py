@@ -123,3 +123,19 @@ def test_the_window_takes_the_same_arguments_with_or_without_the_gui_command(mon
 def test_max_iter_flag_follows_the_settings_rule(tmp_path, capsys):
     assert main(["solve", str(EXAMPLES / "jump.json"), "--max-iter", "-1"]) == 2
     assert "--max-iter: expected a whole number from 0 to 100000" in capsys.readouterr().err
+
+
+def test_the_first_solve_after_installing_says_it_compiles_the_kernels(tmp_path, monkeypatch, capsys):
+    # the kernels' compiled module is missing (a fresh install): solve says so before the
+    # half a minute of compiling, and not when the module is there
+    from quadruped_gui.nlp import kernels, kernels_aot
+    loads = []
+    monkeypatch.setattr(kernels, "mode", lambda: None)
+    monkeypatch.setattr(kernels, "activate", lambda: loads.append(1))
+    monkeypatch.setattr(kernels_aot, "failed", lambda: False)
+    for built, said in ((False, True), (True, False)):
+        monkeypatch.setattr(kernels_aot, "built", lambda built=built: built)
+        assert main(["solve", str(EXAMPLES / "run.json"), "--quiet", "--max-iter", "1"]) in (0, 1)
+        err = capsys.readouterr().err
+        assert ("compiling the solver's kernels once" in err) is said, err
+    assert len(loads) >= 2  # (the command, before its solve; the problem too)

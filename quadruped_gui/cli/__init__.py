@@ -96,6 +96,16 @@ def _parser(commands: dict, chosen: str | None) -> argparse.ArgumentParser:
     return p
 
 
+def _load_kernels() -> None:
+    """The solver's compiled kernels, loaded before the solve; the first time after
+    installing they are compiled (about half a minute), which is said first."""
+    from ..nlp import kernels, kernels_aot
+    if kernels.mode() is None and not kernels_aot.built() and not kernels_aot.failed():
+        print("compiling the solver's kernels once (about half a minute; later solves load them at once)",
+              file=sys.stderr, flush=True)
+    kernels.activate()
+
+
 def _solve(args) -> int:
     from ..files import solver_settings
     from ..files.results import load_result, save_result
@@ -117,6 +127,7 @@ def _solve(args) -> int:
         # long as cold on the examples (BENCHMARKS.md, "Other solver settings")
         print(f"note: {args.warm_start} was solved for the {old_objective} objective; a warm start from it "
               f"onto the {options.objective} objective is usually slower than a cold solve", flush=True)
+    _load_kernels()
     t0 = time.perf_counter()
 
     def progress(k, inf_pr, inf_du):
