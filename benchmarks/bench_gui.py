@@ -7,6 +7,7 @@ timing and start-up time. Runs on $DISPLAY, or on a virtual X server it starts i
     python benchmarks/bench_gui.py --screenshots docs/screenshots   # only the screenshots
     python benchmarks/bench_gui.py --screenshots docs/screenshots --only terrain   # the terrain ones
     python benchmarks/bench_gui.py --screenshots docs/screenshots --only robots   # only the robots' screenshots
+    python benchmarks/bench_gui.py --screenshots docs/screenshots --only solver   # the Solver tab
     python benchmarks/bench_gui.py --cancel-check  # only: Cancel, the plan check in a process vs a thread
     python benchmarks/bench_gui.py --live          # only: live edit → new plan, where the time goes
     python benchmarks/bench_gui.py --frames [--profile 300]   # only: frame draw, timeline / overlays
@@ -572,8 +573,9 @@ def screenshots(out: Path, sizes=((1366, 768), (1024, 640), (1920, 1080)), only:
                 print("wrote", path)
 
             run_until(root, lambda: False, 1.0)
-            if only in ("terrain", "robots"):
-                (terrain_shots(app, shot, sw, sh) if only == "terrain" else robot_screenshots(app, shot))
+            if only in ("terrain", "robots", "solver"):
+                {"terrain": lambda: terrain_shots(app, shot, sw, sh), "robots": lambda: robot_screenshots(app, shot),
+                 "solver": lambda: solver_screenshot(app, shot)}[only]()
                 app.close()
                 continue
             shot("idle")
@@ -726,6 +728,14 @@ def leg_rows(app, rounds: int = 3, frames: int = 200) -> list[tuple]:
     return rows
 
 
+def solver_screenshot(app, shot) -> None:
+    """solver-: the go2_trot example (joint limits on) opened, the Solver tab in view."""
+    app.open_path(str(ROOT / "examples" / "go2_trot.json"))
+    app.side.select(app.side_tabs["Solver"])
+    run_until(app.root, lambda: False, 0.5)
+    shot("solver")
+
+
 def robot_screenshots(app, shot) -> None:
     """robot-select-: trot_run opened, ANYmal C chosen in the Robot tab (the offer to stand
     the start and goal at its height); robot-go2- and robot-anymal-: each robot's trot solved
@@ -771,8 +781,9 @@ def main(argv=None) -> int:
                     help="also measure a worker thread for S seconds of the long solve")
     ap.add_argument("--screenshots", metavar="DIR", help="only take the screenshots, into DIR")
     ap.add_argument("--size", metavar="WxH", help="with --screenshots: only this screen size")
-    ap.add_argument("--only", choices=["terrain", "robots"],
-                    help="with --screenshots: only these (terrain-stairs, terrain-gap; or the robots' at 1366x768, 1024x640)")
+    ap.add_argument("--only", choices=["terrain", "robots", "solver"],
+                    help="with --screenshots: only these (terrain-stairs, terrain-gap; the robots'; or the Solver "
+                         "tab's, at 1366x768, 1024x640)")
     ap.add_argument("--robot", metavar="ID", help="with --frames: a trot of this library robot instead of the example")
     ap.add_argument("--legs", action="store_true",
                     help="only: the 3D frame of the seed against robots with knees, interleaved")

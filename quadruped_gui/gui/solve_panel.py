@@ -32,7 +32,8 @@ from .widgets import STALE_COLOUR, Field, MessageLine, Tooltip, commit_fields, r
 log = logging.getLogger(__name__)
 
 POLL_MS = 40
-SETTINGS_PER_LINE = 2  # the solver settings, so that they fit the side panel at 1366 × 768
+SETTINGS_PER_LINE = 2  # the solver settings under START, so that they fit the side panel at 1366 × 768
+LABEL_CHARS = max(len(s.label) for s in SOLVER_SETTINGS if not s.is_switch)  # (the Solver tab's label column)
 STALE_TEXT = "The plan is for the previous edits — START to update it."
 
 
@@ -91,9 +92,12 @@ class SolvePanel:
             self.settings_messages.frame.pack(side="top", fill="x")
         else:
             buttons.grid(row=1, column=0, sticky="w", pady=(3, 0))
+        # In the Solver tab one setting a row, its label in a column of its own (two a line
+        # cut the widest at 1024 × 640); under START two a line.
+        per_line = 1 if own else SETTINGS_PER_LINE
         line = None
-        for i, s in enumerate(SOLVER_SETTINGS):  # one widget per setting, two a line
-            if i % SETTINGS_PER_LINE == 0:
+        for i, s in enumerate(SOLVER_SETTINGS):  # one widget per setting
+            if i % per_line == 0:
                 line = ttk.Frame(buttons)
                 line.pack(side="top", anchor="w", pady=1)
             if s.is_switch:  # a check box with its label
@@ -104,7 +108,10 @@ class SolvePanel:
                 self.setting_switches[s.key], self.setting_checks[s.key] = var, check
                 Tooltip(check, s.help)
                 continue
-            ttk.Label(line, text=s.label).pack(side="left", padx=(0, 2))
+            label = ttk.Label(line, text=s.label)
+            if own:
+                label.configure(width=LABEL_CHARS)
+            label.pack(side="left", padx=(0, 2))
             if s.choices is not None:
                 var = tk.StringVar(value=str(doc.settings[s.key]))
                 box = ttk.Combobox(line, values=s.choices, textvariable=var, state="readonly",

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 tk = pytest.importorskip("tkinter")
+import tkinter.font  # noqa: E402,F401  (tk.font)
 
 from quadruped_gui.gui.timeline_panel import MIN_STRIP  # noqa: E402
 from quadruped_gui.outputs.timeline import STRIPS  # noqa: E402
@@ -237,3 +238,24 @@ def test_the_motion_form_is_whole_in_the_side_panel(config_dir, geometry):
             what = (w.winfo_class(), w.cget("text") if w.winfo_class() == "TLabel" else "")
             assert w.winfo_rootx() + w.winfo_width() <= right, what
             assert w.winfo_width() >= w.winfo_reqwidth() - 1, (what, w.winfo_width(), w.winfo_reqwidth())
+
+
+@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0"])
+def test_every_solver_setting_is_whole_in_the_solver_tab(geometry):
+    """At 1024 × 640 two settings a line cut the second ("max iterations 50", "linear solver
+    mum"): one a row, every field and box inside the tab, its value's text whole."""
+    with running_app("thread", geometry) as app:
+        sp = app.solve_panel
+        app.side.select(app.side_tabs["Solver"])
+        pump(app.root, 0.3)
+        tab = app.side_tabs["Solver"]
+        right = tab.winfo_rootx() + tab.winfo_width()
+        widgets = [f.entry for f in sp.setting_fields.values()] + list(sp.setting_boxes.values()) \
+            + list(sp.setting_checks.values())
+        assert len(widgets) == 5
+        for w in widgets:
+            assert w.winfo_ismapped()
+            assert w.winfo_rootx() + w.winfo_width() <= right, (w, w.winfo_rootx(), w.winfo_width(), right)
+        for f in sp.setting_fields.values():  # the typed value fits its field
+            text = f.entry.get()
+            assert f.entry.winfo_width() >= tk.font.nametofont("TkTextFont").measure(text), text
