@@ -203,3 +203,19 @@ def test_cascade_timing_offers_only_values_that_divide(req):
     assert timing.cycle_period in offered["cycle"] and timing.dt in offered["dt"]
     if whole_ratio(req[0], req[1]):
         assert timing.cycle_period == req[1]  # kept when it still divides
+
+
+def test_a_note_of_the_solver_shows_until_its_first_iteration():
+    # the first solve after installing waits for the kernels to be compiled: the progress
+    # line says so instead of "setting up the problem", until the first iteration
+    clock = FakeClock()
+    s = SolveSession(clock)
+    s.start()
+    assert s.handle(("note", "compiling the solver's kernels")) is None
+    clock.now += 12.0
+    assert s.progress_text() == "solving… compiling the solver's kernels · 12.0 s"
+    s.handle(("iter", 0, 1.0, 2.0))
+    assert "compiling" not in s.progress_text() and "iteration 0" in s.progress_text()
+    s.handle(("done", converged()))
+    s.start()  # the next solve starts without it
+    assert "setting up the problem" in s.progress_text()

@@ -130,7 +130,7 @@ def test_the_first_solve_after_installing_says_it_compiles_the_kernels(tmp_path,
     # half a minute of compiling, and not when the module is there
     from quadruped_gui.nlp import kernels, kernels_aot
     loads = []
-    monkeypatch.setattr(kernels, "mode", lambda: None)
+    monkeypatch.setattr(kernels, "_mode", None)
     monkeypatch.setattr(kernels, "activate", lambda: loads.append(1))
     monkeypatch.setattr(kernels_aot, "failed", lambda: False)
     for built, said in ((False, True), (True, False)):

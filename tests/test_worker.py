@@ -171,3 +171,20 @@ def test_the_solver_process_serves_a_job_while_its_kernels_are_still_loading(mon
         jobs.put(None)
         serving.join(10)
     assert not serving.is_alive()
+
+
+def test_run_job_says_when_the_kernels_are_compiled_first(monkeypatch):
+    # the first solve after installing waits for the kernels' compilation: a note first
+    from quadruped_gui.nlp import kernels, kernels_aot
+    monkeypatch.setattr(kernels, "_mode", None)
+    monkeypatch.setattr(kernels_aot, "failed", lambda: False)
+    for built in (False, True):
+        monkeypatch.setattr(kernels_aot, "built", lambda built=built: built)
+        msgs = []
+        run_job(scenario_dict(), None, msgs.append, lambda: False, solve=fake_solve)
+        kinds = [m[0] for m in msgs]
+        if built:
+            assert kinds == ["iter", "iter", "iter", "done"]
+        else:
+            assert kinds == ["note", "iter", "iter", "iter", "done"]
+            assert "compiling the solver's kernels" in msgs[0][1]

@@ -99,8 +99,8 @@ def _parser(commands: dict, chosen: str | None) -> argparse.ArgumentParser:
 def _load_kernels() -> None:
     """The solver's compiled kernels, loaded before the solve; the first time after
     installing they are compiled (about half a minute), which is said first."""
-    from ..nlp import kernels, kernels_aot
-    if kernels.mode() is None and not kernels_aot.built() and not kernels_aot.failed():
+    from ..nlp import kernels
+    if kernels.needs_compiling():
         print("compiling the solver's kernels once (about half a minute; later solves load them at once)",
               file=sys.stderr, flush=True)
     kernels.activate()

@@ -56,7 +56,8 @@ def controls_for(state: AppState, has_trajectory: bool) -> Controls:
 
 class SolveSession:
     """The solve part of the app state: follows START, Cancel and the worker's messages
-    (``("iter", k, inf_pr, inf_du)``, ``("done", result_dict)``, ``("error", text)``)."""
+    (``("iter", k, inf_pr, inf_du)``, ``("note", text)``, ``("done", result_dict)``,
+    ``("error", text)``)."""
 
     def __init__(self, clock=time.monotonic):
         self.state = AppState.IDLE
@@ -67,6 +68,8 @@ class SolveSession:
         self.inf_du = math.nan
         self.history: list[tuple[int, float, float, float]] = []  # (k, inf_pr, inf_du, elapsed s)
         self.outcome = ""
+        #: what the solver is doing before its first iteration, when it says (``("note", text)``)
+        self.note = ""
         self.result: dict | None = None  # the last accepted (converged) result
 
     def start(self) -> None:
@@ -78,6 +81,7 @@ class SolveSession:
         self.inf_pr = self.inf_du = math.nan
         self.history = []
         self.outcome = ""
+        self.note = ""
 
     def cancel(self) -> bool:
         """Ask to stop; True when a stop request must be sent to the worker."""
@@ -94,7 +98,7 @@ class SolveSession:
         if self.state is AppState.SOLVING or self.state is AppState.CANCELLING:
             head = "cancelling…" if self.state is AppState.CANCELLING else "solving…"
             if self.iteration == 0 and math.isnan(self.inf_pr):
-                return f"{head} setting up the problem · {self.elapsed:.1f} s"
+                return f"{head} {self.note or 'setting up the problem'} · {self.elapsed:.1f} s"
             return (f"{head} iteration {self.iteration} · primal infeasibility {self.inf_pr:.2e} · "
                     f"dual {self.inf_du:.2e} · {self.elapsed:.1f} s")
         return ""
@@ -107,6 +111,9 @@ class SolveSession:
             _, k, inf_pr, inf_du = message
             self.iteration, self.inf_pr, self.inf_du = int(k), float(inf_pr), float(inf_du)
             self.history.append((self.iteration, self.inf_pr, self.inf_du, self.elapsed))
+            return None
+        if kind == "note":
+            self.note = str(message[1])
             return None
         if self.state not in (AppState.SOLVING, AppState.CANCELLING):
             return None  # a stale message of a solve already ended

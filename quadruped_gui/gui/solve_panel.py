@@ -130,7 +130,11 @@ class SolvePanel:
         if not own:
             self.messages.frame.grid(row=2, column=0, sticky="we")
         self.progress_var = tk.StringVar(value="")
-        ttk.Label(f, textvariable=self.progress_var, foreground="#1565c0").grid(row=3, column=0, sticky="w")
+        self.progress_label = progress = ttk.Label(f, textvariable=self.progress_var, foreground="#1565c0",
+                                                   justify="left")
+        progress.grid(row=3, column=0, sticky="w")
+        # (wrapped to the panel's width: at 1024 × 640 a solve's line is wider than the panel)
+        f.bind("<Configure>", lambda e: progress.configure(wraplength=max(120, e.width - 24)), add="+")
         self.plot = tk.Canvas(f, width=420, height=32, background="#ffffff", highlightthickness=1,
                               highlightbackground="#cfd8dc")
         self.plot.grid(row=4, column=0, sticky="we", pady=(2, 0))

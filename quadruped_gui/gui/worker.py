@@ -3,6 +3,8 @@
 Messages (plain tuples, put on a queue, drained by the window's ``after()`` loop)::
 
     ("iter", k, inf_pr, inf_du)   one IPOPT iteration (from its intermediate callback)
+    ("note", text)                 what the solver does before its first iteration (the
+                                   first time after installing: it compiles its kernels)
     ("done", result_dict)          the solve ended; the "quadruped-gui/result@1" dict
                                    (its "warm_start" key says whether it started warm)
     ("error", message)             it could not run (bad input, solver crash)
@@ -66,6 +68,9 @@ def run_job(scenario_dict: dict, settings: dict | None, emit: Callable[[tuple], 
             iterations[0] += 1
             emit(("iter", int(k), float(inf_pr), float(inf_du)))
 
+        from ..nlp import kernels
+        if kernels.needs_compiling():
+            emit(("note", "compiling the solver's kernels (once after installing, about 30 s)"))
         warm = warm_start is not None
         if warm:
             try:

@@ -63,6 +63,13 @@ def mode() -> str | None:
     return _mode
 
 
+def needs_compiling() -> bool:
+    """Whether loading the kernels will compile them ahead of time first (the first time
+    after installing, about half a minute: the callers say so before they wait)."""
+    return (_mode is None and _choice() not in ("python", "jit") and not kernels_aot.built()
+            and not kernels_aot.failed())
+
+
 def activate() -> None:
     """Compile the kernels once per process (see the module's text): by ``warm_up`` or by
     the first problem.  Thread-safe; a second call returns at once."""

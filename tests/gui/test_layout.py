@@ -259,3 +259,15 @@ def test_every_solver_setting_is_whole_in_the_solver_tab(geometry):
         for f in sp.setting_fields.values():  # the typed value fits its field
             text = f.entry.get()
             assert f.entry.winfo_width() >= tk.font.nametofont("TkTextFont").measure(text), text
+
+
+@pytest.mark.parametrize("geometry", ["1346x678+0+0", "1024x612+0+0"])
+def test_a_solves_progress_line_wraps_inside_the_side_panel(geometry):
+    """At 1024 × 640 "solving… iteration 12 · primal infeasibility … · dual … · 3.2 s" was
+    wider than the side panel and its end (the dual infeasibility, the time) cut off."""
+    with running_app("thread", geometry) as app:
+        sp = app.solve_panel
+        sp.progress_var.set("solving… iteration 12 · primal infeasibility 1.23e-02 · dual 4.56e-01 · 13.2 s")
+        pump(app.root, 0.3)
+        label, side = sp.progress_label, app.side_frame
+        assert label.winfo_rootx() + label.winfo_reqwidth() <= side.winfo_rootx() + side.winfo_width()
