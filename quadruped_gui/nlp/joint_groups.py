@@ -35,7 +35,7 @@ from .. import srbd
 from ..errors import InputError
 from ..srbd import FEET, FEET0, LEGS, N_LEGS, P, P0, Q, Q0, Model
 from .groups import Group
-from .sparse import Block, Layout, take_blocks
+from .sparse import Block, Layout
 
 #: rad kept inside each end of a joint's range (``JointRange``)
 RANGE_MARGIN = 0.01
@@ -82,6 +82,12 @@ def range_bounds(leg) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
+def range_table(model: Model) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper), each (4, 3): ``range_bounds`` of every leg, LF LH RF RH."""
+    bounds = [range_bounds(leg) for leg in legs_of(model)]
+    return np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
+
+
 def _in_turn(th: np.ndarray, mid: np.ndarray, joint: np.ndarray) -> np.ndarray:
     """The angles ``th`` as ``range_bounds`` compares them: a hip joint's shifted by whole turns
     to within half a turn of ``mid``, the knee's (``joint`` 2) as they are."""
@@ -92,15 +98,6 @@ def hip_shift(model: Model) -> np.ndarray:
     """(4, 4) per leg: ``−h_i`` (body frame, m; what turns a foot's centre relative to the CoM
     into its centre relative to its hip) and the foot radius ``r_i`` (m)."""
     return np.array([[-leg.hip[0], -leg.hip[1], -leg.hip[2], leg.foot_radius] for leg in legs_of(model)])
-
-
-def foot_targets(model: Model, xs: np.ndarray, shift: np.ndarray | None = None) -> np.ndarray:
-    """(K, 4, 3) each foot's centre relative to its hip in the body frame, for states ``xs``."""
-    shift = hip_shift(model) if shift is None else shift
-    rel = xs[:, FEET].reshape(len(xs), N_LEGS, 3) - xs[:, None, P]
-    rel[..., 2] += shift[:, 3]
-    body = rel @ srbd.quat_to_rot(xs[:, Q])  # Rᵀ rel, leg by leg
-    return body + shift[:, :3]
 
 
 # --------------------------------------------------------------------------------------
@@ -315,7 +312,7 @@ class FootIK:
         l1, l2 = self.geom["l1"], self.geom["l2"]
         # the cosine of the knee angle: exact while the knee is KNEE_MARGIN from straight or
         # folded, bent smoothly towards STRETCH_KNEE beyond (``angles``)
-        self.c_hi = np.full(len(k), np.cos(KNEE_MARGIN))
+        self.c_hi = np.cos(KNEE_MARGIN)
         self.c_width = np.cos(STRETCH_KNEE) - self.c_hi
         # and the foot's depth below the abduction axis in the leg's plane (squared): exact down
         # to AXIS_DEPTH leg lengths, bent towards half that
@@ -355,7 +352,7 @@ class FootIK:
         q1 = _atan2(y2, y1) - _atan2(vz, _Jet(vy + 0 * vz.v, 0 * vz.g, 0 * vz.h))
         ux, uz = y0 - ox, vz - oz
         D = (1.0 / (2 * l1 * l2)) * (ux * ux + uz * uz - (l1 * l1 + l2 * l2))
-        D = _soft_clip(D, -self.c_hi[rows], self.c_hi[rows], self.c_width[rows])
+        D = _soft_clip(D, -self.c_hi, self.c_hi, self.c_width)
         q3 = self.knee[rows] * _acos(D)
         s3 = q3.map(np.sin(q3.v), np.cos(q3.v), -np.sin(q3.v))
         c3 = q3.map(np.cos(q3.v), -np.sin(q3.v), -np.cos(q3.v))
@@ -383,7 +380,7 @@ class FootIK:
             rows = np.nonzero(self.bent)[0]
             jets = self.angles(self.y[rows], rows)
             th[rows] = np.stack([j.v for j in jets], axis=-1)
-            self._bent_A = np.stack([j.g for j in jets], axis=1)
+            bent_A = np.stack([j.g for j in jets], axis=1)
             self.th2 = np.zeros(self.y.shape + (3, 3))
             self.th2[rows] = np.stack([j.h for j in jets], axis=1)
         self.th = th
@@ -391,7 +388,7 @@ class FootIK:
         J = self.fk[1]
         self.A = np.linalg.inv(np.where(self.bent[:, None, None], np.eye(3), J))
         if self.th2 is not None:
-            self.A[self.bent] = self._bent_A
+            self.A[self.bent] = bent_A
         return self
 
     def chain(self) -> np.ndarray:
@@ -432,12 +429,6 @@ class _IKGroup(Group):
     def row_keys(self):
         return np.repeat(self.k, 3), (3 * self.i[:, None] + np.arange(3)).ravel()
 
-    def jac_values(self, xs, us):
-        return take_blocks(self.jac, self.jac_parts(xs, us), self.name)
-
-    def hess_values(self, xs, us, lam):
-        return take_blocks(self.hess, self.hess_parts(xs, us, lam), self.name)
-
     def _declare(self, lay: Layout, with_force: bool):
         k, i = self.k, self.i
         r = 3 * np.arange(len(k))
@@ -445,8 +436,11 @@ class _IKGroup(Group):
         slots = {"p": (x + P0, 3), "q": (x + Q0, 4), "foot": (x + FEET0 + 3 * i, 3)}
         if with_force:
             slots["f"] = (lay.u(k, 3 * i), 3)
-        self._slices = dict(zip(slots, (slice(0, 3), slice(3, 7), slice(7, 10), slice(10, 13))))
+        cols = dict(zip(slots, (slice(0, 3), slice(3, 7), slice(7, 10), slice(10, 13))))
         self.jac = {name: Block(r, c, 3, m) for name, (c, m) in slots.items()}
+        #: each block's columns of the (M, 3, 13) Jacobian, and rows and columns of the
+        #: (M, 13, 13) Hessian, that ``_blocks`` takes its values from
+        self._at = {"jac": {name: (slice(None), cols[name]) for name in slots}, "hess": {}}
         names = list(slots)
         self.hess = {}
         for a, na in enumerate(names):
@@ -455,15 +449,11 @@ class _IKGroup(Group):
                     continue  # (τ is linear in the force)
                 (ca, ma), (cb, mb) = slots[na], slots[nb]
                 self.hess[na + nb] = Block(ca, cb, ma, mb, "lower" if na == nb else "dense")
+                self._at["hess"][na + nb] = (cols[na], cols[nb])
 
-    def _blocks(self, full, blocks):
-        """The named blocks' values from ``full`` (M, rows, 13 or 10)."""
-        out = {}
-        for name in blocks:
-            a = next(s for s in self._slices if name.startswith(s))
-            b = name[len(a):] if blocks is self.hess else None
-            out[name] = full[:, self._slices[a], self._slices[b]] if b else full[:, :, self._slices[a]]
-        return out
+    def _blocks(self, full, which: str):
+        """The values of the ``which`` ("jac" or "hess") blocks from ``full`` (M, rows, 13 or 10)."""
+        return {name: full[:, r, c] for name, (r, c) in self._at[which].items()}
 
 
 class JointTorque(_IKGroup):
@@ -521,7 +511,7 @@ class JointTorque(_IKGroup):
 
     def jac_parts(self, xs, us):
         s, f, g, G, D, Y, Gz = self._parts(xs, us)
-        return self._blocks(D @ Y + np.swapaxes(s.fk[1], -1, -2) @ Gz, self.jac)
+        return self._blocks(D @ Y + np.swapaxes(s.fk[1], -1, -2) @ Gz, "jac")
 
     def hess_parts(self, xs, us, lam):
         s, f, g, G, D, Y, Gz = self._parts(xs, us)
@@ -542,7 +532,7 @@ class JointTorque(_IKGroup):
         qf = -2.0 * srbd.rot_wq(L_g, s.q)
         full[:, 3:7, 10:13] += qf
         full[:, 10:13, 3:7] += np.swapaxes(qf, -1, -2)
-        return self._blocks(full, self.hess)
+        return self._blocks(full, "hess")
 
 
 class JointRange(_IKGroup):
@@ -562,10 +552,9 @@ class JointRange(_IKGroup):
         self.joint = np.ascontiguousarray(rows[:, 2])
         self.ik = FootIK(model, self.k, self.i)
         self.n = len(rows)
-        bounds = [range_bounds(leg) for leg in legs_of(model)]
+        lo, hi = range_table(model)
         leg_of_row = self.i[self.pair]
-        self.lo = np.array([bounds[n][0][j] for n, j in zip(leg_of_row, self.joint)])
-        self.hi = np.array([bounds[n][1][j] for n, j in zip(leg_of_row, self.joint)])
+        self.lo, self.hi = lo[leg_of_row, self.joint], hi[leg_of_row, self.joint]
         self.mid = 0.5 * (self.lo + self.hi)
         self._declare(lay, with_force=False)
         r = np.arange(self.n)  # one row a block in the Jacobian
@@ -586,7 +575,7 @@ class JointRange(_IKGroup):
     def jac_parts(self, xs, us):
         s = self.ik.at(xs)
         rows = (s.A @ s.chain())[self.pair, self.joint][:, None, :]  # (n, 1, 10)
-        return self._blocks(rows, self.jac)
+        return self._blocks(rows, "jac")
 
     def hess_parts(self, xs, us, lam):
         s = self.ik.at(xs)
@@ -595,7 +584,7 @@ class JointRange(_IKGroup):
         Y = s.chain()
         full = np.swapaxes(Y, -1, -2) @ s.theta_hessian(lm) @ Y
         s.add_curvature(full, np.einsum("me,meb->mb", lm, s.A))
-        return self._blocks(full, self.hess)
+        return self._blocks(full, "hess")
 
 
 class RangeWatch:
@@ -606,9 +595,8 @@ class RangeWatch:
         k = np.repeat(np.arange(1, K), N_LEGS)
         i = np.tile(np.arange(N_LEGS), K - 1)
         self.ik = FootIK(model, k, i)
-        bounds = [range_bounds(leg) for leg in legs_of(model)]
-        self.lo = np.array([b[0] for b in bounds])[i]
-        self.hi = np.array([b[1] for b in bounds])[i]
+        lo, hi = range_table(model)
+        self.lo, self.hi = lo[i], hi[i]
 
     def outside(self, xs: np.ndarray) -> np.ndarray:
         """(R, 3) (knot, leg, joint) where ``xs`` has a joint outside its range's margins, or a
