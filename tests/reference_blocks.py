@@ -497,6 +497,10 @@ def numpy_arrays(nlp, z, lam, sigma):
     return c, jac, nlp.hess.values(np.concatenate(parts))
 
 
+#: what ``numpy_groups`` puts of a reference class on its kernel group's class
+_PATCHED = ("values", "jac_values", "hess_values", "jac_parts", "hess_parts", "_rel", "_args", "_stacked", "_psi")
+
+
 @contextlib.contextmanager
 def numpy_groups():
     """Every kernel group computed by its numpy reference while the block runs (the problems
@@ -506,9 +510,7 @@ def numpy_groups():
     for cls, ref in _REFERENCES.items():
         saved.append((cls, dict(cls.__dict__)))
         cls.has_kernels = False
-        for name in ("values", "jac_values", "hess_values"):
-            setattr(cls, name, getattr(ref, name))
-        for name in ("jac_parts", "hess_parts", "_rel", "_args", "_stacked", "_psi"):
+        for name in _PATCHED:
             if hasattr(ref, name):
                 setattr(cls, name, getattr(ref, name))
         if hasattr(ref, "_scheme"):  # (its weights, set up with each group)
@@ -521,8 +523,7 @@ def numpy_groups():
             yield
     finally:
         for cls, d in saved:
-            for name in ("has_kernels", "values", "jac_values", "hess_values", "jac_parts", "hess_parts", "_rel",
-                         "_args", "_stacked", "_psi", "__init__"):
+            for name in _PATCHED + ("has_kernels", "__init__"):
                 if name in d:
                     setattr(cls, name, d[name])
                 elif name in cls.__dict__:
